@@ -1,0 +1,90 @@
+cmake_minimum_required(VERSION 3.20)
+
+if(DEFINED SKBUILD_PROJECT_VERSION)
+  set(_rfppo_version "${SKBUILD_PROJECT_VERSION}")
+else()
+  set(_rfppo_version "0.1.0")
+endif()
+project(rfppo VERSION ${_rfppo_version} LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Tests are built for a standalone CMake build; a pip build turns them on only when asked
+# (tools/test.sh passes -DBUILD_TESTING=ON so that one build serves pip and ctest).
+if(SKBUILD AND NOT DEFINED BUILD_TESTING)
+  set(BUILD_TESTING OFF CACHE BOOL "Build the GoogleTest unit tests")
+endif()
+include(CTest)
+option(RFPPO_BUILD_PYTHON "Build the pybind11 module rfppo._core" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(RfppoDependencies)
+
+# ---------------------------------------------------------------- core library
+add_library(rfppo_core STATIC
+  cpp/src/geo_frame.cpp
+  cpp/src/terrain.cpp
+  cpp/src/dem.cpp)
+add_library(rfppo::core ALIAS rfppo_core)
+target_include_directories(rfppo_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
+target_link_libraries(rfppo_core
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE GDAL::GDAL rfppo::ompl)
+set_target_properties(rfppo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_definitions(rfppo_core PUBLIC RFPPO_VERSION="${PROJECT_VERSION}")
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rfppo_core PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+
+# ---------------------------------------------------------------- command-line tools
+add_executable(rfppo-dem-info cpp/apps/dem_info.cpp)
+target_link_libraries(rfppo-dem-info PRIVATE rfppo_core)
+if(SKBUILD)
+  install(TARGETS rfppo-dem-info DESTINATION "${SKBUILD_SCRIPTS_DIR}")
+else()
+  install(TARGETS rfppo-dem-info DESTINATION bin)
+endif()
+
+# ---------------------------------------------------------------- Python module
+if(RFPPO_BUILD_PYTHON)
+  find_package(Python 3.11 COMPONENTS Interpreter Development.Module)
+  if(Python_FOUND AND NOT pybind11_DIR)
+    execute_process(COMMAND "${Python_EXECUTABLE}" -m pybind11 --cmakedir
+      OUTPUT_VARIABLE _pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_pybind11_dir)
+      set(pybind11_DIR "${_pybind11_dir}" CACHE PATH "pybind11 CMake directory")
+    endif()
+  endif()
+  find_package(pybind11 CONFIG QUIET)
+  if(Python_FOUND AND pybind11_FOUND)
+    pybind11_add_module(_core
+      cpp/bindings/module.cpp
+      cpp/bindings/terrain_bindings.cpp)
+    target_link_libraries(_core PRIVATE rfppo_core)
+    target_compile_definitions(_core PRIVATE RFPPO_VERSION_INFO="${PROJECT_VERSION}")
+    install(TARGETS _core DESTINATION rfppo)
+  else()
+    message(WARNING "rfppo: Python or pybind11 not found; the module rfppo._core is not built")
+  endif()
+endif()
+
+# ---------------------------------------------------------------- tests
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_executable(rfppo_tests
+    tests/cpp/test_terrain.cpp
+    tests/cpp/test_geo_frame.cpp
+    tests/cpp/test_dem.cpp)
+  target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(rfppo_tests PRIVATE
+    RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"
+    RFPPO_PACKAGE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python/rfppo/data")
+  include(GoogleTest)
+  gtest_discover_tests(rfppo_tests DISCOVERY_TIMEOUT 60)
+endif()

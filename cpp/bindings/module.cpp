@@ -1,0 +1,23 @@
+// rfppo._core: the compiled core. Each bindings file converts types only; physics lives in
+// cpp/src. C++ exceptions become Python ones: std::invalid_argument -> ValueError,
+// rfppo::FileNotFound -> FileNotFoundError, std::runtime_error -> RuntimeError.
+#include <pybind11/pybind11.h>
+
+#include "rfppo/errors.hpp"
+
+namespace py = pybind11;
+
+void bindTerrain(py::module_& m);
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "rfppo compiled core (terrain, physics, planners)";
+  m.attr("__version__") = RFPPO_VERSION_INFO;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const rfppo::FileNotFound& e) {
+      PyErr_SetString(PyExc_FileNotFoundError, e.what());
+    }
+  });
+  bindTerrain(m);
+}

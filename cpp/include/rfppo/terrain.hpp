@@ -1,0 +1,105 @@
+#pragma once
+// Terrain: a regular metric height grid in one local frame, with bilinear height, gradient,
+// surface normal, height above ground and exact minimum clearance along straight segments.
+// Pure computation: no I/O (loading lives in dem.hpp), no Python.
+#include <Eigen/Core>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "rfppo/geo_frame.hpp"
+
+namespace rfppo {
+
+/// Axis-aligned metric box: xmin, xmax, ymin, ymax in metres.
+struct Bounds {
+  double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+};
+
+/// Geometry of the height grid. Grid nodes sit at (x0 + j*resolution, y0 + i*resolution),
+/// row i = 0 is the southern edge, column j = 0 the western edge (pixel-is-point).
+struct GridSpec {
+  double x0_m = 0;
+  double y0_m = 0;
+  double resolution_m = 1;
+  std::size_t rows = 0;
+  std::size_t cols = 0;
+};
+
+/// Result of a clearance query along a segment p0 -> p1.
+struct SegmentClearance {
+  double min_clearance_m;  ///< min over the segment of z - terrain(x, y)
+  double at_fraction;      ///< segment parameter s in [0, 1] where the minimum lies
+};
+
+class Terrain {
+ public:
+  /// heights: rows*cols values, row-major, row 0 south. Throws std::invalid_argument on a
+  /// grid smaller than 2 x 2, a non-positive resolution, a size mismatch or a non-finite height.
+  Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<const GeoFrame> frame);
+
+  const GridSpec& grid() const { return grid_; }
+  Bounds bounds() const;
+  double resolution() const { return grid_.resolution_m; }
+  const std::vector<float>& heights() const { return heights_; }
+  /// The local frame (lon/lat conversions). May be null for a synthetic terrain.
+  const std::shared_ptr<const GeoFrame>& frame() const { return frame_; }
+  float minHeight() const { return min_height_; }
+  float maxHeight() const { return max_height_; }
+  double meanHeight() const { return mean_height_; }
+
+  /// True when (x, y) is finite and lies inside bounds().
+  bool contains(double x, double y) const;
+
+  // ---- single-point queries; throw std::invalid_argument for NaN or off-map points
+  /// Bilinear height of the terrain surface (m).
+  double height(double x, double y) const;
+  /// Gradient (dh/dx, dh/dy) of the bilinear surface (dimensionless).
+  Eigen::Vector2d gradient(double x, double y) const;
+  /// Upward unit normal of the surface, (-hx, -hy, 1) / norm.
+  Eigen::Vector3d normal(double x, double y) const;
+  /// z - height(x, y).
+  double heightAboveGround(const Eigen::Vector3d& p) const;
+  /// Exact minimum of z - height along the straight segment p0 -> p1 (the bilinear
+  /// surface is quadratic along a segment inside a cell, so each cell piece is solved in
+  /// closed form: exact, hence finer than any sampling).
+  SegmentClearance clearance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) const;
+
+  // ---- unchecked single-point query for hot loops: clamps (x, y) to bounds(); no NaN check.
+  double heightClamped(double x, double y) const;
+
+  // ---- batch queries (n points; pointers to contiguous arrays). Inputs are validated first:
+  // the first NaN or off-map point is named in a std::invalid_argument. Multi-threaded.
+  void heights(const double* x, const double* y, double* out, std::size_t n) const;
+  void gradients(const double* x, const double* y, double* out_xy, std::size_t n) const;
+  void normals(const double* x, const double* y, double* out_xyz, std::size_t n) const;
+  void heightsAboveGround(const double* xyz, double* out, std::size_t n) const;
+  void clearances(const double* p0_xyz, const double* p1_xyz, double* out_min,
+                  double* out_fraction, std::size_t n) const;
+
+  // ---- derived terrains
+  /// The sub-grid of nodes inside `box` (snapped inward to nodes). Throws if the box is
+  /// empty, not inside bounds(), or keeps fewer than 2 x 2 nodes.
+  Terrain cropped(const Bounds& box) const;
+  /// A coarser grid (resolution_m >= resolution()) over the same bounds; each new node is
+  /// the mean of the old nodes within half a new cell (box filter, no aliasing).
+  Terrain resampled(double resolution_m) const;
+
+ private:
+  struct CellLookup {
+    std::size_t row, col;
+    double tx, ty;
+  };
+  CellLookup lookup(double x, double y) const;
+  float at(std::size_t row, std::size_t col) const { return heights_[row * grid_.cols + col]; }
+  void requireInside(double x, double y, const char* what, std::size_t index) const;
+
+  GridSpec grid_;
+  std::vector<float> heights_;
+  std::shared_ptr<const GeoFrame> frame_;
+  double inv_resolution_;
+  float min_height_, max_height_;
+  double mean_height_;
+};
+
+}  // namespace rfppo

@@ -1,0 +1,346 @@
+#include "rfppo/terrain.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "rfppo/parallel.hpp"
+
+namespace rfppo {
+namespace {
+
+std::string formatPoint(double x, double y) {
+  std::ostringstream out;
+  out.precision(10);
+  out << "(" << x << ", " << y << ")";
+  return out.str();
+}
+
+std::string formatBounds(const Bounds& b) {
+  std::ostringstream out;
+  out.precision(10);
+  out << "x in [" << b.xmin << ", " << b.xmax << "], y in [" << b.ymin << ", " << b.ymax
+      << "]";
+  return out.str();
+}
+
+}  // namespace
+
+Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<const GeoFrame> frame)
+    : grid_(grid), heights_(std::move(heights)), frame_(std::move(frame)) {
+  if (grid_.rows < 2 || grid_.cols < 2)
+    throw std::invalid_argument("terrain grid must have at least 2 x 2 nodes, got " +
+                                std::to_string(grid_.rows) + " x " + std::to_string(grid_.cols));
+  if (!(grid_.resolution_m > 0) || !std::isfinite(grid_.resolution_m))
+    throw std::invalid_argument("terrain resolution must be positive and finite, got " +
+                                std::to_string(grid_.resolution_m));
+  if (!std::isfinite(grid_.x0_m) || !std::isfinite(grid_.y0_m))
+    throw std::invalid_argument("terrain origin must be finite, got " +
+                                formatPoint(grid_.x0_m, grid_.y0_m));
+  if (heights_.size() != grid_.rows * grid_.cols)
+    throw std::invalid_argument("terrain has " + std::to_string(heights_.size()) +
+                                " heights for a " + std::to_string(grid_.rows) + " x " +
+                                std::to_string(grid_.cols) + " grid");
+  inv_resolution_ = 1.0 / grid_.resolution_m;
+  min_height_ = heights_.front();
+  max_height_ = heights_.front();
+  double sum = 0.0;
+  for (std::size_t k = 0; k < heights_.size(); ++k) {
+    const float h = heights_[k];
+    if (!std::isfinite(h))
+      throw std::invalid_argument("terrain height at row " + std::to_string(k / grid_.cols) +
+                                  ", column " + std::to_string(k % grid_.cols) +
+                                  " is not finite");
+    min_height_ = std::min(min_height_, h);
+    max_height_ = std::max(max_height_, h);
+    sum += h;
+  }
+  mean_height_ = sum / static_cast<double>(heights_.size());
+}
+
+Bounds Terrain::bounds() const {
+  return {grid_.x0_m, grid_.x0_m + static_cast<double>(grid_.cols - 1) * grid_.resolution_m,
+          grid_.y0_m, grid_.y0_m + static_cast<double>(grid_.rows - 1) * grid_.resolution_m};
+}
+
+bool Terrain::contains(double x, double y) const {
+  const Bounds b = bounds();
+  return x >= b.xmin && x <= b.xmax && y >= b.ymin && y <= b.ymax;  // false for NaN
+}
+
+void Terrain::requireInside(double x, double y, const char* what, std::size_t index) const {
+  if (contains(x, y)) return;
+  std::ostringstream out;
+  out << what;
+  if (index != static_cast<std::size_t>(-1)) out << " " << index;
+  if (!std::isfinite(x) || !std::isfinite(y))
+    out << " has a non-finite coordinate " << formatPoint(x, y);
+  else
+    out << " " << formatPoint(x, y) << " lies outside the terrain (" << formatBounds(bounds())
+        << ")";
+  throw std::invalid_argument(out.str());
+}
+
+Terrain::CellLookup Terrain::lookup(double x, double y) const {
+  const double u = (x - grid_.x0_m) * inv_resolution_;
+  const double v = (y - grid_.y0_m) * inv_resolution_;
+  const double max_col = static_cast<double>(grid_.cols - 2);
+  const double max_row = static_cast<double>(grid_.rows - 2);
+  const double cu = std::clamp(std::floor(u), 0.0, max_col);
+  const double cv = std::clamp(std::floor(v), 0.0, max_row);
+  return {static_cast<std::size_t>(cv), static_cast<std::size_t>(cu),
+          std::clamp(u - cu, 0.0, 1.0), std::clamp(v - cv, 0.0, 1.0)};
+}
+
+double Terrain::heightClamped(double x, double y) const {
+  const CellLookup c = lookup(x, y);
+  const float* row0 = &heights_[c.row * grid_.cols + c.col];
+  const float* row1 = row0 + grid_.cols;
+  const double h00 = row0[0], h10 = row0[1], h01 = row1[0], h11 = row1[1];
+  const double south = h00 + (h10 - h00) * c.tx;
+  const double north = h01 + (h11 - h01) * c.tx;
+  return south + (north - south) * c.ty;
+}
+
+double Terrain::height(double x, double y) const {
+  requireInside(x, y, "point", static_cast<std::size_t>(-1));
+  return heightClamped(x, y);
+}
+
+Eigen::Vector2d Terrain::gradient(double x, double y) const {
+  requireInside(x, y, "point", static_cast<std::size_t>(-1));
+  const CellLookup c = lookup(x, y);
+  const double h00 = at(c.row, c.col), h10 = at(c.row, c.col + 1);
+  const double h01 = at(c.row + 1, c.col), h11 = at(c.row + 1, c.col + 1);
+  const double dhdx = ((h10 - h00) * (1.0 - c.ty) + (h11 - h01) * c.ty) * inv_resolution_;
+  const double dhdy = ((h01 - h00) * (1.0 - c.tx) + (h11 - h10) * c.tx) * inv_resolution_;
+  return {dhdx, dhdy};
+}
+
+Eigen::Vector3d Terrain::normal(double x, double y) const {
+  const Eigen::Vector2d g = gradient(x, y);
+  return Eigen::Vector3d(-g.x(), -g.y(), 1.0).normalized();
+}
+
+double Terrain::heightAboveGround(const Eigen::Vector3d& p) const {
+  if (!std::isfinite(p.z()))
+    throw std::invalid_argument("point has a non-finite altitude " + std::to_string(p.z()));
+  return p.z() - height(p.x(), p.y());
+}
+
+SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) const {
+  requireInside(p0.x(), p0.y(), "segment start", static_cast<std::size_t>(-1));
+  requireInside(p1.x(), p1.y(), "segment end", static_cast<std::size_t>(-1));
+  if (!std::isfinite(p0.z()) || !std::isfinite(p1.z()))
+    throw std::invalid_argument("segment has a non-finite altitude");
+
+  // Grid coordinates along the segment: u(s) = u0 + du*s, v(s) = v0 + dv*s, s in [0, 1].
+  const double u0 = (p0.x() - grid_.x0_m) * inv_resolution_;
+  const double v0 = (p0.y() - grid_.y0_m) * inv_resolution_;
+  const double du = (p1.x() - p0.x()) * inv_resolution_;
+  const double dv = (p1.y() - p0.y()) * inv_resolution_;
+  const double dz = p1.z() - p0.z();
+
+  SegmentClearance best{p0.z() - heightClamped(p0.x(), p0.y()), 0.0};
+  auto consider = [&](double s, double c) {
+    if (c < best.min_clearance_m) best = {c, s};
+  };
+
+  // Walk the cells crossed by the segment: the next grid-line crossing in u and in v.
+  double s = 0.0;
+  auto firstCrossing = [](double start, double delta) {
+    if (delta > 0) return (std::floor(start) + 1.0 - start) / delta;
+    if (delta < 0) return (std::ceil(start) - 1.0 - start) / delta;
+    return static_cast<double>(INFINITY);
+  };
+  auto nextAfter = [](double start, double delta, double from) {
+    // smallest crossing parameter of integer lines strictly greater than `from`
+    if (delta == 0) return static_cast<double>(INFINITY);
+    const double pos = start + delta * from;
+    const double line = delta > 0 ? std::floor(pos) + 1.0 : std::ceil(pos) - 1.0;
+    return (line - start) / delta;
+  };
+  double next_u = firstCrossing(u0, du);
+  double next_v = firstCrossing(v0, dv);
+  const double max_col = static_cast<double>(grid_.cols - 2);
+  const double max_row = static_cast<double>(grid_.rows - 2);
+  while (s < 1.0) {
+    const double s_end = std::min({next_u, next_v, 1.0});
+    const double s_mid = 0.5 * (s + s_end);
+    // Cell of this piece and the local bilinear coordinates tx = ax + bx*s, ty = ay + by*s.
+    const double cu = std::clamp(std::floor(u0 + du * s_mid), 0.0, max_col);
+    const double cv = std::clamp(std::floor(v0 + dv * s_mid), 0.0, max_row);
+    const std::size_t col = static_cast<std::size_t>(cu), row = static_cast<std::size_t>(cv);
+    // Local parameter t = s' - s on this piece keeps every term of order one (no cancellation).
+    const double ax = u0 + du * s - cu, bx = du, ay = v0 + dv * s - cv, by = dv;
+    const double h00 = at(row, col), h10 = at(row, col + 1);
+    const double h01 = at(row + 1, col), h11 = at(row + 1, col + 1);
+    const double e = h10 - h00, f = h01 - h00, d = h00 - h10 - h01 + h11;
+    // clearance c(t) = qa*t^2 + qb*t + qc
+    const double qa = -d * bx * by;
+    const double qb = dz - (e * bx + f * by + d * (ax * by + bx * ay));
+    const double qc = p0.z() + dz * s - (h00 + e * ax + f * ay + d * ax * ay);
+    auto eval = [&](double t) { return (qa * t + qb) * t + qc; };
+    const double length = s_end - s;
+    consider(s_end, eval(length));
+    if (qa > 0) {
+      const double vertex = -qb / (2.0 * qa);
+      if (vertex > 0 && vertex < length) consider(s + vertex, eval(vertex));
+    }
+    if (s_end >= 1.0) break;
+    if (next_u <= s_end) next_u = nextAfter(u0, du, s_end);
+    if (next_v <= s_end) next_v = nextAfter(v0, dv, s_end);
+    // guard against rounding leaving a crossing at or before s_end
+    if (next_u <= s_end) next_u = s_end + 1e-12;
+    if (next_v <= s_end) next_v = s_end + 1e-12;
+    s = s_end;
+  }
+  return best;
+}
+
+// ------------------------------------------------------------------ batch queries
+
+void Terrain::heights(const double* x, const double* y, double* out, std::size_t n) const {
+  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
+  parallelFor(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) out[k] = heightClamped(x[k], y[k]);
+  });
+}
+
+void Terrain::gradients(const double* x, const double* y, double* out_xy, std::size_t n) const {
+  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
+  parallelFor(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Eigen::Vector2d g = gradient(x[k], y[k]);
+      out_xy[2 * k] = g.x();
+      out_xy[2 * k + 1] = g.y();
+    }
+  });
+}
+
+void Terrain::normals(const double* x, const double* y, double* out_xyz, std::size_t n) const {
+  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
+  parallelFor(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Eigen::Vector3d v = normal(x[k], y[k]);
+      for (int a = 0; a < 3; ++a) out_xyz[3 * k + a] = v[a];
+    }
+  });
+}
+
+void Terrain::heightsAboveGround(const double* xyz, double* out, std::size_t n) const {
+  for (std::size_t k = 0; k < n; ++k) {
+    requireInside(xyz[3 * k], xyz[3 * k + 1], "point", k);
+    if (!std::isfinite(xyz[3 * k + 2]))
+      throw std::invalid_argument("point " + std::to_string(k) + " has a non-finite altitude");
+  }
+  parallelFor(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k)
+      out[k] = xyz[3 * k + 2] - heightClamped(xyz[3 * k], xyz[3 * k + 1]);
+  });
+}
+
+void Terrain::clearances(const double* p0, const double* p1, double* out_min,
+                         double* out_fraction, std::size_t n) const {
+  for (std::size_t k = 0; k < n; ++k) {
+    requireInside(p0[3 * k], p0[3 * k + 1], "segment start", k);
+    requireInside(p1[3 * k], p1[3 * k + 1], "segment end", k);
+    if (!std::isfinite(p0[3 * k + 2]) || !std::isfinite(p1[3 * k + 2]))
+      throw std::invalid_argument("segment " + std::to_string(k) + " has a non-finite altitude");
+  }
+  parallelFor(
+      n,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t k = begin; k < end; ++k) {
+          const SegmentClearance c = clearance(Eigen::Vector3d(p0 + 3 * k),
+                                               Eigen::Vector3d(p1 + 3 * k));
+          out_min[k] = c.min_clearance_m;
+          if (out_fraction) out_fraction[k] = c.at_fraction;
+        }
+      },
+      1024);
+}
+
+// ------------------------------------------------------------------ derived terrains
+
+Terrain Terrain::cropped(const Bounds& box) const {
+  const Bounds b = bounds();
+  const bool finite = std::isfinite(box.xmin) && std::isfinite(box.xmax) &&
+                      std::isfinite(box.ymin) && std::isfinite(box.ymax);
+  if (!finite || !(box.xmin < box.xmax) || !(box.ymin < box.ymax))
+    throw std::invalid_argument("crop box (" + formatBounds(box) +
+                                ") must be finite with xmin < xmax and ymin < ymax");
+  const double tol = 1e-6 * grid_.resolution_m;
+  if (box.xmin < b.xmin - tol || box.xmax > b.xmax + tol || box.ymin < b.ymin - tol ||
+      box.ymax > b.ymax + tol)
+    throw std::invalid_argument("crop box (" + formatBounds(box) +
+                                ") is not inside the terrain (" + formatBounds(b) + ")");
+  const auto first = [&](double lo, double origin) {
+    return static_cast<std::size_t>(std::max(0.0, std::ceil((lo - origin) * inv_resolution_ - 1e-9)));
+  };
+  const auto last = [&](double hi, double origin, std::size_t count) {
+    return std::min(count - 1, static_cast<std::size_t>(
+                                   std::floor((hi - origin) * inv_resolution_ + 1e-9)));
+  };
+  const std::size_t c0 = first(box.xmin, grid_.x0_m), c1 = last(box.xmax, grid_.x0_m, grid_.cols);
+  const std::size_t r0 = first(box.ymin, grid_.y0_m), r1 = last(box.ymax, grid_.y0_m, grid_.rows);
+  if (c1 < c0 + 1 || r1 < r0 + 1)
+    throw std::invalid_argument("crop box (" + formatBounds(box) +
+                                ") keeps fewer than 2 x 2 grid nodes");
+  GridSpec g = grid_;
+  g.cols = c1 - c0 + 1;
+  g.rows = r1 - r0 + 1;
+  g.x0_m = grid_.x0_m + static_cast<double>(c0) * grid_.resolution_m;
+  g.y0_m = grid_.y0_m + static_cast<double>(r0) * grid_.resolution_m;
+  std::vector<float> h(g.rows * g.cols);
+  for (std::size_t r = 0; r < g.rows; ++r)
+    std::copy_n(&heights_[(r0 + r) * grid_.cols + c0], g.cols, &h[r * g.cols]);
+  return Terrain(g, std::move(h), frame_);
+}
+
+Terrain Terrain::resampled(double resolution_m) const {
+  if (!std::isfinite(resolution_m) || resolution_m < grid_.resolution_m * (1 - 1e-9))
+    throw std::invalid_argument(
+        "resampling only coarsens: resolution " + std::to_string(resolution_m) +
+        " m is finer than the terrain's " + std::to_string(grid_.resolution_m) + " m");
+  const Bounds b = bounds();
+  GridSpec g;
+  g.resolution_m = resolution_m;
+  g.x0_m = b.xmin;
+  g.y0_m = b.ymin;
+  g.cols = static_cast<std::size_t>(std::floor((b.xmax - b.xmin) / resolution_m + 1e-9)) + 1;
+  g.rows = static_cast<std::size_t>(std::floor((b.ymax - b.ymin) / resolution_m + 1e-9)) + 1;
+  if (g.cols < 2 || g.rows < 2)
+    throw std::invalid_argument("resolution " + std::to_string(resolution_m) +
+                                " m leaves fewer than 2 x 2 nodes on this terrain");
+  const double half = 0.5 * resolution_m;
+  std::vector<float> h(g.rows * g.cols);
+  parallelFor(
+      g.rows,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t r = begin; r < end; ++r) {
+          const double y = g.y0_m + static_cast<double>(r) * resolution_m;
+          const auto r_lo = static_cast<long>(std::ceil((y - half - grid_.y0_m) * inv_resolution_));
+          const auto r_hi = static_cast<long>(std::floor((y + half - grid_.y0_m) * inv_resolution_));
+          for (std::size_t c = 0; c < g.cols; ++c) {
+            const double x = g.x0_m + static_cast<double>(c) * resolution_m;
+            const auto c_lo = static_cast<long>(std::ceil((x - half - grid_.x0_m) * inv_resolution_));
+            const auto c_hi = static_cast<long>(std::floor((x + half - grid_.x0_m) * inv_resolution_));
+            double sum = 0.0;
+            std::size_t count = 0;
+            for (long rr = std::max(0L, r_lo); rr <= std::min<long>(r_hi, grid_.rows - 1); ++rr)
+              for (long cc = std::max(0L, c_lo); cc <= std::min<long>(c_hi, grid_.cols - 1); ++cc) {
+                sum += at(static_cast<std::size_t>(rr), static_cast<std::size_t>(cc));
+                ++count;
+              }
+            h[r * g.cols + c] = count ? static_cast<float>(sum / static_cast<double>(count))
+                                      : static_cast<float>(heightClamped(x, y));
+          }
+        }
+      },
+      16);
+  return Terrain(g, std::move(h), frame_);
+}
+
+}  // namespace rfppo
