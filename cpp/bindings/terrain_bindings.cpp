@@ -187,6 +187,11 @@ void bindTerrain(py::module_& m) {
   cls.def("cropped", [](const Terrain& t, double xmin, double xmax, double ymin, double ymax) {
     return std::make_shared<Terrain>(t.cropped({xmin, xmax, ymin, ymax}));
   });
+  cls.def("cropped_lonlat", [](const Terrain& t, double lon_min, double lon_max, double lat_min,
+                              double lat_max) {
+    const auto box = requireFrame(t).boxInside(lon_min, lon_max, lat_min, lat_max);
+    return std::make_shared<Terrain>(t.cropped({box[0], box[1], box[2], box[3]}));
+  });
   cls.def("resampled", [](const Terrain& t, double resolution) {
     py::gil_scoped_release release;
     return std::make_shared<Terrain>(t.resampled(resolution));

@@ -66,6 +66,23 @@ std::string percent(double fraction) {
   return text;
 }
 
+/// True for a netCDF raster whose axes are CF longitude/latitude coordinate variables.
+bool hasCfLonLatAxes(GDALDatasetH ds) {
+  GDALDriverH driver = GDALGetDatasetDriver(ds);
+  if (!driver || std::string(GDALGetDriverShortName(driver)) != "netCDF") return false;
+  auto item = [&](const char* key) {
+    const char* value = GDALGetMetadataItem(ds, key, nullptr);
+    return value ? std::string(value) : std::string();
+  };
+  auto axis = [&](const char* name, const char* unit, const char* standard_name) {
+    const std::string prefix(name);
+    return item((prefix + "#units").c_str()).rfind(unit, 0) == 0 ||
+           item((prefix + "#standard_name").c_str()) == standard_name;
+  };
+  return (axis("lat", "degrees_north", "latitude") || axis("latitude", "degrees_north", "latitude")) &&
+         (axis("lon", "degrees_east", "longitude") || axis("longitude", "degrees_east", "longitude"));
+}
+
 /// One opened source raster with its georeferencing checked.
 struct Source {
   std::string path;
@@ -107,10 +124,16 @@ Source openSource(const std::string& path) {
   if (!(gt[1] > 0) || gt[5] == 0.0 || !std::isfinite(gt[0]) || !std::isfinite(gt[3]))
     throw std::invalid_argument("'" + path + "' has an invalid geotransform");
   OGRSpatialReferenceH srs = GDALGetSpatialRef(ds);
-  if (srs == nullptr || OGRSpatialReference::FromHandle(srs)->IsEmpty())
+  if (srs != nullptr && !OGRSpatialReference::FromHandle(srs)->IsEmpty()) {
+    source.srs = *OGRSpatialReference::FromHandle(srs);
+  } else if (hasCfLonLatAxes(ds)) {
+    // CF convention: latitude/longitude axes in degrees_north/degrees_east without a
+    // grid_mapping are geographic coordinates (GEBCO grids are written this way), WGS 84.
+    source.srs.importFromEPSG(4326);
+  } else {
     throw std::invalid_argument("'" + path +
                                 "' has no georeferencing (no coordinate reference system)");
-  source.srs = *OGRSpatialReference::FromHandle(srs);
+  }
   source.srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   if (!source.srs.IsGeographic() && !source.srs.IsProjected())
     throw std::invalid_argument("'" + path +

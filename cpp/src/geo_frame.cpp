@@ -142,4 +142,35 @@ void GeoFrame::toLonLat(const double* x, const double* y, double* lon, double* l
   transform(*impl_->to_lonlat, impl_->mutex, x, y, lon, lat, n, "point");
 }
 
+std::array<double, 4> GeoFrame::boxInside(double lon_min, double lon_max, double lat_min,
+                                          double lat_max) const {
+  if (!(lon_min < lon_max) || !(lat_min < lat_max)) {
+    std::ostringstream msg;
+    msg.precision(12);
+    msg << "lon/lat box (lon " << lon_min << " .. " << lon_max << ", lat " << lat_min << " .. "
+        << lat_max << ") needs lon_min < lon_max and lat_min < lat_max";
+    throw std::invalid_argument(msg.str());
+  }
+  constexpr std::size_t kPerEdge = 65;
+  std::vector<double> lon(4 * kPerEdge), lat(4 * kPerEdge), x(4 * kPerEdge), y(4 * kPerEdge);
+  for (std::size_t k = 0; k < kPerEdge; ++k) {
+    const double t = static_cast<double>(k) / (kPerEdge - 1);
+    const double along_lat = lat_min + t * (lat_max - lat_min);
+    const double along_lon = lon_min + t * (lon_max - lon_min);
+    lon[k] = lon_min, lat[k] = along_lat;                             // west edge
+    lon[kPerEdge + k] = lon_max, lat[kPerEdge + k] = along_lat;       // east edge
+    lon[2 * kPerEdge + k] = along_lon, lat[2 * kPerEdge + k] = lat_min;  // south edge
+    lon[3 * kPerEdge + k] = along_lon, lat[3 * kPerEdge + k] = lat_max;  // north edge
+  }
+  toXY(lon.data(), lat.data(), x.data(), y.data(), lon.size());
+  std::array<double, 4> box{-INFINITY, INFINITY, -INFINITY, INFINITY};
+  for (std::size_t k = 0; k < kPerEdge; ++k) {
+    box[0] = std::max(box[0], x[k]);
+    box[1] = std::min(box[1], x[kPerEdge + k]);
+    box[2] = std::max(box[2], y[2 * kPerEdge + k]);
+    box[3] = std::min(box[3], y[3 * kPerEdge + k]);
+  }
+  return box;
+}
+
 }  // namespace rfppo

@@ -2,6 +2,7 @@
 // The local metric frame of a map: a projected CRS (x east, y north, metres) and the
 // geographic CRS it is based on. Conversions go through GDAL/OGR (PROJ), never through a
 // hand-written spherical approximation.
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -33,6 +34,11 @@ class GeoFrame {
   /// (x, y) in metres -> (lon, lat) in degrees, n points.
   void toLonLat(const double* x_m, const double* y_m, double* lon_deg, double* lat_deg,
                 std::size_t n) const;
+
+  /// The largest metric box (xmin, xmax, ymin, ymax) inside the lon/lat box, whose edges
+  /// are curves in the projection. Throws std::invalid_argument for an empty or invalid box.
+  std::array<double, 4> boxInside(double lon_min_deg, double lon_max_deg, double lat_min_deg,
+                                  double lat_max_deg) const;
 
   struct Impl;
 
