@@ -3,7 +3,11 @@
 // rfppo::FileNotFound -> FileNotFoundError, std::runtime_error -> RuntimeError.
 #include <pybind11/pybind11.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "rfppo/errors.hpp"
+#include "rfppo/parallel.hpp"
 
 namespace py = pybind11;
 
@@ -19,5 +23,10 @@ PYBIND11_MODULE(_core, m) {
       PyErr_SetString(PyExc_FileNotFoundError, e.what());
     }
   });
+  m.def("set_num_threads", [](int threads) {
+        if (threads < 0) throw std::invalid_argument("threads must be >= 0 (0 = all cores), got " + std::to_string(threads));
+        rfppo::setBatchThreadCount(static_cast<unsigned>(threads));
+      }, py::arg("threads"), "Caps the worker threads of batch calls (0 = all cores).");
+  m.def("get_num_threads", &rfppo::batchThreadCount);
   bindTerrain(m);
 }

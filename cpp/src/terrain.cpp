@@ -1,6 +1,7 @@
 #include "rfppo/terrain.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -43,6 +44,8 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
                                 " heights for a " + std::to_string(grid_.rows) + " x " +
                                 std::to_string(grid_.cols) + " grid");
   inv_resolution_ = 1.0 / grid_.resolution_m;
+  bounds_ = {grid_.x0_m, grid_.x0_m + static_cast<double>(grid_.cols - 1) * grid_.resolution_m,
+             grid_.y0_m, grid_.y0_m + static_cast<double>(grid_.rows - 1) * grid_.resolution_m};
   min_height_ = heights_.front();
   max_height_ = heights_.front();
   double sum = 0.0;
@@ -59,14 +62,9 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
   mean_height_ = sum / static_cast<double>(heights_.size());
 }
 
-Bounds Terrain::bounds() const {
-  return {grid_.x0_m, grid_.x0_m + static_cast<double>(grid_.cols - 1) * grid_.resolution_m,
-          grid_.y0_m, grid_.y0_m + static_cast<double>(grid_.rows - 1) * grid_.resolution_m};
-}
-
 bool Terrain::contains(double x, double y) const {
-  const Bounds b = bounds();
-  return x >= b.xmin && x <= b.xmax && y >= b.ymin && y <= b.ymax;  // false for NaN
+  return x >= bounds_.xmin && x <= bounds_.xmax && y >= bounds_.ymin &&
+         y <= bounds_.ymax;  // false for NaN
 }
 
 void Terrain::requireInside(double x, double y, const char* what, std::size_t index) const {
@@ -201,65 +199,98 @@ SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vect
 
 // ------------------------------------------------------------------ batch queries
 
-void Terrain::heights(const double* x, const double* y, double* out, std::size_t n) const {
-  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
-  parallelFor(n, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k) out[k] = heightClamped(x[k], y[k]);
-  });
-}
+namespace {
 
-void Terrain::gradients(const double* x, const double* y, double* out_xy, std::size_t n) const {
-  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
-  parallelFor(n, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k) {
-      const Eigen::Vector2d g = gradient(x[k], y[k]);
-      out_xy[2 * k] = g.x();
-      out_xy[2 * k + 1] = g.y();
-    }
-  });
-}
-
-void Terrain::normals(const double* x, const double* y, double* out_xyz, std::size_t n) const {
-  for (std::size_t k = 0; k < n; ++k) requireInside(x[k], y[k], "point", k);
-  parallelFor(n, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k) {
-      const Eigen::Vector3d v = normal(x[k], y[k]);
-      for (int a = 0; a < 3; ++a) out_xyz[3 * k + a] = v[a];
-    }
-  });
-}
-
-void Terrain::heightsAboveGround(const double* xyz, double* out, std::size_t n) const {
-  for (std::size_t k = 0; k < n; ++k) {
-    requireInside(xyz[3 * k], xyz[3 * k + 1], "point", k);
-    if (!std::isfinite(xyz[3 * k + 2]))
-      throw std::invalid_argument("point " + std::to_string(k) + " has a non-finite altitude");
-  }
-  parallelFor(n, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k)
-      out[k] = xyz[3 * k + 2] - heightClamped(xyz[3 * k], xyz[3 * k + 1]);
-  });
-}
-
-void Terrain::clearances(const double* p0, const double* p1, double* out_min,
-                         double* out_fraction, std::size_t n) const {
-  for (std::size_t k = 0; k < n; ++k) {
-    requireInside(p0[3 * k], p0[3 * k + 1], "segment start", k);
-    requireInside(p1[3 * k], p1[3 * k + 1], "segment end", k);
-    if (!std::isfinite(p0[3 * k + 2]) || !std::isfinite(p1[3 * k + 2]))
-      throw std::invalid_argument("segment " + std::to_string(k) + " has a non-finite altitude");
-  }
+/// Runs body(k) for every k in [0, n) in parallel, skipping points that fail valid(k); the
+/// smallest failing index (if any) is returned, so the caller can name it in its error.
+template <typename Valid, typename Body>
+std::size_t checkedParallelFor(std::size_t n, Valid&& valid, Body&& body,
+                               std::size_t min_per_thread = 32768) {
+  std::atomic<std::size_t> first_bad{n};
   parallelFor(
       n,
       [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k) {
-          const SegmentClearance c = clearance(Eigen::Vector3d(p0 + 3 * k),
-                                               Eigen::Vector3d(p1 + 3 * k));
-          out_min[k] = c.min_clearance_m;
-          if (out_fraction) out_fraction[k] = c.at_fraction;
+          if (!valid(k)) {
+            std::size_t seen = first_bad.load(std::memory_order_relaxed);
+            while (k < seen && !first_bad.compare_exchange_weak(seen, k)) {
+            }
+            continue;
+          }
+          body(k);
         }
       },
+      min_per_thread);
+  return first_bad.load();
+}
+
+bool finite3(const double* p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
+
+}  // namespace
+
+void Terrain::heights(const double* x, const double* y, double* out, std::size_t n) const {
+  const std::size_t bad = checkedParallelFor(
+      n, [&](std::size_t k) { return contains(x[k], y[k]); },
+      [&](std::size_t k) { out[k] = heightClamped(x[k], y[k]); });
+  if (bad < n) requireInside(x[bad], y[bad], "point", bad);
+}
+
+void Terrain::gradients(const double* x, const double* y, double* out_xy, std::size_t n) const {
+  const std::size_t bad = checkedParallelFor(
+      n, [&](std::size_t k) { return contains(x[k], y[k]); },
+      [&](std::size_t k) {
+        const Eigen::Vector2d g = gradient(x[k], y[k]);
+        out_xy[2 * k] = g.x();
+        out_xy[2 * k + 1] = g.y();
+      });
+  if (bad < n) requireInside(x[bad], y[bad], "point", bad);
+}
+
+void Terrain::normals(const double* x, const double* y, double* out_xyz, std::size_t n) const {
+  const std::size_t bad = checkedParallelFor(
+      n, [&](std::size_t k) { return contains(x[k], y[k]); },
+      [&](std::size_t k) {
+        const Eigen::Vector3d v = normal(x[k], y[k]);
+        for (int a = 0; a < 3; ++a) out_xyz[3 * k + a] = v[a];
+      });
+  if (bad < n) requireInside(x[bad], y[bad], "point", bad);
+}
+
+void Terrain::heightsAboveGround(const double* xyz, double* out, std::size_t n) const {
+  const std::size_t bad = checkedParallelFor(
+      n,
+      [&](std::size_t k) {
+        return finite3(xyz + 3 * k) && contains(xyz[3 * k], xyz[3 * k + 1]);
+      },
+      [&](std::size_t k) { out[k] = xyz[3 * k + 2] - heightClamped(xyz[3 * k], xyz[3 * k + 1]); });
+  if (bad < n) {
+    requireInside(xyz[3 * bad], xyz[3 * bad + 1], "point", bad);
+    throw std::invalid_argument("point " + std::to_string(bad) + " has a non-finite altitude");
+  }
+}
+
+void Terrain::clearances(const double* p0, const double* p1, double* out_min,
+                         double* out_fraction, std::size_t n) const {
+  const std::size_t bad = checkedParallelFor(
+      n,
+      [&](std::size_t k) {
+        return finite3(p0 + 3 * k) && finite3(p1 + 3 * k) && contains(p0[3 * k], p0[3 * k + 1]) &&
+               contains(p1[3 * k], p1[3 * k + 1]);
+      },
+      [&](std::size_t k) {
+        const SegmentClearance c =
+            clearance(Eigen::Vector3d(p0 + 3 * k), Eigen::Vector3d(p1 + 3 * k));
+        out_min[k] = c.min_clearance_m;
+        if (out_fraction) out_fraction[k] = c.at_fraction;
+      },
       1024);
+  if (bad < n) {
+    requireInside(p0[3 * bad], p0[3 * bad + 1], "segment start", bad);
+    requireInside(p1[3 * bad], p1[3 * bad + 1], "segment end", bad);
+    throw std::invalid_argument("segment " + std::to_string(bad) + " has a non-finite altitude");
+  }
 }
 
 // ------------------------------------------------------------------ derived terrains

@@ -1,6 +1,7 @@
 #pragma once
 // A minimal fork-join loop over an index range for batch queries (no Python, no global state).
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <exception>
 #include <thread>
@@ -8,10 +9,22 @@
 
 namespace rfppo {
 
-/// Number of worker threads used by batch calls: the hardware concurrency, at least 1.
+namespace detail {
+inline std::atomic<unsigned> batch_thread_limit{0};  // 0 = hardware concurrency
+}  // namespace detail
+
+/// Number of worker threads used by batch calls: the limit set by setBatchThreadCount(), or
+/// the hardware concurrency (at least 1).
 inline unsigned batchThreadCount() {
+  const unsigned limit = detail::batch_thread_limit.load(std::memory_order_relaxed);
+  if (limit > 0) return limit;
   const unsigned n = std::thread::hardware_concurrency();
   return n == 0 ? 1u : n;
+}
+
+/// Process-wide cap on batch worker threads (0 restores the hardware concurrency).
+inline void setBatchThreadCount(unsigned threads) {
+  detail::batch_thread_limit.store(threads, std::memory_order_relaxed);
 }
 
 /// Calls body(begin, end) on disjoint chunks of [0, count) on up to batchThreadCount()

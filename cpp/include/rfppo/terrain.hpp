@@ -39,7 +39,7 @@ class Terrain {
   Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<const GeoFrame> frame);
 
   const GridSpec& grid() const { return grid_; }
-  Bounds bounds() const;
+  Bounds bounds() const { return bounds_; }
   double resolution() const { return grid_.resolution_m; }
   const std::vector<float>& heights() const { return heights_; }
   /// The local frame (lon/lat conversions). May be null for a synthetic terrain.
@@ -98,6 +98,7 @@ class Terrain {
   std::vector<float> heights_;
   std::shared_ptr<const GeoFrame> frame_;
   double inv_resolution_;
+  Bounds bounds_;
   float min_height_, max_height_;
   double mean_height_;
 };
