@@ -47,6 +47,6 @@ def hillshade_png(terrain: Terrain, path: str | os.PathLike, title: str | None =
     fig.tight_layout()
     path = os.fspath(path)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
