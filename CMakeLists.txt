@@ -29,7 +29,12 @@ include(RfppoDependencies)
 add_library(rfppo_core STATIC
   cpp/src/geo_frame.cpp
   cpp/src/terrain.cpp
-  cpp/src/dem.cpp)
+  cpp/src/dem.cpp
+  cpp/src/threat.cpp
+  cpp/src/fluid_field.cpp
+  cpp/src/aircraft.cpp
+  cpp/src/scenario.cpp
+  cpp/src/flight.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
 target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
@@ -65,7 +70,8 @@ if(RFPPO_BUILD_PYTHON)
   if(Python_FOUND AND pybind11_FOUND)
     pybind11_add_module(_core
       cpp/bindings/module.cpp
-      cpp/bindings/terrain_bindings.cpp)
+      cpp/bindings/terrain_bindings.cpp
+      cpp/bindings/physics_bindings.cpp)
     target_link_libraries(_core PRIVATE rfppo_core)
     target_compile_definitions(_core PRIVATE RFPPO_VERSION_INFO="${PROJECT_VERSION}")
     install(TARGETS _core DESTINATION rfppo)

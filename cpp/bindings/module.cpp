@@ -12,6 +12,7 @@
 namespace py = pybind11;
 
 void bindTerrain(py::module_& m);
+void bindPhysics(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "rfppo compiled core (terrain, physics, planners)";
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_core, m) {
       }, py::arg("threads"), "Caps the worker threads of batch calls (0 = all cores).");
   m.def("get_num_threads", &rfppo::batchThreadCount);
   bindTerrain(m);
+  bindPhysics(m);
 }

@@ -67,6 +67,9 @@ class Terrain {
 
   // ---- unchecked single-point query for hot loops: clamps (x, y) to bounds(); no NaN check.
   double heightClamped(double x, double y) const;
+  /// An upper bound of the terrain height over the box (from a block-maximum pyramid: cheap,
+  /// conservative). The box is clamped to the map.
+  double maxHeightInBox(double xmin, double xmax, double ymin, double ymax) const;
 
   // ---- batch queries (n points; pointers to contiguous arrays). Inputs are validated first:
   // the first NaN or off-map point is named in a std::invalid_argument. Multi-threaded.
@@ -99,6 +102,9 @@ class Terrain {
   std::shared_ptr<const GeoFrame> frame_;
   double inv_resolution_;
   Bounds bounds_;
+  static constexpr std::size_t kBlock = 16;  ///< nodes per side of a block of block_max_
+  std::size_t block_rows_ = 0, block_cols_ = 0;
+  std::vector<float> block_max_;  ///< max height of each kBlock x kBlock block (shared edges)
   float min_height_, max_height_;
   double mean_height_;
 };

@@ -1,0 +1,362 @@
+// Bindings of threats, the fluid field, the aircraft, scenarios and the flight simulator.
+// Degrees appear only here, at the edge; the core is in radians.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+
+#include "rfppo/aircraft.hpp"
+#include "rfppo/flight.hpp"
+#include "rfppo/fluid_field.hpp"
+#include "rfppo/scenario.hpp"
+#include "rfppo/threat.hpp"
+
+namespace py = pybind11;
+using namespace rfppo;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+Eigen::Vector3d vec3(const std::vector<double>& v, const char* name) {
+  if (v.size() != 3)
+    throw std::invalid_argument(std::string(name) + " must have 3 components, got " + std::to_string(v.size()));
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Vector2d vec2(const std::vector<double>& v, const char* name) {
+  if (v.size() != 2 && v.size() != 3)
+    throw std::invalid_argument(std::string(name) + " must have 2 components, got " + std::to_string(v.size()));
+  return {v[0], v[1]};
+}
+
+FieldAction makeAction(double beta, double rho, double sigma, double theta) {
+  FieldAction a{beta, rho, sigma, theta};
+  a.validate();
+  return a;
+}
+
+template <typename T>
+py::array_t<double> toArray(const std::vector<T>& v) {
+  py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), out.mutable_data());
+  return out;
+}
+
+py::dict metricsDict(const FlightMetrics& m) {
+  py::dict d;
+  auto finiteOrNone = [](double v) -> py::object {
+    return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none());
+  };
+  d["reached_goal"] = m.reached_goal;
+  d["terrain_collision"] = m.terrain_collision;
+  d["threat_collision"] = m.threat_collision;
+  d["left_map"] = m.left_map;
+  d["path_length_km"] = m.path_length_km;
+  d["max_climb_deg"] = m.max_climb_deg;
+  d["smoothness"] = m.smoothness_rad2;
+  d["min_threat_distance_m"] = finiteOrNone(m.min_threat_distance_m);
+  d["clearance_in_band_frac"] = m.clearance_in_band_frac;
+  d["min_clearance_m"] = finiteOrNone(m.min_clearance_m);
+  d["steps"] = m.steps;
+  d["flight_time_s"] = m.flight_time_s;
+  d["decision_ms_median"] = m.decision_ms_median;
+  d["decision_ms_p99"] = m.decision_ms_p99;
+  d["max_turn_rate_deg_s"] = m.max_turn_rate_deg_s;
+  d["max_climb_rate_deg_s"] = m.max_climb_rate_deg_s;
+  return d;
+}
+
+}  // namespace
+
+void bindPhysics(py::module_& m) {
+  // ------------------------------------------------------------------ motion and threats
+  py::class_<Motion> motion(m, "Motion", "How a threat's centre moves (analytic in time).");
+  motion.def_static("static", &Motion::still, "A threat that does not move.")
+      .def_static("straight", [](const std::vector<double>& v) { return Motion::straight(vec3(v, "velocity")); },
+                  py::arg("velocity"), "Constant velocity (m/s, 3 components).")
+      .def_static("circular",
+                  [](const std::vector<double>& c, double r, double w) { return Motion::circular(vec2(c, "center"), r, w); },
+                  py::arg("center"), py::arg("radius"), py::arg("angular_speed"),
+                  "Horizontal circle around `center` (x, y in m) of `radius` (m) at `angular_speed` "
+                  "(rad/s, > 0 counter-clockwise), starting at the angle of the threat's centre.")
+      .def_static("sine",
+                  [](const std::vector<double>& d, double a, double p, double s) { return Motion::sine(vec2(d, "direction"), a, p, s); },
+                  py::arg("direction"), py::arg("amplitude"), py::arg("period"), py::arg("speed"),
+                  "Advance along `direction` at `speed` (m/s) while oscillating sideways: "
+                  "amplitude * sin(2 pi t / period).")
+      .def_static("tangent",
+                  [](const std::vector<double>& d, double a, double p, double s, double mx) {
+                    return Motion::tangent(vec2(d, "direction"), a, p, s, mx);
+                  },
+                  py::arg("direction"), py::arg("amplitude"), py::arg("period"), py::arg("speed"),
+                  py::arg("max_angle") = 1.2,
+                  "Like sine, with the sideways offset amplitude * tan(max_angle sin(2 pi t / period)) "
+                  "/ tan(max_angle): slow near the middle, sharp turns at the extremes.")
+      .def_property_readonly("kind", &Motion::name)
+      .def_property_readonly("velocity", [](const Motion& mo) { return mo.velocity_m_s; })
+      .def_property_readonly("center", [](const Motion& mo) { return mo.circle_center_m; })
+      .def_property_readonly("radius", [](const Motion& mo) { return mo.radius_m; })
+      .def_property_readonly("angular_speed", [](const Motion& mo) { return mo.angular_speed_rad_s; })
+      .def_property_readonly("direction", [](const Motion& mo) { return mo.direction; })
+      .def_property_readonly("amplitude", [](const Motion& mo) { return mo.amplitude_m; })
+      .def_property_readonly("period", [](const Motion& mo) { return mo.period_s; })
+      .def_property_readonly("speed", [](const Motion& mo) { return mo.speed_m_s; })
+      .def_property_readonly("max_angle", [](const Motion& mo) { return mo.max_angle_rad; })
+      .def("__repr__", [](const Motion& mo) { return std::string("Motion.") + mo.name() + "(...)"; });
+
+  py::class_<Threat>(m, "Threat", "A super-ellipsoid threat (Eq 1) with radii and motion.")
+      .def(py::init([](const std::vector<double>& center, const std::vector<double>& semi_axes,
+                       const std::vector<double>& exponents, std::optional<double> r_obs,
+                       std::optional<double> r_threat, std::optional<Motion> mo) {
+             Threat t;
+             t.center_m = vec3(center, "center");
+             t.semi_axes_m = vec3(semi_axes, "semi_axes");
+             t.exponents = vec3(exponents, "exponents");
+             t.r_obs_m = r_obs.value_or(t.semi_axes_m.maxCoeff());
+             t.r_threaten_m = r_threat.value_or(t.r_obs_m);
+             if (mo) t.motion = *mo;
+             t.validate();
+             return t;
+           }),
+           py::arg("center"), py::arg("semi_axes"), py::arg("exponents") = std::vector<double>{1, 1, 1},
+           py::arg("r_obs") = py::none(), py::arg("r_threat") = py::none(), py::arg("motion") = py::none(),
+           "center (m), semi_axes a, b, c (m), exponents d, e, f (>= 1; 1 = ellipsoid), r_obs: "
+           "fire-control radius (default: the largest semi-axis), r_threat: warning band beyond it "
+           "(default r_obs), motion (default static).")
+      .def_property_readonly("center", [](const Threat& t) { return t.center_m; })
+      .def_property_readonly("semi_axes", [](const Threat& t) { return t.semi_axes_m; })
+      .def_property_readonly("exponents", [](const Threat& t) { return t.exponents; })
+      .def_property_readonly("r_obs", [](const Threat& t) { return t.r_obs_m; })
+      .def_property_readonly("r_threat", [](const Threat& t) { return t.r_threaten_m; })
+      .def_property_readonly("motion", [](const Threat& t) { return t.motion; })
+      .def("center_at", &Threat::centerAt, py::arg("t"))
+      .def("velocity_at", &Threat::velocityAt, py::arg("t"))
+      .def("threat_function", [](const Threat& t, const Eigen::Vector3d& p, double time) {
+             return threatFunction(sampleThreat(t, time), p);
+           }, py::arg("p"), py::arg("t") = 0.0, "Eq 1 at point p and time t (F = 1 on the surface).")
+      .def("normal", [](const Threat& t, const Eigen::Vector3d& p, double time) {
+             return threatNormal(sampleThreat(t, time), p);
+           }, py::arg("p"), py::arg("t") = 0.0, "grad F (Eq 2's n_k).")
+      .def("__repr__", [](const Threat& t) {
+        return "Threat(center=(" + std::to_string(t.center_m.x()) + ", " + std::to_string(t.center_m.y()) +
+               ", " + std::to_string(t.center_m.z()) + "), r_obs=" + std::to_string(t.r_obs_m) +
+               ", motion=" + t.motion.name() + ")";
+      });
+
+  // ------------------------------------------------------------------ aircraft and field
+  py::class_<AircraftConfig>(m, "Aircraft", "Aircraft limits (paper defaults: climb and dive within 25 deg).")
+      .def(py::init([](double v, double bank, double climb, double dive, double nz_max, double nz_min,
+                       double min_clearance, double horizon) {
+             AircraftConfig a;
+             a.cruise_speed_m_s = v;
+             a.max_bank_rad = bank * kDeg;
+             a.max_climb_rad = climb * kDeg;
+             a.max_dive_rad = dive * kDeg;
+             a.max_load_factor = nz_max;
+             a.min_load_factor = nz_min;
+             a.min_clearance_m = min_clearance;
+             a.safety_horizon_s = horizon;
+             a.validate();
+             return a;
+           }),
+           py::arg("cruise_speed") = 150.0, py::arg("max_bank_deg") = 45.0, py::arg("max_climb_deg") = 25.0,
+           py::arg("max_dive_deg") = 25.0, py::arg("max_load_factor") = 2.5, py::arg("min_load_factor") = 0.0,
+           py::arg("min_clearance") = 100.0, py::arg("safety_horizon") = 30.0)
+      .def_property_readonly("cruise_speed", [](const AircraftConfig& a) { return a.cruise_speed_m_s; })
+      .def_property_readonly("max_bank_deg", [](const AircraftConfig& a) { return a.max_bank_rad / kDeg; })
+      .def_property_readonly("max_climb_deg", [](const AircraftConfig& a) { return a.max_climb_rad / kDeg; })
+      .def_property_readonly("max_dive_deg", [](const AircraftConfig& a) { return a.max_dive_rad / kDeg; })
+      .def_property_readonly("max_load_factor", [](const AircraftConfig& a) { return a.max_load_factor; })
+      .def_property_readonly("min_load_factor", [](const AircraftConfig& a) { return a.min_load_factor; })
+      .def_property_readonly("min_clearance", [](const AircraftConfig& a) { return a.min_clearance_m; })
+      .def_property_readonly("safety_horizon", [](const AircraftConfig& a) { return a.safety_horizon_s; })
+      .def_property_readonly("min_turn_radius", &AircraftConfig::minTurnRadius)
+      .def_property_readonly("max_turn_rate_deg_s", [](const AircraftConfig& a) { return a.maxTurnRate() / kDeg; })
+      .def("max_climb_rate_deg_s", [](const AircraftConfig& a, double gamma_deg) {
+             return py::make_tuple(a.maxClimbRateDown(gamma_deg * kDeg) / kDeg, a.maxClimbRateUp(gamma_deg * kDeg) / kDeg);
+           }, py::arg("climb_deg"), "(lowest, highest) climb-angle rate at this climb angle (Eq 9).");
+
+  py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
+      .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min) {
+             FluidFieldConfig c{r_conf, lambda, h_safe, gain, h_min};
+             c.validate();
+             return c;
+           }),
+           py::arg("influence_radius") = 20000.0, py::arg("moving_lambda") = 2.0,
+           py::arg("safe_height") = 500.0, py::arg("ground_gain") = 1.0, py::arg("min_height") = 1.0)
+      .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
+      .def_readonly("moving_lambda", &FluidFieldConfig::moving_lambda)
+      .def_readonly("safe_height", &FluidFieldConfig::safe_height_m)
+      .def_readonly("ground_gain", &FluidFieldConfig::ground_gain)
+      .def_readonly("min_height", &FluidFieldConfig::min_height_m);
+
+  m.def("field_velocity",
+        [](const Eigen::Vector3d& p, const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double t,
+           const Terrain& terrain, double beta, double rho, double sigma, double theta, double speed,
+           const FluidFieldConfig& config) {
+          if (!p.allFinite() || !goal.allFinite()) throw std::invalid_argument("position and goal must be finite");
+          const FieldAction a = makeAction(beta, rho, sigma, theta);
+          std::vector<ThreatSample> samples;
+          for (const Threat& th : threats) samples.push_back(sampleThreat(th, t));
+          return fieldVelocity(p, goal, samples, terrain, a, speed, config);
+        },
+        py::arg("p"), py::arg("goal"), py::arg("threats"), py::arg("t"), py::arg("terrain"), py::arg("beta"),
+        py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("cruise_speed"), py::arg("config"),
+        "Eq 7: the field velocity at p (all given threats perceived).");
+  m.def("threat_weights", &threatWeights, py::arg("F"), "Eq 6, normalised.");
+  m.def("ground_velocity",
+        [](double h, const Eigen::Vector3d& n, double beta, double speed, const FluidFieldConfig& c) {
+          return groundDisturbanceVelocity(h, n, beta, speed, c);
+        },
+        py::arg("height_above_ground"), py::arg("normal"), py::arg("beta"), py::arg("cruise_speed"),
+        py::arg("config"), "Eq 3 as interpreted (docs/model.md).");
+  m.def("kinematic_correction",
+        [](const Eigen::Vector3d& position, double track, double climb, const Eigen::Vector3d& unrestricted,
+           double dt, const AircraftConfig& aircraft, const Terrain* terrain) {
+          if (!position.allFinite() || !unrestricted.allFinite() || !std::isfinite(track) || !std::isfinite(climb))
+            throw std::invalid_argument("kinematic correction needs finite positions and angles");
+          if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("dt must be positive");
+          const AircraftState s{position, track, climb};
+          const CorrectionResult r = kinematicCorrection(s, unrestricted, dt, aircraft, terrain);
+          py::dict d;
+          d["position"] = r.next.position;
+          d["track"] = r.next.track_rad;
+          d["climb"] = r.next.climb_rad;
+          d["turn"] = r.turn_rad;
+          d["turn_limited"] = r.turn_limited;
+          d["climb_limited"] = r.climb_limited;
+          d["ground_safety"] = r.ground_safety;
+          return d;
+        },
+        py::arg("position"), py::arg("track"), py::arg("climb"), py::arg("unrestricted_next"), py::arg("dt"),
+        py::arg("aircraft"), py::arg("terrain") = nullptr,
+        "Eq 8-9: the restricted next state from the unrestricted next point (angles in rad).");
+
+  // ------------------------------------------------------------------ scenarios
+  py::class_<Scenario>(m, "Scenario")
+      .def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                       const std::vector<Threat>& threats, const AircraftConfig& aircraft,
+                       const FluidFieldConfig& field, double dt, double sensor_range, double dropout,
+                       double goal_radius, double band_low, double band_high, std::size_t max_steps,
+                       std::uint64_t seed) {
+             Scenario s;
+             s.terrain = terrain;
+             s.start = start;
+             s.goal = goal;
+             s.threats = threats;
+             s.aircraft = aircraft;
+             s.field = field;
+             s.dt_s = dt;
+             s.perception.sensor_range_m = sensor_range;
+             s.perception.dropout_probability = dropout;
+             s.goal_radius_m = goal_radius;
+             s.band_low_m = band_low;
+             s.band_high_m = band_high;
+             s.max_steps = max_steps;
+             s.seed = seed;
+             s.validate();
+             return s;
+           }),
+           py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("threats"), py::arg("aircraft"),
+           py::arg("field"), py::arg("dt"), py::arg("sensor_range"), py::arg("dropout"), py::arg("goal_radius"),
+           py::arg("band_low"), py::arg("band_high"), py::arg("max_steps"), py::arg("seed"))
+      .def_property_readonly("terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.terrain); })
+      .def_property_readonly("start", [](const Scenario& s) { return s.start; })
+      .def_property_readonly("goal", [](const Scenario& s) { return s.goal; })
+      .def_property_readonly("threats", [](const Scenario& s) { return s.threats; })
+      .def_property_readonly("aircraft", [](const Scenario& s) { return s.aircraft; })
+      .def_property_readonly("field", [](const Scenario& s) { return s.field; })
+      .def_property_readonly("dt", [](const Scenario& s) { return s.dt_s; })
+      .def_property_readonly("sensor_range", [](const Scenario& s) { return s.perception.sensor_range_m; })
+      .def_property_readonly("dropout", [](const Scenario& s) { return s.perception.dropout_probability; })
+      .def_property_readonly("goal_radius", [](const Scenario& s) { return s.goal_radius_m; })
+      .def_property_readonly("band", [](const Scenario& s) { return py::make_tuple(s.band_low_m, s.band_high_m); })
+      .def_property_readonly("max_steps", [](const Scenario& s) { return s.max_steps; })
+      .def_property_readonly("step_limit", &Scenario::stepLimit)
+      .def_property_readonly("seed", [](const Scenario& s) { return s.seed; });
+
+  m.def("paper_scenario",
+        [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, double route_length, int groups, int min_per_group,
+           int max_per_group, double altitude) {
+          PaperScenarioConfig c;
+          c.route_length_m = route_length;
+          c.threat_groups = groups;
+          c.min_threats_per_group = min_per_group;
+          c.max_threats_per_group = max_per_group;
+          c.altitude_above_ground_m = altitude;
+          py::gil_scoped_release release;
+          return paperScenario(terrain, seed, c);
+        },
+        py::arg("terrain"), py::arg("seed"), py::arg("route_length") = 100000.0, py::arg("threat_groups") = 10,
+        py::arg("min_threats_per_group") = 1, py::arg("max_threats_per_group") = 2,
+        py::arg("altitude_above_ground") = 500.0);
+
+  // ------------------------------------------------------------------ simulator
+  py::class_<FlightSimulator>(m, "FlightSimulator")
+      .def(py::init<Scenario>(), py::arg("scenario"))
+      .def("step",
+           [](FlightSimulator& sim, double beta, double rho, double sigma, double theta, double extra) {
+             return std::string(statusName(sim.step(makeAction(beta, rho, sigma, theta), extra)));
+           },
+           py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("extra_decision_s") = 0.0)
+      .def("run",
+           [](FlightSimulator& sim, double beta, double rho, double sigma, double theta, std::size_t max_steps) {
+             const FieldAction a = makeAction(beta, rho, sigma, theta);
+             FlightStatus st;
+             {
+               py::gil_scoped_release release;
+               st = sim.run(a, max_steps);
+             }
+             return std::string(statusName(st));
+           },
+           py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("max_steps"))
+      .def_property_readonly("done", &FlightSimulator::done)
+      .def_property_readonly("status", [](const FlightSimulator& s) { return statusName(s.flight().status); })
+      .def_property_readonly("steps", &FlightSimulator::steps)
+      .def_property_readonly("time", &FlightSimulator::time)
+      .def_property_readonly("position", [](const FlightSimulator& s) { return s.state().position; })
+      .def_property_readonly("track", [](const FlightSimulator& s) { return s.state().track_rad; })
+      .def_property_readonly("climb", [](const FlightSimulator& s) { return s.state().climb_rad; })
+      .def_property_readonly("perceived_threats", &FlightSimulator::perceivedThreats)
+      .def("arrays", [](const FlightSimulator& sim) {
+        const Flight& f = sim.flight();
+        const auto n = static_cast<py::ssize_t>(f.positions.size());
+        py::array_t<double> pos({n, py::ssize_t{3}});
+        for (py::ssize_t k = 0; k < n; ++k)
+          for (int a = 0; a < 3; ++a) pos.mutable_at(k, a) = f.positions[static_cast<std::size_t>(k)][a];
+        const auto steps = static_cast<py::ssize_t>(f.actions.size());
+        py::array_t<double> actions({steps, py::ssize_t{4}});
+        for (py::ssize_t k = 0; k < steps; ++k) {
+          const FieldAction& a = f.actions[static_cast<std::size_t>(k)];
+          actions.mutable_at(k, 0) = a.beta;
+          actions.mutable_at(k, 1) = a.rho;
+          actions.mutable_at(k, 2) = a.sigma;
+          actions.mutable_at(k, 3) = a.theta;
+        }
+        const auto K = static_cast<py::ssize_t>(f.threat_count);
+        py::array_t<double> dist({n, K});
+        std::copy(f.threat_distances.begin(), f.threat_distances.end(), dist.mutable_data());
+        py::dict d;
+        d["positions"] = pos;
+        d["times"] = toArray(f.times);
+        d["heights_above_ground"] = toArray(f.heights_above_ground);
+        d["climb_angles"] = toArray(f.climb_angles);
+        d["track_angles"] = toArray(f.track_angles);
+        d["actions"] = actions;
+        d["threat_distances"] = dist;
+        d["decision_times"] = toArray(f.decision_times_s);
+        d["step_clearances"] = toArray(f.min_step_clearances);
+        d["status"] = statusName(f.status);
+        d["hit_threat"] = f.hit_threat;
+        d["turn_limited_steps"] = f.turn_limited_steps;
+        d["climb_limited_steps"] = f.climb_limited_steps;
+        d["ground_safety_steps"] = f.ground_safety_steps;
+        return d;
+      })
+      .def("metrics", [](const FlightSimulator& sim) { return metricsDict(computeMetrics(sim.flight(), sim.scenario())); });
+}

@@ -1,0 +1,65 @@
+#pragma once
+// The aircraft: limits and the kinematic correction of Eq 8-9, which turns the field's
+// unrestricted next point into a flyable one, plus a ground-safety rule.
+#include <Eigen/Core>
+
+#include "rfppo/terrain.hpp"
+
+namespace rfppo {
+
+constexpr double kGravity = 9.80665;  // m/s^2
+
+struct AircraftConfig {
+  double cruise_speed_m_s = 150.0;
+  double max_bank_rad = 0.7853981633974483;      ///< 45 deg -> R_min = v^2 / (g tan(phi))
+  double max_climb_rad = 0.4363323129985824;     ///< +25 deg (paper)
+  double max_dive_rad = 0.4363323129985824;      ///< -25 deg (paper)
+  double max_load_factor = 2.5;  ///< n_z upper bound in Eq 9: climb-angle rate g (n_z - cos) / V
+  double min_load_factor = 0.0;  ///< n_z lower bound (push-over)
+  double min_clearance_m = 100.0;  ///< ground-safety rule keeps at least this above ground
+  double safety_horizon_s = 30.0;  ///< how far ahead the ground-safety rule looks
+
+  /// Throws std::invalid_argument naming a non-finite or out-of-range value.
+  void validate() const;
+  /// Minimum turn radius R = v^2 / (g tan(phi_max)).
+  double minTurnRadius() const;
+  /// Largest heading rate, v / R_min (rad/s).
+  double maxTurnRate() const;
+  /// Bounds of the climb-angle rate at climb angle gamma (Eq 9: g (n_z - cos gamma) / V).
+  double maxClimbRateUp(double gamma) const;
+  double maxClimbRateDown(double gamma) const;
+};
+
+/// Kinematic state: position, track angle chi (rad, from +x toward +y) and climb angle gamma.
+struct AircraftState {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double track_rad = 0.0;
+  double climb_rad = 0.0;
+};
+
+struct CorrectionResult {
+  AircraftState next;
+  double turn_rad = 0.0;       ///< heading change applied this step
+  bool climb_limited = false;  ///< the desired climb exceeded a limit
+  bool turn_limited = false;   ///< the desired turn exceeded the turn-rate limit
+  bool ground_safety = false;  ///< the ground-safety rule raised the climb angle
+};
+
+/// Eq 8-9: from the current state and the unrestricted next point P + u_bar dt, recover the
+/// desired track and climb angles (inverse), clamp them to the turn, climb and climb-rate
+/// limits, and integrate forward at cruise speed (forward): the restricted next point.
+/// The ground-safety rule (docs/model.md) then raises the climb angle, within the limits, when
+/// the escape manoeuvre from the new state would not clear the terrain ahead.
+CorrectionResult kinematicCorrection(const AircraftState& state,
+                                     const Eigen::Vector3d& unrestricted_next, double dt_s,
+                                     const AircraftConfig& aircraft, const Terrain* terrain);
+
+/// Eq 8 forward: the horizontal arc flown at horizontal speed v_h with heading change dchi.
+Eigen::Vector2d horizontalArcStep(double track_rad, double turn_rad, double horizontal_distance_m);
+
+/// True when the escape manoeuvre from `state` (straight along its track, pulling up at the
+/// largest climb-angle rate to the climb limit) keeps `min_clearance_m` over the horizon.
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& aircraft,
+                         const Terrain& terrain);
+
+}  // namespace rfppo

@@ -1,0 +1,76 @@
+#pragma once
+// Flying a scenario: the simulator of one decision step, the record of a whole flight and
+// its metrics.
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "rfppo/scenario.hpp"
+
+namespace rfppo {
+
+enum class FlightStatus { Flying, ReachedGoal, TerrainCollision, ThreatCollision, LeftMap, StepLimit };
+const char* statusName(FlightStatus status);
+
+/// Everything recorded about one flight; point k is the state after k steps (k = 0: start).
+struct Flight {
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<double> times, heights_above_ground, climb_angles, track_angles;
+  std::vector<FieldAction> actions;      ///< one per step
+  std::vector<double> decision_times_s;  ///< one per step (controller + field + correction)
+  std::vector<double> threat_distances;  ///< points x threats, distance to each centre (m)
+  std::vector<double> min_step_clearances;  ///< one per step: exact minimum over the segment
+  std::size_t threat_count = 0;
+  std::size_t turn_limited_steps = 0, climb_limited_steps = 0, ground_safety_steps = 0;
+  FlightStatus status = FlightStatus::Flying;
+  int hit_threat = -1;
+};
+
+/// Metrics of a flight (Table I and more).
+struct FlightMetrics {
+  bool reached_goal, terrain_collision, threat_collision, left_map;
+  double path_length_km, max_climb_deg, smoothness_rad2, min_threat_distance_m,
+      clearance_in_band_frac, min_clearance_m, decision_ms_median, decision_ms_p99,
+      flight_time_s, max_turn_rate_deg_s, max_climb_rate_deg_s;
+  std::size_t steps;
+};
+FlightMetrics computeMetrics(const Flight& flight, const Scenario& scenario);
+
+/// One flight, stepped one decision at a time (for controllers outside C++), or run to the
+/// end with a fixed action (the IFDS baseline) in one call.
+class FlightSimulator {
+ public:
+  explicit FlightSimulator(Scenario scenario);
+
+  const Scenario& scenario() const { return scenario_; }
+  const Flight& flight() const { return flight_; }
+  const AircraftState& state() const { return state_; }
+  double time() const { return time_; }
+  bool done() const { return flight_.status != FlightStatus::Flying; }
+  std::size_t steps() const { return flight_.actions.size(); }
+
+  /// Threats the aircraft perceives now (within sensor range, not dropped out this step).
+  const std::vector<int>& perceivedThreats() const { return perceived_; }
+
+  /// Advances one step with `action`; `extra_decision_s` (e.g. a Python policy's time) is
+  /// added to the step's decision time. Throws std::logic_error when the flight is over.
+  FlightStatus step(const FieldAction& action, double extra_decision_s = 0.0);
+  /// Steps with a fixed action until the flight ends or `max_steps` more steps were taken.
+  FlightStatus run(const FieldAction& action, std::size_t max_steps);
+
+ private:
+  void perceive();
+  void record(double decision_s, const FieldAction* action, double step_clearance);
+
+  Scenario scenario_;
+  AircraftState state_;
+  double time_ = 0.0;
+  Flight flight_;
+  std::mt19937_64 rng_;
+  std::vector<int> perceived_;
+};
+
+}  // namespace rfppo

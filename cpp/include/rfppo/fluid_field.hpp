@@ -1,0 +1,70 @@
+#pragma once
+// The interfered fluid field (IFDS) with a ground disturbance field: Eq 1-7 of the paper,
+// one named function per equation. Pure functions of explicit inputs.
+#include <Eigen/Core>
+#include <vector>
+
+#include "rfppo/terrain.hpp"
+#include "rfppo/threat.hpp"
+
+namespace rfppo {
+
+/// The policy's four field parameters, in physical units.
+struct FieldAction {
+  double beta = 1.0;   ///< ground disturbance intensity (> 0)
+  double rho = 0.6;    ///< repulsive field strength (> 0)
+  double sigma = 0.8;  ///< tangential field strength (> 0)
+  double theta = 1.1;  ///< tangential field angle (rad)
+  /// Throws std::invalid_argument for NaN/inf or non-positive beta, rho, sigma.
+  void validate() const;
+};
+
+struct FluidFieldConfig {
+  double influence_radius_m = 20000.0;  ///< R_conf: threats farther than this are ignored
+  double moving_lambda = 2.0;           ///< lambda_k of Eq 7 (same for every threat)
+  double safe_height_m = 500.0;         ///< height_safe of Eq 3: equilibrium clearance at beta = 1
+  double ground_gain = 1.0;             ///< scale of the ground disturbance velocity
+  double min_height_m = 1.0;            ///< heights below this count as this in Eq 3
+  void validate() const;
+};
+
+/// One threat as the field sees it at time t: centre, velocity, shape.
+struct ThreatSample {
+  Eigen::Vector3d center, velocity, semi_axes, exponents;
+};
+ThreatSample sampleThreat(const Threat& threat, double t_s);
+
+/// Eq 1: F = ((x-x0)/a)^(2d) + ((y-y0)/b)^(2e) + ((z-z0)/c)^(2f); F = 1 on the surface.
+double threatFunction(const ThreatSample& threat, const Eigen::Vector3d& p);
+/// Eq 2: n_k = grad F.
+Eigen::Vector3d threatNormal(const ThreatSample& threat, const Eigen::Vector3d& p);
+/// Eq 2 (standard IFDS form): R = -n n^T / (|F|^(1/rho) n^T n).
+Eigen::Matrix3d repulsiveTerm(const Eigen::Vector3d& n, double F, double rho);
+/// Eq 5: t = cos(theta) t1/|t1| + sin(theta) t2/|t2| with t1 = (Fy, -Fx, 0),
+/// t2 = (Fx Fz, Fy Fz, -Fx^2 - Fy^2); a unit vector orthogonal to n.
+Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta);
+/// Eq 4: T = t n^T / (|F|^(1/sigma) |t| |n|).
+Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& t, double F,
+                               double sigma);
+/// Eq 6: w_k = prod_{i != k} (F_i - 1) / ((F_i - 1) + (F_k - 1)), normalised to sum 1.
+std::vector<double> threatWeights(const std::vector<double>& F);
+/// Eq 3 (interpreted, docs/model.md): ground disturbance velocity along the surface normal,
+/// u_g = gain * V * (ln(1 + beta*h_safe/h) - ln 2) * n_ground: zero at h = beta*h_safe,
+/// pushing up below it (unbounded as h -> 0) and pulling down above it (at most ln 2 * V).
+Eigen::Vector3d groundDisturbanceVelocity(double height_above_ground_m,
+                                          const Eigen::Vector3d& ground_normal, double beta,
+                                          double cruise_speed_m_s, const FluidFieldConfig& config);
+/// Nominal flow u: the cruise speed toward the goal.
+Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                            double cruise_speed_m_s);
+
+/// Eq 7 with Eq 1-6: the field velocity at p among `threats` (already filtered by what the
+/// aircraft perceives), u_bar = M_bar (u + u_g - v_bar) + v_bar, v_bar = sum_k w_k
+/// exp(-(F_k - 1)/lambda) v_k, M_bar = sum_k w_k (I + R_k + T_k); threats beyond R_conf are
+/// ignored. The ground term enters before the modulation so that no static threat is entered.
+Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                              const std::vector<ThreatSample>& threats, const Terrain& terrain,
+                              const FieldAction& action, double cruise_speed_m_s,
+                              const FluidFieldConfig& config);
+
+}  // namespace rfppo

@@ -1,0 +1,60 @@
+#pragma once
+// A scenario: terrain, start, goal, threats, aircraft, field and perception settings; and
+// the paper's scenario generator.
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "rfppo/aircraft.hpp"
+#include "rfppo/fluid_field.hpp"
+#include "rfppo/terrain.hpp"
+#include "rfppo/threat.hpp"
+
+namespace rfppo {
+
+struct PerceptionConfig {
+  double sensor_range_m = 10000.0;  ///< threats are seen only within this distance
+  double dropout_probability = 0.05;  ///< per step and threat, its information is lost
+  void validate() const;
+};
+
+struct Scenario {
+  std::shared_ptr<const Terrain> terrain;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  std::vector<Threat> threats;
+  AircraftConfig aircraft;
+  FluidFieldConfig field;
+  PerceptionConfig perception;
+  double dt_s = 1.0;
+  double goal_radius_m = 1500.0;
+  double band_low_m = 450.0;   ///< clearance band (paper: 450 m .. 550 m)
+  double band_high_m = 550.0;
+  std::size_t max_steps = 0;   ///< 0: 3x the straight-line time to the goal
+  std::uint64_t seed = 0;      ///< perception dropouts
+  /// Initial track angle; NaN = toward the goal.
+  double initial_track_rad = std::numeric_limits<double>::quiet_NaN();
+
+  /// Throws std::invalid_argument naming the bad value: NaN/inf, start or goal off the map or
+  /// under the ground, non-positive dt, invalid threats or configs.
+  void validate() const;
+  std::size_t stepLimit() const;
+};
+
+struct PaperScenarioConfig {
+  double route_length_m = 100000.0;  ///< start-goal distance (shortened on small maps)
+  int threat_groups = 10;
+  int min_threats_per_group = 1;
+  int max_threats_per_group = 2;
+  double altitude_above_ground_m = 500.0;  ///< start and goal clearance
+};
+
+/// The paper's experiment on a map: start and goal about 100 km apart across the map's most
+/// mountainous stretch along its long axis, 10 groups of moving threats (sine, circular,
+/// tangent, straight) near the route, perception 10 km with 5 % dropouts. Deterministic in seed.
+Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
+                       const PaperScenarioConfig& config = {});
+
+}  // namespace rfppo

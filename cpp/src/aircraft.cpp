@@ -1,0 +1,150 @@
+#include "rfppo/aircraft.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "validate.hpp"
+
+namespace rfppo {
+namespace {
+
+double wrapAngle(double a) {
+  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  if (a < 0) a += 2.0 * M_PI;
+  return a - M_PI;
+}
+
+}  // namespace
+
+void AircraftConfig::validate() const {
+  detail::requirePositive(cruise_speed_m_s, "cruise speed");
+  detail::requireRange(max_bank_rad, 1e-3, 1.4, "max bank angle (rad)");
+  detail::requireRange(max_climb_rad, 1e-3, 1.4, "max climb angle (rad)");
+  detail::requireRange(max_dive_rad, 1e-3, 1.4, "max dive angle (rad)");
+  detail::requireRange(max_load_factor, 1.0 + 1e-6, 20.0, "max load factor");
+  detail::requireRange(min_load_factor, -10.0, std::cos(std::max(max_climb_rad, max_dive_rad)) - 1e-6,
+                       "min load factor");
+  detail::requireNonNegative(min_clearance_m, "min clearance");
+  detail::requireRange(safety_horizon_s, 0.0, 600.0, "safety horizon (s)");
+}
+
+double AircraftConfig::minTurnRadius() const {
+  return cruise_speed_m_s * cruise_speed_m_s / (kGravity * std::tan(max_bank_rad));
+}
+
+double AircraftConfig::maxTurnRate() const { return cruise_speed_m_s / minTurnRadius(); }
+
+double AircraftConfig::maxClimbRateUp(double gamma) const {
+  return kGravity * (max_load_factor - std::cos(gamma)) / cruise_speed_m_s;
+}
+
+double AircraftConfig::maxClimbRateDown(double gamma) const {
+  return kGravity * (min_load_factor - std::cos(gamma)) / cruise_speed_m_s;  // negative
+}
+
+// Eq 8 (forward, horizontal)
+Eigen::Vector2d horizontalArcStep(double track, double turn, double distance) {
+  double bx, by;
+  if (std::abs(turn) < 1e-9) {
+    bx = distance;
+    by = 0.0;
+  } else {
+    const double radius = distance / turn;  // signed: > 0 turns left (counter-clockwise)
+    bx = radius * std::sin(turn);
+    by = radius * (1.0 - std::cos(turn));
+  }
+  const double c = std::cos(track), s = std::sin(track);
+  return {c * bx - s * by, s * bx + c * by};
+}
+
+namespace {
+
+// Eq 8-9 forward over one step: constant turn rate, climb angle moving linearly from the
+// current to the new one (the segment's flight-path angle is their mean).
+AircraftState integrate(const AircraftState& s, double turn, double new_climb, double dt,
+                        double speed) {
+  const double mean_climb = 0.5 * (s.climb_rad + new_climb);
+  const double distance = speed * dt;
+  AircraftState next;
+  const Eigen::Vector2d dxy = horizontalArcStep(s.track_rad, turn, distance * std::cos(mean_climb));
+  next.position = s.position + Eigen::Vector3d(dxy.x(), dxy.y(), distance * std::sin(mean_climb));
+  next.track_rad = wrapAngle(s.track_rad + turn);
+  next.climb_rad = new_climb;
+  return next;
+}
+
+bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                   double min_clearance) {
+  const double lowest = std::min(a.z(), b.z());
+  if (lowest - terrain.maxHeightInBox(a.x(), b.x(), a.y(), b.y()) >= min_clearance) return true;
+  return terrain.clearance(a, b).min_clearance_m >= min_clearance;
+}
+
+}  // namespace
+
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
+                         const Terrain& terrain) {
+  if (!terrain.contains(state.position.x(), state.position.y())) return true;
+  constexpr double kSubStep = 2.0;  // s
+  AircraftState s = state;
+  for (double t = 0.0; t < ac.safety_horizon_s; t += kSubStep) {
+    const double climb = std::min(ac.max_climb_rad, s.climb_rad + ac.maxClimbRateUp(s.climb_rad) * kSubStep);
+    const AircraftState next = integrate(s, 0.0, climb, kSubStep, ac.cruise_speed_m_s);
+    if (!terrain.contains(next.position.x(), next.position.y())) return true;  // off the map
+    if (!segmentClears(terrain, s.position, next.position, ac.min_clearance_m)) return false;
+    if (next.climb_rad >= ac.max_climb_rad &&
+        next.position.z() - terrain.maxHeight() >= ac.min_clearance_m)
+      return true;  // above every summit, climbing: nothing ahead can be hit
+    s = next;
+  }
+  return true;
+}
+
+CorrectionResult kinematicCorrection(const AircraftState& state,
+                                     const Eigen::Vector3d& unrestricted_next, double dt,
+                                     const AircraftConfig& ac, const Terrain* terrain) {
+  CorrectionResult out;
+  // Inverse of Eq 8-9: the track and climb angles that would reach the unrestricted point.
+  const Eigen::Vector3d d = unrestricted_next - state.position;
+  const double horizontal = std::hypot(d.x(), d.y());
+  const double desired_track = horizontal > 1e-9 ? std::atan2(d.y(), d.x()) : state.track_rad;
+  const double desired_climb =
+      d.norm() > 1e-9 ? std::atan2(d.z(), horizontal) : state.climb_rad;
+
+  // Turn: |d chi| <= (v / R_min) dt, R_min = v^2 / (g tan(phi_max)).
+  const double max_turn = ac.maxTurnRate() * dt;
+  const double wanted_turn = wrapAngle(desired_track - state.track_rad);
+  out.turn_rad = std::clamp(wanted_turn, -max_turn, max_turn);
+  out.turn_limited = std::abs(wanted_turn) > max_turn;
+
+  // Climb: within [-dive, climb] and the climb-angle rate of Eq 9 with n_z bounds.
+  const double climb_hi = std::min(ac.max_climb_rad, state.climb_rad + ac.maxClimbRateUp(state.climb_rad) * dt);
+  const double climb_lo = std::max(-ac.max_dive_rad, state.climb_rad + ac.maxClimbRateDown(state.climb_rad) * dt);
+  const double climb = std::clamp(desired_climb, climb_lo, climb_hi);
+  out.climb_limited = climb != desired_climb;
+
+  out.next = integrate(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
+
+  // Ground-safety rule: keep an escape manoeuvre available; otherwise climb harder (the least
+  // extra climb that restores it, or the most the limits allow).
+  if (terrain && !escapeClearsTerrain(out.next, ac, *terrain) && climb < climb_hi) {
+    out.ground_safety = true;
+    const AircraftState steepest = integrate(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
+    if (!escapeClearsTerrain(steepest, ac, *terrain)) {
+      out.next = steepest;
+    } else {
+      double lo = climb, hi = climb_hi;
+      for (int it = 0; it < 12; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (escapeClearsTerrain(integrate(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain))
+          hi = mid;
+        else
+          lo = mid;
+      }
+      out.next = integrate(state, out.turn_rad, hi, dt, ac.cruise_speed_m_s);
+    }
+  }
+  return out;
+}
+
+}  // namespace rfppo

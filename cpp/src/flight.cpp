@@ -1,0 +1,202 @@
+#include "rfppo/flight.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "validate.hpp"
+
+namespace rfppo {
+
+const char* statusName(FlightStatus status) {
+  switch (status) {
+    case FlightStatus::Flying: return "flying";
+    case FlightStatus::ReachedGoal: return "reached_goal";
+    case FlightStatus::TerrainCollision: return "terrain_collision";
+    case FlightStatus::ThreatCollision: return "threat_collision";
+    case FlightStatus::LeftMap: return "left_map";
+    case FlightStatus::StepLimit: return "step_limit";
+  }
+  return "?";
+}
+
+namespace {
+
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+/// Distance from q to the segment a-b.
+double segmentPointDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& q) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double s = len2 > 0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + s * ab - q).norm();
+}
+
+}  // namespace
+
+FlightSimulator::FlightSimulator(Scenario scenario) : scenario_(std::move(scenario)) {
+  scenario_.validate();
+  state_.position = scenario_.start;
+  const Eigen::Vector3d to_goal = scenario_.goal - scenario_.start;
+  state_.track_rad = std::isnan(scenario_.initial_track_rad) ? std::atan2(to_goal.y(), to_goal.x())
+                                                             : scenario_.initial_track_rad;
+  state_.climb_rad = 0.0;
+  rng_.seed(scenario_.seed ^ 0xD1B54A32D192ED03ULL);
+  flight_.threat_count = scenario_.threats.size();
+  record(0.0, nullptr, INFINITY);
+  perceive();
+}
+
+void FlightSimulator::perceive() {
+  perceived_.clear();
+  const double range2 = scenario_.perception.sensor_range_m * scenario_.perception.sensor_range_m;
+  for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
+    // One random draw per threat and step, seen or not, so dropouts do not depend on geometry.
+    const bool dropped = uniform01(rng_) < scenario_.perception.dropout_probability;
+    const double d2 = (scenario_.threats[k].centerAt(time_) - state_.position).squaredNorm();
+    if (d2 <= range2 && !dropped) perceived_.push_back(static_cast<int>(k));
+  }
+}
+
+void FlightSimulator::record(double decision_s, const FieldAction* action, double step_clearance) {
+  const Terrain& t = *scenario_.terrain;
+  const Eigen::Vector3d& p = state_.position;
+  flight_.positions.push_back(p);
+  flight_.times.push_back(time_);
+  flight_.heights_above_ground.push_back(p.z() - t.heightClamped(p.x(), p.y()));
+  flight_.climb_angles.push_back(state_.climb_rad);
+  flight_.track_angles.push_back(state_.track_rad);
+  for (const Threat& th : scenario_.threats)
+    flight_.threat_distances.push_back((th.centerAt(time_) - p).norm());
+  if (action) {
+    flight_.actions.push_back(*action);
+    flight_.decision_times_s.push_back(decision_s);
+    flight_.min_step_clearances.push_back(step_clearance);
+  }
+}
+
+FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decision_s) {
+  if (done()) throw std::logic_error(std::string("the flight is over (") + statusName(flight_.status) + ")");
+  action.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Terrain& terrain = *scenario_.terrain;
+  thread_local std::vector<ThreatSample> seen;
+  seen.clear();
+  for (int k : perceived_) seen.push_back(sampleThreat(scenario_.threats[static_cast<std::size_t>(k)], time_));
+  const double speed = scenario_.aircraft.cruise_speed_m_s;
+  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen, terrain, action, speed,
+                                          scenario_.field);
+  const CorrectionResult c = kinematicCorrection(state_, state_.position + u * scenario_.dt_s,
+                                                 scenario_.dt_s, scenario_.aircraft, &terrain);
+  const double decision =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
+
+  const Eigen::Vector3d from = state_.position;
+  state_ = c.next;
+  time_ += scenario_.dt_s;
+  flight_.turn_limited_steps += c.turn_limited;
+  flight_.climb_limited_steps += c.climb_limited;
+  flight_.ground_safety_steps += c.ground_safety;
+
+  double step_clearance = INFINITY;
+  const Eigen::Vector3d& to = state_.position;
+  if (!terrain.contains(to.x(), to.y())) {
+    flight_.status = FlightStatus::LeftMap;
+  } else {
+    step_clearance = terrain.clearance(from, to).min_clearance_m;
+    if (step_clearance < 0.0) {
+      flight_.status = FlightStatus::TerrainCollision;
+    } else {
+      for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
+        const Threat& th = scenario_.threats[k];
+        // A hit: closer than the fire-control radius R_obs during the step (closest approach
+        // of the step's segment to the threat's mid-step centre).
+        const Eigen::Vector3d mid = th.centerAt(time_ - 0.5 * scenario_.dt_s);
+        if (segmentPointDistance(from, to, mid) < th.r_obs_m) {
+          flight_.status = FlightStatus::ThreatCollision;
+          flight_.hit_threat = static_cast<int>(k);
+          break;
+        }
+      }
+    }
+    if (flight_.status == FlightStatus::Flying) {
+      if (segmentPointDistance(from, to, scenario_.goal) <= scenario_.goal_radius_m)
+        flight_.status = FlightStatus::ReachedGoal;
+      else if (flight_.actions.size() + 1 >= scenario_.stepLimit())
+        flight_.status = FlightStatus::StepLimit;
+    }
+  }
+  record(decision, &action, step_clearance);
+  if (!done()) perceive();
+  return flight_.status;
+}
+
+FlightStatus FlightSimulator::run(const FieldAction& action, std::size_t max_steps) {
+  action.validate();
+  for (std::size_t k = 0; k < max_steps && !done(); ++k) step(action);
+  return flight_.status;
+}
+
+namespace {
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (v[j] - v[i]) * (pos - static_cast<double>(i));
+}
+
+double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+}  // namespace
+
+FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
+  FlightMetrics m{};
+  m.reached_goal = f.status == FlightStatus::ReachedGoal;
+  m.terrain_collision = f.status == FlightStatus::TerrainCollision;
+  m.threat_collision = f.status == FlightStatus::ThreatCollision;
+  m.left_map = f.status == FlightStatus::LeftMap;
+  m.steps = f.actions.size();
+  double length = 0.0, max_climb = 0.0, smooth = 0.0;
+  std::size_t corners = 0;
+  for (std::size_t k = 1; k < f.positions.size(); ++k) {
+    const Eigen::Vector3d seg = f.positions[k] - f.positions[k - 1];
+    length += seg.norm();
+    max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
+    if (k >= 2) {
+      const double a = angleBetween(f.positions[k - 1] - f.positions[k - 2], seg);
+      smooth += a * a;
+      ++corners;
+    }
+  }
+  m.path_length_km = length / 1000.0;
+  m.max_climb_deg = max_climb * 180.0 / M_PI;
+  m.smoothness_rad2 = corners ? smooth / static_cast<double>(corners) : 0.0;
+  m.min_threat_distance_m = INFINITY;
+  for (double d : f.threat_distances) m.min_threat_distance_m = std::min(m.min_threat_distance_m, d);
+  std::size_t in_band = 0;
+  for (std::size_t k = 1; k < f.heights_above_ground.size(); ++k)
+    in_band += f.heights_above_ground[k] > s.band_low_m && f.heights_above_ground[k] < s.band_high_m;
+  m.clearance_in_band_frac = m.steps ? static_cast<double>(in_band) / static_cast<double>(m.steps) : 0.0;
+  m.min_clearance_m = INFINITY;
+  for (double c : f.min_step_clearances) m.min_clearance_m = std::min(m.min_clearance_m, c);
+  m.decision_ms_median = 1e3 * quantile(f.decision_times_s, 0.5);
+  m.decision_ms_p99 = 1e3 * quantile(f.decision_times_s, 0.99);
+  m.flight_time_s = f.times.empty() ? 0.0 : f.times.back();
+  double max_turn = 0.0, max_climb_rate = 0.0;
+  for (std::size_t k = 1; k < f.track_angles.size(); ++k) {
+    double dchi = std::remainder(f.track_angles[k] - f.track_angles[k - 1], 2.0 * M_PI);
+    max_turn = std::max(max_turn, std::abs(dchi) / s.dt_s);
+    max_climb_rate = std::max(max_climb_rate, std::abs(f.climb_angles[k] - f.climb_angles[k - 1]) / s.dt_s);
+  }
+  m.max_turn_rate_deg_s = max_turn * 180.0 / M_PI;
+  m.max_climb_rate_deg_s = max_climb_rate * 180.0 / M_PI;
+  return m;
+}
+
+}  // namespace rfppo

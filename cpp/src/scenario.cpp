@@ -1,0 +1,207 @@
+#include "rfppo/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "validate.hpp"
+
+namespace rfppo {
+
+void PerceptionConfig::validate() const {
+  detail::requireNonNegative(sensor_range_m, "sensor range");
+  detail::requireRange(dropout_probability, 0.0, 1.0, "dropout probability");
+}
+
+namespace {
+constexpr std::size_t kMaxSteps = 10'000'000;
+constexpr std::size_t kMaxThreats = 10'000;
+
+void requireOnMapAboveGround(const Terrain& t, const Eigen::Vector3d& p, const std::string& name) {
+  detail::requireFinite(p, name);
+  if (!t.contains(p.x(), p.y())) {
+    const Bounds b = t.bounds();
+    throw std::invalid_argument(name + " " + detail::str(p) + " is off the map (x in [" +
+                                detail::str(b.xmin) + ", " + detail::str(b.xmax) + "], y in [" +
+                                detail::str(b.ymin) + ", " + detail::str(b.ymax) + "])");
+  }
+  const double h = p.z() - t.height(p.x(), p.y());
+  if (h <= 0.0)
+    throw std::invalid_argument(name + " " + detail::str(p) + " is " + detail::str(-h) +
+                                " m under the ground");
+}
+}  // namespace
+
+void Scenario::validate() const {
+  if (!terrain) throw std::invalid_argument("scenario has no terrain");
+  requireOnMapAboveGround(*terrain, start, "start");
+  requireOnMapAboveGround(*terrain, goal, "goal");
+  detail::requireRange(dt_s, 1e-3, 60.0, "dt (s)");
+  detail::requirePositive(goal_radius_m, "goal radius");
+  detail::requireFinite(band_low_m, "band low");
+  detail::requireFinite(band_high_m, "band high");
+  if (!(band_low_m < band_high_m))
+    throw std::invalid_argument("clearance band needs low < high, got (" + detail::str(band_low_m) +
+                                ", " + detail::str(band_high_m) + ")");
+  if ((goal - start).norm() <= goal_radius_m)
+    throw std::invalid_argument("start lies within the goal radius of the goal");
+  if (threats.size() > kMaxThreats)
+    throw std::invalid_argument("scenario has " + std::to_string(threats.size()) +
+                                " threats, more than the limit of " + std::to_string(kMaxThreats));
+  for (std::size_t k = 0; k < threats.size(); ++k) {
+    try {
+      threats[k].validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("threat " + std::to_string(k) + ": " + e.what());
+    }
+  }
+  if (max_steps > kMaxSteps)
+    throw std::invalid_argument("max_steps " + std::to_string(max_steps) + " exceeds the limit of " +
+                                std::to_string(kMaxSteps));
+  if (!std::isnan(initial_track_rad)) detail::requireFinite(initial_track_rad, "initial track");
+  aircraft.validate();
+  field.validate();
+  perception.validate();
+}
+
+std::size_t Scenario::stepLimit() const {
+  if (max_steps > 0) return max_steps;
+  const double straight_time = (goal - start).norm() / aircraft.cruise_speed_m_s;
+  return std::min<std::size_t>(kMaxSteps, static_cast<std::size_t>(std::ceil(3.0 * straight_time / dt_s)) + 10);
+}
+
+namespace {
+
+/// Uniform double in [lo, hi) from 53 random bits (the same on every standard library).
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+
+}  // namespace
+
+Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
+                       const PaperScenarioConfig& config) {
+  if (!terrain) throw std::invalid_argument("paper scenario needs a terrain");
+  if (config.threat_groups < 0 || config.threat_groups > 1000 || config.min_threats_per_group < 0 ||
+      config.max_threats_per_group < config.min_threats_per_group || config.max_threats_per_group > 10)
+    throw std::invalid_argument("paper scenario: threat groups must be in [0, 1000] with 0 <= "
+                                "min <= max <= 10 threats per group");
+  detail::requirePositive(config.route_length_m, "route length");
+  detail::requirePositive(config.altitude_above_ground_m, "altitude above ground");
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
+  const Terrain& t = *terrain;
+  const Bounds b = t.bounds();
+  const bool along_y = (b.ymax - b.ymin) >= (b.xmax - b.xmin);
+  const double long_lo = along_y ? b.ymin : b.xmin, long_hi = along_y ? b.ymax : b.xmax;
+  const double lat_lo = along_y ? b.xmin : b.ymin, lat_hi = along_y ? b.xmax : b.ymax;
+  const double long_extent = long_hi - long_lo, lat_extent = lat_hi - lat_lo;
+  const double margin = std::min(3000.0, 0.05 * long_extent);
+  const double length = std::min(config.route_length_m, long_extent - 2.0 * margin - 2000.0);
+  if (length < 5000.0)
+    throw std::invalid_argument("the map is too small for the paper scenario (needs >= 5 km routes)");
+
+  // The most mountainous stretch of the long axis: the window of the route's length with
+  // the highest mean terrain height (mean over the map's width, sampled every grid node).
+  const GridSpec& g = t.grid();
+  const std::size_t n_long = along_y ? g.rows : g.cols, n_lat = along_y ? g.cols : g.rows;
+  std::vector<double> line_mean(n_long, 0.0);
+  for (std::size_t i = 0; i < n_long; ++i) {
+    double s = 0.0;
+    for (std::size_t j = 0; j < n_lat; ++j)
+      s += along_y ? t.heights()[i * g.cols + j] : t.heights()[j * g.cols + i];
+    line_mean[i] = s / static_cast<double>(n_lat);
+  }
+  const double lo_centre = long_lo + margin + 0.5 * length + 1000.0;
+  const double hi_centre = long_hi - margin - 0.5 * length - 1000.0;
+  double best_centre = 0.5 * (lo_centre + hi_centre), best_mean = -INFINITY;
+  for (double c = lo_centre; c <= hi_centre; c += std::max(g.resolution_m, (hi_centre - lo_centre) / 200.0)) {
+    const auto i0 = static_cast<std::size_t>(std::clamp((c - 0.5 * length - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
+    const auto i1 = static_cast<std::size_t>(std::clamp((c + 0.5 * length - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
+    double s = 0.0;
+    for (std::size_t i = i0; i <= i1; ++i) s += line_mean[i];
+    const double mean = s / static_cast<double>(i1 - i0 + 1);
+    if (mean > best_mean) best_mean = mean, best_centre = c;
+  }
+  const double centre = std::clamp(best_centre + uniform(rng, -5000.0, 5000.0), lo_centre, hi_centre);
+
+  auto point = [&](double along, double lateral) {
+    return along_y ? Eigen::Vector2d(lateral, along) : Eigen::Vector2d(along, lateral);
+  };
+  auto withClearance = [&](const Eigen::Vector2d& xy, double clearance) {
+    return Eigen::Vector3d(xy.x(), xy.y(), t.height(xy.x(), xy.y()) + clearance);
+  };
+  const double lat_margin = 0.15 * lat_extent;
+  Scenario s;
+  s.terrain = terrain;
+  s.seed = seed;
+  s.start = withClearance(point(centre - 0.5 * length, uniform(rng, lat_lo + lat_margin, lat_hi - lat_margin)),
+                          config.altitude_above_ground_m);
+  s.goal = withClearance(point(centre + 0.5 * length, uniform(rng, lat_lo + lat_margin, lat_hi - lat_margin)),
+                         config.altitude_above_ground_m);
+
+  // Threat groups along the route, each with one motion pattern; the four patterns cycle.
+  const Eigen::Vector2d route = (s.goal - s.start).head<2>();
+  const Eigen::Vector2d route_dir = route.normalized();
+  const Eigen::Vector2d route_normal(-route_dir.y(), route_dir.x());
+  const MotionKind patterns[4] = {MotionKind::Sine, MotionKind::Circular, MotionKind::Tangent,
+                                  MotionKind::Straight};
+  const int first_pattern = static_cast<int>(rng() % 4);
+  for (int group = 0; group < config.threat_groups; ++group) {
+    const MotionKind kind = patterns[(first_pattern + group) % 4];
+    const int count = config.min_threats_per_group +
+                      static_cast<int>(rng() % static_cast<std::uint64_t>(
+                                                   config.max_threats_per_group - config.min_threats_per_group + 1));
+    Eigen::Vector2d group_xy;
+    for (int attempt = 0;; ++attempt) {
+      group_xy = s.start.head<2>() + route * uniform(rng, 0.15, 0.9) +
+                 route_normal * uniform(rng, -6000.0, 6000.0);
+      group_xy.x() = std::clamp(group_xy.x(), b.xmin + 1000.0, b.xmax - 1000.0);
+      group_xy.y() = std::clamp(group_xy.y(), b.ymin + 1000.0, b.ymax - 1000.0);
+      const double d_start = (group_xy - s.start.head<2>()).norm();
+      const double d_goal = (group_xy - s.goal.head<2>()).norm();
+      if ((d_start > 8000.0 && d_goal > 8000.0) || attempt > 50) break;
+    }
+    const double heading = uniform(rng, -M_PI, M_PI);
+    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+    for (int k = 0; k < count; ++k) {
+      Threat th;
+      // Kill zone R_obs inside a warning band of the same width: the field's super-ellipsoid
+      // (Eq 1) is the whole warning zone, R_obs + R_threaten, so the field steers clear of it.
+      const double r_obs = uniform(rng, 1500.0, 2500.0);
+      Eigen::Vector2d xy = group_xy + Eigen::Vector2d(uniform(rng, -2000.0, 2000.0), uniform(rng, -2000.0, 2000.0));
+      xy.x() = std::clamp(xy.x(), b.xmin, b.xmax);
+      xy.y() = std::clamp(xy.y(), b.ymin, b.ymax);
+      th.center_m = withClearance(xy, uniform(rng, 0.0, 800.0));
+      th.r_obs_m = r_obs;
+      th.r_threaten_m = r_obs;
+      th.semi_axes_m = Eigen::Vector3d::Constant(th.r_obs_m + th.r_threaten_m);
+      th.exponents = Eigen::Vector3d::Ones();
+      switch (kind) {
+        case MotionKind::Straight:
+          th.motion = Motion::straight(Eigen::Vector3d(dir.x(), dir.y(), 0.0) * uniform(rng, 10.0, 30.0));
+          break;
+        case MotionKind::Circular: {
+          const double r = uniform(rng, 2000.0, 4000.0);
+          const double sense = (rng() & 1) ? 1.0 : -1.0;
+          th.motion = Motion::circular(xy - dir * r, r, sense * uniform(rng, 10.0, 30.0) / r);
+          break;
+        }
+        case MotionKind::Sine:
+          th.motion = Motion::sine(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
+                                   uniform(rng, 5.0, 15.0));
+          break;
+        case MotionKind::Tangent:
+          th.motion = Motion::tangent(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
+                                      uniform(rng, 5.0, 15.0), 1.2);
+          break;
+        case MotionKind::Static: break;
+      }
+      s.threats.push_back(th);
+    }
+  }
+  s.validate();
+  return s;
+}
+
+}  // namespace rfppo

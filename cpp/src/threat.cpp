@@ -1,0 +1,173 @@
+#include "rfppo/threat.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "validate.hpp"
+
+namespace rfppo {
+
+using detail::requireFinite;
+using detail::requireNonNegative;
+using detail::requirePositive;
+
+Motion Motion::still() { return Motion{}; }
+
+Motion Motion::straight(const Eigen::Vector3d& velocity_m_s) {
+  Motion m;
+  m.kind = MotionKind::Straight;
+  m.velocity_m_s = velocity_m_s;
+  m.validate();
+  return m;
+}
+
+Motion Motion::circular(const Eigen::Vector2d& center_m, double radius_m, double angular_speed) {
+  Motion m;
+  m.kind = MotionKind::Circular;
+  m.circle_center_m = center_m;
+  m.radius_m = radius_m;
+  m.angular_speed_rad_s = angular_speed;
+  m.validate();
+  return m;
+}
+
+namespace {
+Motion oscillating(MotionKind kind, const Eigen::Vector2d& direction, double amplitude_m,
+                   double period_s, double speed_m_s) {
+  Motion m;
+  m.kind = kind;
+  m.direction = direction;
+  m.amplitude_m = amplitude_m;
+  m.period_s = period_s;
+  m.speed_m_s = speed_m_s;
+  return m;
+}
+}  // namespace
+
+Motion Motion::sine(const Eigen::Vector2d& direction, double amplitude_m, double period_s,
+                    double speed_m_s) {
+  Motion m = oscillating(MotionKind::Sine, direction, amplitude_m, period_s, speed_m_s);
+  m.validate();
+  m.direction.normalize();
+  return m;
+}
+
+Motion Motion::tangent(const Eigen::Vector2d& direction, double amplitude_m, double period_s,
+                       double speed_m_s, double max_angle_rad) {
+  Motion m = oscillating(MotionKind::Tangent, direction, amplitude_m, period_s, speed_m_s);
+  m.max_angle_rad = max_angle_rad;
+  m.validate();
+  m.direction.normalize();
+  return m;
+}
+
+const char* Motion::name() const {
+  switch (kind) {
+    case MotionKind::Static: return "static";
+    case MotionKind::Straight: return "straight";
+    case MotionKind::Circular: return "circular";
+    case MotionKind::Sine: return "sine";
+    case MotionKind::Tangent: return "tangent";
+  }
+  return "?";
+}
+
+void Motion::validate() const {
+  switch (kind) {
+    case MotionKind::Static: return;
+    case MotionKind::Straight: requireFinite(velocity_m_s, "straight motion velocity"); return;
+    case MotionKind::Circular:
+      requireFinite(circle_center_m.x(), "circular motion centre x");
+      requireFinite(circle_center_m.y(), "circular motion centre y");
+      requirePositive(radius_m, "circular motion radius");
+      requireFinite(angular_speed_rad_s, "circular motion angular speed");
+      return;
+    case MotionKind::Sine:
+    case MotionKind::Tangent: {
+      const std::string what = std::string(name()) + " motion ";
+      if (!direction.allFinite() || direction.norm() < 1e-12)
+        throw std::invalid_argument(what + "direction must be a finite non-zero vector");
+      requireNonNegative(amplitude_m, what + "amplitude");
+      requirePositive(period_s, what + "period");
+      requireNonNegative(speed_m_s, what + "speed");
+      if (kind == MotionKind::Tangent && !(max_angle_rad > 0 && max_angle_rad < 1.5))
+        throw std::invalid_argument(what + "max_angle must lie in (0, 1.5) rad, got " +
+                                    detail::str(max_angle_rad));
+      return;
+    }
+  }
+}
+
+void Threat::validate() const {
+  requireFinite(center_m, "threat centre");
+  for (int i = 0; i < 3; ++i) {
+    requirePositive(semi_axes_m[i], std::string("threat semi-axis ") + "abc"[i]);
+    if (!(exponents[i] >= 1.0) || !std::isfinite(exponents[i]) || exponents[i] > 50.0)
+      throw std::invalid_argument(std::string("threat exponent ") + "def"[i] +
+                                  " must lie in [1, 50], got " + detail::str(exponents[i]));
+  }
+  requirePositive(r_obs_m, "threat r_obs");
+  requireNonNegative(r_threaten_m, "threat r_threat");
+  motion.validate();
+}
+
+Eigen::Vector3d Threat::centerAt(double t) const {
+  const Motion& m = motion;
+  switch (m.kind) {
+    case MotionKind::Static: return center_m;
+    case MotionKind::Straight: return center_m + m.velocity_m_s * t;
+    case MotionKind::Circular: {
+      const Eigen::Vector2d rel = center_m.head<2>() - m.circle_center_m;
+      const double phase0 = std::atan2(rel.y(), rel.x()) + m.angular_speed_rad_s * t;
+      return {m.circle_center_m.x() + m.radius_m * std::cos(phase0),
+              m.circle_center_m.y() + m.radius_m * std::sin(phase0), center_m.z()};
+    }
+    case MotionKind::Sine:
+    case MotionKind::Tangent: {
+      const Eigen::Vector2d along = m.direction;
+      const Eigen::Vector2d lateral(-along.y(), along.x());
+      const double phase = 2.0 * M_PI * t / m.period_s;
+      const double offset =
+          m.kind == MotionKind::Sine
+              ? m.amplitude_m * std::sin(phase)
+              : m.amplitude_m * std::tan(m.max_angle_rad * std::sin(phase)) / std::tan(m.max_angle_rad);
+      const Eigen::Vector2d xy = center_m.head<2>() + along * (m.speed_m_s * t) + lateral * offset;
+      return {xy.x(), xy.y(), center_m.z()};
+    }
+  }
+  return center_m;
+}
+
+Eigen::Vector3d Threat::velocityAt(double t) const {
+  const Motion& m = motion;
+  switch (m.kind) {
+    case MotionKind::Static: return Eigen::Vector3d::Zero();
+    case MotionKind::Straight: return m.velocity_m_s;
+    case MotionKind::Circular: {
+      const Eigen::Vector2d rel = center_m.head<2>() - m.circle_center_m;
+      const double phase = std::atan2(rel.y(), rel.x()) + m.angular_speed_rad_s * t;
+      const double s = m.radius_m * m.angular_speed_rad_s;
+      return {-s * std::sin(phase), s * std::cos(phase), 0.0};
+    }
+    case MotionKind::Sine:
+    case MotionKind::Tangent: {
+      const Eigen::Vector2d along = m.direction;
+      const Eigen::Vector2d lateral(-along.y(), along.x());
+      const double omega = 2.0 * M_PI / m.period_s;
+      const double phase = omega * t;
+      double rate;
+      if (m.kind == MotionKind::Sine) {
+        rate = m.amplitude_m * omega * std::cos(phase);
+      } else {
+        const double c = std::cos(m.max_angle_rad * std::sin(phase));
+        rate = m.amplitude_m / std::tan(m.max_angle_rad) * m.max_angle_rad * omega *
+               std::cos(phase) / (c * c);
+      }
+      const Eigen::Vector2d v = along * m.speed_m_s + lateral * rate;
+      return {v.x(), v.y(), 0.0};
+    }
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+}  // namespace rfppo

@@ -1,0 +1,113 @@
+"""Flying a scenario: controllers, ``simulate`` and the ``Flight`` record with its metrics."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from rfppo import _core
+from rfppo.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class ControllerInput:
+    """What a controller sees each step (SI units, radians)."""
+
+    time: float
+    position: np.ndarray  # (3,)
+    track: float
+    climb: float
+    goal: np.ndarray  # (3,)
+    perceived_threats: tuple[int, ...]  # indices into scenario.threats seen this step
+    scenario: Scenario
+
+
+class Controller(Protocol):
+    def act(self, state: ControllerInput) -> tuple[float, float, float, float]:
+        """The field parameters (beta, rho, sigma, theta) for this step."""
+
+
+class IFDSController:
+    """The paper's fixed-parameter IFDS baseline: the same (beta, rho, sigma, theta) every step.
+    ``simulate`` runs it entirely in C++ (one call for the whole flight)."""
+
+    def __init__(self, rho: float = 0.6, sigma: float = 0.8, theta: float = 1.1, beta: float = 1.0):
+        values = (float(beta), float(rho), float(sigma), float(theta))
+        if not all(math.isfinite(v) for v in values) or min(values[:3]) <= 0:
+            raise ValueError(f"IFDS needs finite beta, rho, sigma > 0 and a finite theta, got "
+                             f"beta={beta}, rho={rho}, sigma={sigma}, theta={theta}")
+        self.action = values
+
+    def act(self, state: ControllerInput) -> tuple[float, float, float, float]:
+        return self.action
+
+    def __repr__(self) -> str:
+        b, r, s, t = self.action
+        return f"IFDSController(rho={r}, sigma={s}, theta={t}, beta={b})"
+
+
+class Flight:
+    """The record of one flight: point k is the state after k steps (k = 0 is the start)."""
+
+    def __init__(self, scenario: Scenario, arrays: dict[str, Any], metrics: dict[str, Any]):
+        self.scenario = scenario
+        self.positions: np.ndarray = arrays["positions"]
+        self.times: np.ndarray = arrays["times"]
+        self.heights_above_ground: np.ndarray = arrays["heights_above_ground"]
+        self.climb_angles: np.ndarray = arrays["climb_angles"]
+        self.track_angles: np.ndarray = arrays["track_angles"]
+        self.actions: np.ndarray = arrays["actions"]  # (steps, 4): beta, rho, sigma, theta
+        self.threat_distances: np.ndarray = arrays["threat_distances"]  # (points, threats), to centres
+        self.decision_times: np.ndarray = arrays["decision_times"]  # seconds per step
+        self.step_clearances: np.ndarray = arrays["step_clearances"]  # min clearance of each step
+        self.status: str = arrays["status"]
+        self.hit_threat: int = arrays["hit_threat"]
+        self.limited_steps = {k: arrays[f"{k}_steps"] for k in ("turn_limited", "climb_limited", "ground_safety")}
+        self._metrics = metrics
+
+    def metrics(self) -> dict[str, Any]:
+        """Table I metrics and more: reached_goal, terrain_collision, threat_collision,
+        path_length_km, max_climb_deg, smoothness (rad^2), min_threat_distance_m,
+        clearance_in_band_frac, steps, decision_ms_median, decision_ms_p99, ..."""
+        return dict(self._metrics)
+
+    def __repr__(self) -> str:
+        m = self._metrics
+        return f"Flight({self.status}, {m['steps']} steps, {m['path_length_km']:.1f} km)"
+
+
+def simulate(scenario: Scenario, controller: Controller, max_steps: int | None = None) -> Flight:
+    """Flies ``scenario`` with ``controller`` until the goal, a collision, leaving the map or the
+    step limit (``max_steps``, default the scenario's). An :class:`IFDSController` runs the whole
+    loop in C++; other controllers are asked for an action every step (their time counts in the
+    decision times)."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be an rfppo.Scenario, got {type(scenario).__name__}")
+    limit = scenario.step_limit if max_steps is None else int(max_steps)
+    if limit < 0:
+        raise ValueError(f"max_steps must be >= 0, got {max_steps}")
+    sim = _core.FlightSimulator(scenario.native)
+    if isinstance(controller, IFDSController):
+        sim.run(*controller.action, limit)
+    else:
+        reset = getattr(controller, "reset", None)
+        if callable(reset):
+            reset(scenario)
+        goal = scenario.goal
+        for _ in range(limit):
+            if sim.done:
+                break
+            state = ControllerInput(sim.time, np.asarray(sim.position), sim.track, sim.climb, goal,
+                                    tuple(sim.perceived_threats), scenario)
+            t0 = time.perf_counter()
+            action = controller.act(state)
+            spent = time.perf_counter() - t0
+            a = np.asarray(action, dtype=np.float64).ravel()
+            if a.shape != (4,):
+                raise ValueError(f"controller must return (beta, rho, sigma, theta), got {action!r}")
+            sim.step(a[0], a[1], a[2], a[3], spent)
+    return Flight(scenario, sim.arrays(), sim.metrics())

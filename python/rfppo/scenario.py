@@ -1,0 +1,235 @@
+"""Scenarios: terrain, start, goal, threats, aircraft, field and perception settings.
+
+The state lives in ``rfppo._core.Scenario`` (validated in C++); this module adds the Python
+conveniences: the paper's generator on the default map and a JSON round trip.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from rfppo import _core
+from rfppo._core import Aircraft, FieldConfig, Motion, Threat
+from rfppo.terrain import Terrain
+
+SCENARIO_FORMAT = "rfppo-scenario/1"
+
+
+def _vec(v: Any, n: int, name: str) -> list[float]:
+    arr = np.asarray(v, dtype=np.float64).ravel()
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have {n} components, got {np.asarray(v).shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return arr.tolist()
+
+
+class Scenario:
+    """One flight task. Positions are metres in the terrain's local frame (x east, y north,
+    z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
+
+    __slots__ = ("_native", "terrain")
+
+    def __init__(
+        self,
+        terrain: Terrain,
+        start: Sequence[float],
+        goal: Sequence[float],
+        threats: Sequence[Threat] = (),
+        aircraft: Aircraft | None = None,
+        dt: float = 1.0,
+        *,
+        field: FieldConfig | None = None,
+        sensor_range: float = 10_000.0,
+        dropout: float = 0.05,
+        goal_radius: float = 1_500.0,
+        band: tuple[float, float] = (450.0, 550.0),
+        max_steps: int = 0,
+        seed: int = 0,
+    ):
+        if not isinstance(terrain, Terrain):
+            raise TypeError(f"terrain must be an rfppo.Terrain, got {type(terrain).__name__}")
+        threats = list(threats)
+        for k, th in enumerate(threats):
+            if not isinstance(th, Threat):
+                raise TypeError(f"threat {k} must be an rfppo.Threat, got {type(th).__name__}")
+        if int(max_steps) < 0:
+            raise ValueError(f"max_steps must be >= 0 (0 = automatic), got {max_steps}")
+        if int(seed) < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        band = tuple(float(b) for b in band)
+        if len(band) != 2:
+            raise ValueError(f"band must be (low, high) in metres, got {band!r}")
+        self.terrain = terrain
+        self._native = _core.Scenario(
+            terrain.native, _vec(start, 3, "start"), _vec(goal, 3, "goal"), threats,
+            aircraft or Aircraft(), field or FieldConfig(), float(dt), float(sensor_range),
+            float(dropout), float(goal_radius), band[0], band[1], int(max_steps), int(seed))
+
+    @classmethod
+    def _wrap(cls, native: _core.Scenario, terrain: Terrain) -> Scenario:
+        obj = cls.__new__(cls)
+        obj._native = native
+        obj.terrain = terrain
+        return obj
+
+    @classmethod
+    def paper(cls, seed: int, terrain: Terrain | None = None, *, route_length: float = 100_000.0,
+              threat_groups: int = 10) -> Scenario:
+        """The paper's experiment: start and goal about 100 km apart across the map's most
+        mountainous stretch, 10 groups of moving threats (sine, circular, tangent, straight),
+        threats seen within 10 km with a 5 % chance per step of losing each. Deterministic."""
+        if int(seed) < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        terrain = terrain or Terrain.default()
+        native = _core.paper_scenario(terrain.native, int(seed), float(route_length), int(threat_groups))
+        return cls._wrap(native, terrain)
+
+    # ------------------------------------------------------------------ facts
+    native = property(lambda self: self._native, doc="The C++ scenario.")
+    start = property(lambda self: np.asarray(self._native.start))
+    goal = property(lambda self: np.asarray(self._native.goal))
+    threats = property(lambda self: list(self._native.threats))
+    aircraft = property(lambda self: self._native.aircraft)
+    field = property(lambda self: self._native.field)
+    dt = property(lambda self: self._native.dt)
+    sensor_range = property(lambda self: self._native.sensor_range)
+    dropout = property(lambda self: self._native.dropout)
+    goal_radius = property(lambda self: self._native.goal_radius)
+    band = property(lambda self: self._native.band)
+    max_steps = property(lambda self: self._native.max_steps)
+    step_limit = property(lambda self: self._native.step_limit, doc="Steps before truncation.")
+    seed = property(lambda self: self._native.seed)
+
+    @property
+    def distance_km(self) -> float:
+        return float(np.linalg.norm(self.goal - self.start) / 1e3)
+
+    def __repr__(self) -> str:
+        return (f"Scenario({self.distance_km:.1f} km, {len(self.threats)} threats, dt={self.dt} s, "
+                f"seed={self.seed})")
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        a = self.aircraft
+        f = self.field
+        return {
+            "format": SCENARIO_FORMAT,
+            "terrain": {"sources": [s.split("/")[-1] for s in self.terrain.sources],
+                        "resolution_m": self.terrain.resolution},
+            "start": self.start.tolist(), "goal": self.goal.tolist(),
+            "start_lonlat": _lonlat(self.terrain, self.start), "goal_lonlat": _lonlat(self.terrain, self.goal),
+            "dt": self.dt, "sensor_range": self.sensor_range, "dropout": self.dropout,
+            "goal_radius": self.goal_radius, "band": list(self.band), "max_steps": self.max_steps,
+            "seed": self.seed,
+            "aircraft": {"cruise_speed": a.cruise_speed, "max_bank_deg": a.max_bank_deg,
+                         "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
+                         "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
+                         "min_clearance": a.min_clearance, "safety_horizon": a.safety_horizon},
+            "field": {"influence_radius": f.influence_radius, "moving_lambda": f.moving_lambda,
+                      "safe_height": f.safe_height, "ground_gain": f.ground_gain, "min_height": f.min_height},
+            "threats": [threat_to_dict(t) for t in self.threats],
+        }
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], terrain: Terrain | None = None) -> Scenario:
+        """Rebuilds a scenario from :meth:`to_dict` output; the terrain is given (default: the
+        bundled map), since a JSON file does not hold a DEM."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a scenario must be a JSON object, got {type(data).__name__}")
+        fmt = data.get("format", SCENARIO_FORMAT)
+        if fmt != SCENARIO_FORMAT:
+            raise ValueError(f"unknown scenario format {fmt!r} (expected {SCENARIO_FORMAT!r})")
+        try:
+            aircraft = Aircraft(**data.get("aircraft", {}))
+            field = FieldConfig(**data.get("field", {}))
+            threats = [threat_from_dict(t, k) for k, t in enumerate(_list(data.get("threats", []), "threats"))]
+            return cls(terrain or Terrain.default(), data["start"], data["goal"], threats, aircraft,
+                       float(data.get("dt", 1.0)), field=field,
+                       sensor_range=float(data.get("sensor_range", 10_000.0)),
+                       dropout=float(data.get("dropout", 0.05)),
+                       goal_radius=float(data.get("goal_radius", 1_500.0)),
+                       band=tuple(data.get("band", (450.0, 550.0))),
+                       max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)))
+        except KeyError as err:
+            raise ValueError(f"scenario is missing the key {err.args[0]!r}") from None
+        except TypeError as err:
+            raise ValueError(f"scenario has a bad value: {err}") from None
+
+    @classmethod
+    def from_json(cls, text: str, terrain: Terrain | None = None) -> Scenario:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"scenario is not valid JSON: {err}") from None
+        return cls.from_dict(data, terrain)
+
+
+def _list(v: Any, name: str) -> list:
+    if not isinstance(v, list):
+        raise ValueError(f"{name} must be a list, got {type(v).__name__}")
+    return v
+
+
+def _lonlat(terrain: Terrain, p: np.ndarray) -> list[float] | None:
+    try:
+        lon, lat = terrain.to_lonlat(p[0], p[1])
+    except ValueError:
+        return None  # synthetic terrain without a geographic frame
+    return [lon, lat]
+
+
+def motion_to_dict(m: Motion) -> dict[str, Any]:
+    kind = m.kind
+    if kind == "static":
+        return {"kind": kind}
+    if kind == "straight":
+        return {"kind": kind, "velocity": np.asarray(m.velocity).tolist()}
+    if kind == "circular":
+        return {"kind": kind, "center": np.asarray(m.center).tolist(), "radius": m.radius,
+                "angular_speed": m.angular_speed}
+    out = {"kind": kind, "direction": np.asarray(m.direction).tolist(), "amplitude": m.amplitude,
+           "period": m.period, "speed": m.speed}
+    if kind == "tangent":
+        out["max_angle"] = m.max_angle
+    return out
+
+
+def motion_from_dict(d: dict[str, Any]) -> Motion:
+    if not isinstance(d, dict) or "kind" not in d:
+        raise ValueError(f"a motion must be an object with a 'kind', got {d!r}")
+    kind = d["kind"]
+    args = {k: v for k, v in d.items() if k != "kind"}
+    makers = {"static": Motion.static, "straight": Motion.straight, "circular": Motion.circular,
+              "sine": Motion.sine, "tangent": Motion.tangent}
+    if kind not in makers:
+        raise ValueError(f"unknown motion kind {kind!r} (one of {sorted(makers)})")
+    try:
+        return makers[kind](**args)
+    except TypeError as err:
+        raise ValueError(f"bad parameters for {kind} motion {args!r}: {err}") from None
+
+
+def threat_to_dict(t: Threat) -> dict[str, Any]:
+    return {"center": np.asarray(t.center).tolist(), "semi_axes": np.asarray(t.semi_axes).tolist(),
+            "exponents": np.asarray(t.exponents).tolist(), "r_obs": t.r_obs, "r_threat": t.r_threat,
+            "motion": motion_to_dict(t.motion)}
+
+
+def threat_from_dict(d: dict[str, Any], index: int = 0) -> Threat:
+    if not isinstance(d, dict):
+        raise ValueError(f"threat {index} must be an object, got {type(d).__name__}")
+    try:
+        return Threat(d["center"], d["semi_axes"], d.get("exponents", [1.0, 1.0, 1.0]),
+                      d.get("r_obs"), d.get("r_threat"), motion_from_dict(d.get("motion", {"kind": "static"})))
+    except KeyError as err:
+        raise ValueError(f"threat {index} is missing the key {err.args[0]!r}") from None
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"threat {index}: {err}") from None
