@@ -67,7 +67,9 @@ AircraftState integrate(const AircraftState& s, double turn, double new_climb, d
   const double distance = speed * dt;
   AircraftState next;
   const Eigen::Vector2d dxy = horizontalArcStep(s.track_rad, turn, distance * std::cos(mean_climb));
-  next.position = s.position + Eigen::Vector3d(dxy.x(), dxy.y(), distance * std::sin(mean_climb));
+  // Height change from the horizontal chord, so that the flown segment's flight-path angle is
+  // exactly the mean climb angle (a turning arc's chord is shorter than the arc).
+  next.position = s.position + Eigen::Vector3d(dxy.x(), dxy.y(), dxy.norm() * std::tan(mean_climb));
   next.track_rad = wrapAngle(s.track_rad + turn);
   next.climb_rad = new_climb;
   return next;

@@ -131,14 +131,19 @@ Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t see
   auto withClearance = [&](const Eigen::Vector2d& xy, double clearance) {
     return Eigen::Vector3d(xy.x(), xy.y(), t.height(xy.x(), xy.y()) + clearance);
   };
+  // Start and goal `length` apart (straight-line, horizontal): lateral positions within the
+  // middle 70 % of the map's width, the rest of the distance along the long axis.
   const double lat_margin = 0.15 * lat_extent;
+  const double start_lat = uniform(rng, lat_lo + lat_margin, lat_hi - lat_margin);
+  const double max_shift = std::min(0.35 * length, 0.5 * lat_extent);
+  const double goal_lat = std::clamp(start_lat + uniform(rng, -max_shift, max_shift), lat_lo + lat_margin,
+                                     lat_hi - lat_margin);
+  const double along = std::sqrt(std::max(0.0, length * length - (goal_lat - start_lat) * (goal_lat - start_lat)));
   Scenario s;
   s.terrain = terrain;
   s.seed = seed;
-  s.start = withClearance(point(centre - 0.5 * length, uniform(rng, lat_lo + lat_margin, lat_hi - lat_margin)),
-                          config.altitude_above_ground_m);
-  s.goal = withClearance(point(centre + 0.5 * length, uniform(rng, lat_lo + lat_margin, lat_hi - lat_margin)),
-                         config.altitude_above_ground_m);
+  s.start = withClearance(point(centre - 0.5 * along, start_lat), config.altitude_above_ground_m);
+  s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config.altitude_above_ground_m);
 
   // Threat groups along the route, each with one motion pattern; the four patterns cycle.
   const Eigen::Vector2d route = (s.goal - s.start).head<2>();
