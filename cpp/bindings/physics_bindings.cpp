@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -236,6 +238,43 @@ void bindPhysics(py::module_& m) {
         py::arg("position"), py::arg("track"), py::arg("climb"), py::arg("unrestricted_next"), py::arg("dt"),
         py::arg("aircraft"), py::arg("terrain") = nullptr,
         "Eq 8-9: the restricted next state from the unrestricted next point (angles in rad).");
+
+  m.def("time_field_step",
+        [](const Eigen::Vector3d& p, double track, double climb, const Eigen::Vector3d& goal,
+           const std::vector<Threat>& threats, double t, const Terrain& terrain, double beta, double rho,
+           double sigma, double theta, const AircraftConfig& aircraft, const FluidFieldConfig& field, double dt,
+           bool ground_safety, int samples, int repeats) {
+          // Benchmark harness: median over `samples` of the mean time of `repeats` calls of one
+          // decision step (threat sampling, Eq 1-7 field, Eq 8-9 correction with ground safety).
+          const FieldAction a = makeAction(beta, rho, sigma, theta);
+          if (samples < 1 || repeats < 1) throw std::invalid_argument("samples and repeats must be >= 1");
+          std::vector<double> times;
+          Eigen::Vector3d sink = Eigen::Vector3d::Zero();
+          {
+            py::gil_scoped_release release;
+            std::vector<ThreatSample> seen;
+            const AircraftState state{p, track, climb};
+            for (int s = 0; s < samples; ++s) {
+              const auto t0 = std::chrono::steady_clock::now();
+              for (int r = 0; r < repeats; ++r) {
+                seen.clear();
+                for (const Threat& th : threats) seen.push_back(sampleThreat(th, t));
+                const Eigen::Vector3d u = fieldVelocity(p, goal, seen, terrain, a, aircraft.cruise_speed_m_s, field);
+                sink += kinematicCorrection(state, p + u * dt, dt, aircraft, ground_safety ? &terrain : nullptr)
+                            .next.position;
+              }
+              times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats);
+            }
+          }
+          if (!sink.allFinite()) throw std::runtime_error("non-finite step result");
+          std::sort(times.begin(), times.end());
+          return times[times.size() / 2];
+        },
+        py::arg("p"), py::arg("track"), py::arg("climb"), py::arg("goal"), py::arg("threats"), py::arg("t"),
+        py::arg("terrain"), py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"),
+        py::arg("aircraft"), py::arg("field"), py::arg("dt"), py::arg("ground_safety") = true,
+        py::arg("samples") = 31, py::arg("repeats") = 2000,
+        "Benchmark harness: median seconds of one field + kinematics step, timed in C++.");
 
   // ------------------------------------------------------------------ scenarios
   py::class_<Scenario>(m, "Scenario")

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "validate.hpp"
 
@@ -87,17 +88,43 @@ bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen
 bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
                          const Terrain& terrain) {
   if (!terrain.contains(state.position.x(), state.position.y())) return true;
-  constexpr double kSubStep = 2.0;  // s
-  AircraftState s = state;
-  for (double t = 0.0; t < ac.safety_horizon_s; t += kSubStep) {
-    const double climb = std::min(ac.max_climb_rad, s.climb_rad + ac.maxClimbRateUp(s.climb_rad) * kSubStep);
-    const AircraftState next = integrate(s, 0.0, climb, kSubStep, ac.cruise_speed_m_s);
-    if (!terrain.contains(next.position.x(), next.position.y())) return true;  // off the map
-    if (!segmentClears(terrain, s.position, next.position, ac.min_clearance_m)) return false;
-    if (next.climb_rad >= ac.max_climb_rad &&
-        next.position.z() - terrain.maxHeight() >= ac.min_clearance_m)
-      return true;  // above every summit, climbing: nothing ahead can be hit
-    s = next;
+  constexpr double kSubStep = 2.5;  // s
+  const int n = static_cast<int>(std::ceil(ac.safety_horizon_s / kSubStep));
+  if (n <= 0) return true;
+  // The escape path: straight along the track, the climb angle rising at the largest rate to
+  // the climb limit. Its points first, then one cheap bound for the whole path, then exact
+  // clearances only where that bound is not enough.
+  thread_local std::vector<Eigen::Vector3d> path;
+  path.clear();
+  path.push_back(state.position);
+  const double c = std::cos(state.track_rad), s = std::sin(state.track_rad);
+  double climb = state.climb_rad, x = state.position.x(), y = state.position.y(), z = state.position.z();
+  double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
+  const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(ac.max_climb_rad);
+  const double top_rise = top_horizontal * std::tan(ac.max_climb_rad);
+  for (int k = 0; k < n; ++k) {
+    double horizontal, rise;
+    if (climb >= ac.max_climb_rad) {  // at the climb limit: the same sub-step every time
+      horizontal = top_horizontal;
+      rise = top_rise;
+    } else {
+      const double next_climb = std::min(ac.max_climb_rad, climb + ac.maxClimbRateUp(climb) * kSubStep);
+      const double mean = 0.5 * (climb + next_climb);
+      horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(mean);
+      rise = horizontal * std::tan(mean);
+      climb = next_climb;
+    }
+    x += c * horizontal;
+    y += s * horizontal;
+    z += rise;
+    path.emplace_back(x, y, z);
+    zmin = std::min(zmin, z);
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  }
+  if (zmin - terrain.maxHeightInBox(xmin, xmax, ymin, ymax) >= ac.min_clearance_m) return true;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    if (!terrain.contains(path[k].x(), path[k].y())) return true;  // flies off the map
+    if (!segmentClears(terrain, path[k - 1], path[k], ac.min_clearance_m)) return false;
   }
   return true;
 }

@@ -25,7 +25,11 @@ void FluidFieldConfig::validate() const {
 }
 
 ThreatSample sampleThreat(const Threat& threat, double t_s) {
-  return {threat.centerAt(t_s), threat.velocityAt(t_s), threat.semi_axes_m, threat.exponents};
+  ThreatSample k;
+  threat.stateAt(t_s, k.center, k.velocity);
+  k.semi_axes = threat.semi_axes_m;
+  k.exponents = threat.exponents;
+  return k;
 }
 
 // Eq 1
@@ -61,6 +65,10 @@ Eigen::Matrix3d repulsiveTerm(const Eigen::Vector3d& n, double F, double rho) {
 
 // Eq 5
 Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta) {
+  return tangentialDirection(n, std::cos(theta), std::sin(theta));
+}
+
+Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double cos_theta, double sin_theta) {
   Eigen::Vector3d t1(n.y(), -n.x(), 0.0);
   Eigen::Vector3d t2(n.x() * n.z(), n.y() * n.z(), -(n.x() * n.x() + n.y() * n.y()));
   const double n1 = t1.norm(), n2 = t2.norm();
@@ -73,7 +81,7 @@ Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta) {
     t1 /= n1;
     t2 /= n2;
   }
-  return std::cos(theta) * t1 + std::sin(theta) * t2;
+  return cos_theta * t1 + sin_theta * t2;
 }
 
 // Eq 4
@@ -133,30 +141,41 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
                                       config);
   }
   // Threats within R_conf.
+  struct Near {
+    double F, log_F;
+    Eigen::Vector3d n, velocity;
+  };
+  thread_local std::vector<Near> near;
   thread_local std::vector<double> F;
-  thread_local std::vector<Eigen::Vector3d> normals, velocities;
+  near.clear();
   F.clear();
-  normals.clear();
-  velocities.clear();
   const double r2 = config.influence_radius_m * config.influence_radius_m;
   for (const ThreatSample& k : threats) {
     if ((k.center - p).squaredNorm() > r2) continue;
-    F.push_back(threatFunction(k, p));
-    normals.push_back(threatNormal(k, p));
-    velocities.push_back(k.velocity);
+    const double f = threatFunction(k, p);
+    near.push_back({f, std::log(std::max(f, 1e-300)), threatNormal(k, p), k.velocity});
+    F.push_back(f);
   }
-  if (F.empty()) return flow;
+  if (near.empty()) return flow;
   const std::vector<double> w = threatWeights(F);
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   Eigen::Vector3d v_bar = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < F.size(); ++k) {
-    const Eigen::Vector3d& n = normals[k];
-    const Eigen::Vector3d t = tangentialDirection(n, action.theta);
-    M += w[k] * (Eigen::Matrix3d::Identity() + repulsiveTerm(n, F[k], action.rho) +
-                 tangentialTerm(n, t, F[k], action.sigma));
-    v_bar += w[k] * std::exp(-(std::max(F[k], 1.0) - 1.0) / config.moving_lambda) * velocities[k];
+  for (std::size_t k = 0; k < near.size(); ++k)
+    v_bar += w[k] * std::exp(-(std::max(near[k].F, 1.0) - 1.0) / config.moving_lambda) * near[k].velocity;
+  const Eigen::Vector3d x = flow - v_bar;
+  const double cos_theta = std::cos(action.theta), sin_theta = std::sin(action.theta);
+  const double inv_rho = 1.0 / action.rho, inv_sigma = 1.0 / action.sigma;
+  Eigen::Vector3d out = x + v_bar;  // the identity part (weights sum to 1)
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    const Eigen::Vector3d& n = near[k].n;
+    const double nn = n.squaredNorm();
+    if (nn == 0.0) continue;
+    const double nx = n.dot(x);
+    // Eq 2: R x = -n (n^T x) / (|F|^(1/rho) n^T n); Eq 4: T x = t (n^T x) / (|F|^(1/sigma) |t| |n|)
+    const double repulse = std::exp(-near[k].log_F * inv_rho) / nn;
+    const double tangent = std::exp(-near[k].log_F * inv_sigma) / std::sqrt(nn);
+    out += w[k] * nx * (tangent * tangentialDirection(n, cos_theta, sin_theta) - repulse * n);
   }
-  return M * (flow - v_bar) + v_bar;
+  return out;
 }
 
 }  // namespace rfppo

@@ -65,6 +65,7 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
   block_rows_ = (grid_.rows - 2) / kBlock + 1;
   block_cols_ = (grid_.cols - 2) / kBlock + 1;
   block_max_.assign(block_rows_ * block_cols_, -INFINITY);
+  inv_block_size_ = inv_resolution_ / static_cast<double>(kBlock);
   for (std::size_t r = 0; r < grid_.rows; ++r) {
     const std::size_t b_lo = r == 0 ? 0 : (r - 1) / kBlock, b_hi = std::min(r / kBlock, block_rows_ - 1);
     for (std::size_t c = 0; c < grid_.cols; ++c) {
@@ -77,27 +78,6 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
         }
     }
   }
-}
-
-double Terrain::maxHeightInBox(double xmin, double xmax, double ymin, double ymax) const {
-  auto blockIndex = [&](double coord, double origin, std::size_t count) {
-    const double cell = std::floor((coord - origin) * inv_resolution_);
-    const double block = std::floor(cell / static_cast<double>(kBlock));
-    return static_cast<std::size_t>(std::clamp(block, 0.0, static_cast<double>(count - 1)));
-  };
-  const std::size_t c0 = blockIndex(std::min(xmin, xmax), grid_.x0_m, block_cols_);
-  const std::size_t c1 = blockIndex(std::max(xmin, xmax), grid_.x0_m, block_cols_);
-  const std::size_t r0 = blockIndex(std::min(ymin, ymax), grid_.y0_m, block_rows_);
-  const std::size_t r1 = blockIndex(std::max(ymin, ymax), grid_.y0_m, block_rows_);
-  float m = -INFINITY;
-  for (std::size_t r = r0; r <= r1; ++r)
-    for (std::size_t c = c0; c <= c1; ++c) m = std::max(m, block_max_[r * block_cols_ + c]);
-  return m;
-}
-
-bool Terrain::contains(double x, double y) const {
-  return x >= bounds_.xmin && x <= bounds_.xmax && y >= bounds_.ymin &&
-         y <= bounds_.ymax;  // false for NaN
 }
 
 void Terrain::requireInside(double x, double y, const char* what, std::size_t index) const {

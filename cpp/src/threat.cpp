@@ -111,63 +111,62 @@ void Threat::validate() const {
   motion.validate();
 }
 
-Eigen::Vector3d Threat::centerAt(double t) const {
+void Threat::stateAt(double t, Eigen::Vector3d& center, Eigen::Vector3d& velocity) const {
   const Motion& m = motion;
   switch (m.kind) {
-    case MotionKind::Static: return center_m;
-    case MotionKind::Straight: return center_m + m.velocity_m_s * t;
-    case MotionKind::Circular: {
-      const Eigen::Vector2d rel = center_m.head<2>() - m.circle_center_m;
-      const double phase0 = std::atan2(rel.y(), rel.x()) + m.angular_speed_rad_s * t;
-      return {m.circle_center_m.x() + m.radius_m * std::cos(phase0),
-              m.circle_center_m.y() + m.radius_m * std::sin(phase0), center_m.z()};
-    }
-    case MotionKind::Sine:
-    case MotionKind::Tangent: {
-      const Eigen::Vector2d along = m.direction;
-      const Eigen::Vector2d lateral(-along.y(), along.x());
-      const double phase = 2.0 * M_PI * t / m.period_s;
-      const double offset =
-          m.kind == MotionKind::Sine
-              ? m.amplitude_m * std::sin(phase)
-              : m.amplitude_m * std::tan(m.max_angle_rad * std::sin(phase)) / std::tan(m.max_angle_rad);
-      const Eigen::Vector2d xy = center_m.head<2>() + along * (m.speed_m_s * t) + lateral * offset;
-      return {xy.x(), xy.y(), center_m.z()};
-    }
-  }
-  return center_m;
-}
-
-Eigen::Vector3d Threat::velocityAt(double t) const {
-  const Motion& m = motion;
-  switch (m.kind) {
-    case MotionKind::Static: return Eigen::Vector3d::Zero();
-    case MotionKind::Straight: return m.velocity_m_s;
+    case MotionKind::Static:
+      center = center_m;
+      velocity.setZero();
+      return;
+    case MotionKind::Straight:
+      center = center_m + m.velocity_m_s * t;
+      velocity = m.velocity_m_s;
+      return;
     case MotionKind::Circular: {
       const Eigen::Vector2d rel = center_m.head<2>() - m.circle_center_m;
       const double phase = std::atan2(rel.y(), rel.x()) + m.angular_speed_rad_s * t;
-      const double s = m.radius_m * m.angular_speed_rad_s;
-      return {-s * std::sin(phase), s * std::cos(phase), 0.0};
+      const double c = std::cos(phase), s = std::sin(phase);
+      center = {m.circle_center_m.x() + m.radius_m * c, m.circle_center_m.y() + m.radius_m * s, center_m.z()};
+      const double speed = m.radius_m * m.angular_speed_rad_s;
+      velocity = {-speed * s, speed * c, 0.0};
+      return;
     }
     case MotionKind::Sine:
     case MotionKind::Tangent: {
       const Eigen::Vector2d along = m.direction;
       const Eigen::Vector2d lateral(-along.y(), along.x());
       const double omega = 2.0 * M_PI / m.period_s;
-      const double phase = omega * t;
-      double rate;
+      const double sp = std::sin(omega * t), cp = std::cos(omega * t);
+      double offset, rate;
       if (m.kind == MotionKind::Sine) {
-        rate = m.amplitude_m * omega * std::cos(phase);
+        offset = m.amplitude_m * sp;
+        rate = m.amplitude_m * omega * cp;
       } else {
-        const double c = std::cos(m.max_angle_rad * std::sin(phase));
-        rate = m.amplitude_m / std::tan(m.max_angle_rad) * m.max_angle_rad * omega *
-               std::cos(phase) / (c * c);
+        const double scale = m.amplitude_m / std::tan(m.max_angle_rad);
+        const double phi = m.max_angle_rad * sp;
+        const double c = std::cos(phi);
+        offset = scale * std::sin(phi) / c;
+        rate = scale * m.max_angle_rad * omega * cp / (c * c);
       }
+      const Eigen::Vector2d xy = center_m.head<2>() + along * (m.speed_m_s * t) + lateral * offset;
       const Eigen::Vector2d v = along * m.speed_m_s + lateral * rate;
-      return {v.x(), v.y(), 0.0};
+      center = {xy.x(), xy.y(), center_m.z()};
+      velocity = {v.x(), v.y(), 0.0};
+      return;
     }
   }
-  return Eigen::Vector3d::Zero();
+}
+
+Eigen::Vector3d Threat::centerAt(double t) const {
+  Eigen::Vector3d c, v;
+  stateAt(t, c, v);
+  return c;
+}
+
+Eigen::Vector3d Threat::velocityAt(double t) const {
+  Eigen::Vector3d c, v;
+  stateAt(t, c, v);
+  return v;
 }
 
 }  // namespace rfppo

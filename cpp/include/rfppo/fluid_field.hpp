@@ -43,6 +43,8 @@ Eigen::Matrix3d repulsiveTerm(const Eigen::Vector3d& n, double F, double rho);
 /// Eq 5: t = cos(theta) t1/|t1| + sin(theta) t2/|t2| with t1 = (Fy, -Fx, 0),
 /// t2 = (Fx Fz, Fy Fz, -Fx^2 - Fy^2); a unit vector orthogonal to n.
 Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta);
+/// Eq 5 with cos(theta), sin(theta) given (hot loops).
+Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double cos_theta, double sin_theta);
 /// Eq 4: T = t n^T / (|F|^(1/sigma) |t| |n|).
 Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& t, double F,
                                double sigma);
@@ -62,6 +64,8 @@ Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goa
 /// aircraft perceives), u_bar = M_bar (u + u_g - v_bar) + v_bar, v_bar = sum_k w_k
 /// exp(-(F_k - 1)/lambda) v_k, M_bar = sum_k w_k (I + R_k + T_k); threats beyond R_conf are
 /// ignored. The ground term enters before the modulation so that no static threat is entered.
+/// Computed in vector form (M_bar is never built): with sum w_k = 1,
+/// M_bar x = x + sum_k w_k (n_k^T x) (-n_k / (F_k^(1/rho) |n_k|^2) + t_k / (F_k^(1/sigma) |n_k|)).
 Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                               const std::vector<ThreatSample>& threats, const Terrain& terrain,
                               const FieldAction& action, double cruise_speed_m_s,

@@ -49,7 +49,9 @@ class Terrain {
   double meanHeight() const { return mean_height_; }
 
   /// True when (x, y) is finite and lies inside bounds().
-  bool contains(double x, double y) const;
+  bool contains(double x, double y) const {
+    return x >= bounds_.xmin && x <= bounds_.xmax && y >= bounds_.ymin && y <= bounds_.ymax;
+  }
 
   // ---- single-point queries; throw std::invalid_argument for NaN or off-map points
   /// Bilinear height of the terrain surface (m).
@@ -69,7 +71,18 @@ class Terrain {
   double heightClamped(double x, double y) const;
   /// An upper bound of the terrain height over the box (from a block-maximum pyramid: cheap,
   /// conservative). The box is clamped to the map.
-  double maxHeightInBox(double xmin, double xmax, double ymin, double ymax) const;
+  double maxHeightInBox(double xmin, double xmax, double ymin, double ymax) const {
+    const std::size_t c0 = blockIndex(xmin - grid_.x0_m, block_cols_);
+    const std::size_t c1 = blockIndex(xmax - grid_.x0_m, block_cols_);
+    const std::size_t r0 = blockIndex(ymin - grid_.y0_m, block_rows_);
+    const std::size_t r1 = blockIndex(ymax - grid_.y0_m, block_rows_);
+    float m = block_max_[r0 * block_cols_ + c0];
+    for (std::size_t r = r0; r <= r1; ++r) {
+      const float* row = &block_max_[r * block_cols_];
+      for (std::size_t c = c0; c <= c1; ++c) m = row[c] > m ? row[c] : m;
+    }
+    return m;
+  }
 
   // ---- batch queries (n points; pointers to contiguous arrays). Inputs are validated first:
   // the first NaN or off-map point is named in a std::invalid_argument. Multi-threaded.
@@ -94,6 +107,13 @@ class Terrain {
     double tx, ty;
   };
   CellLookup lookup(double x, double y) const;
+  /// Block of an offset from the origin along one axis, clamped to [0, count).
+  std::size_t blockIndex(double offset_m, std::size_t count) const {
+    const double b = offset_m * inv_block_size_;
+    if (!(b > 0.0)) return 0;  // also NaN
+    const auto i = static_cast<std::size_t>(b);
+    return i < count ? i : count - 1;
+  }
   float at(std::size_t row, std::size_t col) const { return heights_[row * grid_.cols + col]; }
   void requireInside(double x, double y, const char* what, std::size_t index) const;
 
@@ -102,9 +122,10 @@ class Terrain {
   std::shared_ptr<const GeoFrame> frame_;
   double inv_resolution_;
   Bounds bounds_;
-  static constexpr std::size_t kBlock = 16;  ///< nodes per side of a block of block_max_
+  static constexpr std::size_t kBlock = 8;  ///< nodes per side of a block of block_max_
   std::size_t block_rows_ = 0, block_cols_ = 0;
-  std::vector<float> block_max_;  ///< max height of each kBlock x kBlock block (shared edges)
+  std::vector<float> block_max_;
+  double inv_block_size_ = 0.0;  ///< max height of each kBlock x kBlock block (shared edges)
   float min_height_, max_height_;
   double mean_height_;
 };

@@ -48,6 +48,8 @@ struct Threat {
 
   Eigen::Vector3d centerAt(double t_s) const;
   Eigen::Vector3d velocityAt(double t_s) const;
+  /// Centre and velocity at t in one evaluation (shares the trigonometry).
+  void stateAt(double t_s, Eigen::Vector3d& center, Eigen::Vector3d& velocity) const;
 };
 
 }  // namespace rfppo
