@@ -57,5 +57,51 @@ def terrain_main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def fly_main(argv: list[str] | None = None) -> int:
+    """rfppo-fly: fly the IFDS baseline on a paper scenario (or a scenario file) and print the
+    flight's metrics; optionally draw it."""
+    parser = argparse.ArgumentParser(
+        prog="rfppo-fly",
+        description="Fly the fixed-parameter IFDS baseline on Scenario.paper(SEED) over the bundled "
+        "map (or a scenario JSON file) and print the flight metrics as JSON.")
+    parser.add_argument("--seed", type=int, default=0, help="paper scenario seed (default 0)")
+    parser.add_argument("--scenario-file", metavar="JSON", help="a scenario written by Scenario.to_json")
+    parser.add_argument("--dem", nargs="+", metavar="DEM", help="terrain files (default: the bundled map)")
+    parser.add_argument("--rho", type=float, default=0.6)
+    parser.add_argument("--sigma", type=float, default=0.8)
+    parser.add_argument("--theta", type=float, default=1.1)
+    parser.add_argument("--beta", type=float, default=1.0)
+    parser.add_argument("--png", metavar="PATH", help="write an overhead view of the flight here")
+    parser.add_argument("--save-scenario", metavar="JSON", help="write the scenario flown as JSON")
+    args = parser.parse_args(argv)
+    import rfppo
+
+    try:
+        if args.seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {args.seed}")
+        terrain = rfppo.Terrain.load(args.dem) if args.dem else rfppo.Terrain.default()
+        if args.scenario_file:
+            with open(args.scenario_file, encoding="utf-8") as fh:
+                scenario = rfppo.Scenario.from_json(fh.read(), terrain)
+        else:
+            scenario = rfppo.Scenario.paper(args.seed, terrain)
+        controller = rfppo.IFDSController(rho=args.rho, sigma=args.sigma, theta=args.theta, beta=args.beta)
+        flight = rfppo.simulate(scenario, controller)
+        out = {"scenario": repr(scenario), "controller": repr(controller), "status": flight.status,
+               "metrics": flight.metrics()}
+        if args.save_scenario:
+            with open(args.save_scenario, "w", encoding="utf-8") as fh:
+                fh.write(scenario.to_json())
+            out["scenario_file"] = args.save_scenario
+        if args.png:
+            from rfppo.plots import flight_overview_png
+
+            out["overview_png"] = flight_overview_png(flight, args.png)
+    except (OSError, ValueError) as err:
+        return _fail(parser.prog, err)
+    print(json.dumps(out, indent=2))
+    return 0
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(terrain_main())
+    sys.exit(fly_main() if sys.argv[0].endswith("fly") else terrain_main())

@@ -20,33 +20,79 @@ def _pyplot():
     return plt
 
 
-def hillshade_png(terrain: Terrain, path: str | os.PathLike, title: str | None = None,
-                  max_pixels: int = 1600) -> str:
-    """Writes a shaded-relief map of the terrain (heights coloured, lit from the north-west)
-    with metric axes in km. Large grids are subsampled to about ``max_pixels`` per side."""
+def _shaded_relief(ax, terrain: Terrain, max_pixels: int = 1600, box=None):
+    """Draws the terrain as shaded relief on ``ax`` (axes in km); returns the colour mapping.
+    ``box`` = (xmin, xmax, ymin, ymax) in metres restricts the drawing to a window."""
     from matplotlib.colors import LightSource
 
     plt = _pyplot()
+    if box is not None:
+        terrain = terrain.crop(box)
     h = np.asarray(terrain.heights, dtype=np.float64)
     step = max(1, int(np.ceil(max(h.shape) / max_pixels)))
     h = h[::step, ::step]
     res = terrain.resolution * step
-    ls = LightSource(azdeg=315, altdeg=45)
     cmap = plt.get_cmap("gist_earth")
-    rgb = ls.shade(h[::-1], cmap=cmap, blend_mode="soft", vert_exag=2.0, dx=res, dy=res,
-                   vmin=float(h.min()), vmax=float(h.max()))
+    rgb = LightSource(azdeg=315, altdeg=45).shade(h[::-1], cmap=cmap, blend_mode="soft", vert_exag=2.0,
+                                                  dx=res, dy=res, vmin=float(h.min()), vmax=float(h.max()))
     xmin, xmax, ymin, ymax = (v / 1e3 for v in terrain.bounds)
-    aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
-    fig, ax = plt.subplots(figsize=(7.0, min(14.0, 6.0 * aspect + 1.0)), dpi=120)
     ax.imshow(rgb, extent=(xmin, xmax, ymin, ymax), origin="upper", interpolation="bilinear")
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(float(h.min()), float(h.max())))
-    fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.8)
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
-    ax.set_title(title or repr(terrain), fontsize=9)
-    fig.tight_layout()
+    return plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(float(h.min()), float(h.max())))
+
+
+def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
+    """Overhead view of a flight over the shaded relief around it, with the threats' tracks
+    during the flight, their kill zones (R_obs) at the end, start and goal."""
+    plt = _pyplot()
+    scenario = flight.scenario
+    terrain = scenario.terrain
+    pts = np.vstack([flight.positions[:, :2], scenario.start[None, :2], scenario.goal[None, :2]])
+    lo, hi = pts.min(axis=0) - 8000.0, pts.max(axis=0) + 8000.0
+    xmin, xmax, ymin, ymax = terrain.bounds
+    box = (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
+    aspect = (box[3] - box[2]) / max(box[1] - box[0], 1.0)
+    fig, ax = plt.subplots(figsize=(6.5, min(13.0, 5.5 * aspect + 1.0)), dpi=120)
+    sm = _shaded_relief(ax, terrain, box=box)
+    times = flight.times
+    for k, th in enumerate(scenario.threats):
+        track = np.array([th.center_at(t) for t in times[:: max(1, len(times) // 200)]]) / 1e3
+        ax.plot(track[:, 0], track[:, 1], color="crimson", lw=0.8, alpha=0.7)
+        end = np.asarray(th.center_at(times[-1])) / 1e3
+        ax.add_patch(plt.Circle(end[:2], th.r_obs / 1e3, color="crimson", alpha=0.25, lw=0))
+    xy = flight.positions / 1e3
+    ax.plot(xy[:, 0], xy[:, 1], color="white", lw=2.2)
+    ax.plot(xy[:, 0], xy[:, 1], color="black", lw=1.0, label=f"flight ({flight.status})")
+    ax.plot(*scenario.start[:2] / 1e3, "o", color="yellow", mec="black", label="start")
+    ax.plot(*scenario.goal[:2] / 1e3, "*", color="yellow", mec="black", ms=12, label="goal")
+    ax.set_xlim(box[0] / 1e3, box[1] / 1e3)
+    ax.set_ylim(box[2] / 1e3, box[3] / 1e3)
+    ax.legend(loc="lower right", fontsize=7)
+    fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.7)
+    ax.set_title(title or repr(flight), fontsize=9)
+    return _save(fig, path)
+
+
+def _save(fig, path) -> str:
+    plt = _pyplot()
     path = os.fspath(path)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.tight_layout()
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def hillshade_png(terrain: Terrain, path: str | os.PathLike, title: str | None = None,
+                  max_pixels: int = 1600) -> str:
+    """Writes a shaded-relief map of the terrain (heights coloured, lit from the north-west)
+    with metric axes in km. Large grids are subsampled to about ``max_pixels`` per side."""
+    plt = _pyplot()
+    xmin, xmax, ymin, ymax = terrain.bounds
+    aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
+    fig, ax = plt.subplots(figsize=(7.0, min(14.0, 6.0 * aspect + 1.0)), dpi=120)
+    sm = _shaded_relief(ax, terrain, max_pixels)
+    fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.8)
+    ax.set_title(title or repr(terrain), fontsize=9)
+    return _save(fig, path)

@@ -237,3 +237,24 @@ def test_nan_actions_from_a_controller_raise(pyrenees):
 
     with pytest.raises(ValueError, match="beta, rho, sigma, theta"):
         rfppo.simulate(rfppo.Scenario.paper(1, pyrenees), Short())
+
+
+def test_fly_cli(tmp_path):
+    import subprocess
+    import sys
+
+    png, scen = tmp_path / "f.png", tmp_path / "s.json"
+    out = subprocess.run([sys.executable, "-c", "import sys, rfppo.cli; sys.exit(rfppo.cli.fly_main())",
+                          "--seed", "3", "--png", str(png), "--save-scenario", str(scen)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report["metrics"]["steps"] > 100 and png.read_bytes()[:4] == b"\x89PNG"
+    again = subprocess.run([sys.executable, "-c", "import sys, rfppo.cli; sys.exit(rfppo.cli.fly_main())",
+                            "--scenario-file", str(scen)], capture_output=True, text=True, timeout=300)
+    assert json.loads(again.stdout)["metrics"] == report["metrics"] | {
+        "decision_ms_median": json.loads(again.stdout)["metrics"]["decision_ms_median"],
+        "decision_ms_p99": json.loads(again.stdout)["metrics"]["decision_ms_p99"]}
+    bad = subprocess.run([sys.executable, "-c", "import sys, rfppo.cli; sys.exit(rfppo.cli.fly_main())",
+                          "--rho", "-1"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "rho" in bad.stderr and bad.stderr.count("\n") == 1
