@@ -34,7 +34,8 @@ add_library(rfppo_core STATIC
   cpp/src/fluid_field.cpp
   cpp/src/aircraft.cpp
   cpp/src/scenario.cpp
-  cpp/src/flight.cpp)
+  cpp/src/flight.cpp
+  cpp/src/batch_env.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
 target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
@@ -71,7 +72,8 @@ if(RFPPO_BUILD_PYTHON)
     pybind11_add_module(_core
       cpp/bindings/module.cpp
       cpp/bindings/terrain_bindings.cpp
-      cpp/bindings/physics_bindings.cpp)
+      cpp/bindings/physics_bindings.cpp
+      cpp/bindings/env_bindings.cpp)
     target_link_libraries(_core PRIVATE rfppo_core)
     target_compile_definitions(_core PRIVATE RFPPO_VERSION_INFO="${PROJECT_VERSION}")
     install(TARGETS _core DESTINATION rfppo)

@@ -13,6 +13,7 @@ namespace py = pybind11;
 
 void bindTerrain(py::module_& m);
 void bindPhysics(py::module_& m);
+void bindEnv(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "rfppo compiled core (terrain, physics, planners)";
@@ -31,4 +32,5 @@ PYBIND11_MODULE(_core, m) {
   m.def("get_num_threads", &rfppo::batchThreadCount);
   bindTerrain(m);
   bindPhysics(m);
+  bindEnv(m);
 }

@@ -37,7 +37,8 @@ double segmentPointDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
 
 }  // namespace
 
-FlightSimulator::FlightSimulator(Scenario scenario) : scenario_(std::move(scenario)) {
+FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
+    : scenario_(std::move(scenario)), record_(keep_record) {
   scenario_.validate();
   state_.position = scenario_.start;
   const Eigen::Vector3d to_goal = scenario_.goal - scenario_.start;
@@ -62,6 +63,7 @@ void FlightSimulator::perceive() {
 }
 
 void FlightSimulator::record(double decision_s, const FieldAction* action, double step_clearance) {
+  if (!record_) return;
   const Terrain& t = *scenario_.terrain;
   const Eigen::Vector3d& p = state_.position;
   flight_.positions.push_back(p);
@@ -125,10 +127,12 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
     if (flight_.status == FlightStatus::Flying) {
       if (segmentPointDistance(from, to, scenario_.goal) <= scenario_.goal_radius_m)
         flight_.status = FlightStatus::ReachedGoal;
-      else if (flight_.actions.size() + 1 >= scenario_.stepLimit())
+      else if (steps_ + 1 >= scenario_.stepLimit())
         flight_.status = FlightStatus::StepLimit;
     }
   }
+  ++steps_;
+  last_clearance_ = step_clearance;
   record(decision, &action, step_clearance);
   if (!done()) perceive();
   return flight_.status;

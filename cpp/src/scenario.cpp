@@ -80,50 +80,67 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 }  // namespace
 
-Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
-                       const PaperScenarioConfig& config) {
-  if (!terrain) throw std::invalid_argument("paper scenario needs a terrain");
+PaperScenarioGenerator::PaperScenarioGenerator(std::shared_ptr<const Terrain> terrain,
+                                               const PaperScenarioConfig& config)
+    : terrain_(std::move(terrain)), config_(config) {
+  if (!terrain_) throw std::invalid_argument("paper scenario needs a terrain");
   if (config.threat_groups < 0 || config.threat_groups > 1000 || config.min_threats_per_group < 0 ||
       config.max_threats_per_group < config.min_threats_per_group || config.max_threats_per_group > 10)
     throw std::invalid_argument("paper scenario: threat groups must be in [0, 1000] with 0 <= "
                                 "min <= max <= 10 threats per group");
   detail::requirePositive(config.route_length_m, "route length");
   detail::requirePositive(config.altitude_above_ground_m, "altitude above ground");
-  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
-  const Terrain& t = *terrain;
+  const Terrain& t = *terrain_;
   const Bounds b = t.bounds();
-  const bool along_y = (b.ymax - b.ymin) >= (b.xmax - b.xmin);
-  const double long_lo = along_y ? b.ymin : b.xmin, long_hi = along_y ? b.ymax : b.xmax;
-  const double lat_lo = along_y ? b.xmin : b.ymin, lat_hi = along_y ? b.xmax : b.ymax;
-  const double long_extent = long_hi - long_lo, lat_extent = lat_hi - lat_lo;
-  const double margin = std::min(3000.0, 0.05 * long_extent);
-  const double length = std::min(config.route_length_m, long_extent - 2.0 * margin - 2000.0);
-  if (length < 5000.0)
+  along_y_ = (b.ymax - b.ymin) >= (b.xmax - b.xmin);
+  const double long_lo = along_y_ ? b.ymin : b.xmin, long_hi = along_y_ ? b.ymax : b.xmax;
+  const double long_extent = long_hi - long_lo;
+  margin_ = std::min(3000.0, 0.05 * long_extent);
+  length_ = std::min(config.route_length_m, long_extent - 2.0 * margin_ - 2000.0);
+  if (length_ < 5000.0)
     throw std::invalid_argument("the map is too small for the paper scenario (needs >= 5 km routes)");
 
   // The most mountainous stretch of the long axis: the window of the route's length with
   // the highest mean terrain height (mean over the map's width, sampled every grid node).
   const GridSpec& g = t.grid();
-  const std::size_t n_long = along_y ? g.rows : g.cols, n_lat = along_y ? g.cols : g.rows;
+  const std::size_t n_long = along_y_ ? g.rows : g.cols, n_lat = along_y_ ? g.cols : g.rows;
   std::vector<double> line_mean(n_long, 0.0);
   for (std::size_t i = 0; i < n_long; ++i) {
-    double s = 0.0;
+    double sum = 0.0;
     for (std::size_t j = 0; j < n_lat; ++j)
-      s += along_y ? t.heights()[i * g.cols + j] : t.heights()[j * g.cols + i];
-    line_mean[i] = s / static_cast<double>(n_lat);
+      sum += along_y_ ? t.heights()[i * g.cols + j] : t.heights()[j * g.cols + i];
+    line_mean[i] = sum / static_cast<double>(n_lat);
   }
-  const double lo_centre = long_lo + margin + 0.5 * length + 1000.0;
-  const double hi_centre = long_hi - margin - 0.5 * length - 1000.0;
-  double best_centre = 0.5 * (lo_centre + hi_centre), best_mean = -INFINITY;
-  for (double c = lo_centre; c <= hi_centre; c += std::max(g.resolution_m, (hi_centre - lo_centre) / 200.0)) {
-    const auto i0 = static_cast<std::size_t>(std::clamp((c - 0.5 * length - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
-    const auto i1 = static_cast<std::size_t>(std::clamp((c + 0.5 * length - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
-    double s = 0.0;
-    for (std::size_t i = i0; i <= i1; ++i) s += line_mean[i];
-    const double mean = s / static_cast<double>(i1 - i0 + 1);
-    if (mean > best_mean) best_mean = mean, best_centre = c;
+  lo_centre_ = long_lo + margin_ + 0.5 * length_ + 1000.0;
+  hi_centre_ = long_hi - margin_ - 0.5 * length_ - 1000.0;
+  best_centre_ = 0.5 * (lo_centre_ + hi_centre_);
+  double best_mean = -INFINITY;
+  for (double c = lo_centre_; c <= hi_centre_; c += std::max(g.resolution_m, (hi_centre_ - lo_centre_) / 200.0)) {
+    const auto i0 = static_cast<std::size_t>(std::clamp((c - 0.5 * length_ - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
+    const auto i1 = static_cast<std::size_t>(std::clamp((c + 0.5 * length_ - long_lo) / g.resolution_m, 0.0, n_long - 1.0));
+    double sum = 0.0;
+    for (std::size_t i = i0; i <= i1; ++i) sum += line_mean[i];
+    const double mean = sum / static_cast<double>(i1 - i0 + 1);
+    if (mean > best_mean) best_mean = mean, best_centre_ = c;
   }
-  const double centre = std::clamp(best_centre + uniform(rng, -5000.0, 5000.0), lo_centre, hi_centre);
+}
+
+Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
+                       const PaperScenarioConfig& config) {
+  return PaperScenarioGenerator(std::move(terrain), config).sample(seed);
+}
+
+Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
+  const PaperScenarioConfig& config = config_;
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
+  const std::shared_ptr<const Terrain>& terrain = terrain_;
+  const Terrain& t = *terrain;
+  const Bounds b = t.bounds();
+  const bool along_y = along_y_;
+  const double lat_lo = along_y ? b.xmin : b.ymin, lat_hi = along_y ? b.xmax : b.ymax;
+  const double lat_extent = lat_hi - lat_lo;
+  const double length = length_;
+  const double centre = std::clamp(best_centre_ + uniform(rng, -5000.0, 5000.0), lo_centre_, hi_centre_);
 
   auto point = [&](double along, double lateral) {
     return along_y ? Eigen::Vector2d(lateral, along) : Eigen::Vector2d(along, lateral);

@@ -7,11 +7,16 @@ from rfppo._core import __version__, get_num_threads, set_num_threads
 from rfppo._core import Aircraft, FieldConfig, Motion, Threat
 from rfppo.flight import ControllerInput, Flight, IFDSController, simulate
 from rfppo.scenario import Scenario
+from rfppo.envs import EnvConfig
 from rfppo.terrain import Terrain
+from rfppo import envs as _envs
+
+_envs.register()
 
 __all__ = [
     "Aircraft",
     "ControllerInput",
+    "EnvConfig",
     "FieldConfig",
     "Flight",
     "IFDSController",

@@ -2,6 +2,7 @@
 // Flying a scenario: the simulator of one decision step, the record of a whole flight and
 // its metrics.
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -43,14 +44,18 @@ FlightMetrics computeMetrics(const Flight& flight, const Scenario& scenario);
 /// end with a fixed action (the IFDS baseline) in one call.
 class FlightSimulator {
  public:
-  explicit FlightSimulator(Scenario scenario);
+  /// With `record` false only the current state is kept (no per-step arrays): for RL envs.
+  explicit FlightSimulator(Scenario scenario, bool keep_record = true);
 
   const Scenario& scenario() const { return scenario_; }
   const Flight& flight() const { return flight_; }
   const AircraftState& state() const { return state_; }
   double time() const { return time_; }
   bool done() const { return flight_.status != FlightStatus::Flying; }
-  std::size_t steps() const { return flight_.actions.size(); }
+  std::size_t steps() const { return steps_; }
+  FlightStatus status() const { return flight_.status; }
+  /// Exact minimum clearance of the last step's segment (infinity before the first step).
+  double lastStepClearance() const { return last_clearance_; }
 
   /// Threats the aircraft perceives now (within sensor range, not dropped out this step).
   const std::vector<int>& perceivedThreats() const { return perceived_; }
@@ -66,6 +71,9 @@ class FlightSimulator {
   void record(double decision_s, const FieldAction* action, double step_clearance);
 
   Scenario scenario_;
+  bool record_ = true;
+  std::size_t steps_ = 0;
+  double last_clearance_ = INFINITY;
   AircraftState state_;
   double time_ = 0.0;
   Flight flight_;

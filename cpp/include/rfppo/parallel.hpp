@@ -31,8 +31,9 @@ inline void setBatchThreadCount(unsigned threads) {
 /// threads. Small ranges (below min_per_thread per thread) run on the calling thread.
 /// The first exception thrown by any chunk is rethrown on the calling thread.
 template <typename Body>
-void parallelFor(std::size_t count, Body&& body, std::size_t min_per_thread = 32768) {
-  const std::size_t max_threads = batchThreadCount();
+void parallelFor(std::size_t count, Body&& body, std::size_t min_per_thread = 32768,
+                 std::size_t max_threads = 0) {
+  if (max_threads == 0) max_threads = batchThreadCount();
   const std::size_t threads =
       std::min<std::size_t>(max_threads, std::max<std::size_t>(1, count / min_per_thread));
   if (threads <= 1) {

@@ -54,6 +54,21 @@ struct PaperScenarioConfig {
 /// The paper's experiment on a map: start and goal about 100 km apart across the map's most
 /// mountainous stretch along its long axis, 10 groups of moving threats (sine, circular,
 /// tangent, straight) near the route, perception 10 km with 5 % dropouts. Deterministic in seed.
+/// The corridor (the most mountainous window) is found once per generator; sample() is cheap.
+class PaperScenarioGenerator {
+ public:
+  PaperScenarioGenerator(std::shared_ptr<const Terrain> terrain, const PaperScenarioConfig& config = {});
+  Scenario sample(std::uint64_t seed) const;
+  const PaperScenarioConfig& config() const { return config_; }
+  const std::shared_ptr<const Terrain>& terrain() const { return terrain_; }
+
+ private:
+  std::shared_ptr<const Terrain> terrain_;
+  PaperScenarioConfig config_;
+  bool along_y_ = true;
+  double length_ = 0, margin_ = 0, best_centre_ = 0, lo_centre_ = 0, hi_centre_ = 0;
+};
+
 Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
                        const PaperScenarioConfig& config = {});
 

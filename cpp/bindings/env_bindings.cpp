@@ -1,0 +1,154 @@
+// Bindings of the batched RL environment: buffers are numpy views of the C++ arrays (no
+// copies), the batch step releases the GIL, and a Python key-point judge re-acquires it.
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+#include "rfppo/batch_env.hpp"
+
+namespace py = pybind11;
+using namespace rfppo;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// Fills an EnvConfig from a dict of Python values; unknown keys are refused by name.
+EnvConfig configFromDict(const py::dict& d) {
+  EnvConfig c;
+  std::set<std::string> used;
+  auto get = [&](const char* key, auto& target) {
+    if (d.contains(key)) {
+      using T = std::decay_t<decltype(target)>;
+      try {
+        target = d[key].cast<T>();
+      } catch (const py::cast_error&) {
+        throw std::invalid_argument(std::string("env config '") + key + "' has the wrong type");
+      }
+      used.insert(key);
+    }
+  };
+  auto getDeg = [&](const char* key, double& target_rad) {
+    double deg = target_rad / kDeg;
+    get(key, deg);
+    target_rad = deg * kDeg;
+  };
+  RewardConfig& r = c.reward;
+  get("w_h", r.w_h); get("w_o", r.w_o); get("w_p", r.w_p); get("w_r", r.w_r);
+  get("chi", r.chi); get("delta", r.delta); get("progress_weight", r.progress_weight);
+  get("alpha", r.alpha); get("beta_obs", r.beta); get("k", r.k); get("phi", r.phi);
+  getDeg("good_climb_deg", r.good_climb_rad); getDeg("good_track_deg", r.good_track_rad);
+  get("goal_reward", r.goal_reward); get("crash_reward", r.crash_reward);
+  ActionMap& a = c.action;
+  get("action_beta", a.beta); get("action_rho", a.rho); get("action_sigma", a.sigma); get("action_theta", a.theta);
+  get("action_beta_log_span", a.beta_log_span); get("action_rho_log_span", a.rho_log_span);
+  get("action_sigma_log_span", a.sigma_log_span); get("action_theta_span", a.theta_span);
+  get("threat_slots", c.threat_slots); get("threat_scale_m", c.threat_scale_m);
+  get("distance_scale_m", c.distance_scale_m); get("height_scale_m", c.height_scale_m);
+  get("profile_ahead_m", c.profile_ahead_m); get("key_points", c.key_points);
+  get("key_distances_m", c.key_distances_m); get("sensor_range_m", c.sensor_range_m);
+  get("dropout", c.dropout_probability); get("goal_radius_m", c.goal_radius_m); get("max_steps", c.max_steps);
+  get("route_length_m", c.generator.route_length_m); get("threat_groups", c.generator.threat_groups);
+  get("min_threats_per_group", c.generator.min_threats_per_group);
+  get("max_threats_per_group", c.generator.max_threats_per_group);
+  get("start_clearance_m", c.generator.altitude_above_ground_m); get("num_threads", c.num_threads);
+  for (const auto& item : d) {
+    const std::string key = py::str(item.first);
+    if (!used.count(key)) throw std::invalid_argument("unknown env config key '" + key + "'");
+  }
+  c.validate();
+  return c;
+}
+
+template <typename T>
+py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py::handle owner) {
+  return py::array_t<T>(shape, v.data(), owner);
+}
+
+}  // namespace
+
+void bindEnv(py::module_& m) {
+  m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;
+  py::class_<BatchEnv>(m, "BatchEnv")
+      .def(py::init([](std::shared_ptr<Terrain> terrain, std::size_t n, const py::dict& config,
+                       const std::vector<Scenario>& scenarios) {
+             return std::make_unique<BatchEnv>(terrain, n, configFromDict(config), scenarios);
+           }),
+           py::arg("terrain"), py::arg("num_envs"), py::arg("config") = py::dict(),
+           py::arg("scenarios") = std::vector<Scenario>{})
+      .def_property_readonly("num_envs", &BatchEnv::size)
+      .def_property_readonly("observation_size", &BatchEnv::observationSize)
+      .def_property_readonly("key_point_checks", &BatchEnv::keyPointChecks)
+      .def("reset", &BatchEnv::reset, py::arg("seed"), py::call_guard<py::gil_scoped_release>())
+      .def("reset_one", &BatchEnv::resetOne, py::arg("index"), py::arg("seed"))
+      .def("step",
+           [](BatchEnv& env, const py::array_t<float, py::array::c_style | py::array::forcecast>& actions) {
+             if (actions.ndim() != 2 || actions.shape(0) != static_cast<py::ssize_t>(env.size()) ||
+                 actions.shape(1) != 4)
+               throw std::invalid_argument("actions must have shape (" + std::to_string(env.size()) + ", 4)");
+             py::gil_scoped_release release;
+             env.step(actions.data());
+           },
+           py::arg("actions"))
+      .def("set_judge",
+           [](BatchEnv& env, py::object judge) {
+             if (judge.is_none()) {
+               env.setJudge(nullptr);
+               return;
+             }
+             if (!PyCallable_Check(judge.ptr())) throw std::invalid_argument("the judge must be callable or None");
+             // Called from the batch step with the GIL released: take it back for the call.
+             auto fn = std::make_shared<py::object>(judge);
+             env.setJudge([fn](const ReachabilityQuery& q) {
+               py::gil_scoped_acquire acquire;
+               try {
+                 py::object out = (*fn)(q.state.position, q.state.track_rad, q.state.climb_rad, q.time_s,
+                                        *q.scenario);
+                 auto pair = out.cast<std::pair<bool, double>>();
+                 return ReachabilityAnswer{pair.first, pair.second};
+               } catch (py::error_already_set& e) {
+                 throw std::runtime_error(std::string("key-point judge failed: ") + e.what());
+               } catch (const py::cast_error&) {
+                 throw std::runtime_error("key-point judge must return (reachable: bool, fail_step: float)");
+               }
+             });
+           },
+           py::arg("judge"),
+           "judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None.")
+      .def("observations", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.observations(), {static_cast<py::ssize_t>(e.size()), static_cast<py::ssize_t>(e.observationSize())}, self);
+      })
+      .def("final_observations", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.finalObservations(), {static_cast<py::ssize_t>(e.size()), static_cast<py::ssize_t>(e.observationSize())}, self);
+      })
+      .def("final_mask", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.finalMask(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("rewards", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.rewards(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("terminated", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.terminated(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("truncated", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.truncated(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("reward_terms", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.rewardTerms(), {static_cast<py::ssize_t>(e.size()), 5}, self);
+      })
+      .def("end_status", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.endStatus(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("episode_returns", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeReturns(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("episode_lengths", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeLengths(), {static_cast<py::ssize_t>(e.size())}, self); })
+      .def("scenario", [](const BatchEnv& e, std::size_t i) { return e.simulator(i).scenario(); }, py::arg("index"))
+      .def("state", [](const BatchEnv& e, std::size_t i) {
+        const FlightSimulator& s = e.simulator(i);
+        return py::make_tuple(s.state().position, s.state().track_rad, s.state().climb_rad, s.time(), s.steps());
+      }, py::arg("index"), "(position, track, climb, time, steps) of the running episode.")
+      .def("map_action", [](const BatchEnv& e, const std::vector<float>& a) {
+        if (a.size() != 4) throw std::invalid_argument("an action has 4 components");
+        const FieldAction f = e.config().action.map(a.data());
+        return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
+      }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
+}

@@ -1,0 +1,150 @@
+#pragma once
+// The RL environment (paper II.A state, II.B action, II.E reward Eq 10-13) as a batch of N
+// environments stepped in one call, sharing one terrain. Each environment flies a
+// FlightSimulator: the same physics as rfppo.simulate.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "rfppo/flight.hpp"
+#include "rfppo/scenario.hpp"
+
+namespace rfppo {
+
+/// Weights of Eq 10-13 and the terminal rewards (all documented in docs/model.md).
+struct RewardConfig {
+  double w_h = 1.0, w_o = 1.0, w_p = 1.0, w_r = 1.0;  ///< Eq 10
+  double chi = 1.0, delta = 1.0;                      ///< Eq 11: below / above the band
+  double progress_weight = 1.0;                       ///< Eq 11: weight of d_now / d_all
+  double alpha = 1.0, beta = 1.0;                     ///< Eq 12: kill zone / warning zone
+  double k = 1.0, phi = 1.0;                          ///< Eq 13: climb / track deviation
+  double good_climb_rad = 0.2617993877991494;         ///< phi_good for the climb angle (15 deg)
+  double good_track_rad = 1.0471975511965976;         ///< phi_good for the goal-bearing deviation (60 deg)
+  double goal_reward = 100.0;                         ///< added on reaching the goal
+  double crash_reward = -100.0;                       ///< added on a collision or leaving the map
+  void validate() const;
+};
+
+/// Maps a in [-1, 1]^4 to (beta, rho, sigma, theta); a = 0 gives the centre (the IFDS
+/// baseline's parameters). beta, rho, sigma: centre * exp(a * log_span); theta: centre + a * span.
+struct ActionMap {
+  double beta = 1.0, rho = 0.6, sigma = 0.8, theta = 1.1;
+  double beta_log_span = 1.0986122886681098;   ///< ln 3: beta in [1/3, 3]
+  double rho_log_span = 1.6094379124341003;    ///< ln 5: rho in [0.12, 3]
+  double sigma_log_span = 1.6094379124341003;  ///< ln 5: sigma in [0.16, 4]
+  double theta_span = 3.141592653589793;       ///< theta in [1.1 - pi, 1.1 + pi]
+  void validate() const;
+  /// Clips each component to [-1, 1]; throws std::invalid_argument on NaN/inf.
+  FieldAction map(const float* a) const;
+};
+
+struct EnvConfig {
+  RewardConfig reward;
+  ActionMap action;
+  int threat_slots = 4;                  ///< nearest perceived threats in the observation
+  double threat_scale_m = 10000.0;       ///< normalisation of threat vectors
+  double distance_scale_m = 100000.0;    ///< normalisation of start/goal vectors
+  double height_scale_m = 1000.0;        ///< normalisation of heights
+  std::vector<double> profile_ahead_m = {500.0, 1000.0, 2000.0, 4000.0, 8000.0};
+  bool key_points = true;                ///< Alg 2 reachability checks (when a judge is set)
+  std::vector<double> key_distances_m = {90e3, 75e3, 60e3, 45e3, 30e3, 15e3};
+  // Applied to generated scenarios:
+  double sensor_range_m = 10000.0;
+  double dropout_probability = 0.05;
+  double goal_radius_m = 1500.0;
+  std::size_t max_steps = 0;             ///< 0: the scenario's default limit
+  PaperScenarioConfig generator;
+  int num_threads = 1;                   ///< threads per batch step
+  void validate() const;
+  std::size_t observationSize() const;
+};
+
+/// Key-point reachability check (Alg 2): from the state, can the goal be reached? When not,
+/// `fail_step` is the predicted number of steps until failure (the reward is -fail_step).
+struct ReachabilityQuery {
+  AircraftState state;
+  double time_s;
+  const Scenario* scenario;
+};
+struct ReachabilityAnswer {
+  bool reachable = true;
+  double fail_step = 0.0;
+};
+using ReachabilityJudge = std::function<ReachabilityAnswer(const ReachabilityQuery&)>;
+
+/// Episode outcome codes (FlightStatus values, plus one for Alg 2).
+constexpr int kStatusUnreachable = 100;
+
+class BatchEnv {
+ public:
+  /// N environments on one terrain. Episodes come from the paper generator, or, when
+  /// `scenarios` is not empty, from that list (drawn at random per episode).
+  BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
+           std::vector<Scenario> scenarios = {});
+
+  std::size_t size() const { return slots_.size(); }
+  std::size_t observationSize() const { return obs_dim_; }
+  const EnvConfig& config() const { return config_; }
+
+  /// Resets every environment; environment i draws its episodes from seed + i.
+  void reset(std::uint64_t seed);
+  /// Resets environment i with its own seed.
+  void resetOne(std::size_t i, std::uint64_t seed);
+  /// One step of every environment with actions (N x 4, row-major, in [-1, 1]). Environments
+  /// whose episode ends are reset in the same step (autoreset "same-step"): their final
+  /// observation is in finalObservations() and finalMask() is set.
+  void step(const float* actions);
+
+  void setJudge(ReachabilityJudge judge) { judge_ = std::move(judge); }
+
+  // Buffers of the last reset/step (rows per environment).
+  const std::vector<float>& observations() const { return obs_; }
+  const std::vector<float>& finalObservations() const { return final_obs_; }
+  const std::vector<std::uint8_t>& finalMask() const { return final_mask_; }
+  const std::vector<float>& rewards() const { return rewards_; }
+  const std::vector<std::uint8_t>& terminated() const { return terminated_; }
+  const std::vector<std::uint8_t>& truncated() const { return truncated_; }
+  /// Unweighted terms per environment: r_h, r_obs, r_p, r_rrt, r_terminal.
+  const std::vector<float>& rewardTerms() const { return terms_; }
+  /// Status of the episode that ended this step (FlightStatus / kStatusUnreachable; 0 if none).
+  const std::vector<int>& endStatus() const { return end_status_; }
+  const std::vector<double>& episodeReturns() const { return episode_return_; }
+  const std::vector<int>& episodeLengths() const { return episode_length_; }
+  /// The running episode's scenario and state (for inspection and evaluation).
+  const FlightSimulator& simulator(std::size_t i) const { return *slots_.at(i).sim; }
+  std::size_t keyPointChecks() const { return key_checks_; }
+
+ private:
+  struct Slot {
+    std::unique_ptr<FlightSimulator> sim;
+    std::mt19937_64 rng;
+    double initial_distance = 1.0;
+    double previous_distance = 0.0;
+    std::size_t next_key = 0;
+    float previous_action[4] = {0, 0, 0, 0};
+    double ret = 0.0;
+    int length = 0;
+  };
+  void beginEpisode(std::size_t i);
+  void observe(std::size_t i, float* out) const;
+  void stepOne(std::size_t i, const float* action);
+
+  std::shared_ptr<const Terrain> terrain_;
+  EnvConfig config_;
+  std::unique_ptr<PaperScenarioGenerator> generator_;
+  std::vector<Scenario> scenarios_;
+  std::vector<Slot> slots_;
+  std::size_t obs_dim_;
+  std::vector<float> obs_, final_obs_, rewards_, terms_;
+  std::vector<std::uint8_t> final_mask_, terminated_, truncated_;
+  std::vector<int> end_status_;
+  std::vector<double> episode_return_;
+  std::vector<int> episode_length_;
+  ReachabilityJudge judge_;
+  std::atomic<std::size_t> key_checks_{0};
+};
+
+}  // namespace rfppo

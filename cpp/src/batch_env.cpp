@@ -1,0 +1,315 @@
+#include "rfppo/batch_env.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "rfppo/parallel.hpp"
+#include "validate.hpp"
+
+namespace rfppo {
+
+namespace {
+constexpr int kTermCount = 5;
+constexpr int kThreatFeatures = 8;
+constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
+constexpr float kObsLimit = 10.0f;
+
+double wrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
+}  // namespace
+
+void RewardConfig::validate() const {
+  const std::pair<double, const char*> weights[] = {
+      {w_h, "w_h"}, {w_o, "w_o"}, {w_p, "w_p"}, {w_r, "w_r"}, {chi, "chi"}, {delta, "delta"},
+      {progress_weight, "progress_weight"}, {alpha, "alpha"}, {beta, "beta"}, {k, "k"}, {phi, "phi"}};
+  for (const auto& [v, name] : weights) detail::requireNonNegative(v, std::string("reward weight ") + name);
+  detail::requireRange(good_climb_rad, 1e-3, 1.5, "good climb angle (rad)");
+  detail::requireRange(good_track_rad, 1e-3, M_PI, "good track deviation (rad)");
+  detail::requireFinite(goal_reward, "goal reward");
+  detail::requireFinite(crash_reward, "crash reward");
+}
+
+void ActionMap::validate() const {
+  detail::requirePositive(beta, "action centre beta");
+  detail::requirePositive(rho, "action centre rho");
+  detail::requirePositive(sigma, "action centre sigma");
+  detail::requireFinite(theta, "action centre theta");
+  detail::requireRange(beta_log_span, 0.0, 5.0, "beta log span");
+  detail::requireRange(rho_log_span, 0.0, 5.0, "rho log span");
+  detail::requireRange(sigma_log_span, 0.0, 5.0, "sigma log span");
+  detail::requireRange(theta_span, 0.0, 2.0 * M_PI, "theta span");
+}
+
+FieldAction ActionMap::map(const float* a) const {
+  double c[4];
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(a[i]))
+      throw std::invalid_argument("action component " + std::to_string(i) + " is not finite (" +
+                                  detail::str(a[i]) + ")");
+    c[i] = std::clamp(static_cast<double>(a[i]), -1.0, 1.0);
+  }
+  return {beta * std::exp(c[0] * beta_log_span), rho * std::exp(c[1] * rho_log_span),
+          sigma * std::exp(c[2] * sigma_log_span), theta + c[3] * theta_span};
+}
+
+void EnvConfig::validate() const {
+  reward.validate();
+  action.validate();
+  if (threat_slots < 0 || threat_slots > 64)
+    throw std::invalid_argument("threat_slots must lie in [0, 64], got " + std::to_string(threat_slots));
+  detail::requirePositive(threat_scale_m, "threat scale");
+  detail::requirePositive(distance_scale_m, "distance scale");
+  detail::requirePositive(height_scale_m, "height scale");
+  if (profile_ahead_m.size() > 64) throw std::invalid_argument("at most 64 terrain profile samples");
+  for (double d : profile_ahead_m) detail::requireNonNegative(d, "terrain profile distance");
+  for (double d : key_distances_m) detail::requirePositive(d, "key-point distance");
+  detail::requireNonNegative(sensor_range_m, "sensor range");
+  detail::requireRange(dropout_probability, 0.0, 1.0, "dropout probability");
+  detail::requirePositive(goal_radius_m, "goal radius");
+  if (max_steps > 10'000'000) throw std::invalid_argument("max_steps exceeds the limit of 10000000");
+  if (num_threads < 1 || num_threads > 256)
+    throw std::invalid_argument("num_threads must lie in [1, 256], got " + std::to_string(num_threads));
+}
+
+std::size_t EnvConfig::observationSize() const {
+  return kBaseFeatures + profile_ahead_m.size() + static_cast<std::size_t>(threat_slots) * kThreatFeatures + 4;
+}
+
+BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
+                   std::vector<Scenario> scenarios)
+    : terrain_(std::move(terrain)), config_(std::move(config)), scenarios_(std::move(scenarios)) {
+  if (!terrain_) throw std::invalid_argument("the environment needs a terrain");
+  if (num_envs == 0 || num_envs > 1'000'000)
+    throw std::invalid_argument("num_envs must lie in [1, 1000000], got " + std::to_string(num_envs));
+  config_.validate();
+  for (std::size_t k = 0; k < scenarios_.size(); ++k) {
+    if (scenarios_[k].terrain != terrain_)
+      throw std::invalid_argument("scenario " + std::to_string(k) + " is on another terrain than the environment");
+    scenarios_[k].validate();
+  }
+  std::sort(config_.key_distances_m.begin(), config_.key_distances_m.end(), std::greater<double>());
+  if (scenarios_.empty()) generator_ = std::make_unique<PaperScenarioGenerator>(terrain_, config_.generator);
+  obs_dim_ = config_.observationSize();
+  slots_.resize(num_envs);
+  obs_.assign(num_envs * obs_dim_, 0.0f);
+  final_obs_.assign(num_envs * obs_dim_, 0.0f);
+  rewards_.assign(num_envs, 0.0f);
+  terms_.assign(num_envs * kTermCount, 0.0f);
+  final_mask_.assign(num_envs, 0);
+  terminated_.assign(num_envs, 0);
+  truncated_.assign(num_envs, 0);
+  end_status_.assign(num_envs, 0);
+  episode_return_.assign(num_envs, 0.0);
+  episode_length_.assign(num_envs, 0);
+  reset(0);
+}
+
+void BatchEnv::reset(std::uint64_t seed) {
+  for (std::size_t i = 0; i < slots_.size(); ++i) resetOne(i, seed + i);
+}
+
+void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
+  Slot& s = slots_.at(i);
+  s.rng.seed(seed ^ 0xA0761D6478BD642FULL);
+  beginEpisode(i);
+  final_mask_[i] = 0;
+  terminated_[i] = truncated_[i] = 0;
+  rewards_[i] = 0.0f;
+  end_status_[i] = 0;
+  std::fill_n(&terms_[i * kTermCount], kTermCount, 0.0f);
+  observe(i, &obs_[i * obs_dim_]);
+}
+
+void BatchEnv::beginEpisode(std::size_t i) {
+  Slot& s = slots_[i];
+  Scenario scenario;
+  if (!scenarios_.empty()) {
+    scenario = scenarios_[s.rng() % scenarios_.size()];
+  } else {
+    scenario = generator_->sample(s.rng());
+    scenario.perception.sensor_range_m = config_.sensor_range_m;
+    scenario.perception.dropout_probability = config_.dropout_probability;
+    scenario.goal_radius_m = config_.goal_radius_m;
+    scenario.max_steps = config_.max_steps;
+  }
+  s.sim = std::make_unique<FlightSimulator>(std::move(scenario), /*record=*/false);
+  const Scenario& sc = s.sim->scenario();
+  s.initial_distance = std::max(1.0, (sc.goal - sc.start).norm());
+  s.previous_distance = s.initial_distance;
+  s.next_key = 0;
+  while (s.next_key < config_.key_distances_m.size() && config_.key_distances_m[s.next_key] >= s.initial_distance)
+    ++s.next_key;
+  std::fill_n(s.previous_action, 4, 0.0f);
+  s.ret = 0.0;
+  s.length = 0;
+}
+
+void BatchEnv::observe(std::size_t i, float* out) const {
+  const Slot& s = slots_[i];
+  const FlightSimulator& sim = *s.sim;
+  const Scenario& sc = sim.scenario();
+  const Terrain& t = *terrain_;
+  const AircraftState& st = sim.state();
+  const Eigen::Vector3d& p = st.position;
+  const double c = std::cos(st.track_rad), sn = std::sin(st.track_rad);
+  // World -> heading frame (x along the track, y to the left, z up).
+  auto toBody = [&](const Eigen::Vector3d& v) {
+    return Eigen::Vector3d(c * v.x() + sn * v.y(), -sn * v.x() + c * v.y(), v.z());
+  };
+  std::size_t k = 0;
+  auto put = [&](double v) {
+    out[k++] = static_cast<float>(std::clamp(v, -static_cast<double>(kObsLimit), static_cast<double>(kObsLimit)));
+  };
+  const Eigen::Vector3d to_goal = toBody(sc.goal - p), to_start = toBody(sc.start - p);
+  for (int a = 0; a < 3; ++a) put(to_goal[a] / config_.distance_scale_m);
+  for (int a = 0; a < 3; ++a) put(to_start[a] / config_.distance_scale_m);
+  put((sc.goal - p).norm() / s.initial_distance);
+  const double ground = t.heightClamped(p.x(), p.y());
+  put((p.z() - ground) / config_.height_scale_m);
+  const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
+  put(std::sin(wrapAngle(bearing - st.track_rad)));
+  put(std::cos(wrapAngle(bearing - st.track_rad)));
+  put(st.climb_rad / sc.aircraft.max_climb_rad);
+  put(sn);
+  put(c);
+  // Terrain profile ahead along the track: altitude above the terrain there.
+  for (double d : config_.profile_ahead_m)
+    put((p.z() - t.heightClamped(p.x() + c * d, p.y() + sn * d)) / config_.height_scale_m);
+  // The nearest perceived threats (by Eq 1's F), nearest first.
+  const int slots = config_.threat_slots;
+  if (slots > 0) {
+    struct Seen {
+      double F;
+      int index;
+    };
+    Seen nearest[64];
+    int count = 0;
+    for (int idx : sim.perceivedThreats()) {
+      const ThreatSample ks = sampleThreat(sc.threats[static_cast<std::size_t>(idx)], sim.time());
+      const double F = threatFunction(ks, p);
+      int pos = std::min(count, slots);
+      while (pos > 0 && nearest[pos - 1].F > F) {
+        if (pos < slots) nearest[pos] = nearest[pos - 1];
+        --pos;
+      }
+      if (pos < slots) {
+        nearest[pos] = {F, idx};
+        count = std::min(count + 1, slots);
+      }
+    }
+    for (int j = 0; j < slots; ++j) {
+      if (j < count) {
+        const Threat& th = sc.threats[static_cast<std::size_t>(nearest[j].index)];
+        const ThreatSample ks = sampleThreat(th, sim.time());
+        // Vector to the nearest point of the threat's surface (exact for spheres).
+        const double F = std::max(nearest[j].F, 1e-12);
+        const Eigen::Vector3d v = toBody((ks.center - p) * (1.0 - 1.0 / std::sqrt(F)));
+        const Eigen::Vector3d rel = toBody(ks.velocity) / sc.aircraft.cruise_speed_m_s;
+        for (int a = 0; a < 3; ++a) put(v[a] / config_.threat_scale_m);
+        for (int a = 0; a < 3; ++a) put(rel[a]);
+        put(th.r_obs_m / config_.threat_scale_m);
+        put(1.0);
+      } else {
+        for (int a = 0; a < kThreatFeatures; ++a) put(0.0);
+      }
+    }
+  }
+  for (int a = 0; a < 4; ++a) put(s.previous_action[a]);
+}
+
+void BatchEnv::stepOne(std::size_t i, const float* action) {
+  Slot& s = slots_[i];
+  FlightSimulator& sim = *s.sim;
+  const Scenario& sc = sim.scenario();
+  const RewardConfig& rw = config_.reward;
+  const FieldAction fa = config_.action.map(action);
+  const FlightStatus status = sim.step(fa);
+  for (int a = 0; a < 4; ++a) s.previous_action[a] = std::clamp(action[a], -1.0f, 1.0f);
+
+  const AircraftState& st = sim.state();
+  const Eigen::Vector3d& p = st.position;
+  const double h = p.z() - terrain_->heightClamped(p.x(), p.y());
+  const double d_now = (sc.goal - p).norm();
+  // Eq 11 (penalties outside the band only; h guarded at >= 1 m)
+  const double h_safe = std::max(h, 1.0);
+  const double r_h = -rw.chi * std::max(0.0, (sc.band_low_m - h) / h_safe) -
+                     rw.delta * std::max(0.0, (h - sc.band_high_m) / h_safe) -
+                     rw.progress_weight * d_now / s.initial_distance;
+  // Eq 12 (penalties inside the warning zone only), nearest threat by its own radii
+  double obs_penalty = 0.0;
+  for (const Threat& th : sc.threats) {
+    const double d = (th.centerAt(sim.time()) - p).norm();
+    const double warn = th.r_obs_m + th.r_threaten_m;
+    const double pen = rw.alpha * std::max(0.0, (th.r_obs_m - d) / th.r_obs_m) +
+                       rw.beta * std::max(0.0, (warn - d) / warn);
+    obs_penalty = std::max(obs_penalty, pen);
+  }
+  const double r_obs = -obs_penalty;
+  // Eq 13 (guarded: zero within phi_good, -ln(1 + excess / phi_good) beyond)
+  const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
+  const double deviation = std::abs(wrapAngle(bearing - st.track_rad));
+  const double r_p = -rw.k * std::log1p(std::max(0.0, std::abs(st.climb_rad) - rw.good_climb_rad) / rw.good_climb_rad) -
+                     rw.phi * std::log1p(std::max(0.0, deviation - rw.good_track_rad) / rw.good_track_rad);
+  // Alg 2: key points
+  double r_rrt = 0.0;
+  bool unreachable = false;
+  if (status == FlightStatus::Flying && config_.key_points && judge_) {
+    while (s.next_key < config_.key_distances_m.size() && d_now <= config_.key_distances_m[s.next_key]) {
+      ++s.next_key;
+      key_checks_.fetch_add(1, std::memory_order_relaxed);
+      const ReachabilityAnswer answer = judge_({st, sim.time(), &sc});
+      if (!answer.reachable) {
+        unreachable = true;
+        r_rrt = -std::max(0.0, answer.fail_step);
+        break;
+      }
+    }
+  }
+  s.previous_distance = d_now;
+  double r_terminal = 0.0;
+  if (status == FlightStatus::ReachedGoal) r_terminal = rw.goal_reward;
+  if (status == FlightStatus::TerrainCollision || status == FlightStatus::ThreatCollision ||
+      status == FlightStatus::LeftMap)
+    r_terminal = rw.crash_reward;
+  const double reward = rw.w_h * r_h + rw.w_o * r_obs + rw.w_p * r_p + rw.w_r * r_rrt + r_terminal;
+
+  float* terms = &terms_[i * kTermCount];
+  terms[0] = static_cast<float>(r_h);
+  terms[1] = static_cast<float>(r_obs);
+  terms[2] = static_cast<float>(r_p);
+  terms[3] = static_cast<float>(r_rrt);
+  terms[4] = static_cast<float>(r_terminal);
+  rewards_[i] = static_cast<float>(reward);
+  s.ret += reward;
+  s.length += 1;
+  const bool term = unreachable || (status != FlightStatus::Flying && status != FlightStatus::StepLimit);
+  const bool trunc = !term && status == FlightStatus::StepLimit;
+  terminated_[i] = term;
+  truncated_[i] = trunc;
+  final_mask_[i] = term || trunc;
+  end_status_[i] = 0;
+  if (term || trunc) {
+    end_status_[i] = unreachable ? kStatusUnreachable : static_cast<int>(status);
+    episode_return_[i] = s.ret;
+    episode_length_[i] = s.length;
+    observe(i, &final_obs_[i * obs_dim_]);
+    beginEpisode(i);
+  }
+  observe(i, &obs_[i * obs_dim_]);
+}
+
+void BatchEnv::step(const float* actions) {
+  // Validate every action first, so a bad one changes nothing.
+  for (std::size_t i = 0; i < slots_.size(); ++i)
+    for (int a = 0; a < 4; ++a)
+      if (!std::isfinite(actions[i * 4 + a]))
+        throw std::invalid_argument("action of environment " + std::to_string(i) + ", component " +
+                                    std::to_string(a) + " is not finite (" + detail::str(actions[i * 4 + a]) + ")");
+  parallelFor(
+      slots_.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) stepOne(i, actions + 4 * i);
+      },
+      16, static_cast<std::size_t>(config_.num_threads));
+}
+
+}  // namespace rfppo

@@ -1,0 +1,317 @@
+"""The RL environment: ``rfppo/TFTA-v0`` as a gymnasium ``Env`` and as a native
+``VectorEnv`` that steps all environments in one C++ call (GIL released, one shared terrain).
+
+Observation (float32, each component clipped to [-10, 10]), in the aircraft's heading frame
+(x along the track, y to the left, z up):
+
+- goal vector and start vector / ``distance_scale_m`` (6), distance to goal / initial distance (1)
+- height above ground / ``height_scale_m`` (1), sin and cos of the goal bearing relative to the
+  track (2), climb angle / climb limit (1), sin and cos of the track angle (2)
+- terrain profile: altitude above the terrain at ``profile_ahead_m`` ahead along the track (5)
+- the ``threat_slots`` nearest perceived threats (by Eq 1's F), 8 each: vector to the nearest
+  point of its field surface / ``threat_scale_m`` (3), its velocity / cruise speed (3),
+  R_obs / ``threat_scale_m`` (1), present mask (1) (32 for 4 slots)
+- the previous action (4)
+
+Action: four numbers in [-1, 1] (clipped; NaN/inf raise ``ValueError``) mapped to the field
+parameters: beta = action_beta * exp(a0 * action_beta_log_span), rho and sigma likewise,
+theta = action_theta + a3 * action_theta_span. a = 0 is the IFDS baseline (1, 0.6, 0.8, 1.1).
+
+Reward (Eq 10-13, terms in ``info``): see ``docs/model.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from rfppo import _core
+from rfppo.scenario import Scenario
+from rfppo.terrain import Terrain
+
+ENV_ID = "rfppo/TFTA-v0"
+REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal")
+STATUS_NAMES = {0: "running", 1: "reached_goal", 2: "terrain_collision", 3: "threat_collision",
+                4: "left_map", 5: "step_limit", _core.STATUS_UNREACHABLE: "unreachable"}
+
+
+@dataclass
+class EnvConfig:
+    """Every setting of the environment, with SI defaults (degrees where the name says so)."""
+
+    # Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt (+ terminal rewards)
+    w_h: float = 1.0
+    w_o: float = 1.0
+    w_p: float = 1.0
+    w_r: float = 1.0
+    # Eq 11: r_h = -chi (h_down - h)+/h - delta (h - h_up)+/h - progress_weight d_now/d_all
+    chi: float = 1.0
+    delta: float = 1.0
+    progress_weight: float = 1.0
+    # Eq 12: r_obs = -alpha (R_obs - d)+/R_obs - beta_obs (R_obs + R_thr - d)+/(R_obs + R_thr)
+    alpha: float = 1.0
+    beta_obs: float = 1.0
+    # Eq 13: r_p = -k ln(1 + (|climb| - good)+/good) - phi ln(1 + (|deviation| - good)+/good)
+    k: float = 1.0
+    phi: float = 1.0
+    good_climb_deg: float = 15.0
+    good_track_deg: float = 60.0
+    # terminal rewards (ours; the paper gives none explicitly)
+    goal_reward: float = 100.0
+    crash_reward: float = -100.0
+    # action mapping (a = 0 -> these centres)
+    action_beta: float = 1.0
+    action_rho: float = 0.6
+    action_sigma: float = 0.8
+    action_theta: float = 1.1
+    action_beta_log_span: float = math.log(3.0)
+    action_rho_log_span: float = math.log(5.0)
+    action_sigma_log_span: float = math.log(5.0)
+    action_theta_span: float = math.pi
+    # observation
+    threat_slots: int = 4
+    threat_scale_m: float = 10_000.0
+    distance_scale_m: float = 100_000.0
+    height_scale_m: float = 1_000.0
+    profile_ahead_m: tuple[float, ...] = (500.0, 1000.0, 2000.0, 4000.0, 8000.0)
+    # Alg 2 key points (distances to the goal at which the judge is asked)
+    key_points: bool = True
+    key_distances_m: tuple[float, ...] = (90e3, 75e3, 60e3, 45e3, 30e3, 15e3)
+    # perception and episodes (applied to generated scenarios)
+    sensor_range_m: float = 10_000.0
+    dropout: float = 0.05
+    goal_radius_m: float = 1_500.0
+    max_steps: int = 0
+    # the paper's scenario generator
+    route_length_m: float = 100_000.0
+    threat_groups: int = 10
+    min_threats_per_group: int = 1
+    max_threats_per_group: int = 2
+    start_clearance_m: float = 500.0
+    # threads per batch step of the vector env
+    num_threads: int = 1
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise ValueError(f"unknown env config key(s): {', '.join(unknown)}")
+        return cls(**kwargs)
+
+    def to_native(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["profile_ahead_m"] = [float(v) for v in d["profile_ahead_m"]]
+        d["key_distances_m"] = [float(v) for v in d["key_distances_m"]]
+        for key in ("threat_slots", "max_steps", "threat_groups", "min_threats_per_group",
+                    "max_threats_per_group", "num_threads"):
+            value = d[key]
+            if isinstance(value, float) and not value.is_integer():
+                raise ValueError(f"env config '{key}' must be an integer, got {value}")
+            d[key] = int(value)
+            if key == "max_steps" and d[key] < 0:
+                raise ValueError(f"env config 'max_steps' must be >= 0, got {value}")
+        return d
+
+
+def _terrain(terrain: Terrain | str | Sequence[str] | None) -> Terrain:
+    if terrain is None:
+        return Terrain.default()
+    if isinstance(terrain, Terrain):
+        return terrain
+    return Terrain.load(terrain)
+
+
+def _native_env(terrain, num_envs: int, scenarios, config: dict[str, Any]):
+    cfg = EnvConfig.from_kwargs(**config)
+    t = _terrain(terrain)
+    native_scenarios = []
+    for k, s in enumerate(scenarios or ()):
+        if not isinstance(s, Scenario):
+            raise TypeError(f"scenario {k} must be an rfppo.Scenario, got {type(s).__name__}")
+        if s.terrain.native is not t.native:
+            raise ValueError(f"scenario {k} is on another terrain than the environment")
+        native_scenarios.append(s.native)
+    env = _core.BatchEnv(t.native, int(num_envs), cfg.to_native(), native_scenarios)
+    return t, cfg, env
+
+
+def _spaces(obs_dim: int):
+    obs = gym.spaces.Box(-10.0, 10.0, (obs_dim,), np.float32)
+    act = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+    return obs, act
+
+
+def _check_actions(actions: np.ndarray) -> None:
+    if not np.all(np.isfinite(actions)):
+        bad = np.argwhere(~np.isfinite(actions))[0].tolist()
+        raise ValueError(f"action {bad} is not finite: {actions[tuple(bad)]}")
+
+
+class TFTAEnv(gym.Env):
+    """One TF/TA episode at a time (the batch of one: the same C++ code path as the vector env
+    and as ``rfppo.simulate``)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, terrain: Terrain | str | Sequence[str] | None = None,
+                 scenarios: Sequence[Scenario] | None = None, render_mode: str | None = None,
+                 **config: Any):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (none are)")
+        self.terrain, self.config, self._env = _native_env(terrain, 1, scenarios, config)
+        self.observation_space, self.action_space = _spaces(self._env.observation_size)
+        self._obs = self._env.observations()
+        self._final = self._env.final_observations()
+
+    @property
+    def native(self) -> _core.BatchEnv:
+        return self._env
+
+    def set_key_point_judge(self, judge) -> None:
+        """judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None."""
+        self._env.set_judge(judge)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode_seed = int(self.np_random.integers(0, 2**63 - 1))
+        self._env.reset_one(0, episode_seed)
+        return self._obs[0].copy(), {"scenario": Scenario._wrap(self._env.scenario(0), self.terrain)}
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float32).reshape(1, 4)
+        _check_actions(a)
+        self._env.step(a)
+        done = bool(self._env.final_mask()[0])
+        obs = (self._final if done else self._obs)[0].copy()
+        terms = self._env.reward_terms()[0]
+        info: dict[str, Any] = {name: float(terms[k]) for k, name in enumerate(REWARD_TERMS)}
+        if done:
+            info["status"] = STATUS_NAMES.get(int(self._env.end_status()[0]), "?")
+            info["episode"] = {"r": float(self._env.episode_returns()[0]), "l": int(self._env.episode_lengths()[0])}
+        return (obs, float(self._env.rewards()[0]), bool(self._env.terminated()[0]),
+                bool(self._env.truncated()[0]), info)
+
+
+class TFTAVectorEnv(gym.vector.VectorEnv):
+    """N environments stepped in one C++ call with the GIL released, sharing one terrain.
+
+    Autoreset is "same-step": an environment whose episode ends is reset within that step; its
+    last observation is in ``info["final_obs"]`` (rows where ``info["_final_obs"]``)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, terrain: Terrain | str | Sequence[str] | None = None,
+                 scenarios: Sequence[Scenario] | None = None, render_mode: str | None = None,
+                 **config: Any):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (none are)")
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        self.num_envs = int(num_envs)
+        self.terrain, self.config, self._env = _native_env(terrain, self.num_envs, scenarios, config)
+        self.single_observation_space, self.single_action_space = _spaces(self._env.observation_size)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._obs = self._env.observations()
+        self._views = (self._env.final_observations(), self._env.final_mask(), self._env.rewards(),
+                       self._env.terminated(), self._env.truncated(), self._env.reward_terms(),
+                       self._env.end_status(), self._env.episode_returns(), self._env.episode_lengths())
+
+    @property
+    def native(self) -> _core.BatchEnv:
+        return self._env
+
+    def set_key_point_judge(self, judge) -> None:
+        self._env.set_judge(judge)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        base = int(self.np_random.integers(0, 2**62)) if seed is None else int(seed)
+        if base < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        self._env.reset(base)
+        return self._obs.copy(), {}
+
+    def step(self, actions):
+        a = np.asarray(actions, dtype=np.float32)
+        if a.shape != (self.num_envs, 4):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
+        _check_actions(a)
+        self._env.step(a)
+        final_obs, mask, rewards, term, trunc, terms, status, returns, lengths = self._views
+        done = mask.astype(bool)
+        infos: dict[str, Any] = {name: terms[:, k].copy() for k, name in enumerate(REWARD_TERMS)}
+        if done.any():
+            infos["final_obs"] = final_obs.copy()
+            infos["_final_obs"] = done.copy()
+            infos["status"] = status.copy()
+            infos["_status"] = done.copy()
+            infos["episode"] = {"r": returns.copy(), "l": lengths.copy(), "_r": done.copy(), "_l": done.copy()}
+            infos["_episode"] = done.copy()
+        return (self._obs.copy(), rewards.astype(np.float64), term.astype(bool), trunc.astype(bool), infos)
+
+
+def register() -> None:
+    if ENV_ID not in gym.registry:
+        gym.register(ENV_ID, entry_point="rfppo.envs:TFTAEnv", vector_entry_point="rfppo.envs:TFTAVectorEnv")
+
+
+def to_sb3_vec_env(env: TFTAVectorEnv):
+    """Adapts the native vector env to Stable-Baselines3's ``VecEnv`` API (SB3 is imported
+    only here)."""
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    class _Adapter(VecEnv):
+        def __init__(self, inner: TFTAVectorEnv):
+            self.inner = inner
+            super().__init__(inner.num_envs, inner.single_observation_space, inner.single_action_space)
+            self._actions = None
+            self._seed = None
+
+        def reset(self):
+            obs, _ = self.inner.reset(seed=self._seed)
+            self._seed = None
+            return obs
+
+        def step_async(self, actions):
+            self._actions = actions
+
+        def step_wait(self):
+            obs, rew, term, trunc, info = self.inner.step(self._actions)
+            dones = term | trunc
+            infos = [{} for _ in range(self.num_envs)]
+            for i in np.flatnonzero(dones):
+                infos[i]["terminal_observation"] = info["final_obs"][i]
+                infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+                infos[i]["episode"] = {"r": float(info["episode"]["r"][i]), "l": int(info["episode"]["l"][i])}
+            return obs, rew.astype(np.float32), dones, infos
+
+        def seed(self, seed=None):
+            self._seed = seed
+            return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+        def close(self):
+            pass
+
+        def get_attr(self, attr_name, indices=None):
+            return [getattr(self.inner, attr_name)] * len(self._get_indices(indices))
+
+        def set_attr(self, attr_name, value, indices=None):
+            setattr(self.inner, attr_name, value)
+
+        def env_method(self, method_name, *args, indices=None, **kwargs):
+            raise NotImplementedError("the native vector env has no per-environment methods")
+
+        def env_is_wrapped(self, wrapper_class, indices=None):
+            return [False] * len(self._get_indices(indices))
+
+    return _Adapter(env)
