@@ -89,7 +89,8 @@ if(BUILD_TESTING)
     tests/cpp/test_terrain.cpp
     tests/cpp/test_geo_frame.cpp
     tests/cpp/test_dem.cpp
-    tests/cpp/test_physics.cpp)
+    tests/cpp/test_physics.cpp
+    tests/cpp/test_batch_env.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

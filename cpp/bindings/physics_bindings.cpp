@@ -210,7 +210,8 @@ void bindPhysics(py::module_& m) {
         py::arg("p"), py::arg("goal"), py::arg("threats"), py::arg("t"), py::arg("terrain"), py::arg("beta"),
         py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("cruise_speed"), py::arg("config"),
         "Eq 7: the field velocity at p (all given threats perceived).");
-  m.def("threat_weights", &threatWeights, py::arg("F"), "Eq 6, normalised.");
+  m.def("threat_weights", py::overload_cast<const std::vector<double>&>(&threatWeights), py::arg("F"),
+        "Eq 6, normalised.");
   m.def("ground_velocity",
         [](double h, const Eigen::Vector3d& n, double beta, double speed, const FluidFieldConfig& c) {
           return groundDisturbanceVelocity(h, n, beta, speed, c);

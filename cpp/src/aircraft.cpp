@@ -1,8 +1,8 @@
 #include "rfppo/aircraft.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <vector>
 
 #include "validate.hpp"
 
@@ -80,7 +80,7 @@ bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen
                    double min_clearance) {
   const double lowest = std::min(a.z(), b.z());
   if (lowest - terrain.maxHeightInBox(a.x(), b.x(), a.y(), b.y()) >= min_clearance) return true;
-  return terrain.clearance(a, b).min_clearance_m >= min_clearance;
+  return terrain.clears(a, b, min_clearance);
 }
 
 }  // namespace
@@ -89,14 +89,15 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
                          const Terrain& terrain) {
   if (!terrain.contains(state.position.x(), state.position.y())) return true;
   constexpr double kSubStep = 2.5;  // s
-  const int n = static_cast<int>(std::ceil(ac.safety_horizon_s / kSubStep));
+  constexpr int kMaxPoints = 256;   // horizon <= 600 s at 2.5 s sub-steps
+  const int n = std::min(kMaxPoints - 1, static_cast<int>(std::ceil(ac.safety_horizon_s / kSubStep)));
   if (n <= 0) return true;
   // The escape path: straight along the track, the climb angle rising at the largest rate to
   // the climb limit. Its points first, then one cheap bound for the whole path, then exact
   // clearances only where that bound is not enough.
-  thread_local std::vector<Eigen::Vector3d> path;
-  path.clear();
-  path.push_back(state.position);
+  std::array<Eigen::Vector3d, kMaxPoints> path;
+  int points = 0;
+  path[points++] = state.position;
   const double c = std::cos(state.track_rad), s = std::sin(state.track_rad);
   double climb = state.climb_rad, x = state.position.x(), y = state.position.y(), z = state.position.z();
   double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
@@ -117,12 +118,13 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
     x += c * horizontal;
     y += s * horizontal;
     z += rise;
-    path.emplace_back(x, y, z);
+    path[points++] = Eigen::Vector3d(x, y, z);
     zmin = std::min(zmin, z);
     xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
   }
   if (zmin - terrain.maxHeightInBox(xmin, xmax, ymin, ymax) >= ac.min_clearance_m) return true;
-  for (std::size_t k = 1; k < path.size(); ++k) {
+  // Segment by segment: a bound from the max pyramid first, the exact test where it is not enough.
+  for (int k = 1; k < points; ++k) {
     if (!terrain.contains(path[k].x(), path[k].y())) return true;  // flies off the map
     if (!segmentClears(terrain, path[k - 1], path[k], ac.min_clearance_m)) return false;
   }
@@ -163,7 +165,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
       out.next = steepest;
     } else {
       double lo = climb, hi = climb_hi;
-      for (int it = 0; it < 12; ++it) {
+      for (int it = 0; it < 8; ++it) {  // climb to within 1/256 of the allowed range
         const double mid = 0.5 * (lo + hi);
         if (escapeClearsTerrain(integrate(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain))
           hi = mid;

@@ -184,9 +184,9 @@ void BatchEnv::observe(std::size_t i, float* out) const {
     };
     Seen nearest[64];
     int count = 0;
+    const std::vector<ThreatSample>& now = sim.threatStates();
     for (int idx : sim.perceivedThreats()) {
-      const ThreatSample ks = sampleThreat(sc.threats[static_cast<std::size_t>(idx)], sim.time());
-      const double F = threatFunction(ks, p);
+      const double F = threatFunction(now[static_cast<std::size_t>(idx)], p);
       int pos = std::min(count, slots);
       while (pos > 0 && nearest[pos - 1].F > F) {
         if (pos < slots) nearest[pos] = nearest[pos - 1];
@@ -200,7 +200,7 @@ void BatchEnv::observe(std::size_t i, float* out) const {
     for (int j = 0; j < slots; ++j) {
       if (j < count) {
         const Threat& th = sc.threats[static_cast<std::size_t>(nearest[j].index)];
-        const ThreatSample ks = sampleThreat(th, sim.time());
+        const ThreatSample& ks = now[static_cast<std::size_t>(nearest[j].index)];
         // Vector to the nearest point of the threat's surface (exact for spheres).
         const double F = std::max(nearest[j].F, 1e-12);
         const Eigen::Vector3d v = toBody((ks.center - p) * (1.0 - 1.0 / std::sqrt(F)));
@@ -237,8 +237,11 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
                      rw.progress_weight * d_now / s.initial_distance;
   // Eq 12 (penalties inside the warning zone only), nearest threat by its own radii
   double obs_penalty = 0.0;
-  for (const Threat& th : sc.threats) {
-    const double d = (th.centerAt(sim.time()) - p).norm();
+  const std::vector<ThreatSample>& now = sim.threatStates();
+  for (std::size_t j = 0; j < sc.threats.size(); ++j) {
+    if (!sim.threatActive(j)) continue;  // provably outside its warning zone
+    const Threat& th = sc.threats[j];
+    const double d = (now[j].center - p).norm();
     const double warn = th.r_obs_m + th.r_threaten_m;
     const double pen = rw.alpha * std::max(0.0, (th.r_obs_m - d) / th.r_obs_m) +
                        rw.beta * std::max(0.0, (warn - d) / warn);

@@ -47,8 +47,40 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   state_.climb_rad = 0.0;
   rng_.seed(scenario_.seed ^ 0xD1B54A32D192ED03ULL);
   flight_.threat_count = scenario_.threats.size();
+  const std::size_t K = scenario_.threats.size();
+  active_.assign(K, 1);
+  was_active_.assign(K, 1);
+  next_sample_time_.assign(K, -INFINITY);
+  relevance_radius_.resize(K);
+  max_closing_speed_.resize(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    const Threat& th = scenario_.threats[k];
+    // Beyond this distance a threat is neither perceived, nor hit, nor inside its warning zone.
+    relevance_radius_[k] = std::max(scenario_.perception.sensor_range_m, th.r_obs_m + th.r_threaten_m) + 1.0;
+    max_closing_speed_[k] = scenario_.aircraft.cruise_speed_m_s + th.motion.maxSpeed() + 1e-9;
+  }
+  threats_now_.resize(K);
+  threats_before_.resize(K);  // swapped with threats_now_ every step: both hold K entries
+  sampleThreats();
   record(0.0, nullptr, INFINITY);
   perceive();
+}
+
+void FlightSimulator::sampleThreats() {
+  for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
+    was_active_[k] = active_[k];
+    if (record_ || time_ >= next_sample_time_[k]) {
+      threats_now_[k] = sampleThreat(scenario_.threats[k], time_);
+      active_[k] = 1;
+      if (!record_) {
+        // No closer than relevance_radius before this time, at the largest closing speed.
+        const double gap = (threats_now_[k].center - state_.position).norm() - relevance_radius_[k];
+        next_sample_time_[k] = gap > 0.0 ? time_ + gap / max_closing_speed_[k] : -INFINITY;
+      }
+    } else {
+      active_[k] = 0;
+    }
+  }
 }
 
 void FlightSimulator::perceive() {
@@ -57,8 +89,9 @@ void FlightSimulator::perceive() {
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
     // One random draw per threat and step, seen or not, so dropouts do not depend on geometry.
     const bool dropped = uniform01(rng_) < scenario_.perception.dropout_probability;
-    const double d2 = (scenario_.threats[k].centerAt(time_) - state_.position).squaredNorm();
-    if (d2 <= range2 && !dropped) perceived_.push_back(static_cast<int>(k));
+    if (!active_[k] || dropped) continue;
+    const double d2 = (threats_now_[k].center - state_.position).squaredNorm();
+    if (d2 <= range2) perceived_.push_back(static_cast<int>(k));
   }
 }
 
@@ -71,8 +104,7 @@ void FlightSimulator::record(double decision_s, const FieldAction* action, doubl
   flight_.heights_above_ground.push_back(p.z() - t.heightClamped(p.x(), p.y()));
   flight_.climb_angles.push_back(state_.climb_rad);
   flight_.track_angles.push_back(state_.track_rad);
-  for (const Threat& th : scenario_.threats)
-    flight_.threat_distances.push_back((th.centerAt(time_) - p).norm());
+  for (const ThreatSample& th : threats_now_) flight_.threat_distances.push_back((th.center - p).norm());
   if (action) {
     flight_.actions.push_back(*action);
     flight_.decision_times_s.push_back(decision_s);
@@ -85,11 +117,10 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   action.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const Terrain& terrain = *scenario_.terrain;
-  thread_local std::vector<ThreatSample> seen;
-  seen.clear();
-  for (int k : perceived_) seen.push_back(sampleThreat(scenario_.threats[static_cast<std::size_t>(k)], time_));
+  seen_.clear();
+  for (int k : perceived_) seen_.push_back(threats_now_[static_cast<std::size_t>(k)]);
   const double speed = scenario_.aircraft.cruise_speed_m_s;
-  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen, terrain, action, speed,
+  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen_, terrain, action, speed,
                                           scenario_.field);
   const CorrectionResult c = kinematicCorrection(state_, state_.position + u * scenario_.dt_s,
                                                  scenario_.dt_s, scenario_.aircraft, &terrain);
@@ -99,6 +130,8 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   const Eigen::Vector3d from = state_.position;
   state_ = c.next;
   time_ += scenario_.dt_s;
+  threats_before_.swap(threats_now_);
+  sampleThreats();
   flight_.turn_limited_steps += c.turn_limited;
   flight_.climb_limited_steps += c.climb_limited;
   flight_.ground_safety_steps += c.ground_safety;
@@ -108,16 +141,23 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   if (!terrain.contains(to.x(), to.y())) {
     flight_.status = FlightStatus::LeftMap;
   } else {
-    step_clearance = terrain.clearance(from, to).min_clearance_m;
+    // Exact minimum clearance of the step; without a record, a cheap bound that proves the
+    // step clear is enough.
+    const bool surely_clear =
+        !record_ && std::min(from.z(), to.z()) - terrain.maxHeightInBox(from.x(), to.x(), from.y(), to.y()) > 0.0;
+    step_clearance = surely_clear ? INFINITY : terrain.clearance(from, to).min_clearance_m;
     if (step_clearance < 0.0) {
       flight_.status = FlightStatus::TerrainCollision;
     } else {
       for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
-        const Threat& th = scenario_.threats[k];
-        // A hit: closer than the fire-control radius R_obs during the step (closest approach
-        // of the step's segment to the threat's mid-step centre).
-        const Eigen::Vector3d mid = th.centerAt(time_ - 0.5 * scenario_.dt_s);
-        if (segmentPointDistance(from, to, mid) < th.r_obs_m) {
+        if (!active_[k]) continue;  // provably out of reach
+        // A hit: closer than the fire-control radius R_obs during the step. Both move in a
+        // straight line over the step: the closest approach of the relative motion.
+        const Eigen::Vector3d before = was_active_[k] ? threats_before_[k].center
+                                                      : scenario_.threats[k].centerAt(time_ - scenario_.dt_s);
+        const Eigen::Vector3d r0 = from - before;
+        const Eigen::Vector3d r1 = to - threats_now_[k].center;
+        if (segmentPointDistance(r0, r1, Eigen::Vector3d::Zero()) < scenario_.threats[k].r_obs_m) {
           flight_.status = FlightStatus::ThreatCollision;
           flight_.hit_threat = static_cast<int>(k);
           break;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -93,21 +94,30 @@ Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& 
 }
 
 // Eq 6
-std::vector<double> threatWeights(const std::vector<double>& F) {
-  const std::size_t K = F.size();
-  std::vector<double> w(K, 1.0);
-  if (K <= 1) return w;
+void threatWeights(const double* F, std::size_t K, double* w) {
+  if (K == 0) return;
+  if (K == 1) {
+    w[0] = 1.0;
+    return;
+  }
   double sum = 0.0;
   for (std::size_t k = 0; k < K; ++k) {
     const double fk = std::max(F[k] - 1.0, 0.0);
+    double wk = 1.0;
     for (std::size_t i = 0; i < K; ++i) {
       if (i == k) continue;
       const double fi = std::max(F[i] - 1.0, 0.0);
-      w[k] *= (fi + fk) > 0.0 ? fi / (fi + fk) : 0.5;
+      wk *= (fi + fk) > 0.0 ? fi / (fi + fk) : 0.5;
     }
-    sum += w[k];
+    w[k] = wk;
+    sum += wk;
   }
-  for (double& v : w) v = sum > 0.0 ? v / sum : 1.0 / static_cast<double>(K);
+  for (std::size_t k = 0; k < K; ++k) w[k] = sum > 0.0 ? w[k] / sum : 1.0 / static_cast<double>(K);
+}
+
+std::vector<double> threatWeights(const std::vector<double>& F) {
+  std::vector<double> w(F.size());
+  threatWeights(F.data(), F.size(), w.data());
   return w;
 }
 
@@ -140,32 +150,43 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
     flow += groundDisturbanceVelocity(h, terrain.normal(p.x(), p.y()), action.beta, cruise_speed,
                                       config);
   }
-  // Threats within R_conf.
+  // Threats within R_conf (a stack buffer for the usual few, the heap beyond 32).
   struct Near {
     double F, log_F;
     Eigen::Vector3d n, velocity;
   };
-  thread_local std::vector<Near> near;
-  thread_local std::vector<double> F;
-  near.clear();
-  F.clear();
+  constexpr std::size_t kStack = 32;
+  std::array<Near, kStack> near_stack;
+  std::array<double, kStack> F_stack, w_stack;
+  std::vector<Near> near_heap;
+  std::vector<double> F_heap, w_heap;
+  if (threats.size() > kStack) {
+    near_heap.resize(threats.size());
+    F_heap.resize(threats.size());
+    w_heap.resize(threats.size());
+  }
+  Near* near = threats.size() > kStack ? near_heap.data() : near_stack.data();
+  double* F = threats.size() > kStack ? F_heap.data() : F_stack.data();
+  double* w = threats.size() > kStack ? w_heap.data() : w_stack.data();
+  std::size_t K = 0;
   const double r2 = config.influence_radius_m * config.influence_radius_m;
   for (const ThreatSample& k : threats) {
     if ((k.center - p).squaredNorm() > r2) continue;
     const double f = threatFunction(k, p);
-    near.push_back({f, std::log(std::max(f, 1e-300)), threatNormal(k, p), k.velocity});
-    F.push_back(f);
+    near[K] = {f, std::log(std::max(f, 1e-300)), threatNormal(k, p), k.velocity};
+    F[K] = f;
+    ++K;
   }
-  if (near.empty()) return flow;
-  const std::vector<double> w = threatWeights(F);
+  if (K == 0) return flow;
+  threatWeights(F, K, w);
   Eigen::Vector3d v_bar = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < near.size(); ++k)
+  for (std::size_t k = 0; k < K; ++k)
     v_bar += w[k] * std::exp(-(std::max(near[k].F, 1.0) - 1.0) / config.moving_lambda) * near[k].velocity;
   const Eigen::Vector3d x = flow - v_bar;
   const double cos_theta = std::cos(action.theta), sin_theta = std::sin(action.theta);
   const double inv_rho = 1.0 / action.rho, inv_sigma = 1.0 / action.sigma;
   Eigen::Vector3d out = x + v_bar;  // the identity part (weights sum to 1)
-  for (std::size_t k = 0; k < near.size(); ++k) {
+  for (std::size_t k = 0; k < K; ++k) {
     const Eigen::Vector3d& n = near[k].n;
     const double nn = n.squaredNorm();
     if (nn == 0.0) continue;

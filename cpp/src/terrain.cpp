@@ -44,6 +44,8 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
                                 " heights for a " + std::to_string(grid_.rows) + " x " +
                                 std::to_string(grid_.cols) + " grid");
   inv_resolution_ = 1.0 / grid_.resolution_m;
+  max_cell_col_ = static_cast<double>(grid_.cols - 2);
+  max_cell_row_ = static_cast<double>(grid_.rows - 2);
   bounds_ = {grid_.x0_m, grid_.x0_m + static_cast<double>(grid_.cols - 1) * grid_.resolution_m,
              grid_.y0_m, grid_.y0_m + static_cast<double>(grid_.rows - 1) * grid_.resolution_m};
   min_height_ = heights_.front();
@@ -60,23 +62,44 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
     sum += h;
   }
   mean_height_ = sum / static_cast<double>(heights_.size());
-  // Block maxima: block (bi, bj) covers nodes [bi*B, (bi+1)*B] x [bj*B, (bj+1)*B] (the shared
-  // edge row/column included, so a cell never straddles two blocks).
-  block_rows_ = (grid_.rows - 2) / kBlock + 1;
-  block_cols_ = (grid_.cols - 2) / kBlock + 1;
-  block_max_.assign(block_rows_ * block_cols_, -INFINITY);
-  inv_block_size_ = inv_resolution_ / static_cast<double>(kBlock);
+  buildMaxPyramid();
+}
+
+void Terrain::buildMaxPyramid() {
+  // Level 0: blocks of 2 x 2 cells straight from the nodes (a node on a block edge belongs to
+  // both neighbours). Level k+1: the max of 2 x 2 blocks of level k.
+  MaxLevel base;
+  base.rows = (grid_.rows - 2) / 2 + 1;
+  base.cols = (grid_.cols - 2) / 2 + 1;
+  base.inv_block_size = inv_resolution_ / 2.0;
+  base.max.assign(base.rows * base.cols, -INFINITY);
   for (std::size_t r = 0; r < grid_.rows; ++r) {
-    const std::size_t b_lo = r == 0 ? 0 : (r - 1) / kBlock, b_hi = std::min(r / kBlock, block_rows_ - 1);
+    const std::size_t b_lo = r == 0 ? 0 : (r - 1) / 2, b_hi = std::min(r / 2, base.rows - 1);
     for (std::size_t c = 0; c < grid_.cols; ++c) {
       const float h = heights_[r * grid_.cols + c];
-      const std::size_t c_lo = c == 0 ? 0 : (c - 1) / kBlock, c_hi = std::min(c / kBlock, block_cols_ - 1);
+      const std::size_t c_lo = c == 0 ? 0 : (c - 1) / 2, c_hi = std::min(c / 2, base.cols - 1);
       for (std::size_t bi = b_lo; bi <= b_hi; ++bi)
         for (std::size_t bj = c_lo; bj <= c_hi; ++bj) {
-          float& m = block_max_[bi * block_cols_ + bj];
+          float& m = base.max[bi * base.cols + bj];
           m = std::max(m, h);
         }
     }
+  }
+  max_levels_.clear();
+  max_levels_.push_back(std::move(base));
+  while (max_levels_.back().rows > 1 || max_levels_.back().cols > 1) {
+    const MaxLevel& f = max_levels_.back();
+    MaxLevel up;
+    up.rows = (f.rows + 1) / 2;
+    up.cols = (f.cols + 1) / 2;
+    up.inv_block_size = f.inv_block_size / 2.0;
+    up.max.assign(up.rows * up.cols, -INFINITY);
+    for (std::size_t r = 0; r < f.rows; ++r)
+      for (std::size_t c = 0; c < f.cols; ++c) {
+        float& m = up.max[(r / 2) * up.cols + c / 2];
+        m = std::max(m, f.max[r * f.cols + c]);
+      }
+    max_levels_.push_back(std::move(up));
   }
 }
 
@@ -91,27 +114,6 @@ void Terrain::requireInside(double x, double y, const char* what, std::size_t in
     out << " " << formatPoint(x, y) << " lies outside the terrain (" << formatBounds(bounds())
         << ")";
   throw std::invalid_argument(out.str());
-}
-
-Terrain::CellLookup Terrain::lookup(double x, double y) const {
-  const double u = (x - grid_.x0_m) * inv_resolution_;
-  const double v = (y - grid_.y0_m) * inv_resolution_;
-  const double max_col = static_cast<double>(grid_.cols - 2);
-  const double max_row = static_cast<double>(grid_.rows - 2);
-  const double cu = std::clamp(std::floor(u), 0.0, max_col);
-  const double cv = std::clamp(std::floor(v), 0.0, max_row);
-  return {static_cast<std::size_t>(cv), static_cast<std::size_t>(cu),
-          std::clamp(u - cu, 0.0, 1.0), std::clamp(v - cv, 0.0, 1.0)};
-}
-
-double Terrain::heightClamped(double x, double y) const {
-  const CellLookup c = lookup(x, y);
-  const float* row0 = &heights_[c.row * grid_.cols + c.col];
-  const float* row1 = row0 + grid_.cols;
-  const double h00 = row0[0], h10 = row0[1], h01 = row1[0], h11 = row1[1];
-  const double south = h00 + (h10 - h00) * c.tx;
-  const double north = h01 + (h11 - h01) * c.tx;
-  return south + (north - south) * c.ty;
 }
 
 double Terrain::height(double x, double y) const {
@@ -140,26 +142,13 @@ double Terrain::heightAboveGround(const Eigen::Vector3d& p) const {
   return p.z() - height(p.x(), p.y());
 }
 
-SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) const {
-  requireInside(p0.x(), p0.y(), "segment start", static_cast<std::size_t>(-1));
-  requireInside(p1.x(), p1.y(), "segment end", static_cast<std::size_t>(-1));
-  if (!std::isfinite(p0.z()) || !std::isfinite(p1.z()))
-    throw std::invalid_argument("segment has a non-finite altitude");
+namespace {
 
-  // Grid coordinates along the segment: u(s) = u0 + du*s, v(s) = v0 + dv*s, s in [0, 1].
-  const double u0 = (p0.x() - grid_.x0_m) * inv_resolution_;
-  const double v0 = (p0.y() - grid_.y0_m) * inv_resolution_;
-  const double du = (p1.x() - p0.x()) * inv_resolution_;
-  const double dv = (p1.y() - p0.y()) * inv_resolution_;
-  const double dz = p1.z() - p0.z();
-
-  SegmentClearance best{p0.z() - heightClamped(p0.x(), p0.y()), 0.0};
-  auto consider = [&](double s, double c) {
-    if (c < best.min_clearance_m) best = {c, s};
-  };
-
-  // Walk the cells crossed by the segment: the next grid-line crossing in u and in v.
-  double s = 0.0;
+/// Walks the grid cells crossed by the segment u(s) = u0 + du s, v(s) = v0 + dv s, s in [0, 1]
+/// (grid coordinates), calling visit(s, s_end, row, col) for each piece; stops early when
+/// visit returns false. Returns false if stopped.
+template <typename Visit>
+bool walkCells(double u0, double v0, double du, double dv, double max_col, double max_row, Visit&& visit) {
   auto firstCrossing = [](double start, double delta) {
     if (delta > 0) return (std::floor(start) + 1.0 - start) / delta;
     if (delta < 0) return (std::ceil(start) - 1.0 - start) / delta;
@@ -174,31 +163,13 @@ SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vect
   };
   double next_u = firstCrossing(u0, du);
   double next_v = firstCrossing(v0, dv);
-  const double max_col = static_cast<double>(grid_.cols - 2);
-  const double max_row = static_cast<double>(grid_.rows - 2);
+  double s = 0.0;
   while (s < 1.0) {
     const double s_end = std::min({next_u, next_v, 1.0});
     const double s_mid = 0.5 * (s + s_end);
-    // Cell of this piece and the local bilinear coordinates tx = ax + bx*s, ty = ay + by*s.
     const double cu = std::clamp(std::floor(u0 + du * s_mid), 0.0, max_col);
     const double cv = std::clamp(std::floor(v0 + dv * s_mid), 0.0, max_row);
-    const std::size_t col = static_cast<std::size_t>(cu), row = static_cast<std::size_t>(cv);
-    // Local parameter t = s' - s on this piece keeps every term of order one (no cancellation).
-    const double ax = u0 + du * s - cu, bx = du, ay = v0 + dv * s - cv, by = dv;
-    const double h00 = at(row, col), h10 = at(row, col + 1);
-    const double h01 = at(row + 1, col), h11 = at(row + 1, col + 1);
-    const double e = h10 - h00, f = h01 - h00, d = h00 - h10 - h01 + h11;
-    // clearance c(t) = qa*t^2 + qb*t + qc
-    const double qa = -d * bx * by;
-    const double qb = dz - (e * bx + f * by + d * (ax * by + bx * ay));
-    const double qc = p0.z() + dz * s - (h00 + e * ax + f * ay + d * ax * ay);
-    auto eval = [&](double t) { return (qa * t + qb) * t + qc; };
-    const double length = s_end - s;
-    consider(s_end, eval(length));
-    if (qa > 0) {
-      const double vertex = -qb / (2.0 * qa);
-      if (vertex > 0 && vertex < length) consider(s + vertex, eval(vertex));
-    }
+    if (!visit(s, s_end, static_cast<std::size_t>(cv), static_cast<std::size_t>(cu))) return false;
     if (s_end >= 1.0) break;
     if (next_u <= s_end) next_u = nextAfter(u0, du, s_end);
     if (next_v <= s_end) next_v = nextAfter(v0, dv, s_end);
@@ -207,7 +178,77 @@ SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vect
     if (next_v <= s_end) next_v = s_end + 1e-12;
     s = s_end;
   }
+  return true;
+}
+
+}  // namespace
+
+/// Along a straight segment inside one cell the bilinear surface is quadratic in the segment
+/// parameter; this is the clearance z - h as c(t) = qa t^2 + qb t + qc, t in [0, s_end - s].
+struct Terrain::PieceQuadratic {
+  double qa, qb, qc, length;
+  double at(double t) const { return (qa * t + qb) * t + qc; }
+  /// The minimum over the piece and where (t) it lies.
+  std::pair<double, double> minimum() const {
+    std::pair<double, double> best{at(length), length};
+    if (qa > 0) {
+      const double vertex = -qb / (2.0 * qa);
+      if (vertex > 0 && vertex < length && at(vertex) < best.first) best = {at(vertex), vertex};
+    }
+    return best;
+  }
+};
+
+Terrain::PieceQuadratic Terrain::pieceQuadratic(const Eigen::Vector3d& p0, double du, double dv, double dz,
+                                                double s, double s_end, std::size_t row, std::size_t col) const {
+  const double u0 = (p0.x() - grid_.x0_m) * inv_resolution_;
+  const double v0 = (p0.y() - grid_.y0_m) * inv_resolution_;
+  // Local parameter t = s' - s on this piece keeps every term of order one (no cancellation).
+  const double ax = u0 + du * s - static_cast<double>(col), bx = du;
+  const double ay = v0 + dv * s - static_cast<double>(row), by = dv;
+  const double h00 = at(row, col), h10 = at(row, col + 1);
+  const double h01 = at(row + 1, col), h11 = at(row + 1, col + 1);
+  const double e = h10 - h00, f = h01 - h00, d = h00 - h10 - h01 + h11;
+  return {-d * bx * by, dz - (e * bx + f * by + d * (ax * by + bx * ay)),
+          p0.z() + dz * s - (h00 + e * ax + f * ay + d * ax * ay), s_end - s};
+}
+
+SegmentClearance Terrain::clearance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) const {
+  requireInside(p0.x(), p0.y(), "segment start", static_cast<std::size_t>(-1));
+  requireInside(p1.x(), p1.y(), "segment end", static_cast<std::size_t>(-1));
+  if (!std::isfinite(p0.z()) || !std::isfinite(p1.z()))
+    throw std::invalid_argument("segment has a non-finite altitude");
+  const double u0 = (p0.x() - grid_.x0_m) * inv_resolution_;
+  const double v0 = (p0.y() - grid_.y0_m) * inv_resolution_;
+  const double du = (p1.x() - p0.x()) * inv_resolution_;
+  const double dv = (p1.y() - p0.y()) * inv_resolution_;
+  const double dz = p1.z() - p0.z();
+  SegmentClearance best{p0.z() - heightClamped(p0.x(), p0.y()), 0.0};
+  walkCells(u0, v0, du, dv, max_cell_col_, max_cell_row_, [&](double s, double s_end, std::size_t row, std::size_t col) {
+    const auto [value, t] = pieceQuadratic(p0, du, dv, dz, s, s_end, row, col).minimum();
+    if (value < best.min_clearance_m) best = {value, s + t};
+    return true;
+  });
   return best;
+}
+
+bool Terrain::clears(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double min_clearance_m) const {
+  if (!contains(p0.x(), p0.y()) || !contains(p1.x(), p1.y()) || !std::isfinite(p0.z()) || !std::isfinite(p1.z()))
+    return clearance(p0, p1).min_clearance_m >= min_clearance_m;  // throws naming the bad point
+  if (p0.z() - heightClamped(p0.x(), p0.y()) < min_clearance_m) return false;
+  const double u0 = (p0.x() - grid_.x0_m) * inv_resolution_;
+  const double v0 = (p0.y() - grid_.y0_m) * inv_resolution_;
+  const double du = (p1.x() - p0.x()) * inv_resolution_;
+  const double dv = (p1.y() - p0.y()) * inv_resolution_;
+  const double dz = p1.z() - p0.z();
+  return walkCells(u0, v0, du, dv, max_cell_col_, max_cell_row_, [&](double s, double s_end, std::size_t row, std::size_t col) {
+    // Cheap bound first: the bilinear surface never exceeds its cell's highest corner.
+    const double corner_max = std::max(std::max(at(row, col), at(row, col + 1)),
+                                       std::max(at(row + 1, col), at(row + 1, col + 1)));
+    const double z_low = p0.z() + dz * (dz < 0 ? s_end : s);
+    if (z_low - corner_max >= min_clearance_m) return true;
+    return pieceQuadratic(p0, du, dv, dz, s, s_end, row, col).minimum().first >= min_clearance_m;
+  });
 }
 
 // ------------------------------------------------------------------ batch queries

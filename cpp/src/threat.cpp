@@ -72,6 +72,25 @@ const char* Motion::name() const {
   return "?";
 }
 
+double Motion::maxSpeed() const {
+  switch (kind) {
+    case MotionKind::Static: return 0.0;
+    case MotionKind::Straight: return velocity_m_s.norm();
+    case MotionKind::Circular: return std::abs(radius_m * angular_speed_rad_s);
+    case MotionKind::Sine:
+    case MotionKind::Tangent: {
+      const double omega = 2.0 * M_PI / period_s;
+      double lateral = amplitude_m * omega;  // sine: A w
+      if (kind == MotionKind::Tangent) {
+        const double c = std::cos(max_angle_rad);
+        lateral = amplitude_m / std::tan(max_angle_rad) * max_angle_rad * omega / (c * c);
+      }
+      return std::hypot(speed_m_s, lateral);
+    }
+  }
+  return 0.0;
+}
+
 void Motion::validate() const {
   switch (kind) {
     case MotionKind::Static: return;
@@ -123,9 +142,13 @@ void Threat::stateAt(double t, Eigen::Vector3d& center, Eigen::Vector3d& velocit
       velocity = m.velocity_m_s;
       return;
     case MotionKind::Circular: {
+      // phase = phase0 + w t with phase0 the angle of the start around the circle's centre:
+      // cos/sin by the angle-sum formulas (no atan2).
       const Eigen::Vector2d rel = center_m.head<2>() - m.circle_center_m;
-      const double phase = std::atan2(rel.y(), rel.x()) + m.angular_speed_rad_s * t;
-      const double c = std::cos(phase), s = std::sin(phase);
+      const double r = rel.norm();
+      const double c0 = r > 0 ? rel.x() / r : 1.0, s0 = r > 0 ? rel.y() / r : 0.0;
+      const double cw = std::cos(m.angular_speed_rad_s * t), sw = std::sin(m.angular_speed_rad_s * t);
+      const double c = c0 * cw - s0 * sw, s = s0 * cw + c0 * sw;
       center = {m.circle_center_m.x() + m.radius_m * c, m.circle_center_m.y() + m.radius_m * s, center_m.z()};
       const double speed = m.radius_m * m.angular_speed_rad_s;
       velocity = {-speed * s, speed * c, 0.0};

@@ -150,12 +150,6 @@ def _spaces(obs_dim: int):
     return obs, act
 
 
-def _check_actions(actions: np.ndarray) -> None:
-    if not np.all(np.isfinite(actions)):
-        bad = np.argwhere(~np.isfinite(actions))[0].tolist()
-        raise ValueError(f"action {bad} is not finite: {actions[tuple(bad)]}")
-
-
 class TFTAEnv(gym.Env):
     """One TF/TA episode at a time (the batch of one: the same C++ code path as the vector env
     and as ``rfppo.simulate``)."""
@@ -188,8 +182,7 @@ class TFTAEnv(gym.Env):
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32).reshape(1, 4)
-        _check_actions(a)
-        self._env.step(a)
+        self._env.step(a)  # validates: NaN/inf -> ValueError
         done = bool(self._env.final_mask()[0])
         obs = (self._final if done else self._obs)[0].copy()
         terms = self._env.reward_terms()[0]
@@ -245,19 +238,21 @@ class TFTAVectorEnv(gym.vector.VectorEnv):
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
-        _check_actions(a)
-        self._env.step(a)
+        self._env.step(a)  # validates: NaN/inf -> ValueError naming the environment
         final_obs, mask, rewards, term, trunc, terms, status, returns, lengths = self._views
-        done = mask.astype(bool)
-        infos: dict[str, Any] = {name: terms[:, k].copy() for k, name in enumerate(REWARD_TERMS)}
+        terms = terms.copy()
+        infos: dict[str, Any] = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
+        done = mask.view(np.bool_)
         if done.any():
+            done = done.copy()
             infos["final_obs"] = final_obs.copy()
-            infos["_final_obs"] = done.copy()
+            infos["_final_obs"] = done
             infos["status"] = status.copy()
-            infos["_status"] = done.copy()
-            infos["episode"] = {"r": returns.copy(), "l": lengths.copy(), "_r": done.copy(), "_l": done.copy()}
-            infos["_episode"] = done.copy()
-        return (self._obs.copy(), rewards.astype(np.float64), term.astype(bool), trunc.astype(bool), infos)
+            infos["_status"] = done
+            infos["episode"] = {"r": returns.copy(), "l": lengths.copy(), "_r": done, "_l": done}
+            infos["_episode"] = done
+        return (self._obs.copy(), np.array(rewards, dtype=np.float64), term.view(np.bool_).copy(),
+                trunc.view(np.bool_).copy(), infos)
 
 
 def register() -> None:

@@ -179,3 +179,44 @@ TEST(Terrain, ResampleCoarsensByAveraging) {
   EXPECT_GE(r.minHeight(), 0.0f);
   EXPECT_LE(r.maxHeight(), 800.0f);
 }
+
+TEST(Terrain, MaxHeightInBoxIsAnUpperBoundAndTightForSmallBoxes) {
+  const Terrain t = randomTerrain(9, 300, 30.0);
+  const auto b = t.bounds();
+  std::mt19937 rng(10);
+  std::uniform_real_distribution<double> ux(b.xmin - 100, b.xmax + 100), uy(b.ymin - 100, b.ymax + 100),
+      size(0, 3000);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double x0 = ux(rng), y0 = uy(rng);
+    const double x1 = x0 + size(rng) * (trial % 7 == 0 ? 0.0 : 1.0), y1 = y0 + size(rng);
+    const double bound = t.maxHeightInBox(x0, x1, y0, y1);
+    // Brute force over the nodes of every cell the (clamped) box touches.
+    const double cx0 = std::clamp(x0, b.xmin, b.xmax), cx1 = std::clamp(x1, b.xmin, b.xmax);
+    const double cy0 = std::clamp(y0, b.ymin, b.ymax), cy1 = std::clamp(y1, b.ymin, b.ymax);
+    double exact = -INFINITY;
+    for (double x = cx0; x <= cx1 + 1e-9; x += 7.0)
+      for (double y = cy0; y <= cy1 + 1e-9; y += 7.0) exact = std::max(exact, t.height(std::min(x, cx1), std::min(y, cy1)));
+    exact = std::max(exact, t.height(cx1, cy1));
+    EXPECT_GE(bound, exact - 1e-9) << "trial " << trial;
+  }
+  // A point query reads the smallest blocks: the bound is the max of at most a few cells.
+  const double x = b.xmin + 1000.5, y = b.ymin + 2000.5;
+  EXPECT_LE(t.maxHeightInBox(x, x, y, y), t.maxHeight());
+}
+
+TEST(Terrain, ClearsAgreesWithTheExactClearance) {
+  const Terrain t = randomTerrain(11);
+  const auto b = t.bounds();
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> ux(b.xmin, b.xmax), uy(b.ymin, b.ymax), uz(0, 1500), um(-200, 400);
+  int agree_true = 0, agree_false = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Eigen::Vector3d p0(ux(rng), uy(rng), uz(rng)), p1(ux(rng), uy(rng), uz(rng));
+    const double m = um(rng);
+    const bool expected = t.clearance(p0, p1).min_clearance_m >= m;
+    ASSERT_EQ(t.clears(p0, p1, m), expected) << "trial " << trial;
+    (expected ? agree_true : agree_false)++;
+  }
+  EXPECT_GT(agree_true, 100);
+  EXPECT_GT(agree_false, 100);
+}

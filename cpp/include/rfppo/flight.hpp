@@ -59,6 +59,11 @@ class FlightSimulator {
 
   /// Threats the aircraft perceives now (within sensor range, not dropped out this step).
   const std::vector<int>& perceivedThreats() const { return perceived_; }
+  /// Every threat's centre, velocity and shape at the current time (evaluated once per step).
+  /// Without a record, threats provably too far to be perceived, hit or felt are not
+  /// re-evaluated every step: their entry is stale and threatActive() is false.
+  const std::vector<ThreatSample>& threatStates() const { return threats_now_; }
+  bool threatActive(std::size_t k) const { return active_[k] != 0; }
 
   /// Advances one step with `action`; `extra_decision_s` (e.g. a Python policy's time) is
   /// added to the step's decision time. Throws std::logic_error when the flight is over.
@@ -68,6 +73,7 @@ class FlightSimulator {
 
  private:
   void perceive();
+  void sampleThreats();
   void record(double decision_s, const FieldAction* action, double step_clearance);
 
   Scenario scenario_;
@@ -79,6 +85,9 @@ class FlightSimulator {
   Flight flight_;
   std::mt19937_64 rng_;
   std::vector<int> perceived_;
+  std::vector<ThreatSample> threats_now_, threats_before_, seen_;
+  std::vector<std::uint8_t> active_, was_active_;
+  std::vector<double> next_sample_time_, relevance_radius_, max_closing_speed_;
 };
 
 }  // namespace rfppo

@@ -50,6 +50,8 @@ Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& 
                                double sigma);
 /// Eq 6: w_k = prod_{i != k} (F_i - 1) / ((F_i - 1) + (F_k - 1)), normalised to sum 1.
 std::vector<double> threatWeights(const std::vector<double>& F);
+/// Eq 6 into a caller's buffer w[0..K) (no allocation).
+void threatWeights(const double* F, std::size_t K, double* w);
 /// Eq 3 (interpreted, docs/model.md): ground disturbance velocity along the surface normal,
 /// u_g = gain * V * (ln(1 + beta*h_safe/h) - ln 2) * n_ground: zero at h = beta*h_safe,
 /// pushing up below it (unbounded as h -> 0) and pulling down above it (at most ln 2 * V).

@@ -3,6 +3,8 @@
 // surface normal, height above ground and exact minimum clearance along straight segments.
 // Pure computation: no I/O (loading lives in dem.hpp), no Python.
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <memory>
 #include <vector>
@@ -66,19 +68,34 @@ class Terrain {
   /// surface is quadratic along a segment inside a cell, so each cell piece is solved in
   /// closed form: exact, hence finer than any sampling).
   SegmentClearance clearance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) const;
+  /// True when the whole segment keeps at least `min_clearance_m` above the surface: the same
+  /// exact test as clearance(), stopping at the first violation and skipping cells whose
+  /// highest corner is already far enough below.
+  bool clears(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double min_clearance_m) const;
 
   // ---- unchecked single-point query for hot loops: clamps (x, y) to bounds(); no NaN check.
-  double heightClamped(double x, double y) const;
-  /// An upper bound of the terrain height over the box (from a block-maximum pyramid: cheap,
+  double heightClamped(double x, double y) const {
+    const CellLookup c = lookup(x, y);
+    const float* row0 = &heights_[c.row * grid_.cols + c.col];
+    const float* row1 = row0 + grid_.cols;
+    const double h00 = row0[0], h10 = row0[1], h01 = row1[0], h11 = row1[1];
+    const double south = h00 + (h10 - h00) * c.tx;
+    const double north = h01 + (h11 - h01) * c.tx;
+    return south + (north - south) * c.ty;
+  }
+  /// An upper bound of the terrain height over the box (from a pyramid of block maxima: the
+  /// level whose blocks are about half the box, so at most 3 x 3 blocks are read; cheap and
   /// conservative). The box is clamped to the map.
   double maxHeightInBox(double xmin, double xmax, double ymin, double ymax) const {
-    const std::size_t c0 = blockIndex(xmin - grid_.x0_m, block_cols_);
-    const std::size_t c1 = blockIndex(xmax - grid_.x0_m, block_cols_);
-    const std::size_t r0 = blockIndex(ymin - grid_.y0_m, block_rows_);
-    const std::size_t r1 = blockIndex(ymax - grid_.y0_m, block_rows_);
-    float m = block_max_[r0 * block_cols_ + c0];
+    const double extent = std::max(xmax - xmin, ymax - ymin) * inv_resolution_;  // in cells
+    std::size_t level = 0;
+    while (level + 1 < max_levels_.size() && static_cast<double>(std::size_t{2} << level) * 2.0 < extent) ++level;
+    const MaxLevel& L = max_levels_[level];
+    const std::size_t c0 = L.index(xmin - grid_.x0_m, L.cols), c1 = L.index(xmax - grid_.x0_m, L.cols);
+    const std::size_t r0 = L.index(ymin - grid_.y0_m, L.rows), r1 = L.index(ymax - grid_.y0_m, L.rows);
+    float m = L.max[r0 * L.cols + c0];
     for (std::size_t r = r0; r <= r1; ++r) {
-      const float* row = &block_max_[r * block_cols_];
+      const float* row = &L.max[r * L.cols];
       for (std::size_t c = c0; c <= c1; ++c) m = row[c] > m ? row[c] : m;
     }
     return m;
@@ -106,14 +123,31 @@ class Terrain {
     std::size_t row, col;
     double tx, ty;
   };
-  CellLookup lookup(double x, double y) const;
-  /// Block of an offset from the origin along one axis, clamped to [0, count).
-  std::size_t blockIndex(double offset_m, std::size_t count) const {
-    const double b = offset_m * inv_block_size_;
-    if (!(b > 0.0)) return 0;  // also NaN
-    const auto i = static_cast<std::size_t>(b);
-    return i < count ? i : count - 1;
+  CellLookup lookup(double x, double y) const {
+    const double u = (x - grid_.x0_m) * inv_resolution_;
+    const double v = (y - grid_.y0_m) * inv_resolution_;
+    const double cu = std::clamp(std::floor(u), 0.0, max_cell_col_);
+    const double cv = std::clamp(std::floor(v), 0.0, max_cell_row_);
+    return {static_cast<std::size_t>(cv), static_cast<std::size_t>(cu), std::clamp(u - cu, 0.0, 1.0),
+            std::clamp(v - cv, 0.0, 1.0)};
   }
+  /// One level of the max pyramid: blocks of 2^(level+1) cells per side; block (i, j) covers
+  /// nodes [i*B, (i+1)*B] x [j*B, (j+1)*B] (edges shared, so no cell straddles two blocks).
+  struct MaxLevel {
+    std::size_t rows = 0, cols = 0;
+    double inv_block_size = 0.0;  ///< 1 / (B * resolution)
+    std::vector<float> max;
+    std::size_t index(double offset_m, std::size_t count) const {
+      const double b = offset_m * inv_block_size;
+      if (!(b > 0.0)) return 0;  // also NaN
+      const auto i = static_cast<std::size_t>(b);
+      return i < count ? i : count - 1;
+    }
+  };
+  void buildMaxPyramid();
+  struct PieceQuadratic;
+  PieceQuadratic pieceQuadratic(const Eigen::Vector3d& p0, double du, double dv, double dz, double s,
+                                double s_end, std::size_t row, std::size_t col) const;
   float at(std::size_t row, std::size_t col) const { return heights_[row * grid_.cols + col]; }
   void requireInside(double x, double y, const char* what, std::size_t index) const;
 
@@ -121,11 +155,9 @@ class Terrain {
   std::vector<float> heights_;
   std::shared_ptr<const GeoFrame> frame_;
   double inv_resolution_;
+  double max_cell_col_ = 0, max_cell_row_ = 0;  ///< cols - 2, rows - 2
   Bounds bounds_;
-  static constexpr std::size_t kBlock = 8;  ///< nodes per side of a block of block_max_
-  std::size_t block_rows_ = 0, block_cols_ = 0;
-  std::vector<float> block_max_;
-  double inv_block_size_ = 0.0;  ///< max height of each kBlock x kBlock block (shared edges)
+  std::vector<MaxLevel> max_levels_;  ///< level k: blocks of 2^(k+1) cells
   float min_height_, max_height_;
   double mean_height_;
 };

@@ -33,6 +33,8 @@ struct Motion {
   /// Throws std::invalid_argument naming a non-finite or out-of-range parameter.
   void validate() const;
   const char* name() const;
+  /// An upper bound of the speed (m/s) over all times.
+  double maxSpeed() const;
 };
 
 struct Threat {

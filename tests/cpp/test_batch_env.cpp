@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <stdexcept>
+
+#include "rfppo/batch_env.hpp"
+
+using namespace rfppo;
+
+namespace {
+std::shared_ptr<Terrain> hills() {
+  const std::size_t n = 301;
+  std::vector<float> h(n * n);
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t c = 0; c < n; ++c)
+      h[r * n + c] = static_cast<float>(600.0 + 400.0 * std::sin(r * 0.05) * std::cos(c * 0.04));
+  return std::make_shared<Terrain>(GridSpec{-75000, -75000, 500.0, n, n}, h, nullptr);
+}
+}  // namespace
+
+TEST(BatchEnv, StepsManyEpisodesWithAutoresetAndFiniteOutputs) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  config.num_threads = 2;
+  BatchEnv env(hills(), 16, config);
+  env.reset(3);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);  // out of range too: clipped
+  std::vector<float> actions(16 * 4);
+  int ended = 0;
+  for (int step = 0; step < 1500; ++step) {
+    for (float& a : actions) a = u(rng);
+    env.step(actions.data());
+    for (std::size_t i = 0; i < env.size(); ++i) {
+      ASSERT_TRUE(std::isfinite(env.rewards()[i]));
+      ASSERT_FALSE(env.terminated()[i] && env.truncated()[i]);
+      if (env.finalMask()[i]) {
+        ++ended;
+        EXPECT_NE(env.endStatus()[i], 0);
+        EXPECT_GT(env.episodeLengths()[i], 0);
+      }
+    }
+    for (float v : env.observations()) ASSERT_TRUE(std::isfinite(v) && std::abs(v) <= 10.0f);
+  }
+  EXPECT_GT(ended, 16);  // every environment went through several episodes
+}
+
+TEST(BatchEnv, SameSeedSameObservationsAndBadInputIsRefused) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  BatchEnv a(hills(), 4, config), b(hills(), 4, config);
+  a.reset(9);
+  b.reset(9);
+  std::vector<float> actions(16, 0.3f);
+  for (int k = 0; k < 50; ++k) {
+    a.step(actions.data());
+    b.step(actions.data());
+  }
+  EXPECT_EQ(a.observations(), b.observations());
+  actions[5] = NAN;
+  EXPECT_THROW(a.step(actions.data()), std::invalid_argument);
+  EnvConfig bad = config;
+  bad.dropout_probability = 2.0;
+  EXPECT_THROW(BatchEnv(hills(), 2, bad), std::invalid_argument);
+  EXPECT_THROW(BatchEnv(hills(), 0, config), std::invalid_argument);
+  EXPECT_THROW(BatchEnv(nullptr, 2, config), std::invalid_argument);
+}
+
+TEST(BatchEnv, KeyPointJudgeEndsEpisodes) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  config.key_distances_m = {39000.0};
+  BatchEnv env(hills(), 2, config);
+  env.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{false, 12.0}; });
+  env.reset(1);
+  std::vector<float> actions(8, 0.0f);
+  bool seen = false;
+  for (int step = 0; step < 40 && !seen; ++step) {
+    env.step(actions.data());
+    for (std::size_t i = 0; i < 2; ++i)
+      if (env.terminated()[i] && env.endStatus()[i] == kStatusUnreachable) {
+        seen = true;
+        EXPECT_FLOAT_EQ(env.rewardTerms()[i * 5 + 3], -12.0f);
+      }
+  }
+  EXPECT_TRUE(seen);
+  EXPECT_GE(env.keyPointChecks(), 1u);
+}
