@@ -35,13 +35,14 @@ add_library(rfppo_core STATIC
   cpp/src/aircraft.cpp
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
-  cpp/src/batch_env.cpp)
+  cpp/src/batch_env.cpp
+  cpp/src/md_rrt_star.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
 target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(rfppo_core
-  PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE GDAL::GDAL rfppo::ompl)
+  PUBLIC Eigen3::Eigen Threads::Threads rfppo::ompl
+  PRIVATE GDAL::GDAL)
 set_target_properties(rfppo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_definitions(rfppo_core PUBLIC RFPPO_VERSION="${PROJECT_VERSION}")
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -73,7 +74,8 @@ if(RFPPO_BUILD_PYTHON)
       cpp/bindings/module.cpp
       cpp/bindings/terrain_bindings.cpp
       cpp/bindings/physics_bindings.cpp
-      cpp/bindings/env_bindings.cpp)
+      cpp/bindings/env_bindings.cpp
+      cpp/bindings/planner_bindings.cpp)
     target_link_libraries(_core PRIVATE rfppo_core)
     target_compile_definitions(_core PRIVATE RFPPO_VERSION_INFO="${PROJECT_VERSION}")
     install(TARGETS _core DESTINATION rfppo)
@@ -90,7 +92,8 @@ if(BUILD_TESTING)
     tests/cpp/test_geo_frame.cpp
     tests/cpp/test_dem.cpp
     tests/cpp/test_physics.cpp
-    tests/cpp/test_batch_env.cpp)
+    tests/cpp/test_batch_env.cpp
+    tests/cpp/test_md_rrt_star.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

@@ -14,6 +14,7 @@ namespace py = pybind11;
 void bindTerrain(py::module_& m);
 void bindPhysics(py::module_& m);
 void bindEnv(py::module_& m);
+void bindPlanner(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "rfppo compiled core (terrain, physics, planners)";
@@ -33,4 +34,5 @@ PYBIND11_MODULE(_core, m) {
   bindTerrain(m);
   bindPhysics(m);
   bindEnv(m);
+  bindPlanner(m);
 }

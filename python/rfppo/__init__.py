@@ -6,6 +6,7 @@ The physics lives in the compiled core ``rfppo._core`` (C++); this package orche
 from rfppo._core import __version__, get_num_threads, set_num_threads
 from rfppo._core import Aircraft, FieldConfig, Motion, Threat
 from rfppo.flight import ControllerInput, Flight, IFDSController, simulate
+from rfppo.planner import MdRrtStar, Plan
 from rfppo.scenario import Scenario
 from rfppo.envs import EnvConfig
 from rfppo.terrain import Terrain
@@ -20,7 +21,9 @@ __all__ = [
     "FieldConfig",
     "Flight",
     "IFDSController",
+    "MdRrtStar",
     "Motion",
+    "Plan",
     "Scenario",
     "Terrain",
     "Threat",

@@ -174,6 +174,10 @@ class TFTAEnv(gym.Env):
         """judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None."""
         self._env.set_judge(judge)
 
+    def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
+        """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
+        _set_md_rrt_judge(self._env, self.terrain, max_iterations, time_limit, planner_params)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
@@ -226,6 +230,10 @@ class TFTAVectorEnv(gym.vector.VectorEnv):
     def set_key_point_judge(self, judge) -> None:
         self._env.set_judge(judge)
 
+    def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
+        """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
+        _set_md_rrt_judge(self._env, self.terrain, max_iterations, time_limit, planner_params)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         base = int(self.np_random.integers(0, 2**62)) if seed is None else int(seed)
@@ -253,6 +261,15 @@ class TFTAVectorEnv(gym.vector.VectorEnv):
             infos["_episode"] = done
         return (self._obs.copy(), np.array(rewards, dtype=np.float64), term.view(np.bool_).copy(),
                 trunc.view(np.bool_).copy(), infos)
+
+
+def _set_md_rrt_judge(env, terrain, max_iterations, time_limit, params) -> None:
+    from rfppo.planner import PLANNER_PARAMS
+
+    unknown = sorted(set(params) - set(PLANNER_PARAMS))
+    if unknown:
+        raise ValueError(f"unknown planner parameter(s): {', '.join(unknown)}")
+    env.set_md_rrt_judge(terrain.native, _core.MdRrtStarConfig(dict(params)), int(max_iterations), float(time_limit))
 
 
 def register() -> None:

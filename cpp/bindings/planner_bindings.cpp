@@ -1,0 +1,138 @@
+// Bindings of MD-RRT*: plan and reachability queries (GIL released while planning).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/util/Console.h>
+
+#include "rfppo/md_rrt_star.hpp"
+
+namespace py = pybind11;
+using namespace rfppo;
+
+namespace {
+
+MdRrtStarConfig plannerConfig(const py::dict& d) {
+  MdRrtStarConfig c;
+  std::set<std::string> used;
+  auto get = [&](const char* key, auto& target) {
+    if (!d.contains(key)) return;
+    using T = std::decay_t<decltype(target)>;
+    try {
+      target = d[key].cast<T>();
+    } catch (const py::cast_error&) {
+      throw std::invalid_argument(std::string("planner parameter '") + key + "' has the wrong type");
+    }
+    used.insert(key);
+  };
+  get("dt", c.dt_s); get("steer_steps", c.steer_steps); get("min_clearance_m", c.min_clearance_m);
+  get("band_low_m", c.band_low_m); get("band_high_m", c.band_high_m); get("tf_weight", c.tf_weight);
+  get("tf_scale_m", c.tf_scale_m); get("goal_radius_m", c.goal_radius_m); get("goal_bias", c.goal_bias);
+  get("rewire_radius_factor", c.rewire_radius_factor); get("max_parent_candidates", c.max_parent_candidates);
+  get("informed", c.informed); get("predict_threats", c.predict_threats); get("threat_margin_m", c.threat_margin_m);
+  get("seed", c.seed); get("max_nodes", c.max_nodes); get("first_goal_bias", c.first_goal_bias);
+  get("rewire_after_first", c.rewire_after_first); get("altitude_span_m", c.altitude_span_m);
+  for (const auto& item : d) {
+    const std::string key = py::str(item.first);
+    if (!used.count(key)) throw std::invalid_argument("unknown planner parameter '" + key + "'");
+  }
+  c.validate();
+  return c;
+}
+
+py::dict pathDict(const std::vector<PathPoint>& path) {
+  const auto n = static_cast<py::ssize_t>(path.size());
+  py::array_t<double> pos({n, py::ssize_t{3}}), track(n), climb(n), time(n);
+  for (py::ssize_t k = 0; k < n; ++k) {
+    const PathPoint& p = path[static_cast<std::size_t>(k)];
+    for (int a = 0; a < 3; ++a) pos.mutable_at(k, a) = p.position[a];
+    track.mutable_at(k) = p.track_rad;
+    climb.mutable_at(k) = p.climb_rad;
+    time.mutable_at(k) = p.time_s;
+  }
+  py::dict d;
+  d["positions"] = pos;
+  d["tracks"] = track;
+  d["climbs"] = climb;
+  d["times"] = time;
+  return d;
+}
+
+}  // namespace
+
+void bindPlanner(py::module_& m) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);  // no "Info:" lines from OMPL on stderr
+  py::class_<MdRrtStarConfig>(m, "MdRrtStarConfig")
+      .def(py::init([](const py::dict& params) { return plannerConfig(params); }), py::arg("params") = py::dict());
+  py::class_<MdRrtStar, std::shared_ptr<MdRrtStar>>(m, "MdRrtStar")
+      .def(py::init([](std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft, const py::dict& params) {
+             return std::make_shared<MdRrtStar>(terrain, aircraft, plannerConfig(params));
+           }),
+           py::arg("terrain"), py::arg("aircraft"), py::arg("params") = py::dict())
+      .def("plan",
+           [](MdRrtStar& p, const Eigen::Vector3d& start, double track, double climb, double start_time,
+              const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double time_limit,
+              std::size_t max_iterations, bool stop_at_first) {
+             if (!(time_limit >= 0.0) || !std::isfinite(time_limit))
+               throw std::invalid_argument("time_limit must be a finite number of seconds >= 0, got " +
+                                           std::to_string(time_limit));
+             if (time_limit == 0.0 && max_iterations == 0)
+               throw std::invalid_argument("give a time_limit > 0 or max_iterations > 0");
+             p.setQuery({start, track, climb}, start_time, goal, threats);
+             if (!p.isSetup()) p.setup();
+             ompl::base::PlannerStatus status;
+             double elapsed;
+             {
+               py::gil_scoped_release release;
+               const auto t0 = std::chrono::steady_clock::now();
+               const auto deadline = t0 + std::chrono::duration<double>(time_limit);
+               const ompl::base::PlannerTerminationCondition ptc([&] {
+                 return (max_iterations > 0 && p.iterations() >= max_iterations) ||
+                        (time_limit > 0.0 && std::chrono::steady_clock::now() > deadline) ||
+                        (stop_at_first && p.hasSolution());
+               });
+               status = p.solve(ptc);
+               elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+             }
+             if (status == ompl::base::PlannerStatus::INVALID_START)
+               throw std::invalid_argument("start is off the map or under the ground");
+             if (status == ompl::base::PlannerStatus::INVALID_GOAL)
+               throw std::invalid_argument("goal is off the map or under the ground");
+             py::dict out = pathDict(p.hasSolution() ? p.path() : p.closestPath());
+             out["found"] = p.hasSolution();
+             out["cost"] = p.hasSolution() ? py::object(py::float_(p.bestCost())) : py::object(py::none());
+             out["iterations"] = p.iterations();
+             out["nodes"] = p.nodeCount();
+             out["planning_time_s"] = elapsed;
+             out["first_solution_time_s"] = p.firstSolutionTime() >= 0 ? py::object(py::float_(p.firstSolutionTime())) : py::object(py::none());
+             out["first_solution_iterations"] = p.firstSolutionIterations();
+             out["closest_distance_m"] = p.closestDistanceToGoal();
+             out["status"] = status.asString();
+             return out;
+           },
+           py::arg("start"), py::arg("track"), py::arg("climb"), py::arg("start_time"), py::arg("goal"),
+           py::arg("threats"), py::arg("time_limit"), py::arg("max_iterations"), py::arg("stop_at_first"));
+
+  m.def("check_reachability",
+        [](std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft, const py::dict& params,
+           const Eigen::Vector3d& position, double track, double climb, double time, const Eigen::Vector3d& goal,
+           const std::vector<Threat>& threats, std::size_t max_iterations, double time_limit) {
+          const MdRrtStarConfig c = plannerConfig(params);
+          py::gil_scoped_release release;
+          const Reachability r =
+              checkReachability(terrain, aircraft, c, {position, track, climb}, time, goal, threats, max_iterations, time_limit);
+          py::gil_scoped_acquire acquire;
+          return py::make_tuple(r.reachable, r.fail_step, r.iterations, r.planning_time_s);
+        },
+        py::arg("terrain"), py::arg("aircraft"), py::arg("params"), py::arg("position"), py::arg("track"),
+        py::arg("climb"), py::arg("time"), py::arg("goal"), py::arg("threats"), py::arg("max_iterations"),
+        py::arg("time_limit"));
+}

@@ -1,0 +1,142 @@
+#pragma once
+// MD-RRT* (paper II.D, Alg 1): RRT* on OMPL's machinery whose edges are flown with the
+// aircraft model of the environment (Eq 8-9 kinematic correction at the same dt), with
+// informed sampling in the ellipse of the best solution (OMPL's ProlateHyperspheroid on the
+// horizontal position), a horizontal-length + terrain-following cost, and a reachability
+// query for the key points of Alg 2.
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include <ompl/base/Planner.h>
+#include <ompl/datastructures/NearestNeighbors.h>
+#include <ompl/util/ProlateHyperspheroid.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include "rfppo/aircraft.hpp"
+#include "rfppo/terrain.hpp"
+#include "rfppo/threat.hpp"
+
+namespace rfppo {
+
+struct MdRrtStarConfig {
+  double dt_s = 1.0;               ///< integration step of the edges (the env's dt)
+  int steer_steps = 20;            ///< steps per extension (range = steps * V * dt)
+  double min_clearance_m = 100.0;  ///< an edge closer to the terrain is invalid
+  double band_low_m = 450.0;       ///< terrain-following band: cost outside it
+  double band_high_m = 550.0;
+  double tf_weight = 0.5;          ///< cost = horizontal length * (1 + tf_weight * deviation / tf_scale)
+  double tf_scale_m = 100.0;
+  double goal_radius_m = 1500.0;
+  double goal_bias = 0.1;          ///< probability of sampling the goal
+  double first_goal_bias = 0.3;    ///< ... until the first solution
+  bool rewire_after_first = true;  ///< plain RRT until the first solution, RRT* after it
+  double altitude_span_m = 1500.0; ///< samples lie band_low .. band_high + span above the terrain
+  double rewire_radius_factor = 1.5;  ///< near radius = factor * extension range
+  int max_parent_candidates = 6;   ///< near nodes tried by ChooseParent
+  bool informed = true;            ///< sample the ellipse of the best solution (Alg 1)
+  bool predict_threats = true;     ///< check threats at their predicted positions along the edge
+  double threat_margin_m = 0.0;    ///< extra distance kept from R_obs
+  std::uint32_t seed = 1;
+  std::size_t max_nodes = 500000;
+  void validate() const;
+};
+
+/// One state of a flown path.
+struct PathPoint {
+  Eigen::Vector3d position;
+  double track_rad, climb_rad, time_s;
+};
+
+class MdRrtStar : public ompl::base::Planner {
+ public:
+  /// The OMPL space of positions over the terrain (x, y within the map, z in [min, max + 5 km]).
+  static ompl::base::SpaceInformationPtr makeSpaceInformation(std::shared_ptr<const Terrain> terrain,
+                                                              double min_clearance_m);
+
+  MdRrtStar(std::shared_ptr<const Terrain> terrain, AircraftConfig aircraft, MdRrtStarConfig config = {});
+
+  /// The query: from `start` (position, track, climb) at time `start_time_s` to within
+  /// goal_radius of `goal`, avoiding `threats`. Sets the OMPL problem definition too.
+  void setQuery(const AircraftState& start, double start_time_s, const Eigen::Vector3d& goal,
+                std::vector<Threat> threats = {});
+
+  ompl::base::PlannerStatus solve(const ompl::base::PlannerTerminationCondition& ptc) override;
+  void clear() override;
+  void setup() override;
+  void getPlannerData(ompl::base::PlannerData& data) const override;
+
+  const MdRrtStarConfig& config() const { return config_; }
+  MdRrtStarConfig& config() { return config_; }
+  bool hasSolution() const { return best_goal_ != nullptr; }
+  double bestCost() const;
+  /// The best path, every dt step (empty without a solution).
+  std::vector<PathPoint> path() const;
+  /// The flown path to the node closest to the goal (a partial path when there is no solution).
+  std::vector<PathPoint> closestPath() const;
+  double closestDistanceToGoal() const { return closest_distance_; }
+  std::size_t nodeCount() const { return nodes_.size(); }
+  std::size_t iterations() const { return iterations_; }
+  double firstSolutionTime() const { return first_solution_s_; }
+  std::size_t firstSolutionIterations() const { return first_solution_iterations_; }
+
+ private:
+  struct Node {
+    PathPoint state;
+    double cost = 0.0;
+    Node* parent = nullptr;
+    std::vector<Node*> children;
+    std::vector<PathPoint> edge;  ///< the flown states from the parent (excluding its state)
+  };
+  struct Edge {
+    std::vector<PathPoint> states;
+    double cost = 0.0;
+    bool reached = false;  ///< ended within the arrival tolerance of the target
+  };
+  /// Flies from `from` toward `target` for up to `steps` steps; stops before the first invalid
+  /// step (terrain, threat, off the map).
+  Edge steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const;
+  bool stepValid(const PathPoint& a, const PathPoint& b) const;
+  double segmentCost(const PathPoint& a, const PathPoint& b) const;
+  Eigen::Vector3d sample();
+  double sampleAltitude(double x, double y);
+  std::vector<PathPoint> pathTo(const Node* node) const;
+  void updateSolution(Node* node);
+
+  std::shared_ptr<const Terrain> terrain_;
+  AircraftConfig aircraft_;
+  MdRrtStarConfig config_;
+  AircraftState start_;
+  double start_time_ = 0.0;
+  Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  std::vector<Threat> threats_;
+  std::deque<Node> nodes_;
+  std::shared_ptr<ompl::NearestNeighbors<Node*>> nn_;
+  ompl::RNG rng_;
+  std::shared_ptr<ompl::ProlateHyperspheroid> phs_;
+  Node* best_goal_ = nullptr;
+  Node* closest_ = nullptr;
+  double closest_distance_ = 0.0;
+  std::size_t iterations_ = 0, first_solution_iterations_ = 0;
+  double first_solution_s_ = -1.0;
+  bool query_set_ = false;
+};
+
+/// Alg 2's key-point check: can the goal be reached from `state` (within `max_iterations`
+/// planner iterations, deterministic for a seed)? When not, fail_step is the predicted number
+/// of steps that cannot be flown: the remaining distance from the closest reachable state to
+/// the goal, over the distance of one step.
+struct Reachability {
+  bool reachable;
+  double fail_step;
+  std::size_t iterations;
+  double planning_time_s;
+};
+Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,
+                               const MdRrtStarConfig& config, const AircraftState& state, double time_s,
+                               const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
+                               std::size_t max_iterations, double time_limit_s);
+
+}  // namespace rfppo

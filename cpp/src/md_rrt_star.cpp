@@ -1,0 +1,397 @@
+#include "rfppo/md_rrt_star.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include <ompl/base/PlannerData.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/goals/GoalState.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/datastructures/NearestNeighborsGNATNoThreadSafety.h>
+#include <ompl/geometric/PathGeometric.h>
+
+#include "validate.hpp"
+
+namespace ob = ompl::base;
+
+namespace rfppo {
+
+void MdRrtStarConfig::validate() const {
+  detail::requireRange(dt_s, 1e-3, 60.0, "planner dt (s)");
+  if (steer_steps < 1 || steer_steps > 10000)
+    throw std::invalid_argument("steer_steps must lie in [1, 10000], got " + std::to_string(steer_steps));
+  detail::requireNonNegative(min_clearance_m, "planner min clearance");
+  detail::requireFinite(band_low_m, "band low");
+  detail::requireFinite(band_high_m, "band high");
+  if (!(band_low_m < band_high_m)) throw std::invalid_argument("planner band needs low < high");
+  detail::requireNonNegative(tf_weight, "tf_weight");
+  detail::requirePositive(tf_scale_m, "tf_scale_m");
+  detail::requirePositive(goal_radius_m, "goal radius");
+  detail::requireRange(goal_bias, 0.0, 1.0, "goal bias");
+  detail::requireRange(first_goal_bias, 0.0, 1.0, "first goal bias");
+  detail::requireNonNegative(altitude_span_m, "altitude span");
+  detail::requirePositive(rewire_radius_factor, "rewire radius factor");
+  if (max_parent_candidates < 0 || max_parent_candidates > 1000)
+    throw std::invalid_argument("max_parent_candidates must lie in [0, 1000]");
+  detail::requireNonNegative(threat_margin_m, "threat margin");
+  if (max_nodes < 1 || max_nodes > 50'000'000) throw std::invalid_argument("max_nodes must lie in [1, 5e7]");
+}
+
+ob::SpaceInformationPtr MdRrtStar::makeSpaceInformation(std::shared_ptr<const Terrain> terrain,
+                                                        double min_clearance_m) {
+  if (!terrain) throw std::invalid_argument("the planner needs a terrain");
+  auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+  const Bounds b = terrain->bounds();
+  ob::RealVectorBounds bounds(3);
+  bounds.setLow(0, b.xmin), bounds.setHigh(0, b.xmax);
+  bounds.setLow(1, b.ymin), bounds.setHigh(1, b.ymax);
+  bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->maxHeight() + 5000.0);
+  space->setBounds(bounds);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  si->setStateValidityChecker([terrain, min_clearance_m](const ob::State* s) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    const double x = v->values[0], y = v->values[1], z = v->values[2];
+    return terrain->contains(x, y) && z - terrain->heightClamped(x, y) >= min_clearance_m;
+  });
+  si->setup();
+  return si;
+}
+
+MdRrtStar::MdRrtStar(std::shared_ptr<const Terrain> terrain, AircraftConfig aircraft, MdRrtStarConfig config)
+    : ob::Planner(makeSpaceInformation(terrain, config.min_clearance_m), "MDRRTstar"),
+      terrain_(std::move(terrain)), aircraft_(aircraft), config_(config) {
+  aircraft_.validate();
+  config_.validate();
+  specs_.approximateSolutions = true;
+  specs_.optimizingPaths = true;
+  specs_.canReportIntermediateSolutions = false;
+  // Every tunable, the OMPL way (ParamSet with setter, getter and a range suggestion).
+  params_.declareParam<int>("steer_steps", [this](int v) { config_.steer_steps = v; },
+                            [this] { return config_.steer_steps; });
+  params_["steer_steps"].setRangeSuggestion("1:1:1000");
+  params_.declareParam<double>("goal_bias", [this](double v) { config_.goal_bias = v; },
+                               [this] { return config_.goal_bias; });
+  params_["goal_bias"].setRangeSuggestion("0.:.05:1.");
+  params_.declareParam<double>("min_clearance_m", [this](double v) { config_.min_clearance_m = v; },
+                               [this] { return config_.min_clearance_m; });
+  params_["min_clearance_m"].setRangeSuggestion("0.:10.:2000.");
+  params_.declareParam<double>("tf_weight", [this](double v) { config_.tf_weight = v; },
+                               [this] { return config_.tf_weight; });
+  params_["tf_weight"].setRangeSuggestion("0.:.1:10.");
+  params_.declareParam<double>("rewire_radius_factor", [this](double v) { config_.rewire_radius_factor = v; },
+                               [this] { return config_.rewire_radius_factor; });
+  params_["rewire_radius_factor"].setRangeSuggestion("0.5:.1:5.");
+  params_.declareParam<bool>("informed", [this](bool v) { config_.informed = v; }, [this] { return config_.informed; });
+  addPlannerProgressProperty("iterations INTEGER", [this] { return std::to_string(iterations_); });
+  addPlannerProgressProperty("best cost REAL", [this] { return std::to_string(bestCost()); });
+}
+
+void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const Eigen::Vector3d& goal,
+                         std::vector<Threat> threats) {
+  detail::requireFinite(start.position, "planner start");
+  detail::requireFinite(goal, "planner goal");
+  detail::requireFinite(start.track_rad, "start track");
+  detail::requireFinite(start.climb_rad, "start climb");
+  detail::requireFinite(start_time_s, "start time");
+  for (std::size_t k = 0; k < threats.size(); ++k) {
+    try {
+      threats[k].validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("threat " + std::to_string(k) + ": " + e.what());
+    }
+  }
+  start_ = start;
+  start_.climb_rad = std::clamp(start.climb_rad, -aircraft_.max_dive_rad, aircraft_.max_climb_rad);
+  start_time_ = start_time_s;
+  goal_ = goal;
+  threats_ = std::move(threats);
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
+  ob::ScopedState<ob::RealVectorStateSpace> s(si_->getStateSpace()), g(si_->getStateSpace());
+  for (int i = 0; i < 3; ++i) s[i] = start.position[i], g[i] = goal[i];
+  pdef->addStartState(s);
+  auto goal_state = std::make_shared<ob::GoalState>(si_);
+  goal_state->setState(g);
+  goal_state->setThreshold(config_.goal_radius_m);
+  pdef->setGoal(goal_state);
+  setProblemDefinition(pdef);
+  query_set_ = true;
+  clear();
+}
+
+void MdRrtStar::setup() {
+  ob::Planner::setup();
+  if (!nn_) {
+    nn_ = std::make_shared<ompl::NearestNeighborsGNATNoThreadSafety<Node*>>();
+    nn_->setDistanceFunction([](Node* const& a, Node* const& b) {
+      return (a->state.position - b->state.position).norm();
+    });
+  }
+}
+
+void MdRrtStar::clear() {
+  ob::Planner::clear();
+  if (nn_) nn_->clear();
+  nodes_.clear();
+  best_goal_ = closest_ = nullptr;
+  closest_distance_ = INFINITY;
+  iterations_ = first_solution_iterations_ = 0;
+  first_solution_s_ = -1.0;
+  phs_.reset();
+  rng_.setLocalSeed(config_.seed);
+}
+
+double MdRrtStar::bestCost() const { return best_goal_ ? best_goal_->cost : INFINITY; }
+
+double MdRrtStar::segmentCost(const PathPoint& a, const PathPoint& b) const {
+  const Eigen::Vector3d mid = 0.5 * (a.position + b.position);
+  const double h = mid.z() - terrain_->heightClamped(mid.x(), mid.y());
+  const double deviation = std::max(0.0, config_.band_low_m - h) + std::max(0.0, h - config_.band_high_m);
+  return (b.position - a.position).head<2>().norm() * (1.0 + config_.tf_weight * deviation / config_.tf_scale_m);
+}
+
+bool MdRrtStar::stepValid(const PathPoint& a, const PathPoint& b) const {
+  const Terrain& t = *terrain_;
+  if (!t.contains(b.position.x(), b.position.y())) return false;
+  if (!t.clears(a.position, b.position, config_.min_clearance_m)) return false;
+  for (const Threat& th : threats_) {
+    // At the predicted position mid-step, or where the threat was when planning began.
+    const Eigen::Vector3d c = th.centerAt(config_.predict_threats ? 0.5 * (a.time_s + b.time_s) : start_time_);
+    const Eigen::Vector3d ab = b.position - a.position;
+    const double s = std::clamp((c - a.position).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+    if ((a.position + s * ab - c).norm() < th.r_obs_m + config_.threat_margin_m) return false;
+  }
+  return true;
+}
+
+MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const {
+  Edge e;
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double tolerance = 0.75 * step_length;
+  PathPoint s = from;
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector3d d = target - s.position;
+    const double dist = d.norm();
+    if (dist <= tolerance) {
+      e.reached = true;
+      break;
+    }
+    const Eigen::Vector3d unrestricted = s.position + d * (step_length / dist);
+    const CorrectionResult c =
+        kinematicCorrection({s.position, s.track_rad, s.climb_rad}, unrestricted, config_.dt_s, aircraft_, nullptr);
+    const PathPoint next{c.next.position, c.next.track_rad, c.next.climb_rad, s.time_s + config_.dt_s};
+    if (!stepValid(s, next)) break;
+    e.cost += segmentCost(s, next);
+    e.states.push_back(next);
+    s = next;
+  }
+  if (!e.reached) e.reached = (target - s.position).norm() <= tolerance;
+  return e;
+}
+
+double MdRrtStar::sampleAltitude(double x, double y) {
+  return terrain_->heightClamped(x, y) +
+         rng_.uniformReal(config_.band_low_m, config_.band_high_m + config_.altitude_span_m);
+}
+
+Eigen::Vector3d MdRrtStar::sample() {
+  const Bounds b = terrain_->bounds();
+  if (rng_.uniform01() < (best_goal_ ? config_.goal_bias : config_.first_goal_bias)) return goal_;
+  double x = rng_.uniformReal(b.xmin, b.xmax), y = rng_.uniformReal(b.ymin, b.ymax);
+  if (config_.informed && best_goal_) {
+    // Alg 1 SampleInEllipse: any horizontal path of cost <= c_best lies in the ellipse with
+    // foci start and goal and transverse diameter c_best (cost >= horizontal length).
+    if (!phs_) {
+      const double f1[2] = {start_.position.x(), start_.position.y()};
+      const double f2[2] = {goal_.x(), goal_.y()};
+      phs_ = std::make_shared<ompl::ProlateHyperspheroid>(2, f1, f2);
+    }
+    const double c_best = std::max(best_goal_->cost, phs_->getMinTransverseDiameter() * (1 + 1e-9));
+    phs_->setTransverseDiameter(c_best);
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      double xy[2];
+      rng_.uniformProlateHyperspheroid(phs_, xy);
+      if (terrain_->contains(xy[0], xy[1])) {
+        x = xy[0], y = xy[1];
+        break;
+      }
+    }
+  }
+  return {x, y, sampleAltitude(x, y)};
+}
+
+void MdRrtStar::updateSolution(Node* node) {
+  const double d = (node->state.position - goal_).norm();
+  if (d < closest_distance_) closest_distance_ = d, closest_ = node;
+  if (d <= config_.goal_radius_m && (!best_goal_ || node->cost < best_goal_->cost)) best_goal_ = node;
+}
+
+ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
+  if (!query_set_) throw std::logic_error("MdRrtStar::solve before setQuery");
+  checkValidity();
+  const Terrain& t = *terrain_;
+  if (!t.contains(start_.position.x(), start_.position.y()) ||
+      start_.position.z() - t.heightClamped(start_.position.x(), start_.position.y()) < 0.0)
+    return ob::PlannerStatus::INVALID_START;
+  if (!t.contains(goal_.x(), goal_.y()) || goal_.z() < t.heightClamped(goal_.x(), goal_.y()))
+    return ob::PlannerStatus::INVALID_GOAL;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (nodes_.empty()) {
+    nodes_.push_back(Node{});
+    Node* root = &nodes_.back();
+    root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_};
+    nn_->add(root);
+    updateSolution(root);
+  }
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double range = config_.steer_steps * step_length;
+  const double near_radius = config_.rewire_radius_factor * range;
+  Node query;
+  std::vector<Node*> near;
+  const bool had_solution = best_goal_ != nullptr;
+  while (!ptc && nodes_.size() < config_.max_nodes) {
+    ++iterations_;
+    query.state.position = sample();
+    Node* nearest = nn_->nearest(&query);
+    Edge edge = steer(nearest->state, query.state.position, config_.steer_steps);
+    if (edge.states.empty()) continue;
+    const PathPoint end = edge.states.back();
+
+    // ChooseParent: the cheapest near node whose flown edge reaches the new state (from the
+    // first solution on when rewire_after_first: plain RRT finds a first path fastest).
+    Node* parent = nearest;
+    double best = nearest->cost + edge.cost;
+    query.state.position = end.position;
+    near.clear();
+    if (!config_.rewire_after_first || best_goal_) nn_->nearestR(&query, near_radius, near);
+    std::sort(near.begin(), near.end(), [&](Node* a, Node* b) {
+      return a->cost + (a->state.position - end.position).norm() < b->cost + (b->state.position - end.position).norm();
+    });
+    int tried = 0;
+    for (Node* x : near) {
+      if (x == nearest) continue;
+      if (tried >= config_.max_parent_candidates) break;
+      const double dist = (x->state.position - end.position).head<2>().norm();
+      if (x->cost + dist >= best) continue;
+      ++tried;
+      Edge alt = steer(x->state, end.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
+      if (alt.reached && !alt.states.empty() && x->cost + alt.cost < best) {
+        best = x->cost + alt.cost;
+        parent = x;
+        edge = std::move(alt);
+      }
+    }
+    nodes_.push_back(Node{});
+    Node* node = &nodes_.back();
+    node->state = edge.states.back();
+    node->cost = best;
+    node->parent = parent;
+    node->edge = std::move(edge.states);
+    parent->children.push_back(node);
+    nn_->add(node);
+
+    // Rewire: a near *leaf* gets the new node as its parent when the flown edge reaching it is
+    // cheaper; the leaf then becomes the edge's arrival state (within the arrival tolerance of
+    // its old position). Inner nodes are not rewired: their children's edges start from their
+    // exact state, which another edge cannot reproduce, and an edge that cannot be flown is
+    // never used.
+    for (Node* x : near) {
+      if (x == parent || x == node || !x->parent || !x->children.empty()) continue;
+      const double dist = (x->state.position - node->state.position).head<2>().norm();
+      if (node->cost + dist >= x->cost) continue;
+      Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
+      if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
+      const PathPoint arrival = alt.states.back();
+      if (x == best_goal_ && (arrival.position - goal_).norm() > config_.goal_radius_m) continue;
+      auto& siblings = x->parent->children;
+      siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
+      nn_->remove(x);
+      x->parent = node;
+      node->children.push_back(x);
+      x->state = arrival;
+      x->cost = node->cost + alt.cost;
+      x->edge = std::move(alt.states);
+      nn_->add(x);
+      updateSolution(x);
+    }
+    updateSolution(node);
+    if (best_goal_ && first_solution_s_ < 0) {
+      first_solution_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      first_solution_iterations_ = iterations_;
+    }
+  }
+  (void)had_solution;
+  const Node* end = best_goal_ ? best_goal_ : closest_;
+  if (!end) return ob::PlannerStatus::TIMEOUT;
+  auto path = std::make_shared<ompl::geometric::PathGeometric>(si_);
+  ob::ScopedState<ob::RealVectorStateSpace> s(si_->getStateSpace());
+  for (const PathPoint& p : pathTo(end)) {
+    for (int i = 0; i < 3; ++i) s[i] = p.position[i];
+    path->append(s.get());
+  }
+  pdef_->clearSolutionPaths();
+  pdef_->addSolutionPath(path, best_goal_ == nullptr, best_goal_ ? 0.0 : closest_distance_, getName());
+  return best_goal_ ? ob::PlannerStatus::EXACT_SOLUTION : ob::PlannerStatus::APPROXIMATE_SOLUTION;
+}
+
+std::vector<PathPoint> MdRrtStar::pathTo(const Node* node) const {
+  std::vector<const Node*> chain;
+  for (const Node* n = node; n; n = n->parent) chain.push_back(n);
+  std::vector<PathPoint> out;
+  out.push_back(chain.back()->state);
+  for (auto it = chain.rbegin() + 1; it != chain.rend(); ++it)
+    out.insert(out.end(), (*it)->edge.begin(), (*it)->edge.end());
+  return out;
+}
+
+std::vector<PathPoint> MdRrtStar::path() const { return best_goal_ ? pathTo(best_goal_) : std::vector<PathPoint>{}; }
+
+std::vector<PathPoint> MdRrtStar::closestPath() const { return closest_ ? pathTo(closest_) : std::vector<PathPoint>{}; }
+
+void MdRrtStar::getPlannerData(ob::PlannerData& data) const {
+  ob::Planner::getPlannerData(data);
+  ob::ScopedState<ob::RealVectorStateSpace> a(si_->getStateSpace()), b(si_->getStateSpace());
+  for (const Node& n : nodes_) {
+    for (int i = 0; i < 3; ++i) b[i] = n.state.position[i];
+    if (!n.parent) {
+      data.addStartVertex(ob::PlannerDataVertex(b.get()));
+      continue;
+    }
+    for (int i = 0; i < 3; ++i) a[i] = n.parent->state.position[i];
+    data.addEdge(ob::PlannerDataVertex(a.get()), ob::PlannerDataVertex(b.get()));
+  }
+}
+
+Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,
+                               const MdRrtStarConfig& config, const AircraftState& state, double time_s,
+                               const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
+                               std::size_t max_iterations, double time_limit_s) {
+  if (max_iterations == 0) throw std::invalid_argument("max_iterations must be > 0");
+  detail::requirePositive(time_limit_s, "time limit");
+  MdRrtStar planner(std::move(terrain), aircraft, config);
+  planner.setQuery(state, time_s, goal, threats);
+  planner.setup();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(time_limit_s);
+  // Stop at the first solution (reachable), or after the iteration budget (deterministic), or
+  // at the time limit (a safety cap).
+  const ob::PlannerTerminationCondition ptc([&] {
+    return planner.hasSolution() || planner.iterations() >= max_iterations ||
+           std::chrono::steady_clock::now() > deadline;
+  });
+  const ob::PlannerStatus status = planner.solve(ptc);
+  Reachability r;
+  r.iterations = planner.iterations();
+  r.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.reachable = status == ob::PlannerStatus::EXACT_SOLUTION;
+  const double step = aircraft.cruise_speed_m_s * config.dt_s;
+  r.fail_step = r.reachable ? 0.0
+                : (status == ob::PlannerStatus::APPROXIMATE_SOLUTION
+                       ? std::ceil(std::max(0.0, planner.closestDistanceToGoal() - config.goal_radius_m) / step)
+                       : std::ceil((goal - state.position).norm() / step));
+  return r;
+}
+
+}  // namespace rfppo

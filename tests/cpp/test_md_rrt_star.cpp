@@ -1,0 +1,140 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/util/Console.h>
+
+#include "rfppo/md_rrt_star.hpp"
+
+using namespace rfppo;
+namespace ob = ompl::base;
+
+namespace {
+
+std::shared_ptr<Terrain> hills(double wall_height = 0.0) {
+  const std::size_t n = 241;
+  std::vector<float> h(n * n);
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t c = 0; c < n; ++c) {
+      double z = 500.0 + 500.0 * std::sin(r * 0.09) * std::cos(c * 0.07);
+      if (wall_height > 0 && c >= 118 && c <= 122) z = wall_height;  // a wall across the map at x ~ 0
+      h[r * n + c] = static_cast<float>(z);
+    }
+  return std::make_shared<Terrain>(GridSpec{-30000, -30000, 250.0, n, n}, h, nullptr);
+}
+
+AircraftState above(const Terrain& t, double x, double y, double track, double clearance = 500.0) {
+  return {{x, y, t.height(x, y) + clearance}, track, 0.0};
+}
+
+ob::PlannerTerminationCondition iterations(const MdRrtStar& p, std::size_t n) {
+  return ob::PlannerTerminationCondition([&p, n] { return p.iterations() >= n; });
+}
+
+}  // namespace
+
+class MdRrtStarTest : public ::testing::Test {
+ protected:
+  void SetUp() override { ompl::msg::setLogLevel(ompl::msg::LOG_WARN); }
+};
+
+TEST_F(MdRrtStarTest, EveryEdgeOfThePathIsFlyable) {
+  const auto t = hills();
+  AircraftConfig ac;
+  MdRrtStarConfig cfg;
+  MdRrtStar planner(t, ac, cfg);
+  const Eigen::Vector3d goal(20000, 18000, t->height(20000, 18000) + 500);
+  planner.setQuery(above(*t, -22000, -20000, 0.8), 0.0, goal);
+  planner.setup();
+  ASSERT_EQ(planner.solve(iterations(planner, 3000)), ob::PlannerStatus::EXACT_SOLUTION);
+  const auto path = planner.path();
+  ASSERT_GT(path.size(), 10u);
+  EXPECT_LE((path.back().position - goal).norm(), cfg.goal_radius_m);
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const PathPoint& a = path[k - 1];
+    const PathPoint& b = path[k];
+    EXPECT_NEAR(b.time_s - a.time_s, cfg.dt_s, 1e-9);
+    EXPECT_LE(std::abs(std::remainder(b.track_rad - a.track_rad, 2 * M_PI)), ac.maxTurnRate() * cfg.dt_s + 1e-9) << k;
+    EXPECT_LE(b.climb_rad, ac.max_climb_rad + 1e-9);
+    EXPECT_GE(b.climb_rad, -ac.max_dive_rad - 1e-9);
+    EXPECT_LE(b.climb_rad - a.climb_rad, ac.maxClimbRateUp(a.climb_rad) * cfg.dt_s + 1e-9) << k;
+    EXPECT_GE(b.climb_rad - a.climb_rad, ac.maxClimbRateDown(a.climb_rad) * cfg.dt_s - 1e-9) << k;
+    EXPECT_LE((b.position - a.position).norm(), ac.cruise_speed_m_s * cfg.dt_s + 1e-6);
+    // Clearance re-sampled from the terrain, not taken from the planner.
+    EXPECT_GE(t->clearance(a.position, b.position).min_clearance_m, cfg.min_clearance_m - 1e-6) << k;
+  }
+}
+
+TEST_F(MdRrtStarTest, SameSeedSamePathAndSolveClearSolveRepeats) {
+  const auto t = hills();
+  const Eigen::Vector3d goal(15000, 15000, t->height(15000, 15000) + 500);
+  MdRrtStar a(t, AircraftConfig{}), b(t, AircraftConfig{});
+  for (MdRrtStar* p : {&a, &b}) {
+    p->setQuery(above(*t, -15000, -15000, 0.7), 0.0, goal);
+    p->setup();
+    p->solve(iterations(*p, 1500));
+  }
+  ASSERT_TRUE(a.hasSolution());
+  EXPECT_EQ(a.bestCost(), b.bestCost());
+  EXPECT_EQ(a.path().size(), b.path().size());
+  const double cost = a.bestCost();
+  a.clear();
+  EXPECT_FALSE(a.hasSolution());
+  a.solve(iterations(a, 1500));
+  EXPECT_EQ(a.bestCost(), cost);
+  // An always-true termination condition returns at once, cleanly.
+  MdRrtStar c(t, AircraftConfig{});
+  c.setQuery(above(*t, -15000, -15000, 0.7), 0.0, goal);
+  c.setup();
+  const auto status = c.solve(ob::PlannerTerminationCondition([] { return true; }));
+  EXPECT_NE(status, ob::PlannerStatus::EXACT_SOLUTION);
+  EXPECT_EQ(c.iterations(), 0u);
+}
+
+TEST_F(MdRrtStarTest, CostNeverIncreasesWithMoreIterations) {
+  const auto t = hills();
+  const Eigen::Vector3d goal(22000, 20000, t->height(22000, 20000) + 500);
+  double previous = INFINITY;
+  for (std::size_t budget : {800u, 1600u, 3200u, 6400u}) {
+    MdRrtStar p(t, AircraftConfig{});
+    p.setQuery(above(*t, -22000, -20000, 0.7), 0.0, goal);
+    p.setup();
+    p.solve(iterations(p, budget));
+    if (!p.hasSolution()) continue;
+    EXPECT_LE(p.bestCost(), previous + 1e-9) << budget;
+    previous = p.bestCost();
+  }
+  EXPECT_TRUE(std::isfinite(previous));
+}
+
+TEST_F(MdRrtStarTest, AWallOfTerrainMakesTheGoalUnreachable) {
+  const auto walled = hills(12000.0);  // higher than any climb from 1 km can clear
+  const Eigen::Vector3d goal(20000, 0, walled->height(20000, 0) + 500);
+  const Reachability r = checkReachability(walled, AircraftConfig{}, MdRrtStarConfig{},
+                                           above(*walled, -20000, 0, 0.0), 0.0, goal, {}, 3000, 5.0);
+  EXPECT_FALSE(r.reachable);
+  EXPECT_GT(r.fail_step, 0.0);
+  const auto open = hills();
+  const Reachability ok = checkReachability(open, AircraftConfig{}, MdRrtStarConfig{},
+                                            above(*open, -20000, 0, 0.0), 0.0, goal, {}, 3000, 5.0);
+  EXPECT_TRUE(ok.reachable);
+  EXPECT_EQ(ok.fail_step, 0.0);
+}
+
+TEST_F(MdRrtStarTest, ThreatsAreAvoidedAtTheirPredictedPositions) {
+  const auto t = hills();
+  Threat th;
+  th.center_m = {0, 0, 1000};
+  th.semi_axes_m = Eigen::Vector3d::Constant(3000);
+  th.r_obs_m = 3000;
+  th.motion = Motion::straight({0, 10, 0});
+  const Eigen::Vector3d goal(20000, 0, t->height(20000, 0) + 500);
+  MdRrtStar p(t, AircraftConfig{});
+  p.setQuery(above(*t, -20000, 0, 0.0), 0.0, goal, {th});
+  p.setup();
+  p.solve(iterations(p, 3000));
+  ASSERT_TRUE(p.hasSolution());
+  for (const PathPoint& q : p.path()) EXPECT_GE((q.position - th.centerAt(q.time_s)).norm(), th.r_obs_m - 200.0);
+}

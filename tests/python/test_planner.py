@@ -1,0 +1,69 @@
+"""MD-RRT* through the Python API, on the bundled map."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rfppo
+from rfppo.envs import TFTAVectorEnv
+
+
+def check_flyable(plan, terrain, aircraft, min_clearance):
+    p = plan.positions
+    dt = np.diff(plan.times)
+    np.testing.assert_allclose(dt, dt[0])
+    turn = np.abs(np.remainder(np.diff(plan.headings) + math.pi, 2 * math.pi) - math.pi)
+    assert turn.max() <= math.radians(aircraft.max_turn_rate_deg_s) * dt[0] + 1e-9
+    assert np.degrees(np.abs(plan.climbs)).max() <= max(aircraft.max_climb_deg, aircraft.max_dive_deg) + 1e-9
+    seg = np.diff(p, axis=0)
+    assert np.linalg.norm(seg, axis=1).max() <= aircraft.cruise_speed * dt[0] + 1e-6
+    clearance = terrain.clearance(p[:-1], p[1:])  # re-sampled from the terrain
+    assert clearance.min() >= min_clearance - 1e-6
+
+
+def test_plans_a_flyable_100_km_route(pyrenees):
+    s = rfppo.Scenario.paper(0, pyrenees)
+    planner = rfppo.MdRrtStar(pyrenees, s.aircraft, seed=3)
+    plan = planner.plan(s.start, s.goal, time_limit=2.0, stop_at_first=True)
+    assert plan.found and plan.stats["first_solution_time_s"] < 1.0
+    assert np.linalg.norm(plan.positions[-1] - s.goal) <= 1500.0
+    check_flyable(plan, pyrenees, s.aircraft, 100.0)
+    assert 95.0 < plan.length_km < 300.0
+    again = rfppo.MdRrtStar(pyrenees, s.aircraft, seed=3).plan(s.start, s.goal, time_limit=2.0, stop_at_first=True)
+    np.testing.assert_array_equal(again.positions, plan.positions)  # same seed, same path
+
+
+def test_reachability_and_key_points_in_the_env(pyrenees):
+    s = rfppo.Scenario.paper(1, pyrenees)
+    planner = rfppo.MdRrtStar(pyrenees, s.aircraft)
+    heading = math.atan2(*(s.goal - s.start)[1::-1])
+    ok, fail = planner.reachable((s.start, heading, 0.0), s.goal, s.threats)
+    assert ok and fail == 0.0
+    env = TFTAVectorEnv(4, pyrenees)
+    env.use_md_rrt_key_points(max_iterations=2000, time_limit=0.2)
+    env.reset(seed=0)
+    for _ in range(120):
+        env.step(np.zeros((4, 4), np.float32))
+    assert env.native.key_point_checks >= 4  # every env passed the 90 km key point
+
+
+def test_bad_planner_input(pyrenees):
+    s = rfppo.Scenario.paper(0, pyrenees)
+    planner = rfppo.MdRrtStar(pyrenees)
+    with pytest.raises(ValueError, match="start"):
+        planner.plan([np.nan, 0, 0], s.goal)
+    with pytest.raises(ValueError, match="under the ground"):
+        planner.plan([s.start[0], s.start[1], 0.0], s.goal, time_limit=0.1)
+    with pytest.raises(ValueError, match="off the map"):
+        planner.plan(s.start, [1e7, 0, 1000], time_limit=0.1)
+    with pytest.raises(ValueError, match="time_limit"):
+        planner.plan(s.start, s.goal, time_limit=0.0)
+    with pytest.raises(ValueError, match="unknown planner parameter"):
+        rfppo.MdRrtStar(pyrenees, steps=3)
+    with pytest.raises(ValueError, match="goal bias"):
+        rfppo.MdRrtStar(pyrenees, goal_bias=2.0)
+    with pytest.raises(ValueError, match="position"):
+        planner.reachable(s.start, s.goal)  # a bare position is not a (position, heading, climb) state
+    with pytest.raises(ValueError, match="state"):
+        planner.reachable(5.0, s.goal)
