@@ -50,12 +50,15 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 
 # ---------------------------------------------------------------- command-line tools
+find_package(nlohmann_json 3 REQUIRED)
 add_executable(rfppo-dem-info cpp/apps/dem_info.cpp)
 target_link_libraries(rfppo-dem-info PRIVATE rfppo_core)
+add_executable(rfppo-plan cpp/apps/rfppo_plan.cpp)
+target_link_libraries(rfppo-plan PRIVATE rfppo_core nlohmann_json::nlohmann_json)
 if(SKBUILD)
-  install(TARGETS rfppo-dem-info DESTINATION "${SKBUILD_SCRIPTS_DIR}")
+  install(TARGETS rfppo-dem-info rfppo-plan DESTINATION "${SKBUILD_SCRIPTS_DIR}")
 else()
-  install(TARGETS rfppo-dem-info DESTINATION bin)
+  install(TARGETS rfppo-dem-info rfppo-plan DESTINATION bin)
 endif()
 
 # ---------------------------------------------------------------- Python module

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(
   g++ make pkg-config
-  libeigen3-dev libgdal-dev libompl-dev libgtest-dev
+  libeigen3-dev libgdal-dev libompl-dev libgtest-dev nlohmann-json3-dev
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
 )
 TORCH_VERSION=2.13.0  # this pin takes the CPU wheel; an unpinned torch may pull a CUDA build

@@ -355,6 +355,23 @@ void bindPhysics(py::module_& m) {
              return std::string(statusName(st));
            },
            py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("max_steps"))
+      .def("run_path",
+           [](FlightSimulator& sim, const py::array_t<double, py::array::c_style | py::array::forcecast>& path,
+              std::size_t lookahead, std::size_t max_steps, double first_decision_s) {
+             if (path.ndim() != 2 || path.shape(1) != 3) throw std::invalid_argument("path must be an (n, 3) array");
+             if (!(first_decision_s >= 0) || !std::isfinite(first_decision_s))
+               throw std::invalid_argument("first_decision_s must be >= 0");
+             std::vector<Eigen::Vector3d> points(static_cast<std::size_t>(path.shape(0)));
+             for (std::size_t k = 0; k < points.size(); ++k)
+               points[k] = {path.at(k, 0), path.at(k, 1), path.at(k, 2)};
+             FlightStatus st;
+             {
+               py::gil_scoped_release release;
+               st = sim.runPath(points, lookahead, max_steps, first_decision_s);
+             }
+             return std::string(statusName(st));
+           },
+           py::arg("path"), py::arg("lookahead"), py::arg("max_steps"), py::arg("first_decision_s") = 0.0)
       .def_property_readonly("done", &FlightSimulator::done)
       .def_property_readonly("status", [](const FlightSimulator& s) { return statusName(s.flight().status); })
       .def_property_readonly("steps", &FlightSimulator::steps)

@@ -122,8 +122,13 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   const double speed = scenario_.aircraft.cruise_speed_m_s;
   const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen_, terrain, action, speed,
                                           scenario_.field);
-  const CorrectionResult c = kinematicCorrection(state_, state_.position + u * scenario_.dt_s,
-                                                 scenario_.dt_s, scenario_.aircraft, &terrain);
+  return advance(state_.position + u * scenario_.dt_s, action, t0, extra_decision_s);
+}
+
+FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& action,
+                                      std::chrono::steady_clock::time_point t0, double extra_decision_s) {
+  const Terrain& terrain = *scenario_.terrain;
+  const CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain);
   const double decision =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
 
@@ -175,6 +180,33 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   last_clearance_ = step_clearance;
   record(decision, &action, step_clearance);
   if (!done()) perceive();
+  return flight_.status;
+}
+
+FlightStatus FlightSimulator::runPath(const std::vector<Eigen::Vector3d>& path, std::size_t lookahead,
+                                      std::size_t max_steps, double first_decision_s) {
+  for (const Eigen::Vector3d& p : path)
+    if (!p.allFinite()) throw std::invalid_argument("the path has a non-finite point");
+  const FieldAction none{NAN, NAN, NAN, NAN};
+  const double step_length = scenario_.aircraft.cruise_speed_m_s * scenario_.dt_s;
+  std::size_t nearest = 0;
+  for (std::size_t k = 0; k < max_steps && !done(); ++k) {
+    if (done()) throw std::logic_error("the flight is over");
+    const auto t0 = std::chrono::steady_clock::now();
+    const Eigen::Vector3d& p = state_.position;
+    // The nearest path point, searched forward from the last one (the path is flown in order).
+    const std::size_t window_end = std::min(path.size(), nearest + 4 * lookahead + 8);
+    double best = INFINITY;
+    for (std::size_t i = nearest; i < window_end; ++i) {
+      const double d = (path[i] - p).squaredNorm();
+      if (d < best) best = d, nearest = i;
+    }
+    const std::size_t target_index = nearest + lookahead;
+    const Eigen::Vector3d target = target_index < path.size() ? path[target_index] : scenario_.goal;
+    const Eigen::Vector3d d = target - p;
+    const Eigen::Vector3d unrestricted = d.norm() > 1e-9 ? Eigen::Vector3d(p + d * (step_length / d.norm())) : target;
+    advance(unrestricted, none, t0, k == 0 ? first_decision_s : 0.0);
+  }
   return flight_.status;
 }
 

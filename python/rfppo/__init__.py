@@ -5,7 +5,7 @@ The physics lives in the compiled core ``rfppo._core`` (C++); this package orche
 
 from rfppo._core import __version__, get_num_threads, set_num_threads
 from rfppo._core import Aircraft, FieldConfig, Motion, Threat
-from rfppo.flight import ControllerInput, Flight, IFDSController, simulate
+from rfppo.flight import ControllerInput, Flight, GlobalRRTController, IFDSController, simulate
 from rfppo.planner import MdRrtStar, Plan
 from rfppo.scenario import Scenario
 from rfppo.envs import EnvConfig
@@ -20,6 +20,7 @@ __all__ = [
     "EnvConfig",
     "FieldConfig",
     "Flight",
+    "GlobalRRTController",
     "IFDSController",
     "MdRrtStar",
     "Motion",

@@ -50,6 +50,40 @@ class IFDSController:
         return f"IFDSController(rho={r}, sigma={s}, theta={t}, beta={b})"
 
 
+class GlobalRRTController:
+    """The paper's global RRT* baseline: MD-RRT* plans once at take-off, over the threats where
+    they are at that moment (blind to their motion), and the aircraft flies that path (pure
+    pursuit, `lookahead` steps ahead, through the same kinematic correction). The planning time
+    is the first step's decision time. Without a complete plan it flies the partial path to the
+    state closest to the goal, then heads for the goal."""
+
+    def __init__(self, time_limit: float = 2.0, lookahead: int = 3, threat_margin_m: float = 1000.0,
+                 **planner_params: Any):
+        if not (math.isfinite(time_limit) and time_limit > 0):
+            raise ValueError(f"time_limit must be > 0 seconds, got {time_limit}")
+        if int(lookahead) < 1:
+            raise ValueError(f"lookahead must be >= 1 step, got {lookahead}")
+        self.time_limit = float(time_limit)
+        self.lookahead = int(lookahead)
+        self.planner_params = {"threat_margin_m": float(threat_margin_m), **planner_params}
+        self.last_plan = None
+
+    def plan(self, scenario: Scenario):
+        from rfppo.planner import MdRrtStar
+
+        params = {"dt": scenario.dt, "goal_radius_m": scenario.goal_radius, "band_low_m": scenario.band[0],
+                  "band_high_m": scenario.band[1], "predict_threats": False, **self.planner_params}
+        planner = MdRrtStar(scenario.terrain, scenario.aircraft, **params)
+        self.last_plan = planner.plan(scenario.start, scenario.goal, scenario.threats, time_limit=self.time_limit)
+        return self.last_plan
+
+    def act(self, state: ControllerInput):
+        raise TypeError("GlobalRRTController flies a planned path; use rfppo.simulate, which plans once and flies it")
+
+    def __repr__(self) -> str:
+        return f"GlobalRRTController(time_limit={self.time_limit}, lookahead={self.lookahead})"
+
+
 class Flight:
     """The record of one flight: point k is the state after k steps (k = 0 is the start)."""
 
@@ -93,6 +127,10 @@ def simulate(scenario: Scenario, controller: Controller, max_steps: int | None =
     sim = _core.FlightSimulator(scenario.native)
     if isinstance(controller, IFDSController):
         sim.run(*controller.action, limit)
+    elif isinstance(controller, GlobalRRTController):
+        t0 = time.perf_counter()
+        plan = controller.plan(scenario)
+        sim.run_path(plan.positions, controller.lookahead, limit, time.perf_counter() - t0)
     else:
         reset = getattr(controller, "reset", None)
         if callable(reset):

@@ -2,6 +2,7 @@
 // Flying a scenario: the simulator of one decision step, the record of a whole flight and
 // its metrics.
 #include <Eigen/Core>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -70,10 +71,20 @@ class FlightSimulator {
   FlightStatus step(const FieldAction& action, double extra_decision_s = 0.0);
   /// Steps with a fixed action until the flight ends or `max_steps` more steps were taken.
   FlightStatus run(const FieldAction& action, std::size_t max_steps);
+  /// Flies a given path (the global RRT* baseline): each step the unrestricted next point is
+  /// one step toward the path point `lookahead` steps past the path point nearest the
+  /// aircraft (pure pursuit), then the goal; the same kinematic correction as every step.
+  /// `first_decision_s` (the planning time) counts as the first step's decision time. The
+  /// recorded actions of these steps are NaN: no field parameters were used.
+  FlightStatus runPath(const std::vector<Eigen::Vector3d>& path, std::size_t lookahead, std::size_t max_steps,
+                       double first_decision_s = 0.0);
 
  private:
   void perceive();
   void sampleThreats();
+  /// The common end of a step: correction toward `unrestricted_next`, collisions, records.
+  FlightStatus advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& recorded_action,
+                       std::chrono::steady_clock::time_point started, double extra_decision_s);
   void record(double decision_s, const FieldAction* action, double step_clearance);
 
   Scenario scenario_;
