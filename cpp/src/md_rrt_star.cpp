@@ -136,6 +136,9 @@ void MdRrtStar::clear() {
   if (nn_) nn_->clear();
   nodes_.clear();
   best_goal_ = closest_ = nullptr;
+  smoothed_.clear();
+  smoothed_for_ = nullptr;
+  smoothed_for_cost_ = INFINITY;
   closest_distance_ = INFINITY;
   iterations_ = first_solution_iterations_ = 0;
   first_solution_s_ = -1.0;
@@ -325,14 +328,19 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   (void)had_solution;
   const Node* end = best_goal_ ? best_goal_ : closest_;
   if (!end) return ob::PlannerStatus::TIMEOUT;
-  auto path = std::make_shared<ompl::geometric::PathGeometric>(si_);
+  if (best_goal_ && (smoothed_for_ != best_goal_ || smoothed_for_cost_ != best_goal_->cost)) {
+    smoothed_ = smooth(pathTo(best_goal_));
+    smoothed_for_ = best_goal_;
+    smoothed_for_cost_ = best_goal_->cost;
+  }
+  auto solution = std::make_shared<ompl::geometric::PathGeometric>(si_);
   ob::ScopedState<ob::RealVectorStateSpace> s(si_->getStateSpace());
-  for (const PathPoint& p : pathTo(end)) {
+  for (const PathPoint& p : best_goal_ ? path() : pathTo(end)) {
     for (int i = 0; i < 3; ++i) s[i] = p.position[i];
-    path->append(s.get());
+    solution->append(s.get());
   }
   pdef_->clearSolutionPaths();
-  pdef_->addSolutionPath(path, best_goal_ == nullptr, best_goal_ ? 0.0 : closest_distance_, getName());
+  pdef_->addSolutionPath(solution, best_goal_ == nullptr, best_goal_ ? 0.0 : closest_distance_, getName());
   return best_goal_ ? ob::PlannerStatus::EXACT_SOLUTION : ob::PlannerStatus::APPROXIMATE_SOLUTION;
 }
 
@@ -346,7 +354,45 @@ std::vector<PathPoint> MdRrtStar::pathTo(const Node* node) const {
   return out;
 }
 
-std::vector<PathPoint> MdRrtStar::path() const { return best_goal_ ? pathTo(best_goal_) : std::vector<PathPoint>{}; }
+std::vector<PathPoint> MdRrtStar::path() const {
+  if (!best_goal_) return {};
+  if (smoothed_for_ == best_goal_ && smoothed_for_cost_ == best_goal_->cost && !smoothed_.empty()) return smoothed_;
+  return pathTo(best_goal_);
+}
+
+double MdRrtStar::pathCost(const std::vector<PathPoint>& path) const {
+  double c = 0.0;
+  for (std::size_t k = 1; k < path.size(); ++k) c += segmentCost(path[k - 1], path[k]);
+  return c;
+}
+
+std::vector<PathPoint> MdRrtStar::smooth(const std::vector<PathPoint>& path) const {
+  if (path.size() < 3) return path;
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const std::size_t last = path.size() - 1;
+  std::vector<PathPoint> out{path.front()};
+  std::size_t i = 0;
+  const std::size_t jumps[] = {400, 250, 160, 100, 64, 40, 25, 16, 10, 6, 4, 2, 1};
+  while (i < last) {
+    bool advanced = false;
+    for (std::size_t jump : jumps) {
+      const std::size_t j = std::min(last, i + jump);
+      if (j <= i) continue;
+      const double dist = (path[j].position - out.back().position).norm();
+      Edge e = steer(out.back(), path[j].position, static_cast<int>(std::ceil(dist / step_length)) + 3);
+      if (e.reached && !e.states.empty()) {
+        out.insert(out.end(), e.states.begin(), e.states.end());
+        i = j;
+        advanced = true;
+        break;
+      }
+      if (j == last && jump > 1) continue;
+    }
+    if (!advanced) return path;  // cannot continue from the re-flown state: keep the tree's path
+  }
+  if ((out.back().position - goal_).norm() > config_.goal_radius_m) return path;
+  return pathCost(out) < pathCost(path) ? out : path;
+}
 
 std::vector<PathPoint> MdRrtStar::closestPath() const { return closest_ ? pathTo(closest_) : std::vector<PathPoint>{}; }
 

@@ -6,6 +6,7 @@
 // query for the key points of Alg 2.
 #include <Eigen/Core>
 #include <cstdint>
+#include <cmath>
 #include <deque>
 #include <memory>
 #include <vector>
@@ -72,8 +73,14 @@ class MdRrtStar : public ompl::base::Planner {
   MdRrtStarConfig& config() { return config_; }
   bool hasSolution() const { return best_goal_ != nullptr; }
   double bestCost() const;
-  /// The best path, every dt step (empty without a solution).
+  /// The best path, every dt step (empty without a solution): the tree's path, shortened by
+  /// re-flying it with shortcuts when that is cheaper (see smooth()).
   std::vector<PathPoint> path() const;
+  /// Dynamic shortcutting: from the start, repeatedly fly (same aircraft model, same validity
+  /// checks) to the farthest later path state that can be reached; returns the input when no
+  /// valid cheaper path results. Every step of the output is flown, so it stays flyable.
+  std::vector<PathPoint> smooth(const std::vector<PathPoint>& path) const;
+  double pathCost(const std::vector<PathPoint>& path) const;
   /// The flown path to the node closest to the goal (a partial path when there is no solution).
   std::vector<PathPoint> closestPath() const;
   double closestDistanceToGoal() const { return closest_distance_; }
@@ -117,6 +124,9 @@ class MdRrtStar : public ompl::base::Planner {
   ompl::RNG rng_;
   std::shared_ptr<ompl::ProlateHyperspheroid> phs_;
   Node* best_goal_ = nullptr;
+  std::vector<PathPoint> smoothed_;  ///< smoothed best path (computed at the end of solve)
+  const Node* smoothed_for_ = nullptr;
+  double smoothed_for_cost_ = INFINITY;
   Node* closest_ = nullptr;
   double closest_distance_ = 0.0;
   std::size_t iterations_ = 0, first_solution_iterations_ = 0;
