@@ -67,3 +67,22 @@ def test_bad_planner_input(pyrenees):
         planner.reachable(s.start, s.goal)  # a bare position is not a (position, heading, climb) state
     with pytest.raises(ValueError, match="state"):
         planner.reachable(5.0, s.goal)
+
+
+def test_global_rrt_baseline_flies_its_plan(pyrenees):
+    s = rfppo.Scenario.paper(5, pyrenees)
+    controller = rfppo.GlobalRRTController(time_limit=0.5, seed=2)
+    flight = rfppo.simulate(s, controller)
+    m = flight.metrics()
+    assert controller.last_plan is not None and controller.last_plan.found
+    assert not m["terrain_collision"] and m["max_climb_deg"] <= 25.0 + 1e-9
+    assert np.isnan(flight.actions).all()  # no field parameters were used
+    # planning happened once, before the first step: that step's decision time includes it
+    assert flight.decision_times[0] >= controller.last_plan.stats["planning_time_s"]
+    assert np.median(flight.decision_times[1:]) < 1e-3
+    # the flight follows the plan: every flown point is near the planned path (or the goal leg)
+    plan_xy = controller.last_plan.positions[:, :2]
+    gaps = [np.min(np.linalg.norm(plan_xy - p[:2], axis=1)) for p in flight.positions[::25]]
+    assert np.median(gaps) < 300.0
+    with pytest.raises(ValueError, match="time_limit"):
+        rfppo.GlobalRRTController(time_limit=0.0)
