@@ -150,7 +150,32 @@ def _spaces(obs_dim: int):
     return obs, act
 
 
-class TFTAEnv(gym.Env):
+class _NativeEnvMixin:
+    """What the single and the vector env share: the C++ batch env and its key-point hook."""
+
+    _env: _core.BatchEnv
+    terrain: Terrain
+
+    @property
+    def native(self) -> _core.BatchEnv:
+        return self._env
+
+    def set_key_point_judge(self, judge) -> None:
+        """judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None."""
+        self._env.set_judge(judge)
+
+    def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
+        """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
+        from rfppo.planner import PLANNER_PARAMS
+
+        unknown = sorted(set(planner_params) - set(PLANNER_PARAMS))
+        if unknown:
+            raise ValueError(f"unknown planner parameter(s): {', '.join(unknown)}")
+        self._env.set_md_rrt_judge(self.terrain.native, _core.MdRrtStarConfig(dict(planner_params)),
+                                   int(max_iterations), float(time_limit))
+
+
+class TFTAEnv(_NativeEnvMixin, gym.Env):
     """One TF/TA episode at a time (the batch of one: the same C++ code path as the vector env
     and as ``rfppo.simulate``)."""
 
@@ -165,18 +190,6 @@ class TFTAEnv(gym.Env):
         self.observation_space, self.action_space = _spaces(self._env.observation_size)
         self._obs = self._env.observations()
         self._final = self._env.final_observations()
-
-    @property
-    def native(self) -> _core.BatchEnv:
-        return self._env
-
-    def set_key_point_judge(self, judge) -> None:
-        """judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None."""
-        self._env.set_judge(judge)
-
-    def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
-        """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
-        _set_md_rrt_judge(self._env, self.terrain, max_iterations, time_limit, planner_params)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -198,7 +211,7 @@ class TFTAEnv(gym.Env):
                 bool(self._env.truncated()[0]), info)
 
 
-class TFTAVectorEnv(gym.vector.VectorEnv):
+class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
     """N environments stepped in one C++ call with the GIL released, sharing one terrain.
 
     Autoreset is "same-step": an environment whose episode ends is reset within that step; its
@@ -222,17 +235,6 @@ class TFTAVectorEnv(gym.vector.VectorEnv):
         self._views = (self._env.final_observations(), self._env.final_mask(), self._env.rewards(),
                        self._env.terminated(), self._env.truncated(), self._env.reward_terms(),
                        self._env.end_status(), self._env.episode_returns(), self._env.episode_lengths())
-
-    @property
-    def native(self) -> _core.BatchEnv:
-        return self._env
-
-    def set_key_point_judge(self, judge) -> None:
-        self._env.set_judge(judge)
-
-    def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
-        """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
-        _set_md_rrt_judge(self._env, self.terrain, max_iterations, time_limit, planner_params)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -261,15 +263,6 @@ class TFTAVectorEnv(gym.vector.VectorEnv):
             infos["_episode"] = done
         return (self._obs.copy(), np.array(rewards, dtype=np.float64), term.view(np.bool_).copy(),
                 trunc.view(np.bool_).copy(), infos)
-
-
-def _set_md_rrt_judge(env, terrain, max_iterations, time_limit, params) -> None:
-    from rfppo.planner import PLANNER_PARAMS
-
-    unknown = sorted(set(params) - set(PLANNER_PARAMS))
-    if unknown:
-        raise ValueError(f"unknown planner parameter(s): {', '.join(unknown)}")
-    env.set_md_rrt_judge(terrain.native, _core.MdRrtStarConfig(dict(params)), int(max_iterations), float(time_limit))
 
 
 def register() -> None:
