@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
+export PATH="$PWD/.venv/bin:$PATH"  # the installed console scripts and rfppo-plan
 status=0
 echo "== C++ tests (ctest)"
 .venv/bin/ctest --test-dir build/py --output-on-failure -j2 || status=1

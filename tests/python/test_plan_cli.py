@@ -1,8 +1,10 @@
 """The standalone rfppo-plan executable: outputs and clear errors."""
 
 import json
+import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,7 +12,8 @@ import pytest
 import rfppo
 from rfppo.terrain import default_map_path
 
-PLAN = shutil.which("rfppo-plan")
+# next to the interpreter (the venv bin, on PATH or not), else on PATH
+PLAN = shutil.which("rfppo-plan", path=os.path.dirname(sys.executable)) or shutil.which("rfppo-plan")
 pytestmark = pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed on PATH")
 
 

@@ -1,0 +1,623 @@
+"""PPO training over a vector env (paper II.A.2): actor and critic of 4 fully connected layers
+with ReLU, tanh on the actor's output, a Gaussian policy, GAE, the clipped surrogate, an MSE
+critic, minibatch epochs, gradient clipping and observation normalisation whose statistics are
+saved with every checkpoint and frozen at evaluation. Truncated episodes are bootstrapped with
+the critic's value of their final observation; terminated ones are not.
+
+``rfppo-train`` is the command line; :class:`TrainConfig` documents every setting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import random
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CHECKPOINT_FORMAT = "rfppo-checkpoint/1"
+
+
+@dataclass
+class TrainConfig:
+    """Every setting of a training run (saved with each checkpoint and as config.yaml)."""
+
+    env_id: str = "rfppo/TFTA-v0"
+    num_envs: int = 32                 # environments stepped together
+    num_steps: int = 64                # rollout length per environment (batch = num_envs * num_steps)
+    total_steps: int = 2_000_000       # environment steps in all
+    seed: int = 0
+    hidden: int = 64                   # width of the 4-layer actor and critic
+    lr_actor: float = 3e-4
+    lr_critic: float = 1e-3
+    anneal_lr: bool = True
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    update_epochs: int = 4
+    num_minibatches: int = 4
+    clip_coef: float = 0.2
+    ent_coef: float = 0.0
+    max_grad_norm: float = 0.5
+    init_log_std: float = -0.5         # initial Gaussian log std of the actions
+    norm_obs: bool = True
+    obs_clip: float = 10.0
+    reward_scale: float = 1.0          # rewards are multiplied by this before learning
+    key_points: bool = True            # Alg 2 via MD-RRT* (rfppo env only)
+    key_point_iterations: int = 2000
+    terrain: str | None = None         # DEM path(s) for the rfppo env (default: the bundled map)
+    env_config: dict[str, Any] = field(default_factory=dict)  # rfppo.EnvConfig fields
+    eval_every: int = 10               # updates between evaluations (0: never)
+    eval_episodes: int = 8             # deterministic episodes of the validation set
+    eval_seed: int = 900_000           # validation scenarios: seeds from here (below 1 000 000)
+    checkpoint_every: int = 10         # updates between checkpoints
+    torch_threads: int = 1
+
+    @property
+    def batch_size(self) -> int:
+        return self.num_envs * self.num_steps
+
+    @property
+    def minibatch_size(self) -> int:
+        return self.batch_size // self.num_minibatches
+
+    def validate(self) -> None:
+        for name in ("num_envs", "num_steps", "total_steps", "hidden", "update_epochs", "num_minibatches",
+                     "torch_threads", "key_point_iterations"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.batch_size % self.num_minibatches:
+            raise ValueError(f"num_envs * num_steps ({self.batch_size}) must be divisible by num_minibatches")
+        for name in ("lr_actor", "lr_critic", "clip_coef", "max_grad_norm", "obs_clip", "reward_scale"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be > 0, got {v}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0.0 <= float(getattr(self, name)) <= 1.0:
+                raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)}")
+        if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
+            raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # Tuned to learn quickly on two CPU cores.
+    "default": {},
+    # The paper's settings (section III): batch 512, both learning rates 1e-3, gamma 0.98,
+    # 10 000 episodes (about 7 M steps at ~700 steps per episode).
+    "paper": {"num_envs": 8, "num_steps": 64, "lr_actor": 1e-3, "lr_critic": 1e-3, "gamma": 0.98,
+              "total_steps": 7_000_000},
+    # A foreign task to check the trainer: Pendulum-v1.
+    "pendulum": {"env_id": "Pendulum-v1", "num_envs": 8, "num_steps": 256, "total_steps": 200_000,
+                 "lr_actor": 1e-3, "lr_critic": 2e-3, "gamma": 0.95, "gae_lambda": 0.95, "update_epochs": 10,
+                 "num_minibatches": 32, "hidden": 64, "init_log_std": 0.0, "reward_scale": 0.1,
+                 "key_points": False, "eval_every": 0, "ent_coef": 0.0, "anneal_lr": True},
+}
+
+
+def make_config(preset: str = "default", **overrides: Any) -> TrainConfig:
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r} (one of {', '.join(PRESETS)})")
+    values = {**PRESETS[preset], **overrides}
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ValueError(f"unknown training setting(s): {', '.join(unknown)}")
+    cfg = TrainConfig(**values)
+    cfg.validate()
+    return cfg
+
+
+# ---------------------------------------------------------------------- numerics
+
+
+class RunningMeanStd:
+    """Running mean and variance of observations (parallel algorithm), saved with checkpoints."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.mean = np.zeros(shape, np.float64)
+        self.var = np.ones(shape, np.float64)
+        self.count = 1e-4
+
+    def update(self, x: np.ndarray) -> None:
+        batch_mean, batch_var, n = x.mean(axis=0), x.var(axis=0), x.shape[0]
+        delta = batch_mean - self.mean
+        total = self.count + n
+        self.mean = self.mean + delta * n / total
+        self.var = (self.var * self.count + batch_var * n + delta**2 * self.count * n / total) / total
+        self.count = total
+
+    def normalize(self, x: np.ndarray, clip: float) -> np.ndarray:
+        return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -clip, clip).astype(np.float32)
+
+    def state(self) -> dict[str, Any]:
+        return {"mean": self.mean.tolist(), "var": self.var.tolist(), "count": self.count}
+
+    def load(self, state: dict[str, Any]) -> None:
+        mean, var = np.asarray(state["mean"], np.float64), np.asarray(state["var"], np.float64)
+        if mean.shape != self.mean.shape or var.shape != self.var.shape:
+            raise ValueError(f"normalisation statistics have shape {mean.shape}, the env needs {self.mean.shape}")
+        self.mean, self.var, self.count = mean, var, float(state["count"])
+
+
+def _torch():
+    import torch
+
+    return torch
+
+
+def build_networks(obs_dim: int, act_dim: int, hidden: int, init_log_std: float):
+    torch = _torch()
+    nn = torch.nn
+
+    def mlp(out_dim: int, out_gain: float) -> nn.Sequential:
+        layers = []
+        d = obs_dim
+        for _ in range(3):
+            lin = nn.Linear(d, hidden)
+            nn.init.orthogonal_(lin.weight, math.sqrt(2))
+            nn.init.zeros_(lin.bias)
+            layers += [lin, nn.ReLU()]
+            d = hidden
+        out = nn.Linear(d, out_dim)
+        nn.init.orthogonal_(out.weight, out_gain)
+        nn.init.zeros_(out.bias)
+        return nn.Sequential(*layers, out)
+
+    class Actor(nn.Module):
+        # 4 fully connected layers, ReLU between, tanh on the output (paper: "tau" -> tanh).
+        # The last layer starts tiny, so early actions stay near 0 (the IFDS baseline).
+        def __init__(self):
+            super().__init__()
+            self.body = mlp(act_dim, 0.01)
+            self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
+
+        def forward(self, x):
+            return torch.tanh(self.body(x))
+
+    critic = mlp(1, 1.0)
+    return Actor(), critic
+
+
+# ---------------------------------------------------------------------- environments
+
+
+def make_envs(cfg: TrainConfig, num_envs: int):
+    """A vector env with same-step autoreset (final observations in info["final_obs"])."""
+    import gymnasium as gym
+    from gymnasium.vector import AutoresetMode
+
+    import rfppo  # noqa: F401  (registers rfppo/TFTA-v0)
+
+    if cfg.env_id == "rfppo/TFTA-v0":
+        from rfppo.envs import TFTAVectorEnv
+        from rfppo.terrain import Terrain
+
+        terrain = Terrain.load(cfg.terrain) if cfg.terrain else Terrain.default()
+        env = TFTAVectorEnv(num_envs, terrain, **cfg.env_config)
+        if cfg.key_points:
+            env.use_md_rrt_key_points(max_iterations=cfg.key_point_iterations)
+        return env
+    try:
+        env = gym.make_vec(cfg.env_id, num_envs=num_envs, vectorization_mode="sync",
+                           vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP})
+    except gym.error.Error as err:
+        raise ValueError(f"cannot make env {cfg.env_id!r}: {err}") from None
+    if not isinstance(env.single_action_space, gym.spaces.Box):
+        raise ValueError(f"env {cfg.env_id!r} has a {type(env.single_action_space).__name__} action space; "
+                         "the trainer needs a Box")
+    return gym.wrappers.vector.RecordEpisodeStatistics(env)
+
+
+# ---------------------------------------------------------------------- checkpoints
+
+
+def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
+    """Atomic: written to a temporary file in the same folder, then renamed over the target."""
+    torch = _torch()
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        torch.save(payload, fh)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
+    """Loads and validates a checkpoint; a missing, corrupt or foreign file raises ValueError
+    (FileNotFoundError when missing) naming the path and the problem."""
+    torch = _torch()
+    path = Path(path)
+    if path.is_dir():
+        path = path / "checkpoint.pt"
+    if not path.exists():
+        raise FileNotFoundError(f"no checkpoint at '{path}'")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # torch raises many kinds for a corrupt file
+        raise ValueError(f"'{path}' is not a readable checkpoint ({type(err).__name__}: {err})") from None
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise ValueError(f"'{path}' is not an rfppo checkpoint (format {found!r}, expected {CHECKPOINT_FORMAT!r})")
+    for key in ("config", "actor", "critic", "obs_rms", "obs_dim", "act_dim", "global_step", "update"):
+        if key not in payload:
+            raise ValueError(f"checkpoint '{path}' lacks the field '{key}'")
+    return payload
+
+
+# ---------------------------------------------------------------------- the trainer
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, out_dir: str | os.PathLike, resume: dict[str, Any] | None = None):
+        torch = _torch()
+        self.cfg = cfg
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        torch.set_num_threads(cfg.torch_threads)
+        random.seed(cfg.seed)
+        np.random.seed(cfg.seed)
+        torch.manual_seed(cfg.seed)
+        self.envs = make_envs(cfg, cfg.num_envs)
+        self.obs_dim = int(np.prod(self.envs.single_observation_space.shape))
+        space = self.envs.single_action_space
+        self.act_dim = int(np.prod(space.shape))
+        self.act_low, self.act_high = space.low.astype(np.float32), space.high.astype(np.float32)
+        self.actor, self.critic = build_networks(self.obs_dim, self.act_dim, cfg.hidden, cfg.init_log_std)
+        self.opt_actor = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor, eps=1e-5)
+        self.opt_critic = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic, eps=1e-5)
+        self.obs_rms = RunningMeanStd((self.obs_dim,))
+        self.global_step = 0
+        self.update = 0
+        self.episodes = 0
+        self.history: list[dict[str, Any]] = []
+        if resume is not None:
+            self._restore(resume)
+
+    # -- checkpoint state
+    def payload(self) -> dict[str, Any]:
+        torch = _torch()
+        return {"format": CHECKPOINT_FORMAT, "config": dataclasses.asdict(self.cfg), "obs_dim": self.obs_dim,
+                "act_dim": self.act_dim, "act_low": self.act_low.tolist(), "act_high": self.act_high.tolist(),
+                "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
+                "obs_rms": self.obs_rms.state(), "global_step": self.global_step, "update": self.update,
+                "episodes": self.episodes, "history": self.history,
+                "rng": {"python": random.getstate(), "numpy": np.random.get_state(),
+                        "torch": torch.get_rng_state()}}
+
+    def _restore(self, p: dict[str, Any]) -> None:
+        torch = _torch()
+        if p["obs_dim"] != self.obs_dim or p["act_dim"] != self.act_dim:
+            raise ValueError(f"checkpoint spaces (obs {p['obs_dim']}, act {p['act_dim']}) do not match the env "
+                             f"(obs {self.obs_dim}, act {self.act_dim})")
+        try:
+            self.actor.load_state_dict(p["actor"])
+            self.critic.load_state_dict(p["critic"])
+            self.opt_actor.load_state_dict(p["opt_actor"])
+            self.opt_critic.load_state_dict(p["opt_critic"])
+        except (RuntimeError, KeyError, ValueError) as err:
+            raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
+        self.obs_rms.load(p["obs_rms"])
+        self.global_step, self.update, self.episodes = int(p["global_step"]), int(p["update"]), int(p.get("episodes", 0))
+        self.history = list(p.get("history", []))
+        rng = p.get("rng", {})
+        if rng:
+            random.setstate(rng["python"])
+            np.random.set_state(rng["numpy"])
+            torch.set_rng_state(rng["torch"])
+
+    # -- policy
+    def _norm(self, obs: np.ndarray, update: bool) -> np.ndarray:
+        obs = obs.reshape(obs.shape[0], -1).astype(np.float64)
+        if not self.cfg.norm_obs:
+            return obs.astype(np.float32)
+        if update:
+            self.obs_rms.update(obs)
+        return self.obs_rms.normalize(obs, self.cfg.obs_clip)
+
+    def _env_action(self, raw: np.ndarray) -> np.ndarray:
+        # tanh output in [-1, 1] scaled to the env's bounds; Gaussian samples clipped to them
+        mid, half = (self.act_high + self.act_low) / 2, (self.act_high - self.act_low) / 2
+        return np.clip(mid + half * raw, self.act_low, self.act_high)
+
+    # -- the loop
+    def train(self, progress: bool = True) -> dict[str, Any]:
+        torch = _torch()
+        cfg = self.cfg
+        T, N = cfg.num_steps, cfg.num_envs
+        obs_buf = torch.zeros((T, N, self.obs_dim))
+        act_buf = torch.zeros((T, N, self.act_dim))
+        logp_buf = torch.zeros((T, N))
+        rew_buf = torch.zeros((T, N))
+        done_buf = torch.zeros((T, N))
+        val_buf = torch.zeros((T, N))
+        num_updates = max(1, cfg.total_steps // cfg.batch_size)
+        obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
+        next_obs = torch.as_tensor(self._norm(obs, update=True))
+        writer = self._writer()
+        bar = self._progress(num_updates, progress)
+        t_start = time.perf_counter()
+        steps_at_start = self.global_step
+        recent: list[dict[str, Any]] = []
+        while self.update < num_updates:
+            if cfg.anneal_lr:
+                frac = 1.0 - self.update / num_updates
+                self.opt_actor.param_groups[0]["lr"] = frac * cfg.lr_actor
+                self.opt_critic.param_groups[0]["lr"] = frac * cfg.lr_critic
+            for t in range(T):
+                obs_buf[t] = next_obs
+                with torch.no_grad():
+                    mean = self.actor(next_obs)
+                    dist = torch.distributions.Normal(mean, self.actor.log_std.exp())
+                    raw = dist.sample()
+                    logp_buf[t] = dist.log_prob(raw).sum(-1)
+                    val_buf[t] = self.critic(next_obs).squeeze(-1)
+                act_buf[t] = raw
+                obs, reward, term, trunc, info = self.envs.step(self._env_action(raw.numpy()))
+                reward = np.asarray(reward, np.float64) * cfg.reward_scale
+                self.global_step += N
+                done = np.logical_or(term, trunc)
+                if done.any():
+                    final = info["final_obs"]
+                    final = np.stack([np.asarray(f, np.float64) for f in final]) if final.dtype == object else final
+                    # Bootstrap truncated (not terminated) episodes with V(final observation).
+                    tr = np.logical_and(trunc, ~np.asarray(term))
+                    if tr.any():
+                        with torch.no_grad():
+                            v = self.critic(torch.as_tensor(self._norm(final[tr], update=False))).squeeze(-1).numpy()
+                        reward[tr] += cfg.gamma * v
+                    recent.extend(self._episode_records(info, done))
+                rew_buf[t] = torch.as_tensor(reward, dtype=torch.float32)
+                done_buf[t] = torch.as_tensor(done, dtype=torch.float32)
+                next_obs = torch.as_tensor(self._norm(obs, update=True))
+            with torch.no_grad():
+                next_value = self.critic(next_obs).squeeze(-1)
+            losses = self._update(obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value)
+            self.update += 1
+            sps = (self.global_step - steps_at_start) / max(time.perf_counter() - t_start, 1e-9)
+            row = self._log(writer, losses, recent, sps)
+            recent = []
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(ret=f"{row.get('episodic_return', float('nan')):.1f}", sps=f"{sps:.0f}")
+            if cfg.eval_every and self.update % cfg.eval_every == 0:
+                self._log_eval(writer, self.evaluate(cfg.eval_episodes))
+            if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
+                save_checkpoint(self.out / "checkpoint.pt", self.payload())
+        save_checkpoint(self.out / "checkpoint.pt", self.payload())
+        if bar is not None:
+            bar.close()
+        if writer is not None:
+            writer.close()
+        return {"global_step": self.global_step, "updates": self.update, "history": self.history}
+
+    def _update(self, obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value) -> dict[str, float]:
+        torch = _torch()
+        cfg = self.cfg
+        T = cfg.num_steps
+        adv = torch.zeros_like(rew_buf)
+        last = torch.zeros(cfg.num_envs)
+        for t in reversed(range(T)):
+            nv = next_value if t == T - 1 else val_buf[t + 1]
+            nonterminal = 1.0 - done_buf[t]
+            delta = rew_buf[t] + cfg.gamma * nv * nonterminal - val_buf[t]
+            last = delta + cfg.gamma * cfg.gae_lambda * nonterminal * last
+            adv[t] = last
+        ret = adv + val_buf
+        b_obs, b_act = obs_buf.reshape(-1, self.obs_dim), act_buf.reshape(-1, self.act_dim)
+        b_logp, b_adv, b_ret, b_val = logp_buf.reshape(-1), adv.reshape(-1), ret.reshape(-1), val_buf.reshape(-1)
+        idx = np.arange(cfg.batch_size)
+        stats = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0, "clipfrac": 0.0}
+        n = 0
+        for _ in range(cfg.update_epochs):
+            np.random.shuffle(idx)
+            for start in range(0, cfg.batch_size, cfg.minibatch_size):
+                mb = torch.as_tensor(idx[start:start + cfg.minibatch_size])
+                mean = self.actor(b_obs[mb])
+                dist = torch.distributions.Normal(mean, self.actor.log_std.exp())
+                logp = dist.log_prob(b_act[mb]).sum(-1)
+                ratio = (logp - b_logp[mb]).exp()
+                a = b_adv[mb]
+                a = (a - a.mean()) / (a.std() + 1e-8)
+                pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
+                entropy = dist.entropy().sum(-1).mean()
+                self.opt_actor.zero_grad()
+                (pg_loss - cfg.ent_coef * entropy).backward()
+                torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
+                self.opt_actor.step()
+                v_loss = 0.5 * ((self.critic(b_obs[mb]).squeeze(-1) - b_ret[mb]) ** 2).mean()
+                self.opt_critic.zero_grad()
+                v_loss.backward()
+                torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
+                self.opt_critic.step()
+                with torch.no_grad():
+                    log_ratio = logp - b_logp[mb]
+                    stats["approx_kl"] += float(((ratio - 1) - log_ratio).mean())
+                    stats["clipfrac"] += float(((ratio - 1).abs() > cfg.clip_coef).float().mean())
+                stats["policy_loss"] += pg_loss.item()
+                stats["value_loss"] += v_loss.item()
+                stats["entropy"] += entropy.item()
+                n += 1
+        stats = {k: v / n for k, v in stats.items()}
+        var_y = float(b_ret.var())
+        stats["explained_variance"] = float("nan") if var_y == 0 else 1.0 - float((b_ret - b_val).var()) / var_y
+        return stats
+
+    def _episode_records(self, info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
+        out = []
+        ep = info.get("episode")
+        status = info.get("status")
+        for i in np.flatnonzero(done):
+            rec = {}
+            if ep is not None:
+                rec["r"] = float(ep["r"][i])
+                rec["l"] = int(ep["l"][i])
+            if status is not None:
+                rec["status"] = int(status[i])
+            out.append(rec)
+            self.episodes += 1
+        return out
+
+    # -- evaluation (deterministic actions, frozen normalisation, fixed validation scenarios)
+    def evaluate(self, episodes: int) -> dict[str, float]:
+        torch = _torch()
+        if episodes <= 0:
+            return {}
+        env = make_envs(dataclasses.replace(self.cfg, key_points=False), episodes)
+        obs, _ = env.reset(seed=self.cfg.eval_seed)
+        returns = np.zeros(episodes)
+        finished = np.zeros(episodes, bool)
+        statuses = np.zeros(episodes, int)
+        for _ in range(100_000):
+            with torch.no_grad():
+                a = self.actor(torch.as_tensor(self._norm(obs, update=False))).numpy()
+            obs, r, term, trunc, info = env.step(self._env_action(a))
+            returns += np.where(finished, 0.0, r)
+            done = np.logical_or(term, trunc) & ~finished
+            if done.any() and "status" in info:
+                statuses[done] = np.asarray(info["status"])[done]
+            finished |= done
+            if finished.all():
+                break
+        out = {"eval/return_mean": float(returns.mean())}
+        if self.cfg.env_id == "rfppo/TFTA-v0":
+            out["eval/success_rate"] = float(np.mean(statuses == 1))
+            out["eval/collision_rate"] = float(np.mean((statuses == 2) | (statuses == 3)))
+        return out
+
+    # -- logging
+    def _writer(self):
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError:  # tensorboard is a dependency; stay usable without it
+            return None
+        return SummaryWriter(str(self.out / "tensorboard"), purge_step=self.global_step or None)
+
+    @staticmethod
+    def _progress(total: int, enabled: bool):
+        if not enabled:
+            return None
+        from tqdm import tqdm
+
+        return tqdm(total=total, unit="update", dynamic_ncols=True, file=sys.stderr)
+
+    def _log(self, writer, losses: dict[str, float], recent: list[dict[str, Any]], sps: float) -> dict[str, Any]:
+        row: dict[str, Any] = {"update": self.update, "global_step": self.global_step, "episodes": self.episodes,
+                               "sps": sps, **{f"loss_{k}": v for k, v in losses.items()}}
+        if recent:
+            rs = [e["r"] for e in recent if "r" in e]
+            if rs:
+                row["episodic_return"] = float(np.mean(rs))
+                row["episodic_length"] = float(np.mean([e["l"] for e in recent if "l" in e]))
+            st = [e["status"] for e in recent if "status" in e]
+            if st:
+                st = np.asarray(st)
+                row["success_rate"] = float(np.mean(st == 1))
+                row["collision_rate"] = float(np.mean((st == 2) | (st == 3)))
+        self.history.append(row)
+        with open(self.out / "progress.jsonl", "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(row) + "\n")
+        if writer is not None:
+            for k in ("episodic_return", "episodic_length", "success_rate", "collision_rate"):
+                if k in row:
+                    writer.add_scalar(f"charts/{k}", row[k], self.global_step)
+            writer.add_scalar("charts/SPS", sps, self.global_step)
+            writer.add_scalar("charts/learning_rate", self.opt_actor.param_groups[0]["lr"], self.global_step)
+            for k, v in losses.items():
+                writer.add_scalar(f"losses/{k}", v, self.global_step)
+        return row
+
+    def _log_eval(self, writer, result: dict[str, float]) -> None:
+        if not result:
+            return
+        self.history[-1].update(result)
+        with open(self.out / "progress.jsonl", "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"update": self.update, "global_step": self.global_step, **result}) + "\n")
+        if writer is not None:
+            for k, v in result.items():
+                writer.add_scalar(k, v, self.global_step)
+
+
+def write_config(cfg: TrainConfig, out: Path) -> None:
+    import yaml
+
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "config.yaml.tmp"
+    tmp.write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
+    os.replace(tmp, out / "config.yaml")
+
+
+# ---------------------------------------------------------------------- command line
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="rfppo-train", description="Train a PPO policy (rfppo/TFTA-v0 by default).")
+    parser.add_argument("--config", metavar="FILE", help="YAML file of TrainConfig settings")
+    parser.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
+    parser.add_argument("--total-steps", type=int)
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--out", metavar="DIR", default="runs/train", help="output folder (default runs/train)")
+    parser.add_argument("--resume", metavar="DIR", help="continue the run whose checkpoint is in DIR")
+    parser.add_argument("--env", metavar="ID", help="gymnasium env id with a Box action space")
+    parser.add_argument("--no-key-points", action="store_true", help="disable Alg 2's key points (ablation)")
+    parser.add_argument("--num-envs", type=int)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="any other TrainConfig setting (YAML value), repeatable")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        import yaml
+
+        if args.resume:
+            payload = load_checkpoint(args.resume)
+            cfg = make_config("default", **payload["config"])
+            out = Path(args.resume)
+            if args.total_steps:
+                cfg = dataclasses.replace(cfg, total_steps=args.total_steps)
+        else:
+            values: dict[str, Any] = {}
+            if args.config:
+                with open(args.config, encoding="utf-8") as fh:
+                    loaded = yaml.safe_load(fh) or {}
+                if not isinstance(loaded, dict):
+                    raise ValueError(f"'{args.config}' must hold a mapping of settings")
+                values.update(loaded)
+            for item in args.set:
+                if "=" not in item:
+                    raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
+                key, value = item.split("=", 1)
+                values[key.strip()] = yaml.safe_load(value)
+            for key, value in (("total_steps", args.total_steps), ("seed", args.seed), ("env_id", args.env),
+                               ("num_envs", args.num_envs)):
+                if value is not None:
+                    values[key] = value
+            if args.no_key_points:
+                values["key_points"] = False
+            cfg = make_config(args.preset, **values)
+            payload = None
+            out = Path(args.out)
+        write_config(cfg, out)
+        trainer = Trainer(cfg, out, resume=payload)
+        result = trainer.train(progress=not args.quiet)
+    except (OSError, ValueError, TypeError) as err:
+        print(f"rfppo-train: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rfppo-train: interrupted", file=sys.stderr)
+        return 130
+    last = result["history"][-1] if result["history"] else {}
+    print(json.dumps({"out": str(out), "global_step": result["global_step"], "updates": result["updates"],
+                      "last": last}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

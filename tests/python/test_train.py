@@ -1,0 +1,106 @@
+"""The PPO trainer at tiny scale: it runs, learns a little, and its checkpoints are safe."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rfppo import train
+
+
+def tiny(**kw):
+    base = dict(preset="pendulum", total_steps=2 * 8 * 128, num_steps=128, num_minibatches=8, update_epochs=4,
+                checkpoint_every=1)
+    base.update(kw)
+    preset = base.pop("preset")
+    return train.make_config(preset, **base)
+
+
+def test_pendulum_tiny_run_learns_and_checkpoints(tmp_path):
+    cfg = tiny(total_steps=10 * 8 * 128)
+    trainer = train.Trainer(cfg, tmp_path)
+    result = trainer.train(progress=False)
+    assert result["global_step"] == 10 * 8 * 128 and result["updates"] == 10
+    rows = [json.loads(line) for line in (tmp_path / "progress.jsonl").read_text().splitlines()]
+    assert len(rows) == 10 and all(np.isfinite(r["loss_value_loss"]) for r in rows)
+    # the critic learns: its loss falls from the first updates to the last
+    assert np.mean([r["loss_value_loss"] for r in rows[-3:]]) < np.mean([r["loss_value_loss"] for r in rows[:3]])
+    assert (tmp_path / "checkpoint.pt").exists() and not (tmp_path / "checkpoint.pt.tmp").exists()
+    assert any((tmp_path / "tensorboard").iterdir())
+
+
+def test_save_load_gives_identical_actions_and_resume_continues(tmp_path):
+    import torch
+
+    cfg = tiny()
+    first = train.Trainer(cfg, tmp_path)
+    first.train(progress=False)
+    payload = train.load_checkpoint(tmp_path)
+    resumed = train.Trainer(train.make_config("pendulum", **{**payload["config"], "total_steps": 4 * 8 * 128}),
+                            tmp_path, resume=payload)
+    obs = torch.randn(16, first.obs_dim)
+    torch.testing.assert_close(resumed.actor(obs), first.actor(obs), rtol=0, atol=0)
+    np.testing.assert_array_equal(resumed.obs_rms.mean, first.obs_rms.mean)
+    assert resumed.global_step == first.global_step == 2 * 8 * 128
+    out = resumed.train(progress=False)
+    assert out["global_step"] == 4 * 8 * 128 and out["updates"] == 4
+    assert [r["update"] for r in out["history"]] == [1, 2, 3, 4]  # the curve continues
+
+
+def test_same_seed_same_first_update(tmp_path):
+    a = train.Trainer(tiny(total_steps=8 * 128), tmp_path / "a").train(progress=False)
+    b = train.Trainer(tiny(total_steps=8 * 128), tmp_path / "b").train(progress=False)
+    keys = [k for k in a["history"][0] if k.startswith("loss_")]
+    assert [a["history"][0][k] for k in keys] == [b["history"][0][k] for k in keys]
+
+
+def test_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
+    train.Trainer(tiny(total_steps=8 * 128), tmp_path).train(progress=False)
+    good = (tmp_path / "checkpoint.pt").read_bytes()
+    bad = tmp_path / "bad.pt"
+    for content, word in ((good[: len(good) // 2], "not a readable checkpoint"),
+                          (b"\x00" * 100, "not a readable checkpoint"), (b"hello", "not a readable checkpoint")):
+        bad.write_bytes(content)
+        with pytest.raises(ValueError, match=word):
+            train.load_checkpoint(bad)
+    import torch
+
+    torch.save({"format": "something-else/9"}, bad)
+    with pytest.raises(ValueError, match="not an rfppo checkpoint"):
+        train.load_checkpoint(bad)
+    torch.save({"format": train.CHECKPOINT_FORMAT}, bad)
+    with pytest.raises(ValueError, match="lacks the field"):
+        train.load_checkpoint(bad)
+    with pytest.raises(FileNotFoundError):
+        train.load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_rfppo_env_tiny_run_with_key_points(tmp_path):
+    cfg = train.make_config("default", num_envs=4, num_steps=32, total_steps=2 * 4 * 32, eval_every=1,
+                            eval_episodes=2, env_config={"route_length_m": 30000.0})
+    trainer = train.Trainer(cfg, tmp_path)
+    out = trainer.train(progress=False)
+    assert out["global_step"] == 256
+    assert "eval/success_rate" in out["history"][-1]
+
+
+def test_bad_configs():
+    with pytest.raises(ValueError, match="unknown preset"):
+        train.make_config("nope")
+    with pytest.raises(ValueError, match="unknown training setting"):
+        train.make_config("default", learning_rate=3)
+    with pytest.raises(ValueError, match="gamma"):
+        train.make_config("default", gamma=1.5)
+    with pytest.raises(ValueError, match="divisible"):
+        train.make_config("default", num_envs=3, num_steps=3, num_minibatches=4)
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    for args, word in ((["--preset", "nope"], "unknown preset"), (["--set", "bogus=1"], "unknown training setting"),
+                       (["--resume", str(tmp_path / "none")], "no checkpoint"),
+                       (["--env", "NotAnEnv-v9", "--total-steps", "10"], "NotAnEnv")):
+        r = subprocess.run([sys.executable, "-m", "rfppo.train", *args, "--out", str(tmp_path / "o"), "--quiet"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and word in r.stderr and r.stderr.strip().count("\n") == 0, (args, r.stderr)
