@@ -77,6 +77,22 @@ py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py:
 
 void bindEnv(py::module_& m) {
   m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;
+  py::class_<EnvConfig>(m, "NativeEnvConfig", "An env config (observation layout, action map, rewards).")
+      .def(py::init([](const py::dict& d) { return configFromDict(d); }), py::arg("config") = py::dict())
+      .def_property_readonly("observation_size", &EnvConfig::observationSize)
+      .def("map_action", [](const EnvConfig& c, const std::vector<float>& a) {
+        if (a.size() != 4) throw std::invalid_argument("an action has 4 components");
+        const FieldAction f = c.action.map(a.data());
+        return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
+      }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
+  m.def("observation", [](const FlightSimulator& sim, const EnvConfig& config, const std::vector<float>& previous_action) {
+    if (previous_action.size() != 4) throw std::invalid_argument("previous_action has 4 components");
+    const Scenario& sc = sim.scenario();
+    py::array_t<float> out(static_cast<py::ssize_t>(config.observationSize()));
+    buildObservation(sim, config, std::max(1.0, (sc.goal - sc.start).norm()), previous_action.data(), out.mutable_data());
+    return out;
+  }, py::arg("simulator"), py::arg("config"), py::arg("previous_action"),
+     "The env's observation of a flight in progress (the same code as the env).");
   py::class_<BatchEnv>(m, "BatchEnv")
       .def(py::init([](std::shared_ptr<Terrain> terrain, std::size_t n, const py::dict& config,
                        const std::vector<Scenario>& scenarios) {

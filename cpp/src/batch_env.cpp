@@ -146,9 +146,13 @@ void BatchEnv::beginEpisode(std::size_t i) {
 
 void BatchEnv::observe(std::size_t i, float* out) const {
   const Slot& s = slots_[i];
-  const FlightSimulator& sim = *s.sim;
+  buildObservation(*s.sim, config_, s.initial_distance, s.previous_action, out);
+}
+
+void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, double initial_distance,
+                      const float previous_action[4], float* out) {
   const Scenario& sc = sim.scenario();
-  const Terrain& t = *terrain_;
+  const Terrain& t = *sc.terrain;
   const AircraftState& st = sim.state();
   const Eigen::Vector3d& p = st.position;
   const double c = std::cos(st.track_rad), sn = std::sin(st.track_rad);
@@ -163,7 +167,7 @@ void BatchEnv::observe(std::size_t i, float* out) const {
   const Eigen::Vector3d to_goal = toBody(sc.goal - p), to_start = toBody(sc.start - p);
   for (int a = 0; a < 3; ++a) put(to_goal[a] / config_.distance_scale_m);
   for (int a = 0; a < 3; ++a) put(to_start[a] / config_.distance_scale_m);
-  put((sc.goal - p).norm() / s.initial_distance);
+  put((sc.goal - p).norm() / initial_distance);
   const double ground = t.heightClamped(p.x(), p.y());
   put((p.z() - ground) / config_.height_scale_m);
   const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
@@ -214,7 +218,7 @@ void BatchEnv::observe(std::size_t i, float* out) const {
       }
     }
   }
-  for (int a = 0; a < 4; ++a) put(s.previous_action[a]);
+  for (int a = 0; a < 4; ++a) put(previous_action[a]);
 }
 
 void BatchEnv::stepOne(std::size_t i, const float* action) {

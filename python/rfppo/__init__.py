@@ -7,6 +7,7 @@ from rfppo._core import __version__, get_num_threads, set_num_threads
 from rfppo._core import Aircraft, FieldConfig, Motion, Threat
 from rfppo.flight import ControllerInput, Flight, GlobalRRTController, IFDSController, simulate
 from rfppo.planner import MdRrtStar, Plan
+from rfppo.policy import PolicyController
 from rfppo.scenario import Scenario
 from rfppo.envs import EnvConfig
 from rfppo.terrain import Terrain
@@ -25,6 +26,7 @@ __all__ = [
     "MdRrtStar",
     "Motion",
     "Plan",
+    "PolicyController",
     "Scenario",
     "Terrain",
     "Threat",

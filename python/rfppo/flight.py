@@ -24,6 +24,7 @@ class ControllerInput:
     goal: np.ndarray  # (3,)
     perceived_threats: tuple[int, ...]  # indices into scenario.threats seen this step
     scenario: Scenario
+    simulator: Any = None  # the native FlightSimulator (for rfppo._core.observation)
 
 
 class Controller(Protocol):
@@ -140,7 +141,7 @@ def simulate(scenario: Scenario, controller: Controller, max_steps: int | None =
             if sim.done:
                 break
             state = ControllerInput(sim.time, np.asarray(sim.position), sim.track, sim.climb, goal,
-                                    tuple(sim.perceived_threats), scenario)
+                                    tuple(sim.perceived_threats), scenario, sim)
             t0 = time.perf_counter()
             action = controller.act(state)
             spent = time.perf_counter() - t0

@@ -104,3 +104,24 @@ def test_cli_errors_are_one_line(tmp_path):
         r = subprocess.run([sys.executable, "-m", "rfppo.train", *args, "--out", str(tmp_path / "o"), "--quiet"],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and word in r.stderr and r.stderr.strip().count("\n") == 0, (args, r.stderr)
+
+
+def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyrenees):
+    import rfppo
+    from rfppo.envs import TFTAVectorEnv
+
+    cfg = train.make_config("default", num_envs=2, num_steps=16, total_steps=2 * 2 * 16, eval_every=0,
+                            key_points=False)
+    train.Trainer(cfg, tmp_path).train(progress=False)
+    controller = rfppo.PolicyController.load(tmp_path)
+    scenario = rfppo.Scenario.paper(3, pyrenees)
+    # The controller's observation is the env's, step for step (one code path).
+    env = TFTAVectorEnv(1, pyrenees, scenarios=[scenario])
+    obs, _ = env.reset(seed=0)
+    sim = rfppo._core.FlightSimulator(scenario.native)
+    np.testing.assert_array_equal(rfppo._core.observation(sim, controller.native_config, [0, 0, 0, 0]), obs[0])
+    flight = rfppo.simulate(scenario, controller, max_steps=200)
+    assert flight.metrics()["steps"] > 0 and np.all(np.isfinite(flight.actions))
+    with pytest.raises(ValueError, match="Pendulum"):
+        train.Trainer(tiny(total_steps=8 * 128), tmp_path / "p").train(progress=False)
+        rfppo.PolicyController.load(tmp_path / "p")

@@ -62,6 +62,12 @@ struct EnvConfig {
   std::size_t observationSize() const;
 };
 
+/// The observation of paper II.A (layout in docs/model.md section 6) for a flight in progress:
+/// the one code path of the environment and of policy controllers flying rfppo.simulate.
+/// `out` holds config.observationSize() floats.
+void buildObservation(const FlightSimulator& sim, const EnvConfig& config, double initial_distance,
+                      const float previous_action[4], float* out);
+
 /// Key-point reachability check (Alg 2): from the state, can the goal be reached? When not,
 /// `fail_step` is the predicted number of steps until failure (the reward is -fail_step).
 struct ReachabilityQuery {

@@ -1,0 +1,76 @@
+"""A trained policy as a controller for ``rfppo.simulate``: the actor's deterministic action
+(its mean), evaluated in numpy from a checkpoint's weights and frozen normalisation."""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from rfppo import _core
+
+SHIPPED_POLICY = "policy.pt"
+
+
+def shipped_policy_path() -> str:
+    return str(resources.files("rfppo") / "data" / SHIPPED_POLICY)
+
+
+class PolicyController:
+    """Flies ``rfppo.simulate`` with a policy trained by ``rfppo-train`` on rfppo/TFTA-v0."""
+
+    def __init__(self, payload: dict[str, Any], source: str = "<payload>"):
+        from rfppo.envs import EnvConfig
+
+        cfg = payload["config"]
+        if cfg.get("env_id") != "rfppo/TFTA-v0":
+            raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r}, not rfppo/TFTA-v0")
+        self.source = source
+        self.env_config = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
+        self.native_config = _core.NativeEnvConfig(self.env_config.to_native())
+        if payload["obs_dim"] != self.native_config.observation_size or payload["act_dim"] != 4:
+            raise ValueError(f"'{source}' expects observations of {payload['obs_dim']} values, "
+                             f"the env config gives {self.native_config.observation_size}")
+        state = payload["actor"]
+        # body.0, body.2, body.4 (ReLU between), body.6: the 4 fully connected layers
+        names = sorted({k.rsplit(".", 1)[0] for k in state if k.startswith("body.")}, key=lambda n: int(n.split(".")[1]))
+        self.layers = [(state[f"{n}.weight"].numpy().astype(np.float64), state[f"{n}.bias"].numpy().astype(np.float64))
+                       for n in names]
+        rms = payload["obs_rms"]
+        self.mean = np.asarray(rms["mean"], np.float64)
+        self.inv_std = 1.0 / np.sqrt(np.asarray(rms["var"], np.float64) + 1e-8)
+        self.norm = bool(cfg.get("norm_obs", True))
+        self.clip = float(cfg.get("obs_clip", 10.0))
+        self.previous = np.zeros(4, np.float32)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike | None = None) -> PolicyController:
+        """From a checkpoint file or run folder; None loads the policy shipped in rfppo/data."""
+        from rfppo.train import load_checkpoint
+
+        target = shipped_policy_path() if path is None else os.fspath(path)
+        if path is None and not os.path.exists(target):
+            raise FileNotFoundError(f"no shipped policy in this rfppo build ({target}); train one with rfppo-train")
+        return cls(load_checkpoint(target), target)
+
+    def action(self, observation: np.ndarray) -> np.ndarray:
+        """The deterministic action in [-1, 1]^4 for one observation."""
+        x = np.asarray(observation, np.float64)
+        if self.norm:
+            x = np.clip((x - self.mean) * self.inv_std, -self.clip, self.clip)
+        for k, (w, b) in enumerate(self.layers):
+            x = w @ x + b
+            if k < len(self.layers) - 1:
+                x = np.maximum(x, 0.0)
+        return np.tanh(x)
+
+    def reset(self, scenario) -> None:
+        self.previous = np.zeros(4, np.float32)
+
+    def act(self, state) -> tuple[float, float, float, float]:
+        obs = _core.observation(state.simulator, self.native_config, self.previous.tolist())
+        a = self.action(obs).astype(np.float32)
+        self.previous = a
+        return self.native_config.map_action(a.tolist())
