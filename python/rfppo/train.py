@@ -94,9 +94,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"num_envs": 8, "num_steps": 64, "lr_actor": 1e-3, "lr_critic": 1e-3, "gamma": 0.98,
               "total_steps": 7_000_000},
     # A foreign task to check the trainer: Pendulum-v1.
-    "pendulum": {"env_id": "Pendulum-v1", "num_envs": 8, "num_steps": 256, "total_steps": 200_000,
-                 "lr_actor": 1e-3, "lr_critic": 2e-3, "gamma": 0.95, "gae_lambda": 0.95, "update_epochs": 10,
-                 "num_minibatches": 32, "hidden": 64, "init_log_std": 0.0, "reward_scale": 0.1,
+    "pendulum": {"env_id": "Pendulum-v1", "num_envs": 4, "num_steps": 1024, "total_steps": 200_000,
+                 "lr_actor": 1e-3, "lr_critic": 1e-3, "gamma": 0.9, "gae_lambda": 0.95, "update_epochs": 10,
+                 "num_minibatches": 64, "hidden": 64, "init_log_std": 0.0, "reward_scale": 0.1,
                  "key_points": False, "eval_every": 0, "ent_coef": 0.0, "anneal_lr": True},
 }
 

@@ -11,8 +11,8 @@ from rfppo import train
 
 
 def tiny(**kw):
-    base = dict(preset="pendulum", total_steps=2 * 8 * 128, num_steps=128, num_minibatches=8, update_epochs=4,
-                checkpoint_every=1)
+    base = dict(preset="pendulum", total_steps=2 * 8 * 128, num_envs=8, num_steps=128, num_minibatches=8,
+                update_epochs=4, checkpoint_every=1)
     base.update(kw)
     preset = base.pop("preset")
     return train.make_config(preset, **base)
