@@ -146,6 +146,11 @@ class RunningMeanStd:
         self.mean, self.var, self.count = mean, var, float(state["count"])
 
 
+def gaussian_log_prob(x, mean, log_std):
+    """log N(x; mean, exp(log_std)^2), summed over the action dimensions."""
+    return (-0.5 * ((x - mean) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+
+
 def _torch():
     import torch
 
@@ -271,8 +276,11 @@ class Trainer:
         self.act_dim = int(np.prod(space.shape))
         self.act_low, self.act_high = space.low.astype(np.float32), space.high.astype(np.float32)
         self.actor, self.critic = build_networks(self.obs_dim, self.act_dim, cfg.hidden, cfg.init_log_std)
-        self.opt_actor = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor, eps=1e-5)
-        self.opt_critic = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic, eps=1e-5)
+        # One Adam, two parameter groups (the actor's and the critic's learning rates): one step
+        # and one backward per minibatch for both networks (they share no parameters).
+        self.optimizer = torch.optim.Adam([{"params": list(self.actor.parameters()), "lr": cfg.lr_actor},
+                                           {"params": list(self.critic.parameters()), "lr": cfg.lr_critic}],
+                                          eps=1e-5, foreach=True)
         self.obs_rms = RunningMeanStd((self.obs_dim,))
         self.global_step = 0
         self.update = 0
@@ -287,7 +295,7 @@ class Trainer:
         return {"format": CHECKPOINT_FORMAT, "config": dataclasses.asdict(self.cfg), "obs_dim": self.obs_dim,
                 "act_dim": self.act_dim, "act_low": self.act_low.tolist(), "act_high": self.act_high.tolist(),
                 "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
-                "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
+                "optimizer": self.optimizer.state_dict(),
                 "obs_rms": self.obs_rms.state(), "global_step": self.global_step, "update": self.update,
                 "episodes": self.episodes, "history": self.history,
                 "rng": {"python": random.getstate(), "numpy": np.random.get_state(),
@@ -301,8 +309,7 @@ class Trainer:
         try:
             self.actor.load_state_dict(p["actor"])
             self.critic.load_state_dict(p["critic"])
-            self.opt_actor.load_state_dict(p["opt_actor"])
-            self.opt_critic.load_state_dict(p["opt_critic"])
+            self.optimizer.load_state_dict(p["optimizer"])
         except (RuntimeError, KeyError, ValueError) as err:
             raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
         self.obs_rms.load(p["obs_rms"])
@@ -350,15 +357,14 @@ class Trainer:
         while self.update < num_updates:
             if cfg.anneal_lr:
                 frac = 1.0 - self.update / num_updates
-                self.opt_actor.param_groups[0]["lr"] = frac * cfg.lr_actor
-                self.opt_critic.param_groups[0]["lr"] = frac * cfg.lr_critic
+                self.optimizer.param_groups[0]["lr"] = frac * cfg.lr_actor
+                self.optimizer.param_groups[1]["lr"] = frac * cfg.lr_critic
             for t in range(T):
                 obs_buf[t] = next_obs
-                with torch.no_grad():
+                with torch.inference_mode():
                     mean = self.actor(next_obs)
-                    dist = torch.distributions.Normal(mean, self.actor.log_std.exp())
-                    raw = dist.sample()
-                    logp_buf[t] = dist.log_prob(raw).sum(-1)
+                    raw = mean + self.actor.log_std.exp() * torch.randn_like(mean)
+                    logp_buf[t] = gaussian_log_prob(raw, mean, self.actor.log_std)
                     val_buf[t] = self.critic(next_obs).squeeze(-1)
                 act_buf[t] = raw
                 obs, reward, term, trunc, info = self.envs.step(self._env_action(raw.numpy()))
@@ -422,22 +428,18 @@ class Trainer:
             for start in range(0, cfg.batch_size, cfg.minibatch_size):
                 mb = torch.as_tensor(idx[start:start + cfg.minibatch_size])
                 mean = self.actor(b_obs[mb])
-                dist = torch.distributions.Normal(mean, self.actor.log_std.exp())
-                logp = dist.log_prob(b_act[mb]).sum(-1)
+                logp = gaussian_log_prob(b_act[mb], mean, self.actor.log_std)
                 ratio = (logp - b_logp[mb]).exp()
                 a = b_adv[mb]
                 a = (a - a.mean()) / (a.std() + 1e-8)
                 pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
-                entropy = dist.entropy().sum(-1).mean()
-                self.opt_actor.zero_grad()
-                (pg_loss - cfg.ent_coef * entropy).backward()
-                torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
-                self.opt_actor.step()
+                entropy = (0.5 + 0.5 * math.log(2 * math.pi) + self.actor.log_std).sum()
                 v_loss = 0.5 * ((self.critic(b_obs[mb]).squeeze(-1) - b_ret[mb]) ** 2).mean()
-                self.opt_critic.zero_grad()
-                v_loss.backward()
-                torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
-                self.opt_critic.step()
+                self.optimizer.zero_grad(set_to_none=True)
+                (pg_loss - cfg.ent_coef * entropy + v_loss).backward()
+                torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm, foreach=True)
+                torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm, foreach=True)
+                self.optimizer.step()
                 with torch.no_grad():
                     log_ratio = logp - b_logp[mb]
                     stats["approx_kl"] += float(((ratio - 1) - log_ratio).mean())
@@ -530,7 +532,7 @@ class Trainer:
                 if k in row:
                     writer.add_scalar(f"charts/{k}", row[k], self.global_step)
             writer.add_scalar("charts/SPS", sps, self.global_step)
-            writer.add_scalar("charts/learning_rate", self.opt_actor.param_groups[0]["lr"], self.global_step)
+            writer.add_scalar("charts/learning_rate", self.optimizer.param_groups[0]["lr"], self.global_step)
             for k, v in losses.items():
                 writer.add_scalar(f"losses/{k}", v, self.global_step)
         return row
