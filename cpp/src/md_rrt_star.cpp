@@ -253,7 +253,6 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   const double near_radius = config_.rewire_radius_factor * range;
   Node query;
   std::vector<Node*> near;
-  const bool had_solution = best_goal_ != nullptr;
   while (!ptc && nodes_.size() < config_.max_nodes) {
     ++iterations_;
     query.state.position = sample();
@@ -325,7 +324,6 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       first_solution_iterations_ = iterations_;
     }
   }
-  (void)had_solution;
   const Node* end = best_goal_ ? best_goal_ : closest_;
   if (!end) return ob::PlannerStatus::TIMEOUT;
   if (best_goal_ && (smoothed_for_ != best_goal_ || smoothed_for_cost_ != best_goal_->cost)) {
