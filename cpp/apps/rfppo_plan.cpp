@@ -68,7 +68,9 @@ std::vector<double> numbers(const std::string& text, std::size_t count, const st
       throw UsageError(flag + " expects " + std::to_string(count) + " comma-separated numbers, got '" + text + "'");
     }
   }
-  if (out.size() != count || !std::isfinite(out[0]) || !std::isfinite(out[1]) || (count > 2 && !std::isfinite(out[2])))
+  bool finite = out.size() == count;
+  for (double v : out) finite = finite && std::isfinite(v);
+  if (!finite)
     throw UsageError(flag + " expects " + std::to_string(count) + " finite comma-separated numbers, got '" + text + "'");
   return out;
 }

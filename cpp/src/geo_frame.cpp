@@ -1,6 +1,7 @@
 #include "rfppo/geo_frame.hpp"
 
 #include <cpl_conv.h>
+#include <cpl_error.h>
 #include <ogr_spatialref.h>
 
 #include <algorithm>
@@ -93,7 +94,10 @@ std::shared_ptr<const GeoFrame> GeoFrame::transverseMercator(const std::string& 
     throw std::invalid_argument("transverse Mercator centre (" + std::to_string(lon0_deg) +
                                 ", " + std::to_string(lat0_deg) + ") is not a lon/lat in degrees");
   OGRSpatialReference base;
-  if (base.importFromWkt(geographic_wkt.c_str()) != OGRERR_NONE)
+  CPLPushErrorHandler(CPLQuietErrorHandler);  // our exception reports it; GDAL stays silent
+  const OGRErr parsed = base.importFromWkt(geographic_wkt.c_str());
+  CPLPopErrorHandler();
+  if (parsed != OGRERR_NONE)
     throw std::invalid_argument("cannot parse the geographic CRS WKT");
   OGRSpatialReference projected;
   if (projected.CopyGeogCSFrom(&base) != OGRERR_NONE)
@@ -106,8 +110,10 @@ std::shared_ptr<const GeoFrame> GeoFrame::transverseMercator(const std::string& 
 
 std::shared_ptr<const GeoFrame> GeoFrame::fromProjectedWkt(const std::string& projected_wkt) {
   OGRSpatialReference projected;
-  if (projected.importFromWkt(projected_wkt.c_str()) != OGRERR_NONE)
-    throw std::invalid_argument("cannot parse the projected CRS WKT");
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const OGRErr parsed = projected.importFromWkt(projected_wkt.c_str());
+  CPLPopErrorHandler();
+  if (parsed != OGRERR_NONE) throw std::invalid_argument("cannot parse the projected CRS WKT");
   return std::shared_ptr<const GeoFrame>(new GeoFrame(makeImpl(std::move(projected))));
 }
 
