@@ -7,10 +7,10 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
-#include <set>
 #include <stdexcept>
 #include <string>
 
+#include "dict_reader.hpp"
 #include "rfppo/batch_env.hpp"
 #include "rfppo/md_rrt_star.hpp"
 
@@ -24,18 +24,8 @@ constexpr double kDeg = M_PI / 180.0;
 /// Fills an EnvConfig from a dict of Python values; unknown keys are refused by name.
 EnvConfig configFromDict(const py::dict& d) {
   EnvConfig c;
-  std::set<std::string> used;
-  auto get = [&](const char* key, auto& target) {
-    if (d.contains(key)) {
-      using T = std::decay_t<decltype(target)>;
-      try {
-        target = d[key].cast<T>();
-      } catch (const py::cast_error&) {
-        throw std::invalid_argument(std::string("env config '") + key + "' has the wrong type");
-      }
-      used.insert(key);
-    }
-  };
+  bindings::DictReader reader(d, "env config");
+  auto get = [&](const char* key, auto& target) { reader.get(key, target); };
   auto getDeg = [&](const char* key, double& target_rad) {
     double deg = target_rad / kDeg;
     get(key, deg);
@@ -60,10 +50,7 @@ EnvConfig configFromDict(const py::dict& d) {
   get("min_threats_per_group", c.generator.min_threats_per_group);
   get("max_threats_per_group", c.generator.max_threats_per_group);
   get("start_clearance_m", c.generator.altitude_above_ground_m); get("num_threads", c.num_threads);
-  for (const auto& item : d) {
-    const std::string key = py::str(item.first);
-    if (!used.count(key)) throw std::invalid_argument("unknown env config key '" + key + "'");
-  }
+  reader.rejectUnknown();
   c.validate();
   return c;
 }

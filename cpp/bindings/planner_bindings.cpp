@@ -6,7 +6,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <set>
 #include <stdexcept>
 #include <string>
 
@@ -20,6 +19,7 @@
 #include <ompl/geometric/planners/rrt/InformedRRTstar.h>
 #include <ompl/util/Console.h>
 
+#include "dict_reader.hpp"
 #include "rfppo/md_rrt_star.hpp"
 
 namespace py = pybind11;
@@ -29,17 +29,8 @@ namespace {
 
 MdRrtStarConfig plannerConfig(const py::dict& d) {
   MdRrtStarConfig c;
-  std::set<std::string> used;
-  auto get = [&](const char* key, auto& target) {
-    if (!d.contains(key)) return;
-    using T = std::decay_t<decltype(target)>;
-    try {
-      target = d[key].cast<T>();
-    } catch (const py::cast_error&) {
-      throw std::invalid_argument(std::string("planner parameter '") + key + "' has the wrong type");
-    }
-    used.insert(key);
-  };
+  bindings::DictReader reader(d, "planner parameter");
+  auto get = [&](const char* key, auto& target) { reader.get(key, target); };
   get("dt", c.dt_s); get("steer_steps", c.steer_steps); get("min_clearance_m", c.min_clearance_m);
   get("band_low_m", c.band_low_m); get("band_high_m", c.band_high_m); get("tf_weight", c.tf_weight);
   get("tf_scale_m", c.tf_scale_m); get("goal_radius_m", c.goal_radius_m); get("goal_bias", c.goal_bias);
@@ -47,10 +38,7 @@ MdRrtStarConfig plannerConfig(const py::dict& d) {
   get("informed", c.informed); get("predict_threats", c.predict_threats); get("threat_margin_m", c.threat_margin_m);
   get("seed", c.seed); get("max_nodes", c.max_nodes); get("first_goal_bias", c.first_goal_bias);
   get("rewire_after_first", c.rewire_after_first); get("altitude_span_m", c.altitude_span_m);
-  for (const auto& item : d) {
-    const std::string key = py::str(item.first);
-    if (!used.count(key)) throw std::invalid_argument("unknown planner parameter '" + key + "'");
-  }
+  reader.rejectUnknown();
   c.validate();
   return c;
 }

@@ -25,11 +25,10 @@ from rfppo.envs import TFTAEnv, TFTAVectorEnv
 REPEATS = 3  # best of three runs for each (this VM's timings vary by about +-15 %)
 
 
-def rate_native(terrain, n: int, steps: int) -> float:
-    env = TFTAVectorEnv(n, terrain, num_threads=1)
+def best_rate(env, n: int, steps: int) -> float:
+    """Env steps per second of `env` (n environments) over `steps` batch steps of random actions."""
     env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (steps, n, 4)).astype(np.float32)
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 4)).astype(np.float32)
     env.step(actions[0])
     best = float("inf")
     for _ in range(REPEATS):
@@ -40,18 +39,12 @@ def rate_native(terrain, n: int, steps: int) -> float:
     return n * steps / best
 
 
+def rate_native(terrain, n: int, steps: int) -> float:
+    return best_rate(TFTAVectorEnv(n, terrain, num_threads=1), n, steps)
+
+
 def rate_sync(terrain, n: int, steps: int) -> float:
-    env = gym.vector.SyncVectorEnv([lambda: TFTAEnv(terrain) for _ in range(n)])
-    env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (steps, n, 4)).astype(np.float32)
-    best = float("inf")
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        for k in range(steps):
-            env.step(actions[k])
-        best = min(best, time.perf_counter() - t0)
-    return n * steps / best
+    return best_rate(gym.vector.SyncVectorEnv([lambda: TFTAEnv(terrain) for _ in range(n)]), n, steps)
 
 
 MEMORY_PROBE = """
