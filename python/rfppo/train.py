@@ -151,6 +151,23 @@ def gaussian_log_prob(x, mean, log_std):
     return (-0.5 * ((x - mean) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
 
 
+def numpy_layers(sequential) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(W^T, b) of every Linear layer of a Sequential, as float32 numpy (a snapshot)."""
+    import torch
+
+    return [(m.weight.detach().numpy().T.astype(np.float32), m.bias.detach().numpy().astype(np.float32))
+            for m in sequential if isinstance(m, torch.nn.Linear)]
+
+
+def mlp_forward(layers, x: np.ndarray) -> np.ndarray:
+    """The Linear/ReLU stack of build_networks in numpy (no activation after the last layer)."""
+    for k, (w, b) in enumerate(layers):
+        x = x @ w + b
+        if k < len(layers) - 1:
+            np.maximum(x, 0.0, out=x)
+    return x
+
+
 def _torch():
     import torch
 
@@ -340,15 +357,17 @@ class Trainer:
         torch = _torch()
         cfg = self.cfg
         T, N = cfg.num_steps, cfg.num_envs
-        obs_buf = torch.zeros((T, N, self.obs_dim))
-        act_buf = torch.zeros((T, N, self.act_dim))
-        logp_buf = torch.zeros((T, N))
-        rew_buf = torch.zeros((T, N))
-        done_buf = torch.zeros((T, N))
-        val_buf = torch.zeros((T, N))
+        # Rollout buffers in numpy: the rollout runs the networks in numpy (a snapshot of the
+        # weights per update: no autograd and no torch dispatch per step); the update in torch.
+        obs_buf = np.zeros((T, N, self.obs_dim), np.float32)
+        act_buf = np.zeros((T, N, self.act_dim), np.float32)
+        logp_buf = np.zeros((T, N), np.float32)
+        rew_buf = np.zeros((T, N), np.float32)
+        done_buf = np.zeros((T, N), np.float32)
+        val_buf = np.zeros((T, N), np.float32)
         num_updates = max(1, cfg.total_steps // cfg.batch_size)
         obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
-        next_obs = torch.as_tensor(self._norm(obs, update=True))
+        next_obs = self._norm(obs, update=True)
         writer = self._writer()
         bar = self._progress(num_updates, progress)
         t_start = time.perf_counter()
@@ -359,15 +378,17 @@ class Trainer:
                 frac = 1.0 - self.update / num_updates
                 self.optimizer.param_groups[0]["lr"] = frac * cfg.lr_actor
                 self.optimizer.param_groups[1]["lr"] = frac * cfg.lr_critic
+            actor_layers, critic_layers = numpy_layers(self.actor.body), numpy_layers(self.critic)
+            log_std = self.actor.log_std.detach().numpy().astype(np.float32)
+            std = np.exp(log_std)
             for t in range(T):
                 obs_buf[t] = next_obs
-                with torch.inference_mode():
-                    mean = self.actor(next_obs)
-                    raw = mean + self.actor.log_std.exp() * torch.randn_like(mean)
-                    logp_buf[t] = gaussian_log_prob(raw, mean, self.actor.log_std)
-                    val_buf[t] = self.critic(next_obs).squeeze(-1)
+                mean = np.tanh(mlp_forward(actor_layers, next_obs))
+                raw = (mean + std * np.random.standard_normal(mean.shape)).astype(np.float32)
+                logp_buf[t] = (-0.5 * ((raw - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+                val_buf[t] = mlp_forward(critic_layers, next_obs)[:, 0]
                 act_buf[t] = raw
-                obs, reward, term, trunc, info = self.envs.step(self._env_action(raw.numpy()))
+                obs, reward, term, trunc, info = self.envs.step(self._env_action(raw))
                 reward = np.asarray(reward, np.float64) * cfg.reward_scale
                 self.global_step += N
                 done = np.logical_or(term, trunc)
@@ -377,16 +398,15 @@ class Trainer:
                     # Bootstrap truncated (not terminated) episodes with V(final observation).
                     tr = np.logical_and(trunc, ~np.asarray(term))
                     if tr.any():
-                        with torch.no_grad():
-                            v = self.critic(torch.as_tensor(self._norm(final[tr], update=False))).squeeze(-1).numpy()
-                        reward[tr] += cfg.gamma * v
+                        reward[tr] += cfg.gamma * mlp_forward(critic_layers, self._norm(final[tr], update=False))[:, 0]
                     recent.extend(self._episode_records(info, done))
-                rew_buf[t] = torch.as_tensor(reward, dtype=torch.float32)
-                done_buf[t] = torch.as_tensor(done, dtype=torch.float32)
-                next_obs = torch.as_tensor(self._norm(obs, update=True))
-            with torch.no_grad():
-                next_value = self.critic(next_obs).squeeze(-1)
-            losses = self._update(obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value)
+                rew_buf[t] = reward
+                done_buf[t] = done
+                next_obs = self._norm(obs, update=True)
+            next_value = torch.as_tensor(mlp_forward(critic_layers, next_obs)[:, 0])
+            obs_buf_t, act_buf_t, logp_buf_t, rew_buf_t, done_buf_t, val_buf_t = (
+                torch.from_numpy(b) for b in (obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf))
+            losses = self._update(obs_buf_t, act_buf_t, logp_buf_t, rew_buf_t, done_buf_t, val_buf_t, next_value)
             self.update += 1
             sps = (self.global_step - steps_at_start) / max(time.perf_counter() - t_start, 1e-9)
             row = self._log(writer, losses, recent, sps)
