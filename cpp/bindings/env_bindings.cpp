@@ -37,6 +37,7 @@ EnvConfig configFromDict(const py::dict& d) {
   get("alpha", r.alpha); get("beta_obs", r.beta); get("k", r.k); get("phi", r.phi);
   getDeg("good_climb_deg", r.good_climb_rad); getDeg("good_track_deg", r.good_track_rad);
   get("goal_reward", r.goal_reward); get("crash_reward", r.crash_reward);
+  get("progress_gain", r.progress_gain); get("step_cost", r.step_cost); get("turn_weight", r.turn_weight);
   ActionMap& a = c.action;
   get("action_beta", a.beta); get("action_rho", a.rho); get("action_sigma", a.sigma); get("action_theta", a.theta);
   get("action_beta_log_span", a.beta_log_span); get("action_rho_log_span", a.rho_log_span);
@@ -154,7 +155,7 @@ void bindEnv(py::module_& m) {
       .def("truncated", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.truncated(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("reward_terms", [](py::object self) {
         const BatchEnv& e = self.cast<const BatchEnv&>();
-        return view(e.rewardTerms(), {static_cast<py::ssize_t>(e.size()), 5}, self);
+        return view(e.rewardTerms(), {static_cast<py::ssize_t>(e.size()), BatchEnv::kRewardTerms}, self);
       })
       .def("end_status", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.endStatus(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_returns", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeReturns(), {static_cast<py::ssize_t>(e.size())}, self); })

@@ -1,5 +1,6 @@
 #include "rfppo/batch_env.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -10,18 +11,24 @@
 namespace rfppo {
 
 namespace {
-constexpr int kTermCount = 5;
+constexpr int kTermCount = BatchEnv::kRewardTerms;
 constexpr int kThreatFeatures = 8;
 constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
 constexpr float kObsLimit = 10.0f;
 
 double wrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+Eigen::Vector3d flightDirection(const AircraftState& st) {
+  return {std::cos(st.climb_rad) * std::cos(st.track_rad), std::cos(st.climb_rad) * std::sin(st.track_rad),
+          std::sin(st.climb_rad)};
+}
 }  // namespace
 
 void RewardConfig::validate() const {
   const std::pair<double, const char*> weights[] = {
       {w_h, "w_h"}, {w_o, "w_o"}, {w_p, "w_p"}, {w_r, "w_r"}, {chi, "chi"}, {delta, "delta"},
-      {progress_weight, "progress_weight"}, {alpha, "alpha"}, {beta, "beta"}, {k, "k"}, {phi, "phi"}};
+      {progress_weight, "progress_weight"}, {alpha, "alpha"}, {beta, "beta"}, {k, "k"}, {phi, "phi"},
+      {progress_gain, "progress_gain"}, {step_cost, "step_cost"}, {turn_weight, "turn_weight"}};
   for (const auto& [v, name] : weights) detail::requireNonNegative(v, std::string("reward weight ") + name);
   detail::requireRange(good_climb_rad, 1e-3, 1.5, "good climb angle (rad)");
   detail::requireRange(good_track_rad, 1e-3, M_PI, "good track deviation (rad)");
@@ -136,6 +143,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
   const Scenario& sc = s.sim->scenario();
   s.initial_distance = std::max(1.0, (sc.goal - sc.start).norm());
   s.previous_distance = s.initial_distance;
+  s.previous_direction = flightDirection(s.sim->state());
   s.next_key = 0;
   while (s.next_key < config_.key_distances_m.size() && config_.key_distances_m[s.next_key] >= s.initial_distance)
     ++s.next_key;
@@ -272,13 +280,19 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
       }
     }
   }
+  // Shaping (ours): potential-based progress, a cost per step, squared turn between steps
+  const Eigen::Vector3d direction = flightDirection(st);
+  const double turn = std::atan2(s.previous_direction.cross(direction).norm(), s.previous_direction.dot(direction));
+  const double r_shaping = rw.progress_gain * (s.previous_distance - d_now) / s.initial_distance - rw.step_cost -
+                           rw.turn_weight * turn * turn;
+  s.previous_direction = direction;
   s.previous_distance = d_now;
   double r_terminal = 0.0;
   if (status == FlightStatus::ReachedGoal) r_terminal = rw.goal_reward;
   if (status == FlightStatus::TerrainCollision || status == FlightStatus::ThreatCollision ||
       status == FlightStatus::LeftMap)
     r_terminal = rw.crash_reward;
-  const double reward = rw.w_h * r_h + rw.w_o * r_obs + rw.w_p * r_p + rw.w_r * r_rrt + r_terminal;
+  const double reward = rw.w_h * r_h + rw.w_o * r_obs + rw.w_p * r_p + rw.w_r * r_rrt + r_shaping + r_terminal;
 
   float* terms = &terms_[i * kTermCount];
   terms[0] = static_cast<float>(r_h);
@@ -286,6 +300,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   terms[2] = static_cast<float>(r_p);
   terms[3] = static_cast<float>(r_rrt);
   terms[4] = static_cast<float>(r_terminal);
+  terms[5] = static_cast<float>(r_shaping);
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;

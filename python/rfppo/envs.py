@@ -38,7 +38,7 @@ from rfppo.scenario import Scenario
 from rfppo.terrain import Terrain
 
 ENV_ID = "rfppo/TFTA-v0"
-REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal")
+REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping")
 STATUS_NAMES = {0: "running", 1: "reached_goal", 2: "terrain_collision", 3: "threat_collision",
                 4: "left_map", 5: "step_limit", _core.STATUS_UNREACHABLE: "unreachable"}
 
@@ -67,6 +67,11 @@ class EnvConfig:
     # terminal rewards (ours; the paper gives none explicitly)
     goal_reward: float = 100.0
     crash_reward: float = -100.0
+    # shaping (ours, off by default): r_shaping = progress_gain (d_prev - d_now)/d_all - step_cost
+    #   - turn_weight * (angle between consecutive flown directions, rad)^2
+    progress_gain: float = 0.0
+    step_cost: float = 0.0
+    turn_weight: float = 0.0
     # action mapping (a = 0 -> these centres)
     action_beta: float = 1.0
     action_rho: float = 0.6

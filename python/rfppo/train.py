@@ -23,7 +23,9 @@ from typing import Any
 
 import numpy as np
 
-CHECKPOINT_FORMAT = "rfppo-checkpoint/1"
+from rfppo.networks import ActorCritic, FlatAdam
+
+CHECKPOINT_FORMAT = "rfppo-checkpoint/2"  # /2: the flat Adam state of rfppo.networks
 
 
 @dataclass
@@ -151,16 +153,8 @@ def gaussian_log_prob(x, mean, log_std):
     return (-0.5 * ((x - mean) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
 
 
-def numpy_layers(sequential) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(W^T, b) of every Linear layer of a Sequential, as float32 numpy (a snapshot)."""
-    import torch
-
-    return [(m.weight.detach().numpy().T.astype(np.float32), m.bias.detach().numpy().astype(np.float32))
-            for m in sequential if isinstance(m, torch.nn.Linear)]
-
-
 def mlp_forward(layers, x: np.ndarray) -> np.ndarray:
-    """The Linear/ReLU stack of build_networks in numpy (no activation after the last layer)."""
+    """A Linear/ReLU stack in numpy, x @ W + b per layer (no activation after the last layer)."""
     for k, (w, b) in enumerate(layers):
         x = x @ w + b
         if k < len(layers) - 1:
@@ -172,39 +166,6 @@ def _torch():
     import torch
 
     return torch
-
-
-def build_networks(obs_dim: int, act_dim: int, hidden: int, init_log_std: float):
-    torch = _torch()
-    nn = torch.nn
-
-    def mlp(out_dim: int, out_gain: float) -> nn.Sequential:
-        layers = []
-        d = obs_dim
-        for _ in range(3):
-            lin = nn.Linear(d, hidden)
-            nn.init.orthogonal_(lin.weight, math.sqrt(2))
-            nn.init.zeros_(lin.bias)
-            layers += [lin, nn.ReLU()]
-            d = hidden
-        out = nn.Linear(d, out_dim)
-        nn.init.orthogonal_(out.weight, out_gain)
-        nn.init.zeros_(out.bias)
-        return nn.Sequential(*layers, out)
-
-    class Actor(nn.Module):
-        # 4 fully connected layers, ReLU between, tanh on the output (paper: "tau" -> tanh).
-        # The last layer starts tiny, so early actions stay near 0 (the IFDS baseline).
-        def __init__(self):
-            super().__init__()
-            self.body = mlp(act_dim, 0.01)
-            self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
-
-        def forward(self, x):
-            return torch.tanh(self.body(x))
-
-    critic = mlp(1, 1.0)
-    return Actor(), critic
 
 
 # ---------------------------------------------------------------------- environments
@@ -292,17 +253,16 @@ class Trainer:
         space = self.envs.single_action_space
         self.act_dim = int(np.prod(space.shape))
         self.act_low, self.act_high = space.low.astype(np.float32), space.high.astype(np.float32)
-        self.actor, self.critic = build_networks(self.obs_dim, self.act_dim, cfg.hidden, cfg.init_log_std)
-        # One Adam, two parameter groups (the actor's and the critic's learning rates): one step
-        # and one backward per minibatch for both networks (they share no parameters).
-        self.optimizer = torch.optim.Adam([{"params": list(self.actor.parameters()), "lr": cfg.lr_actor},
-                                           {"params": list(self.critic.parameters()), "lr": cfg.lr_critic}],
-                                          eps=1e-5, foreach=True)
+        # Actor and critic side by side in one flat tensor, one backward and one Adam step per
+        # minibatch for both (they share no parameters; see rfppo.networks).
+        self.nets = ActorCritic(self.obs_dim, self.act_dim, cfg.hidden, cfg.init_log_std)
+        self.optimizer = FlatAdam(self.nets, cfg.lr_actor, cfg.lr_critic, eps=1e-5)
         self.obs_rms = RunningMeanStd((self.obs_dim,))
         self.global_step = 0
         self.update = 0
         self.episodes = 0
         self.history: list[dict[str, Any]] = []
+        self.best_score: list[float] | None = None
         if resume is not None:
             self._restore(resume)
 
@@ -311,10 +271,10 @@ class Trainer:
         torch = _torch()
         return {"format": CHECKPOINT_FORMAT, "config": dataclasses.asdict(self.cfg), "obs_dim": self.obs_dim,
                 "act_dim": self.act_dim, "act_low": self.act_low.tolist(), "act_high": self.act_high.tolist(),
-                "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                "actor": self.nets.actor_state_dict(), "critic": self.nets.critic_state_dict(),
                 "optimizer": self.optimizer.state_dict(),
                 "obs_rms": self.obs_rms.state(), "global_step": self.global_step, "update": self.update,
-                "episodes": self.episodes, "history": self.history,
+                "episodes": self.episodes, "history": self.history, "best_score": self.best_score,
                 "rng": {"python": random.getstate(), "numpy": np.random.get_state(),
                         "torch": torch.get_rng_state()}}
 
@@ -324,14 +284,14 @@ class Trainer:
             raise ValueError(f"checkpoint spaces (obs {p['obs_dim']}, act {p['act_dim']}) do not match the env "
                              f"(obs {self.obs_dim}, act {self.act_dim})")
         try:
-            self.actor.load_state_dict(p["actor"])
-            self.critic.load_state_dict(p["critic"])
+            self.nets.load_state_dicts(p["actor"], p["critic"])
             self.optimizer.load_state_dict(p["optimizer"])
-        except (RuntimeError, KeyError, ValueError) as err:
+        except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as err:
             raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
         self.obs_rms.load(p["obs_rms"])
         self.global_step, self.update, self.episodes = int(p["global_step"]), int(p["update"]), int(p.get("episodes", 0))
         self.history = list(p.get("history", []))
+        self.best_score = p.get("best_score")
         rng = p.get("rng", {})
         if rng:
             random.setstate(rng["python"])
@@ -376,17 +336,20 @@ class Trainer:
         while self.update < num_updates:
             if cfg.anneal_lr:
                 frac = 1.0 - self.update / num_updates
-                self.optimizer.param_groups[0]["lr"] = frac * cfg.lr_actor
-                self.optimizer.param_groups[1]["lr"] = frac * cfg.lr_critic
-            actor_layers, critic_layers = numpy_layers(self.actor.body), numpy_layers(self.critic)
-            log_std = self.actor.log_std.detach().numpy().astype(np.float32)
+                self.optimizer.set_learning_rates(frac * cfg.lr_actor, frac * cfg.lr_critic)
+            layers = self.nets.numpy_rollout_layers()  # both networks, one block-diagonal stack
+            A = self.act_dim
+            log_std = self.nets.log_std.detach().numpy().astype(np.float32)
             std = np.exp(log_std)
+            logp_const = float(-log_std.sum() - 0.5 * A * math.log(2 * math.pi))
             for t in range(T):
                 obs_buf[t] = next_obs
-                mean = np.tanh(mlp_forward(actor_layers, next_obs))
-                raw = (mean + std * np.random.standard_normal(mean.shape)).astype(np.float32)
-                logp_buf[t] = (-0.5 * ((raw - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-                val_buf[t] = mlp_forward(critic_layers, next_obs)[:, 0]
+                out = mlp_forward(layers, next_obs)
+                mean = np.tanh(out[:, :A])
+                noise = np.random.standard_normal(mean.shape).astype(np.float32)
+                raw = mean + std * noise
+                logp_buf[t] = logp_const - 0.5 * np.einsum("ij,ij->i", noise, noise)
+                val_buf[t] = out[:, A]
                 act_buf[t] = raw
                 obs, reward, term, trunc, info = self.envs.step(self._env_action(raw))
                 reward = np.asarray(reward, np.float64) * cfg.reward_scale
@@ -398,15 +361,13 @@ class Trainer:
                     # Bootstrap truncated (not terminated) episodes with V(final observation).
                     tr = np.logical_and(trunc, ~np.asarray(term))
                     if tr.any():
-                        reward[tr] += cfg.gamma * mlp_forward(critic_layers, self._norm(final[tr], update=False))[:, 0]
+                        reward[tr] += cfg.gamma * mlp_forward(layers, self._norm(final[tr], update=False))[:, A]
                     recent.extend(self._episode_records(info, done))
                 rew_buf[t] = reward
                 done_buf[t] = done
                 next_obs = self._norm(obs, update=True)
-            next_value = torch.as_tensor(mlp_forward(critic_layers, next_obs)[:, 0])
-            obs_buf_t, act_buf_t, logp_buf_t, rew_buf_t, done_buf_t, val_buf_t = (
-                torch.from_numpy(b) for b in (obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf))
-            losses = self._update(obs_buf_t, act_buf_t, logp_buf_t, rew_buf_t, done_buf_t, val_buf_t, next_value)
+            next_value = mlp_forward(layers, next_obs)[:, A]
+            losses = self._update(obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value)
             self.update += 1
             sps = (self.global_step - steps_at_start) / max(time.perf_counter() - t_start, 1e-9)
             row = self._log(writer, losses, recent, sps)
@@ -415,7 +376,9 @@ class Trainer:
                 bar.update(1)
                 bar.set_postfix(ret=f"{row.get('episodic_return', float('nan')):.1f}", sps=f"{sps:.0f}")
             if cfg.eval_every and self.update % cfg.eval_every == 0:
-                self._log_eval(writer, self.evaluate(cfg.eval_episodes))
+                result = self.evaluate(cfg.eval_episodes)
+                self._log_eval(writer, result)
+                self._keep_best(result)
             if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
                 save_checkpoint(self.out / "checkpoint.pt", self.payload())
         save_checkpoint(self.out / "checkpoint.pt", self.payload())
@@ -429,8 +392,9 @@ class Trainer:
         torch = _torch()
         cfg = self.cfg
         T = cfg.num_steps
-        adv = torch.zeros_like(rew_buf)
-        last = torch.zeros(cfg.num_envs)
+        # GAE in numpy (float64), the minibatch epochs in torch
+        adv = np.zeros((T, cfg.num_envs))
+        last = np.zeros(cfg.num_envs)
         for t in reversed(range(T)):
             nv = next_value if t == T - 1 else val_buf[t + 1]
             nonterminal = 1.0 - done_buf[t]
@@ -438,39 +402,42 @@ class Trainer:
             last = delta + cfg.gamma * cfg.gae_lambda * nonterminal * last
             adv[t] = last
         ret = adv + val_buf
-        b_obs, b_act = obs_buf.reshape(-1, self.obs_dim), act_buf.reshape(-1, self.act_dim)
-        b_logp, b_adv, b_ret, b_val = logp_buf.reshape(-1), adv.reshape(-1), ret.reshape(-1), val_buf.reshape(-1)
+        b_obs = torch.from_numpy(obs_buf.reshape(-1, self.obs_dim))
+        b_act = torch.from_numpy(act_buf.reshape(-1, self.act_dim))
+        b_logp = torch.from_numpy(logp_buf.reshape(-1))
+        b_adv = torch.from_numpy(adv.reshape(-1).astype(np.float32))
+        b_ret = torch.from_numpy(ret.reshape(-1).astype(np.float32))
+        nets, log_std = self.nets, self.nets.log_std
+        half_log_2pi = 0.5 * math.log(2 * math.pi)
         idx = np.arange(cfg.batch_size)
-        stats = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0, "clipfrac": 0.0}
+        sums = torch.zeros(5, dtype=torch.float64)  # policy loss, value loss, entropy, approx kl, clip fraction
         n = 0
         for _ in range(cfg.update_epochs):
             np.random.shuffle(idx)
             for start in range(0, cfg.batch_size, cfg.minibatch_size):
-                mb = torch.as_tensor(idx[start:start + cfg.minibatch_size])
-                mean = self.actor(b_obs[mb])
-                logp = gaussian_log_prob(b_act[mb], mean, self.actor.log_std)
-                ratio = (logp - b_logp[mb]).exp()
+                mb = torch.from_numpy(idx[start:start + cfg.minibatch_size])
+                obs = b_obs[mb]
+                mean, value = nets.forward(obs)
+                logp = (-0.5 * ((b_act[mb] - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + self.act_dim * half_log_2pi)
+                log_ratio = logp - b_logp[mb]
+                ratio = log_ratio.exp()
                 a = b_adv[mb]
                 a = (a - a.mean()) / (a.std() + 1e-8)
                 pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
-                entropy = (0.5 + 0.5 * math.log(2 * math.pi) + self.actor.log_std).sum()
-                v_loss = 0.5 * ((self.critic(b_obs[mb]).squeeze(-1) - b_ret[mb]) ** 2).mean()
-                self.optimizer.zero_grad(set_to_none=True)
+                entropy = (0.5 + half_log_2pi + log_std).sum()
+                v_loss = 0.5 * ((value - b_ret[mb]) ** 2).mean()
+                nets.zero_grad()
                 (pg_loss - cfg.ent_coef * entropy + v_loss).backward()
-                torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm, foreach=True)
-                torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm, foreach=True)
+                nets.clip_grad_norms(cfg.max_grad_norm)
                 self.optimizer.step()
                 with torch.no_grad():
-                    log_ratio = logp - b_logp[mb]
-                    stats["approx_kl"] += float(((ratio - 1) - log_ratio).mean())
-                    stats["clipfrac"] += float(((ratio - 1).abs() > cfg.clip_coef).float().mean())
-                stats["policy_loss"] += pg_loss.item()
-                stats["value_loss"] += v_loss.item()
-                stats["entropy"] += entropy.item()
+                    sums += torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
+                                         ((ratio - 1).abs() > cfg.clip_coef).float().mean())).double()
                 n += 1
-        stats = {k: v / n for k, v in stats.items()}
-        var_y = float(b_ret.var())
-        stats["explained_variance"] = float("nan") if var_y == 0 else 1.0 - float((b_ret - b_val).var()) / var_y
+        stats = dict(zip(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), (sums / n).tolist()))
+        b_val = val_buf.reshape(-1).astype(np.float64)
+        var_y = float(np.var(ret))
+        stats["explained_variance"] = float("nan") if var_y == 0 else 1.0 - float(np.var(ret.reshape(-1) - b_val)) / var_y
         return stats
 
     def _episode_records(self, info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
@@ -488,9 +455,13 @@ class Trainer:
             self.episodes += 1
         return out
 
+    def deterministic_action(self, obs: np.ndarray) -> np.ndarray:
+        """The actor's mean (tanh output in [-1, 1]) for raw observations [N, ...], frozen normalisation."""
+        layers = self.nets.numpy_rollout_layers()
+        return np.tanh(mlp_forward(layers, self._norm(np.asarray(obs), update=False))[:, :self.act_dim])
+
     # -- evaluation (deterministic actions, frozen normalisation, fixed validation scenarios)
     def evaluate(self, episodes: int) -> dict[str, float]:
-        torch = _torch()
         if episodes <= 0:
             return {}
         env = make_envs(dataclasses.replace(self.cfg, key_points=False), episodes)
@@ -499,8 +470,7 @@ class Trainer:
         finished = np.zeros(episodes, bool)
         statuses = np.zeros(episodes, int)
         for _ in range(100_000):
-            with torch.no_grad():
-                a = self.actor(torch.as_tensor(self._norm(obs, update=False))).numpy()
+            a = self.deterministic_action(obs)
             obs, r, term, trunc, info = env.step(self._env_action(a))
             returns += np.where(finished, 0.0, r)
             done = np.logical_or(term, trunc) & ~finished
@@ -552,10 +522,21 @@ class Trainer:
                 if k in row:
                     writer.add_scalar(f"charts/{k}", row[k], self.global_step)
             writer.add_scalar("charts/SPS", sps, self.global_step)
-            writer.add_scalar("charts/learning_rate", self.optimizer.param_groups[0]["lr"], self.global_step)
+            writer.add_scalar("charts/learning_rate", self.optimizer.lr_actor, self.global_step)
             for k, v in losses.items():
                 writer.add_scalar(f"losses/{k}", v, self.global_step)
         return row
+
+    def _keep_best(self, result: dict[str, float]) -> None:
+        """best.pt: the checkpoint with the highest validation score so far (success rate first,
+        then mean return; mean return alone for foreign envs). Model selection uses only the
+        validation seeds, never the test seeds."""
+        if not result:
+            return
+        score = [result.get("eval/success_rate", 0.0), result["eval/return_mean"]]
+        if self.best_score is None or score > self.best_score:
+            self.best_score = score
+            save_checkpoint(self.out / "best.pt", self.payload())
 
     def _log_eval(self, writer, result: dict[str, float]) -> None:
         if not result:

@@ -282,3 +282,39 @@ def test_sb3_ppo_runs_on_the_single_and_the_vector_env(pyrenees):
     model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
     model.learn(total_timesteps=4096)
     assert model.num_timesteps >= 4096
+
+
+def test_shaping_terms_by_hand(flat):
+    # Potential-based progress, a step cost and the squared turn between flown directions.
+    scenario = rfppo.Scenario(flat, [0.0, 0.0, 500.0], [20000.0, 15000.0, 500.0], band=(400.0, 600.0))
+    kwargs = dict(progress_gain=100.0, step_cost=0.05, turn_weight=30.0, key_points=False)
+    env = TFTAEnv(flat, scenarios=[scenario], **kwargs)
+    env.reset(seed=0)
+    goal = np.asarray(scenario.goal)
+    d_all = np.linalg.norm(goal - np.asarray(scenario.start))
+    position, track, climb, *_ = env.native.state(0)
+    d_prev = np.linalg.norm(goal - np.asarray(position))
+
+    def direction(track, climb):
+        return np.array([math.cos(climb) * math.cos(track), math.cos(climb) * math.sin(track), math.sin(climb)])
+
+    prev_dir = direction(track, climb)
+    turned = False
+    for k in range(6):
+        # beta far from 1 drives the ground term: the aircraft climbs, then dives (turns in pitch)
+        _, reward, *_, info = env.step(np.array([1.0 if k < 3 else -1.0, 0.0, 0.0, 0.0]))
+        position, track, climb, *_ = env.native.state(0)
+        d_now = np.linalg.norm(goal - np.asarray(position))
+        new_dir = direction(track, climb)
+        turn = math.atan2(np.linalg.norm(np.cross(prev_dir, new_dir)), float(prev_dir @ new_dir))
+        expected = 100.0 * (d_prev - d_now) / d_all - 0.05 - 30.0 * turn ** 2
+        assert info["r_shaping"] == pytest.approx(expected, rel=1e-4, abs=1e-6)
+        assert reward == pytest.approx(info["r_h"] + info["r_obs"] + info["r_p"] + info["r_shaping"], rel=1e-5)
+        turned |= turn > 1e-3
+        d_prev, prev_dir = d_now, new_dir
+    assert turned  # the pitch changes exercised the turn term
+
+
+def test_shaping_weights_must_be_non_negative(flat):
+    with pytest.raises(ValueError, match="step_cost"):
+        TFTAEnv(flat, key_points=False, step_cost=-1.0)

@@ -41,7 +41,9 @@ def test_save_load_gives_identical_actions_and_resume_continues(tmp_path):
     resumed = train.Trainer(train.make_config("pendulum", **{**payload["config"], "total_steps": 4 * 8 * 128}),
                             tmp_path, resume=payload)
     obs = torch.randn(16, first.obs_dim)
-    torch.testing.assert_close(resumed.actor(obs), first.actor(obs), rtol=0, atol=0)
+    torch.testing.assert_close(resumed.nets.forward(obs), first.nets.forward(obs), rtol=0, atol=0)
+    np.testing.assert_array_equal(resumed.deterministic_action(obs.numpy()), first.deterministic_action(obs.numpy()))
+    torch.testing.assert_close(resumed.optimizer.m, first.optimizer.m, rtol=0, atol=0)
     np.testing.assert_array_equal(resumed.obs_rms.mean, first.obs_rms.mean)
     assert resumed.global_step == first.global_step == 2 * 8 * 128
     out = resumed.train(progress=False)

@@ -24,8 +24,7 @@ def evaluate(trainer: train.Trainer, episodes: int = 20, seed: int = 10_000) -> 
         obs, _ = env.reset(seed=seed + k)
         total, done = 0.0, False
         while not done:
-            with torch.no_grad():
-                a = trainer.actor(torch.as_tensor(trainer._norm(obs[None], update=False))).numpy()
+            a = trainer.deterministic_action(obs[None])
             obs, r, term, trunc, _ = env.step(trainer._env_action(a)[0])
             total += float(r)
             done = term or trunc

@@ -25,6 +25,10 @@ struct RewardConfig {
   double good_track_rad = 1.0471975511965976;         ///< phi_good for the goal-bearing deviation (60 deg)
   double goal_reward = 100.0;                         ///< added on reaching the goal
   double crash_reward = -100.0;                       ///< added on a collision or leaving the map
+  // Shaping terms (ours, all off by default; see docs/model.md):
+  double progress_gain = 0.0;  ///< potential-based progress: gain * (d_prev - d_now) / d_all
+  double step_cost = 0.0;      ///< subtracted every step (prefers shorter flights)
+  double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
   void validate() const;
 };
 
@@ -86,6 +90,7 @@ constexpr int kStatusUnreachable = 100;
 
 class BatchEnv {
  public:
+  static constexpr int kRewardTerms = 6;  ///< r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping
   /// N environments on one terrain. Episodes come from the paper generator, or, when
   /// `scenarios` is not empty, from that list (drawn at random per episode).
   BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
@@ -129,6 +134,7 @@ class BatchEnv {
     std::mt19937_64 rng;
     double initial_distance = 1.0;
     double previous_distance = 0.0;
+    Eigen::Vector3d previous_direction = Eigen::Vector3d::UnitX();
     std::size_t next_key = 0;
     float previous_action[4] = {0, 0, 0, 0};
     double ret = 0.0;

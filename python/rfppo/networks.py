@@ -1,0 +1,222 @@
+"""The PPO actor and critic, stored side by side for speed.
+
+Paper, section II.A.2: each network has 4 fully connected layers with ReLU between them; the
+actor's output goes through tanh. Both networks here have the same hidden width, so their
+layers are stacked: the first layer is one ``[obs, 2 hidden]`` matrix (actor columns first),
+the next three are ``[2, ., .]`` batches (index 0 the actor, 1 the critic) multiplied with one
+``baddbmm`` each. Every parameter is a view into one flat tensor and every gradient a view
+into one flat gradient, so clipping and Adam are a handful of tensor operations on two flat
+vectors instead of one small kernel per parameter. For tiny networks on a CPU that per-call
+overhead, not arithmetic, is what a PPO update costs.
+
+The math is unchanged: ``tests/python/test_train.py`` checks the stacked forward, its
+gradients and the Adam step against ``torch.nn.Linear`` stacks and ``torch.optim.Adam``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def _torch():
+    import torch
+
+    return torch
+
+
+class ActorCritic:
+    """Actor (Gaussian mean through tanh, state-independent log std) and critic in one flat tensor."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: int, init_log_std: float):
+        torch = _torch()
+        self.obs_dim, self.act_dim, self.hidden = int(obs_dim), int(act_dim), int(hidden)
+        d, h, a = self.obs_dim, self.hidden, self.act_dim
+        self.shapes: dict[str, tuple[int, ...]] = {
+            "w0": (d, 2 * h), "b0": (2 * h,), "w1": (2, h, h), "b1": (2, 1, h), "w2": (2, h, h), "b2": (2, 1, h),
+            "w3": (2, h, a), "b3": (2, 1, a), "log_std": (a,)}
+        self.size = sum(math.prod(s) for s in self.shapes.values())
+        self.flat = torch.zeros(self.size)
+        self.flat_grad = torch.zeros(self.size)
+        self.params: dict[str, Any] = {}
+        self._slices: dict[str, slice] = {}
+        offset = 0
+        for name, shape in self.shapes.items():
+            n = math.prod(shape)
+            self._slices[name] = slice(offset, offset + n)
+            p = self.flat[offset:offset + n].view(shape).detach().requires_grad_(True)
+            p.grad = self.flat_grad[offset:offset + n].view(shape)  # backward accumulates in place
+            self.params[name] = p
+            offset += n
+        # 1 where a parameter belongs to the actor, 0 for the critic (per-network clipping and rates)
+        owner = torch.zeros(self.size)
+        view = {name: owner[self._slices[name]].view(shape) for name, shape in self.shapes.items()}
+        view["w0"][:, :h] = 1.0
+        view["b0"][:h] = 1.0
+        for name in ("w1", "b1", "w2", "b2", "w3", "b3"):
+            view[name][0] = 1.0
+        view["log_std"][:] = 1.0
+        self.actor_mask = owner
+        self.critic_mask = 1.0 - owner
+        self._init(init_log_std)
+
+    # -- initialisation (orthogonal, as CleanRL / SB3 do for PPO; tiny actor output layer so
+    #    the first actions stay near 0, which the rfppo env maps to the IFDS baseline)
+    def _init(self, init_log_std: float) -> None:
+        torch = _torch()
+        h = self.hidden
+        with torch.no_grad():
+            self.flat.zero_()
+            p = self.params
+            for net, out_gain in ((0, 0.01), (1, 1.0)):
+                cols = slice(net * h, (net + 1) * h)
+                p["w0"][:, cols] = self._orthogonal(h, self.obs_dim, math.sqrt(2)).T
+                for name in ("w1", "w2"):
+                    p[name][net] = self._orthogonal(h, h, math.sqrt(2)).T
+                out_dim = self.act_dim if net == 0 else 1
+                p["w3"][net, :, :out_dim] = self._orthogonal(out_dim, h, out_gain).T
+            p["log_std"].fill_(float(init_log_std))
+
+    @staticmethod
+    def _orthogonal(rows: int, cols: int, gain: float):
+        torch = _torch()
+        w = torch.empty(rows, cols)
+        torch.nn.init.orthogonal_(w, gain)
+        return w
+
+    # -- torch forward (with autograd) for the update
+    def forward(self, obs):
+        """(tanh mean [B, act], value [B]) for normalised observations [B, obs]."""
+        torch = _torch()
+        p = self.params
+        x = torch.relu(torch.addmm(p["b0"], obs, p["w0"])).view(-1, 2, self.hidden).transpose(0, 1)
+        x = torch.relu(torch.baddbmm(p["b1"], x, p["w1"]))
+        x = torch.relu(torch.baddbmm(p["b2"], x, p["w2"]))
+        out = torch.baddbmm(p["b3"], x, p["w3"])
+        return torch.tanh(out[0]), out[1, :, 0]
+
+    @property
+    def log_std(self):
+        return self.params["log_std"]
+
+    def zero_grad(self) -> None:
+        self.flat_grad.zero_()
+
+    def clip_grad_norms(self, max_norm: float) -> tuple[float, float]:
+        """Scale the actor's and the critic's gradients each to an L2 norm <= max_norm."""
+        torch = _torch()
+        g = self.flat_grad
+        g2 = g * g
+        norms = torch.stack((torch.dot(g2, self.actor_mask), torch.dot(g2, self.critic_mask))).sqrt_()
+        scale = (max_norm / (norms + 1e-6)).clamp_(max=1.0)
+        g.mul_(self.actor_mask * scale[0] + self.critic_mask * scale[1])
+        return float(norms[0]), float(norms[1])
+
+    # -- numpy snapshot for rollouts: the two networks as one block-diagonal stack
+    def numpy_rollout_layers(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """[(W, b)] with x @ W + b; the last layer's columns are the actor mean (pre-tanh)
+        followed by the critic value."""
+        h, a = self.hidden, self.act_dim
+        p = {k: v.detach().numpy() for k, v in self.params.items()}
+        layers = [(p["w0"].astype(np.float32).copy(), p["b0"].astype(np.float32).copy())]
+        for name in ("w1", "w2"):
+            w = np.zeros((2 * h, 2 * h), np.float32)
+            w[:h, :h], w[h:, h:] = p[name][0], p[name][1]
+            layers.append((w, np.concatenate([p["b" + name[1]][0, 0], p["b" + name[1]][1, 0]]).astype(np.float32)))
+        w = np.zeros((2 * h, a + 1), np.float32)
+        w[:h, :a], w[h:, a] = p["w3"][0], p["w3"][1, :, 0]
+        layers.append((w, np.concatenate([p["b3"][0, 0], p["b3"][1, 0, :1]]).astype(np.float32)))
+        return layers
+
+    # -- state dicts in torch.nn.Linear layout ([out, in] weights), one per network
+    def actor_state_dict(self) -> dict[str, Any]:
+        return self._net_state(0, prefix="body.", out_dim=self.act_dim) | {"log_std": self.params["log_std"].detach().clone()}
+
+    def critic_state_dict(self) -> dict[str, Any]:
+        return self._net_state(1, prefix="", out_dim=1)
+
+    def _net_state(self, net: int, prefix: str, out_dim: int) -> dict[str, Any]:
+        h, p = self.hidden, self.params
+        cols = slice(net * h, (net + 1) * h)
+        weights = [(p["w0"][:, cols].T, p["b0"][cols]), (p["w1"][net].T, p["b1"][net, 0]),
+                   (p["w2"][net].T, p["b2"][net, 0]), (p["w3"][net, :, :out_dim].T, p["b3"][net, 0, :out_dim])]
+        out = {}
+        for k, (w, b) in enumerate(weights):
+            out[f"{prefix}{2 * k}.weight"] = w.detach().clone().contiguous()
+            out[f"{prefix}{2 * k}.bias"] = b.detach().clone().contiguous()
+        return out
+
+    def load_state_dicts(self, actor: dict[str, Any], critic: dict[str, Any]) -> None:
+        """Inverse of actor_state_dict / critic_state_dict; refuses missing keys or wrong shapes."""
+        torch = _torch()
+        h, p = self.hidden, self.params
+        expected = {**{("a", k): v.shape for k, v in self.actor_state_dict().items()},
+                    **{("c", k): v.shape for k, v in self.critic_state_dict().items()}}
+        given = {**{("a", k): v for k, v in actor.items()}, **{("c", k): v for k, v in critic.items()}}
+        for key, shape in expected.items():
+            if key not in given:
+                raise ValueError(f"missing {'actor' if key[0] == 'a' else 'critic'} weight '{key[1]}'")
+            if tuple(given[key].shape) != tuple(shape):
+                raise ValueError(f"{'actor' if key[0] == 'a' else 'critic'} weight '{key[1]}' has shape "
+                                 f"{tuple(given[key].shape)}, the networks need {tuple(shape)}")
+        with torch.no_grad():
+            self.flat.zero_()
+            for net, (prefix, src, out_dim) in enumerate((("body.", actor, self.act_dim), ("", critic, 1))):
+                cols = slice(net * h, (net + 1) * h)
+                p["w0"][:, cols] = src[f"{prefix}0.weight"].T
+                p["b0"][cols] = src[f"{prefix}0.bias"]
+                for k, name in ((1, "1"), (2, "2")):
+                    p["w" + name][net] = src[f"{prefix}{2 * k}.weight"].T
+                    p["b" + name][net, 0] = src[f"{prefix}{2 * k}.bias"]
+                p["w3"][net, :, :out_dim] = src[f"{prefix}6.weight"].T
+                p["b3"][net, 0, :out_dim] = src[f"{prefix}6.bias"]
+            p["log_std"].copy_(actor["log_std"])
+
+
+class FlatAdam:
+    """Adam (Kingma & Ba; torch.optim.Adam's update with bias correction) on one flat tensor,
+    with one learning rate for the actor's entries and one for the critic's."""
+
+    def __init__(self, nets: ActorCritic, lr_actor: float, lr_critic: float, betas=(0.9, 0.999), eps: float = 1e-5):
+        torch = _torch()
+        self.nets = nets
+        self.lr_actor, self.lr_critic = float(lr_actor), float(lr_critic)
+        self.beta1, self.beta2 = float(betas[0]), float(betas[1])
+        self.eps = float(eps)
+        self.m = torch.zeros(nets.size)
+        self.v = torch.zeros(nets.size)
+        self.steps = 0
+
+    def set_learning_rates(self, lr_actor: float, lr_critic: float) -> None:
+        self.lr_actor, self.lr_critic = float(lr_actor), float(lr_critic)
+
+    def step(self) -> None:
+        torch = _torch()
+        g = self.nets.flat_grad
+        self.steps += 1
+        with torch.no_grad():
+            self.m.lerp_(g, 1.0 - self.beta1)
+            self.v.mul_(self.beta2).addcmul_(g, g, value=1.0 - self.beta2)
+            bc1 = 1.0 - self.beta1 ** self.steps
+            bc2 = 1.0 - self.beta2 ** self.steps
+            denom = (self.v / bc2).sqrt_().add_(self.eps)
+            lr = self.nets.actor_mask * (self.lr_actor / bc1) + self.nets.critic_mask * (self.lr_critic / bc1)
+            self.nets.flat.addcmul_(lr, self.m / denom, value=-1.0)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"m": self.m.clone(), "v": self.v.clone(), "steps": self.steps, "betas": [self.beta1, self.beta2],
+                "eps": self.eps}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        try:
+            m, v, steps = state["m"], state["v"], int(state["steps"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"optimiser state is incomplete ({err})") from None
+        if tuple(m.shape) != (self.nets.size,) or tuple(v.shape) != (self.nets.size,):
+            raise ValueError(f"optimiser state holds {tuple(m.shape)} moments, the networks have {self.nets.size} "
+                             "parameters")
+        self.m.copy_(m)
+        self.v.copy_(v)
+        self.steps = steps
