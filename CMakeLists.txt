@@ -41,7 +41,8 @@ add_library(rfppo_core STATIC
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
   cpp/src/batch_env.cpp
-  cpp/src/md_rrt_star.cpp)
+  cpp/src/md_rrt_star.cpp
+  cpp/src/versions.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
 target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)

@@ -2,12 +2,14 @@
 // cpp/src. C++ exceptions become Python ones: std::invalid_argument -> ValueError,
 // rfppo::FileNotFound -> FileNotFoundError, std::runtime_error -> RuntimeError.
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <stdexcept>
 #include <string>
 
 #include "rfppo/errors.hpp"
 #include "rfppo/parallel.hpp"
+#include "rfppo/versions.hpp"
 
 namespace py = pybind11;
 
@@ -31,6 +33,12 @@ PYBIND11_MODULE(_core, m) {
         rfppo::setBatchThreadCount(static_cast<unsigned>(threads));
       }, py::arg("threads"), "Caps the worker threads of batch calls (0 = all cores).");
   m.def("get_num_threads", &rfppo::batchThreadCount);
+  m.def("library_versions", [] {
+        auto d = rfppo::libraryVersions();
+        d["pybind11"] = std::to_string(PYBIND11_VERSION_MAJOR) + "." + std::to_string(PYBIND11_VERSION_MINOR) + "." +
+                        std::to_string(PYBIND11_VERSION_PATCH);
+        return d;
+      }, "Versions of the C++ libraries the core was built against.");
   bindTerrain(m);
   bindPhysics(m);
   bindEnv(m);

@@ -543,7 +543,8 @@ class Trainer:
             return
         self.history[-1].update(result)
         with open(self.out / "progress.jsonl", "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"update": self.update, "global_step": self.global_step, **result}) + "\n")
+            fh.write(json.dumps({"update": self.update, "global_step": self.global_step, "episodes": self.episodes,
+                                 **result}) + "\n")
         if writer is not None:
             for k, v in result.items():
                 writer.add_scalar(k, v, self.global_step)

@@ -1,0 +1,381 @@
+"""``rfppo-eval``: fly planners on a set of scenarios and write the paper's comparison (Table I
+and more), its figures (Fig 3-6, 8) and an interactive 3-D view.
+
+Planners: ``rfppo`` (a trained policy, by default the shipped one), ``ifds`` (the fixed
+parameters rho = 0.6, sigma = 0.8, theta = 1.1) and ``rrt`` (MD-RRT* planned once at take-off,
+blind to the threats' motion, then flown). Every flight goes through ``rfppo.simulate``: the same
+physics, the same metrics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+PLANNERS = ("rfppo", "ifds", "rrt")
+SCENARIO_SETS = ("paper-table",)
+
+# The paper's Table I (its own numbers, its own terrain and scenario; smoothness there is the sum
+# of squared segment angles over the number of segments of *its* path discretisation).
+PAPER_TABLE_I = {
+    "rfppo": {"path_length_km": 108.0, "max_climb_deg": 15.19, "smoothness": 0.1297},
+    "ifds": {"path_length_km": 131.0, "max_climb_deg": 25.0, "smoothness": 0.3498},
+    "rrt": {"path_length_km": 129.0, "max_climb_deg": 15.58, "smoothness": 0.2917},
+}
+PLANNER_LABELS = {"rfppo": "RFPPO", "ifds": "IFDS", "rrt": "RRT* (global)"}
+
+METRIC_KEYS = ("path_length_km", "max_climb_deg", "smoothness", "min_threat_distance_m", "clearance_in_band_frac",
+               "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s")
+
+PAPER_TABLE_SEED = 2_000_000  # start/goal pairs of the paper-table set: Scenario.paper seeds from here
+
+
+# ---------------------------------------------------------------------- scenarios
+
+
+def _mountain_entry(terrain, start: np.ndarray, goal: np.ndarray, samples: int = 400) -> float:
+    """Distance (m) along the straight start->goal line where it enters the mountains: the first
+    point whose ground is above the midpoint between the lowest and the highest ground on the line."""
+    s = np.linspace(0.0, 1.0, samples)
+    pts = start[None, :2] + s[:, None] * (goal[:2] - start[:2])[None, :]
+    ground = np.asarray(terrain.height(pts[:, 0], pts[:, 1]), dtype=np.float64)
+    level = 0.5 * (ground.min() + ground.max())
+    k = int(np.argmax(ground >= level))
+    return float(s[k] * np.linalg.norm(goal[:2] - start[:2]))
+
+
+def paper_table_scenarios(terrain=None, count: int = 10, ahead_m: float = 5_000.0) -> list:
+    """The paper's Table I experiment as a scenario set: ``count`` start/goal pairs across the
+    mountains (those of ``Scenario.paper`` from seed 2 000 000, outside the training and test
+    seeds), each with one sine-moving threat placed ``ahead_m`` beyond the point where the
+    straight route enters the mountains, oscillating across the route while it drifts toward the
+    aircraft. Deterministic."""
+    import rfppo
+
+    terrain = terrain or rfppo.Terrain.default()
+    out = []
+    for k in range(count):
+        base = rfppo.Scenario.paper(PAPER_TABLE_SEED + k, terrain)
+        start, goal = base.start, base.goal
+        route = goal[:2] - start[:2]
+        length = float(np.linalg.norm(route))
+        direction = route / length
+        along = min(_mountain_entry(terrain, start, goal) + ahead_m, length - 15_000.0)
+        xy = start[:2] + direction * along
+        ground = float(terrain.height(xy[0], xy[1]))
+        r_obs = 2_000.0
+        motion = rfppo.Motion.sine((-direction).tolist(), 2_500.0, 240.0, 8.0)
+        threat = rfppo.Threat([xy[0], xy[1], ground + 500.0], [2 * r_obs] * 3, r_obs=r_obs, r_threat=r_obs,
+                              motion=motion)
+        out.append(rfppo.Scenario(terrain, start, goal, [threat], seed=PAPER_TABLE_SEED + k))
+    return out
+
+
+def load_scenario_file(path: str | os.PathLike, terrain) -> list:
+    """A JSON list of scenarios (Scenario.to_dict each), or one scenario object."""
+    import rfppo
+
+    with open(path, encoding="utf-8") as fh:
+        try:
+            data = json.load(fh)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"'{path}' is not valid JSON ({err})") from None
+    items = data if isinstance(data, list) else [data]
+    if not items:
+        raise ValueError(f"'{path}' holds no scenarios")
+    scenarios = []
+    for k, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ValueError(f"'{path}': scenario {k} is a {type(item).__name__}, not an object")
+        try:
+            scenarios.append(rfppo.Scenario.from_dict(item, terrain))
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"'{path}': scenario {k}: {err}") from None
+    return scenarios
+
+
+# ---------------------------------------------------------------------- flying
+
+
+def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0) -> dict:
+    import rfppo
+
+    unknown = [p for p in planners if p not in PLANNERS]
+    if unknown or not planners:
+        raise ValueError(f"unknown planner(s) {', '.join(unknown) or '(none given)'}; choose from {', '.join(PLANNERS)}")
+    out: dict[str, Any] = {}
+    for name in planners:
+        if name == "rfppo":
+            out[name] = rfppo.PolicyController.load(policy)
+        elif name == "ifds":
+            out[name] = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1)
+        else:
+            out[name] = rfppo.GlobalRRTController(time_limit=rrt_time_limit)
+    return out
+
+
+def fly_all(scenarios: Sequence, controllers: dict, progress: bool = True) -> dict[str, list]:
+    """{planner: [Flight per scenario]}; a progress bar over scenarios on stderr."""
+    import rfppo
+
+    flights: dict[str, list] = {name: [] for name in controllers}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(scenarios), desc="scenarios", unit="scn", file=sys.stderr)
+    for scenario in scenarios:
+        for name, controller in controllers.items():
+            flights[name].append(rfppo.simulate(scenario, controller))
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return flights
+
+
+def _stats(values: list[float]) -> dict[str, float | None]:
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=np.float64)
+    if v.size == 0:
+        return {"mean": None, "median": None, "std": None}
+    return {"mean": float(v.mean()), "median": float(np.median(v)), "std": float(v.std())}
+
+
+def aggregate(metrics: list[dict[str, Any]]) -> dict[str, Any]:
+    """Mean / median / std of every numeric metric over all flights (failed ones included), and
+    the outcome counts."""
+    out: dict[str, Any] = {k: _stats([m.get(k) for m in metrics]) for k in METRIC_KEYS}
+    n = max(len(metrics), 1)
+    out["success_rate"] = sum(bool(m["reached_goal"]) for m in metrics) / n
+    out["terrain_collisions"] = int(sum(bool(m["terrain_collision"]) for m in metrics))
+    out["threat_collisions"] = int(sum(bool(m["threat_collision"]) for m in metrics))
+    out["left_map"] = int(sum(bool(m.get("left_map")) for m in metrics))
+    out["scenarios"] = len(metrics)
+    return out
+
+
+# ---------------------------------------------------------------------- the report
+
+
+def versions() -> dict[str, str]:
+    import rfppo
+    from rfppo import _core
+
+    out = {"rfppo": rfppo.__version__, "python": platform.python_version(), "numpy": np.__version__}
+    for mod in ("torch", "gymnasium", "matplotlib", "plotly"):
+        try:
+            out[mod] = __import__(mod).__version__
+        except ImportError:
+            out[mod] = "not installed"
+    out.update({k: str(v) for k, v in _core.library_versions().items()})
+    return out
+
+
+def machine() -> dict[str, Any]:
+    mem = None
+    try:
+        mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    except (ValueError, OSError, AttributeError):
+        pass
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"system": platform.system(), "release": platform.release(), "cpu": cpu, "cpu_count": os.cpu_count(),
+            "memory_gib": None if mem is None else round(mem, 1)}
+
+
+def build_report(config: dict[str, Any], scenarios: Sequence, flights: dict[str, list]) -> dict[str, Any]:
+    planners = {}
+    for name, fl in flights.items():
+        rows = []
+        for k, (scenario, flight) in enumerate(zip(scenarios, fl)):
+            rows.append({"index": k, "seed": scenario.seed, "status": flight.status, **flight.metrics()})
+        planners[name] = {"scenarios": rows, "aggregate": aggregate(rows)}
+    return {"config": config, "versions": versions(), "machine": machine(), "planners": planners,
+            "paper_table_i": PAPER_TABLE_I}
+
+
+def _fmt(v: float | None, digits: int) -> str:
+    return "–" if v is None else f"{v:.{digits}f}"
+
+
+def report_markdown(report: dict[str, Any]) -> str:
+    cfg, planners = report["config"], report["planners"]
+    lines = [f"# rfppo evaluation: {cfg['scenario_source']}", ""]
+    lines.append(f"{cfg['scenario_count']} scenarios on {cfg['terrain']}; policy `{cfg.get('policy') or '-'}`. "
+                 "Means over all flights (failed ones included).")
+    lines += ["", "## Table I (ours)", "",
+              "| planner | path length (km) | max climb angle (°) | smoothness (rad²/step) |",
+              "|---|---|---|---|"]
+    for name, p in planners.items():
+        a = p["aggregate"]
+        lines.append(f"| {PLANNER_LABELS[name]} | {_fmt(a['path_length_km']['mean'], 1)} | "
+                     f"{_fmt(a['max_climb_deg']['mean'], 2)} | {_fmt(a['smoothness']['mean'], 5)} |")
+    lines += ["", "The paper's own Table I (its terrain, its scenario, its path discretisation — "
+              "not comparable number for number; its smoothness is per path segment, ours per 1 s step):", "",
+              "| planner (paper) | path length (km) | max climb angle (°) | smoothness |", "|---|---|---|---|"]
+    for name in planners:
+        t = PAPER_TABLE_I[name]
+        lines.append(f"| {PLANNER_LABELS[name]} (paper) | {t['path_length_km']:.0f} | {t['max_climb_deg']:.2f} | "
+                     f"{t['smoothness']:.4f} |")
+    lines += ["", "## Outcomes and more", "",
+              "| planner | success | terrain coll. | threat coll. | min threat dist. (m, median) | "
+              "clearance in band | decision time (ms, median) | decision p99 (ms, median) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for name, p in planners.items():
+        a = p["aggregate"]
+        lines.append(f"| {PLANNER_LABELS[name]} | {100 * a['success_rate']:.0f} % | {a['terrain_collisions']} | "
+                     f"{a['threat_collisions']} | {_fmt(a['min_threat_distance_m']['median'], 0)} | "
+                     f"{_fmt(a['clearance_in_band_frac']['mean'], 3)} | {_fmt(a['decision_ms_median']['median'], 4)} | "
+                     f"{_fmt(a['decision_ms_p99']['median'], 4)} |")
+    lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
+    if "rfppo" in planners and "ifds" in planners:
+        r, i = planners["rfppo"]["aggregate"], planners["ifds"]["aggregate"]
+        checks = [("no collision", r["terrain_collisions"] + r["threat_collisions"] == 0,
+                   f"{r['terrain_collisions']} terrain, {r['threat_collisions']} threat"),
+                  ("shorter mean path", r["path_length_km"]["mean"] < i["path_length_km"]["mean"],
+                   f"{r['path_length_km']['mean']:.2f} vs {i['path_length_km']['mean']:.2f} km"),
+                  ("lower smoothness value", r["smoothness"]["mean"] < i["smoothness"]["mean"],
+                   f"{r['smoothness']['mean']:.5f} vs {i['smoothness']['mean']:.5f}"),
+                  ("lower maximum climb angle", r["max_climb_deg"]["mean"] < i["max_climb_deg"]["mean"],
+                   f"{r['max_climb_deg']['mean']:.2f}° vs {i['max_climb_deg']['mean']:.2f}°")]
+        for what, ok, detail in checks:
+            lines.append(f"- {'yes' if ok else '**no**'} — {what}: {detail}")
+    lines += ["", f"rfppo {report['versions']['rfppo']}, {report['machine']['cpu']} ({report['machine']['cpu_count']} cores).", ""]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- the command line
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(
+        prog="rfppo-eval",
+        description="Fly RFPPO, IFDS and the global RRT* on scenarios and write report.json, report.md, "
+        "the paper's figures and flight.html into --out.")
+    parser.add_argument("--policy", metavar="PATH", help="checkpoint or run folder (default: the shipped policy)")
+    parser.add_argument("--terrain", nargs="+", metavar="DEM", help="DEM files (default: the bundled map)")
+    src = parser.add_mutually_exclusive_group()
+    src.add_argument("--scenarios", type=int, metavar="N", help="Scenario.paper seeds --seed .. --seed+N-1 (default 10)")
+    src.add_argument("--scenario-file", metavar="JSON", help="a JSON list of scenarios (Scenario.to_dict)")
+    src.add_argument("--scenario-set", choices=SCENARIO_SETS, help="a named set (paper-table: the paper's Table I)")
+    parser.add_argument("--seed", type=int, default=1_000_000, help="first paper scenario seed (default 1000000, "
+                        "the test seeds)")
+    parser.add_argument("--planners", default="rfppo,ifds,rrt", help="comma-separated from rfppo, ifds, rrt")
+    parser.add_argument("--out", default="runs/eval", metavar="DIR")
+    parser.add_argument("--training-log", nargs="+", metavar="[LABEL=]PATH",
+                        help="progress.jsonl or run folder(s) for the training-curve figure (Fig 8)")
+    parser.add_argument("--figure-scenario", type=int, default=0, metavar="K", help="scenario index drawn in the figures")
+    parser.add_argument("--rrt-time-limit", type=float, default=1.0, metavar="S", help="RRT* planning time (s)")
+    parser.add_argument("--no-html", action="store_true", help="skip flight.html")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no table on stdout")
+    return parser, parser.parse_args(argv)
+
+
+def _training_logs(items: Sequence[str] | None) -> dict[str, Path]:
+    out: dict[str, Path] = {}
+    for item in items or ():
+        label, _, path = item.rpartition("=") if "=" in item else ("", "", item)
+        p = Path(path)
+        if p.is_dir():
+            p = p / "progress.jsonl"
+        if not p.is_file():
+            raise FileNotFoundError(f"no training log at '{p}'")
+        out[label or p.parent.name] = p
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser, args = _parse(argv)
+    prog = parser.prog
+    try:
+        import rfppo
+        from rfppo import figures
+
+        planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+        controllers = make_controllers(planners, args.policy, args.rrt_time_limit)
+        if not (math.isfinite(args.rrt_time_limit) and args.rrt_time_limit > 0):
+            raise ValueError(f"--rrt-time-limit must be > 0 seconds, got {args.rrt_time_limit}")
+        if args.seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {args.seed}")
+        logs = _training_logs(args.training_log)
+        terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
+        if args.scenario_file:
+            scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
+        elif args.scenario_set:
+            scenarios, source = paper_table_scenarios(terrain), "the paper-table set"
+        else:
+            n = 10 if args.scenarios is None else args.scenarios
+            if not 1 <= n <= 100_000:
+                raise ValueError(f"--scenarios must lie in [1, 100000], got {n}")
+            scenarios = [rfppo.Scenario.paper(args.seed + k, terrain) for k in range(n)]
+            source = f"Scenario.paper seeds {args.seed}..{args.seed + n - 1}"
+        if not 0 <= args.figure_scenario < len(scenarios):
+            raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"--out '{out}' exists and is not a folder")
+    except (OSError, ValueError) as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+
+    config = {"planners": planners, "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
+              "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
+              "scenario_source": source, "scenario_count": len(scenarios),
+              "seeds": [s.seed for s in scenarios], "ifds": {"rho": 0.6, "sigma": 0.8, "theta": 1.1, "beta": 1.0},
+              "rrt_time_limit_s": args.rrt_time_limit, "figure_scenario": args.figure_scenario,
+              "training_logs": {k: str(v) for k, v in logs.items()}}
+    t0 = time.perf_counter()
+    flights = fly_all(scenarios, controllers, progress=not args.quiet)
+    config["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    # Everything is written into a temporary folder beside --out and moved in at the end:
+    # an error or an interruption leaves no half-written report.
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        report = build_report(config, scenarios, flights)
+        (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        table = report_markdown(report)
+        written = figures.write_all(tmp, scenarios[args.figure_scenario],
+                                    {name: fl[args.figure_scenario] for name, fl in flights.items()}, logs)
+        if not args.no_html:
+            from rfppo.view3d import flight_html
+
+            flight_html(tmp / "flight.html", scenarios[args.figure_scenario],
+                        {name: fl[args.figure_scenario] for name, fl in flights.items()})
+            written.append("flight.html")
+        figure_lines = "\n".join(f"![{Path(w).stem}]({w})" for w in written if w.endswith(".png"))
+        (tmp / "report.md").write_text(table + "\n## Figures (scenario " + str(args.figure_scenario) + ")\n\n" +
+                                       figure_lines + "\n", encoding="utf-8")
+        out.mkdir(parents=True, exist_ok=True)
+        for item in tmp.iterdir():
+            os.replace(item, out / item.name)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    shutil.rmtree(tmp, ignore_errors=True)
+    if not args.quiet:
+        print(table)
+        print(f"report: {out / 'report.md'} and {out / 'report.json'}; figures and flight.html in {out}/")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
