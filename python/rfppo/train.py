@@ -326,6 +326,7 @@ class Trainer:
         done_buf = np.zeros((T, N), np.float32)
         val_buf = np.zeros((T, N), np.float32)
         num_updates = max(1, cfg.total_steps // cfg.batch_size)
+        self._truncate_log()
         obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
         next_obs = self._norm(obs, update=True)
         writer = self._writer()
@@ -333,7 +334,69 @@ class Trainer:
         t_start = time.perf_counter()
         steps_at_start = self.global_step
         recent: list[dict[str, Any]] = []
-        while self.update < num_updates:
+        self.interrupted = None
+        restore = self._install_stop_handlers()
+        try:
+            self._loop(num_updates, writer, bar, t_start, steps_at_start, obs_buf, act_buf, logp_buf, rew_buf,
+                       done_buf, val_buf, next_obs, recent)
+        finally:
+            restore()
+        save_checkpoint(self.out / "checkpoint.pt", self.payload())
+        if bar is not None:
+            bar.close()
+        if writer is not None:
+            writer.close()
+        return {"global_step": self.global_step, "updates": self.update, "history": self.history,
+                "interrupted": self.interrupted}
+
+    def _install_stop_handlers(self):
+        """SIGINT / SIGTERM ask the loop to stop after the update in progress (then the final
+        checkpoint is written); a second SIGINT interrupts at once. Main thread only."""
+        import signal
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return lambda: None
+        previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+        def handler(signum, frame):
+            if self.interrupted is not None and signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            self.interrupted = signal.Signals(signum).name
+
+        for sig in previous:
+            signal.signal(sig, handler)
+
+        def restore():
+            for sig, h in previous.items():
+                signal.signal(sig, h)
+
+        return restore
+
+    def _truncate_log(self) -> None:
+        """On resume, drop the progress.jsonl rows a killed run wrote after its last checkpoint
+        (atomically), so the curve continues without duplicates."""
+        log = self.out / "progress.jsonl"
+        if not log.exists():
+            return
+        keep = []
+        with open(log, encoding="utf-8") as fh:
+            for line in fh:
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # a line cut by the kill
+                if int(row.get("update", 0)) <= self.update:
+                    keep.append(json.dumps(row))
+        tmp = log.with_name(log.name + ".tmp")
+        tmp.write_text("".join(k + "\n" for k in keep), encoding="utf-8")
+        os.replace(tmp, log)
+
+    def _loop(self, num_updates, writer, bar, t_start, steps_at_start, obs_buf, act_buf, logp_buf, rew_buf,
+              done_buf, val_buf, next_obs, recent) -> None:
+        cfg = self.cfg
+        T, N = cfg.num_steps, cfg.num_envs
+        while self.update < num_updates and self.interrupted is None:
             if cfg.anneal_lr:
                 frac = 1.0 - self.update / num_updates
                 self.optimizer.set_learning_rates(frac * cfg.lr_actor, frac * cfg.lr_critic)
@@ -381,12 +444,6 @@ class Trainer:
                 self._keep_best(result)
             if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
                 save_checkpoint(self.out / "checkpoint.pt", self.payload())
-        save_checkpoint(self.out / "checkpoint.pt", self.payload())
-        if bar is not None:
-            bar.close()
-        if writer is not None:
-            writer.close()
-        return {"global_step": self.global_step, "updates": self.update, "history": self.history}
 
     def _update(self, obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value) -> dict[str, float]:
         torch = _torch()
@@ -619,7 +676,11 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     last = result["history"][-1] if result["history"] else {}
     print(json.dumps({"out": str(out), "global_step": result["global_step"], "updates": result["updates"],
-                      "last": last}, indent=2))
+                      "interrupted": result["interrupted"], "last": last}, indent=2))
+    if result["interrupted"]:
+        print(f"rfppo-train: stopped by {result['interrupted']} after update {result['updates']}; the checkpoint "
+              f"is in {out} (continue with --resume {out})", file=sys.stderr)
+        return 130
     return 0
 
 
