@@ -7,6 +7,8 @@
 #include <gdal_utils.h>
 #include <ogr_spatialref.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -21,6 +23,19 @@
 
 namespace rfppo {
 namespace {
+
+/// Refuses, before allocating, work that needs more than half of the machine's physical memory.
+void requireFitsInMemory(double bytes, const std::string& what) {
+  const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page_size <= 0) return;  // unknown: rely on max_cells
+  const double budget = 0.5 * static_cast<double>(pages) * static_cast<double>(page_size);
+  if (bytes > budget)
+    throw std::invalid_argument(what + " needs about " + std::to_string(static_cast<long long>(bytes / 1048576.0)) +
+                                " MiB, more than half of this machine's memory (" +
+                                std::to_string(static_cast<long long>(2.0 * budget / 1048576.0)) +
+                                " MiB); crop it or choose a coarser resolution");
+}
+
 
 void ensureGdalRegistered() {
   static std::once_flag once;
@@ -307,6 +322,9 @@ Terrain loadDem(const std::vector<std::string>& paths, const DemLoadConfig& conf
       throw std::invalid_argument("the region of " + source_label + " covers fewer than 2 x 2 cells");
   }
   const double window_cells = static_cast<double>(win.width) * static_cast<double>(win.height);
+  // float heights + byte mask + the filled copy, before any grid is built
+  requireFitsInMemory(window_cells * 9.0, source_label + " region (" + std::to_string(win.width) + " x " +
+                                              std::to_string(win.height) + " cells)");
   if (window_cells > config.max_cells)
     throw std::invalid_argument(source_label + " region has " + std::to_string(win.width) + " x " +
                                 std::to_string(win.height) + " cells, more than the limit of " +
@@ -441,6 +459,8 @@ Terrain loadDem(const std::vector<std::string>& paths, const DemLoadConfig& conf
                                   std::to_string(resolution) + " m");
     grid.cols = static_cast<std::size_t>(std::floor((box.xmax - box.xmin) / resolution)) + 1;
     grid.rows = static_cast<std::size_t>(std::floor((box.ymax - box.ymin) / resolution)) + 1;
+    requireFitsInMemory(static_cast<double>(grid.cols) * static_cast<double>(grid.rows) * 12.0,
+                        "a " + std::to_string(resolution) + " m grid over " + source_label);
     if (static_cast<double>(grid.cols) * static_cast<double>(grid.rows) > config.max_cells)
       throw std::invalid_argument("a " + std::to_string(resolution) + " m grid over " +
                                   source_label + " has " + std::to_string(grid.cols) + " x " +

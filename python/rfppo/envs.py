@@ -203,7 +203,7 @@ class TFTAEnv(_NativeEnvMixin, gym.Env):
         return self._obs[0].copy(), {"scenario": Scenario._wrap(self._env.scenario(0), self.terrain)}
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float32).reshape(1, 4)
+        a = _as_actions(action).reshape(1, 4)
         self._env.step(a)  # validates: NaN/inf -> ValueError
         done = bool(self._env.final_mask()[0])
         obs = (self._final if done else self._obs)[0].copy()
@@ -250,7 +250,7 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
         return self._obs.copy(), {}
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float32)
+        a = _as_actions(actions)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         self._env.step(a)  # validates: NaN/inf -> ValueError naming the environment
@@ -268,6 +268,13 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
             infos["_episode"] = done
         return (self._obs.copy(), np.array(rewards, dtype=np.float64), term.view(np.bool_).copy(),
                 trunc.view(np.bool_).copy(), infos)
+
+
+def _as_actions(actions) -> np.ndarray:
+    """float32 actions; finite values are clamped to [-1, 1] first (as the env does), so a huge
+    finite value is not turned into inf by the cast; NaN and inf stay and are refused."""
+    a = np.asarray(actions, dtype=np.float64)
+    return np.where(np.isfinite(a), np.clip(a, -1.0, 1.0), a).astype(np.float32)
 
 
 def register() -> None:

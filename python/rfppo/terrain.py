@@ -133,7 +133,11 @@ class Terrain:
     ) -> Terrain:
         """A synthetic terrain (no geographic frame): ``heights[i, j]`` at
         ``(origin[0] + j*resolution, origin[1] + i*resolution)``, row 0 south."""
-        arr = np.asarray(heights, dtype=np.float32)
+        arr64 = np.asarray(heights, dtype=np.float64)
+        too_big = np.isfinite(arr64) & (np.abs(arr64) > np.finfo(np.float32).max)
+        if too_big.any():
+            raise ValueError(f"heights must fit float32 (|h| <= 3.4e38 m), got {arr64[too_big].flat[0]:g}")
+        arr = arr64.astype(np.float32)
         native = _core.Terrain(arr, float(origin[0]), float(origin[1]), float(resolution))
         return cls(native, {"sources": ["<array>"]})
 
