@@ -49,6 +49,8 @@ EnvConfig configFromDict(const py::dict& d) {
   get("dropout", c.dropout_probability); get("goal_radius_m", c.goal_radius_m); get("max_steps", c.max_steps);
   get("route_length_m", c.generator.route_length_m); get("threat_groups", c.generator.threat_groups);
   get("min_threats_per_group", c.generator.min_threats_per_group);
+  get("scenario_seed_low", c.scenario_seed_low); get("scenario_seed_high", c.scenario_seed_high);
+  get("sequential_scenarios", c.sequential_scenarios);
   get("max_threats_per_group", c.generator.max_threats_per_group);
   get("start_clearance_m", c.generator.altitude_above_ground_m); get("num_threads", c.num_threads);
   reader.rejectUnknown();

@@ -74,6 +74,9 @@ void EnvConfig::validate() const {
   detail::requireRange(dropout_probability, 0.0, 1.0, "dropout probability");
   detail::requirePositive(goal_radius_m, "goal radius");
   if (max_steps > 10'000'000) throw std::invalid_argument("max_steps exceeds the limit of 10000000");
+  if (!(scenario_seed_low < scenario_seed_high))
+    throw std::invalid_argument("scenario seeds need low < high, got [" + std::to_string(scenario_seed_low) + ", " +
+                                std::to_string(scenario_seed_high) + ")");
   if (num_threads < 1 || num_threads > 256)
     throw std::invalid_argument("num_threads must lie in [1, 256], got " + std::to_string(num_threads));
 }
@@ -118,6 +121,7 @@ void BatchEnv::reset(std::uint64_t seed) {
 void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
   Slot& s = slots_.at(i);
   s.rng.seed(seed ^ 0xA0761D6478BD642FULL);
+  s.episodes = 0;
   beginEpisode(i);
   final_mask_[i] = 0;
   terminated_[i] = truncated_[i] = 0;
@@ -131,14 +135,19 @@ void BatchEnv::beginEpisode(std::size_t i) {
   Slot& s = slots_[i];
   Scenario scenario;
   if (!scenarios_.empty()) {
-    scenario = scenarios_[s.rng() % scenarios_.size()];
+    const std::size_t k = config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % scenarios_.size()
+                                                       : s.rng() % scenarios_.size();
+    scenario = scenarios_[k];
   } else {
-    scenario = generator_->sample(s.rng());
+    const std::uint64_t span = config_.scenario_seed_high - config_.scenario_seed_low;
+    const std::uint64_t k = config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % span : s.rng() % span;
+    scenario = generator_->sample(config_.scenario_seed_low + k);
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;
     scenario.max_steps = config_.max_steps;
   }
+  ++s.episodes;
   s.sim = std::make_unique<FlightSimulator>(std::move(scenario), /*record=*/false);
   const Scenario& sc = s.sim->scenario();
   s.initial_distance = std::max(1.0, (sc.goal - sc.start).norm());

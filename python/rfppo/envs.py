@@ -101,6 +101,13 @@ class EnvConfig:
     min_threats_per_group: int = 1
     max_threats_per_group: int = 2
     start_clearance_m: float = 500.0
+    # generated scenarios: seeds drawn from [low, high) (default: the training seeds; validation
+    # 900 000 - 999 999, test from 1 000 000)
+    scenario_seed_low: int = 0
+    scenario_seed_high: int = 900_000
+    # True: env i's j-th episode takes scenario number (i + j * num_envs) of the list (or seed
+    # low + that number modulo the range) instead of a random draw (for evaluation)
+    sequential_scenarios: bool = False
     # threads per batch step of the vector env
     num_threads: int = 1
 
@@ -117,11 +124,13 @@ class EnvConfig:
         d["profile_ahead_m"] = [float(v) for v in d["profile_ahead_m"]]
         d["key_distances_m"] = [float(v) for v in d["key_distances_m"]]
         for key in ("threat_slots", "max_steps", "threat_groups", "min_threats_per_group",
-                    "max_threats_per_group", "num_threads"):
+                    "max_threats_per_group", "num_threads", "scenario_seed_low", "scenario_seed_high"):
             value = d[key]
             if isinstance(value, float) and not value.is_integer():
                 raise ValueError(f"env config '{key}' must be an integer, got {value}")
             d[key] = int(value)
+            if key.startswith("scenario_seed") and d[key] < 0:
+                raise ValueError(f"env config '{key}' must be >= 0, got {value}")
             if key == "max_steps" and d[key] < 0:
                 raise ValueError(f"env config 'max_steps' must be >= 0, got {value}")
         return d

@@ -517,11 +517,28 @@ class Trainer:
         layers = self.nets.numpy_rollout_layers()
         return np.tanh(mlp_forward(layers, self._norm(np.asarray(obs), update=False))[:, :self.act_dim])
 
+    def _validation_env(self, episodes: int):
+        """The validation set: env k flies the scenario of seed eval_seed + k (for the rfppo env:
+        Scenario.paper(eval_seed + k) under the run's env settings), built once."""
+        cached = getattr(self, "_eval_env", None)
+        if cached is not None and cached[0] == episodes:
+            return cached[1]
+        if self.cfg.env_id == "rfppo/TFTA-v0":
+            from rfppo.envs import TFTAVectorEnv
+
+            env = TFTAVectorEnv(episodes, self.envs.terrain, **{
+                **self.cfg.env_config, "key_points": False, "scenario_seed_low": self.cfg.eval_seed,
+                "scenario_seed_high": self.cfg.eval_seed + episodes, "sequential_scenarios": True})
+        else:
+            env = make_envs(dataclasses.replace(self.cfg, key_points=False), episodes)
+        self._eval_env = (episodes, env)
+        return env
+
     # -- evaluation (deterministic actions, frozen normalisation, fixed validation scenarios)
     def evaluate(self, episodes: int) -> dict[str, float]:
         if episodes <= 0:
             return {}
-        env = make_envs(dataclasses.replace(self.cfg, key_points=False), episodes)
+        env = self._validation_env(episodes)
         obs, _ = env.reset(seed=self.cfg.eval_seed)
         returns = np.zeros(episodes)
         finished = np.zeros(episodes, bool)

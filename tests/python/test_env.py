@@ -318,3 +318,21 @@ def test_shaping_terms_by_hand(flat):
 def test_shaping_weights_must_be_non_negative(flat):
     with pytest.raises(ValueError, match="step_cost"):
         TFTAEnv(flat, key_points=False, step_cost=-1.0)
+
+
+def test_generated_seeds_come_from_the_configured_range_and_match_scenario_paper(pyrenees):
+    env = TFTAVectorEnv(3, pyrenees, key_points=False, scenario_seed_low=900_000, scenario_seed_high=900_003,
+                        sequential_scenarios=True)
+    env.reset(seed=0)
+    for i in range(3):
+        native = env._env.scenario(i)
+        paper = rfppo.Scenario.paper(900_000 + i, pyrenees)
+        assert native.seed == 900_000 + i
+        np.testing.assert_array_equal(np.asarray(native.start), paper.start)
+        np.testing.assert_array_equal(np.asarray(native.goal), paper.goal)
+    # random draws stay inside the training range by default
+    train_env = TFTAVectorEnv(8, pyrenees, key_points=False)
+    train_env.reset(seed=5)
+    assert all(0 <= train_env._env.scenario(i).seed < 900_000 for i in range(8))
+    with pytest.raises(ValueError, match="low < high"):
+        TFTAVectorEnv(1, pyrenees, key_points=False, scenario_seed_low=5, scenario_seed_high=5)

@@ -61,6 +61,13 @@ struct EnvConfig {
   double goal_radius_m = 1500.0;
   std::size_t max_steps = 0;             ///< 0: the scenario's default limit
   PaperScenarioConfig generator;
+  /// Generated scenarios use seeds drawn uniformly from [low, high): by default the training
+  /// seeds (validation: 900 000 - 999 999; test: from 1 000 000).
+  std::uint64_t scenario_seed_low = 0, scenario_seed_high = 900'000;
+  /// false: each episode draws a scenario (from the list, or a seed from the range) at random;
+  /// true: environment i's j-th episode takes number (i + j * num_envs) mod count of the list, or
+  /// seed low + that mod (high - low) (for evaluation: one env per scenario, in order).
+  bool sequential_scenarios = false;
   int num_threads = 1;                   ///< threads per batch step
   void validate() const;
   std::size_t observationSize() const;
@@ -136,6 +143,7 @@ class BatchEnv {
     double previous_distance = 0.0;
     Eigen::Vector3d previous_direction = Eigen::Vector3d::UnitX();
     std::size_t next_key = 0;
+    std::size_t episodes = 0;  ///< episodes begun since the last reset
     float previous_action[4] = {0, 0, 0, 0};
     double ret = 0.0;
     int length = 0;
