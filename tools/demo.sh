@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# Set up (tools/setup.sh), then run the main job on the bundled default map. For now: load
-# the Pyrenees SRTM map into its local metric frame (summary + hillshade), then fly the IFDS
-# baseline across the mountains on the paper's scenario (metrics + overhead view).
+# Set up (tools/setup.sh), then the main job on the bundled default map: rfppo-eval flies the
+# shipped RFPPO policy, the IFDS baseline and the global RRT* baseline on 10 test scenarios of
+# the paper (Scenario.paper seeds 1000000-1000009) and writes the comparison table, the paper's
+# figures and an interactive 3-D view into runs/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
 out=runs/demo
-mkdir -p "$out"
-.venv/bin/rfppo-terrain --png "$out/hillshade.png" | tee "$out/terrain_summary.json"
-.venv/bin/rfppo-fly --seed 0 --png "$out/ifds_flight.png" --save-scenario "$out/scenario.json" \
-  | tee "$out/ifds_flight.json"
+curve=$(.venv/bin/python -c "from rfppo.policy import shipped_training_log; print(shipped_training_log())")
+.venv/bin/rfppo-eval --scenarios 10 --seed 1000000 --planners rfppo,ifds,rrt --out "$out" \
+  --training-log "shipped policy=$curve"
 echo
-echo "terrain summary: $out/terrain_summary.json"
-echo "hillshade:       $out/hillshade.png"
-echo "IFDS flight:     $out/ifds_flight.json, $out/ifds_flight.png (scenario: $out/scenario.json)"
+echo "table:   $out/report.md (all numbers: $out/report.json)"
+echo "figures: $out/fig3_overview.png, fig4ab_altitude_clearance.png, fig4cd_angles.png,"
+echo "         fig5a_actions.png, fig5b_decision_time.png, fig6b_threat_distance.png, fig8_training.png"
+echo "3-D:     $out/flight.html (open in a browser; works offline)"

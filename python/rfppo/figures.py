@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.plots import _pyplot, _save, _shaded_relief
+from rfppo.plots import _pyplot, _save, _shaded_relief, map_box
 
 COLOURS = {"rfppo": "#d62728", "ifds": "#1f77b4", "rrt": "#2ca02c"}
 LABELS = {"rfppo": "RFPPO", "ifds": "IFDS", "rrt": "RRT* (global)"}
@@ -30,14 +30,12 @@ def _label(name: str, flight) -> str:
     return f"{LABELS.get(name, name)} ({flight.status.replace('_', ' ')})"
 
 
-def overview_png(path, scenario, flights: dict[str, Any]) -> str:
+def overview_png(path, scenario, flights: dict[str, Any], title: str | None = None) -> str:
     """Fig 3: the flights seen from above, the threats' tracks and their kill zones at the end."""
     plt = _pyplot()
     terrain = scenario.terrain
-    pts = np.vstack([f.positions[:, :2] for f in flights.values()] + [scenario.start[None, :2], scenario.goal[None, :2]])
-    lo, hi = pts.min(axis=0) - 8000.0, pts.max(axis=0) + 8000.0
-    xmin, xmax, ymin, ymax = terrain.bounds
-    box = (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
+    box = map_box(terrain, np.vstack([f.positions[:, :2] for f in flights.values()] +
+                                     [scenario.start[None, :2], scenario.goal[None, :2]]))
     aspect = (box[3] - box[2]) / max(box[1] - box[0], 1.0)
     fig, ax = plt.subplots(figsize=(6.5, min(13.0, 5.5 * aspect + 1.0)), dpi=120)
     sm = _shaded_relief(ax, terrain, box=box)
@@ -57,50 +55,50 @@ def overview_png(path, scenario, flights: dict[str, Any]) -> str:
     ax.set_ylim(box[2] / 1e3, box[3] / 1e3)
     ax.legend(loc="lower right", fontsize=7)
     fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.7)
-    ax.set_title("Fig 3: flights over the terrain", fontsize=9)
+    ax.set_title(title or "Fig 3: flights over the terrain", fontsize=9)
     return _save(fig, path)
+
+
+def _two_panels(plt, top_title, top_ylabel, bottom_title, bottom_ylabel, xlabel="flown distance (km)"):
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
+    a.set_title(top_title, fontsize=9)
+    a.set_ylabel(top_ylabel)
+    b.set_title(bottom_title, fontsize=9)
+    b.set_ylabel(bottom_ylabel)
+    b.set_xlabel(xlabel)
+    return fig, a, b
 
 
 def altitude_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 4a-b: altitude with the terrain under each flight; clearance with the band."""
-    plt = _pyplot()
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
+    fig, a, b = _two_panels(_pyplot(), "Fig 4a: altitude and terrain", "altitude (m)",
+                            "Fig 4b: clearance and the terrain-following band", "ground clearance (m)")
     low, high = scenario.band
     for k, (name, f) in enumerate(flights.items()):
         d = _distance_km(f)
-        ground = f.positions[:, 2] - f.heights_above_ground
         if k == 0:
-            a.fill_between(d, 0, ground, color="0.75", label=f"terrain under {LABELS.get(name, name)}")
+            a.fill_between(d, 0, f.positions[:, 2] - f.heights_above_ground, color="0.75",
+                           label=f"terrain under {LABELS.get(name, name)}")
         a.plot(d, f.positions[:, 2], color=COLOURS.get(name, "k"), lw=1.0, label=_label(name, f))
         b.plot(d, f.heights_above_ground, color=COLOURS.get(name, "k"), lw=1.0, label=LABELS.get(name, name))
     b.axhspan(low, high, color="gold", alpha=0.3, label=f"band {low:.0f}-{high:.0f} m")
-    a.set_ylabel("altitude (m)")
-    a.set_title("Fig 4a: altitude and terrain", fontsize=9)
     a.legend(fontsize=7)
-    b.set_ylabel("ground clearance (m)")
-    b.set_xlabel("flown distance (km)")
-    b.set_title("Fig 4b: clearance and the terrain-following band", fontsize=9)
     b.legend(fontsize=7)
     return _save(fig, path)
 
 
 def angles_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 4c-d: climb angle and track angle along the flight."""
-    plt = _pyplot()
-    fig, (c, d) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
+    fig, c, d = _two_panels(_pyplot(), "Fig 4c: climb angle (dashed: the aircraft's limits)", "climb angle (°)",
+                            "Fig 4d: track angle", "track angle (°, unwrapped)")
     for name, f in flights.items():
         x = _distance_km(f)
         c.plot(x, np.degrees(f.climb_angles), color=COLOURS.get(name, "k"), lw=1.0, label=LABELS.get(name, name))
-        d.plot(x, np.degrees(np.unwrap(f.track_angles)), color=COLOURS.get(name, "k"), lw=1.0, label=LABELS.get(name, name))
-    ac = scenario.aircraft
-    for limit in (ac.max_climb_deg, -ac.max_dive_deg):
+        d.plot(x, np.degrees(np.unwrap(f.track_angles)), color=COLOURS.get(name, "k"), lw=1.0,
+               label=LABELS.get(name, name))
+    for limit in (scenario.aircraft.max_climb_deg, -scenario.aircraft.max_dive_deg):
         c.axhline(limit, color="0.4", ls="--", lw=0.8)
-    c.set_ylabel("climb angle (°)")
-    c.set_title("Fig 4c: climb angle (dashed: the aircraft's limit)", fontsize=9)
     c.legend(fontsize=7)
-    d.set_ylabel("track angle (°, unwrapped)")
-    d.set_xlabel("flown distance (km)")
-    d.set_title("Fig 4d: track angle", fontsize=9)
     d.legend(fontsize=7)
     return _save(fig, path)
 

@@ -42,36 +42,19 @@ def _shaded_relief(ax, terrain: Terrain, max_pixels: int = 1600, box=None):
     return plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(float(h.min()), float(h.max())))
 
 
-def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
-    """Overhead view of a flight over the shaded relief around it, with the threats' tracks
-    during the flight, their kill zones (R_obs) at the end, start and goal."""
-    plt = _pyplot()
-    scenario = flight.scenario
-    terrain = scenario.terrain
-    pts = np.vstack([flight.positions[:, :2], scenario.start[None, :2], scenario.goal[None, :2]])
-    lo, hi = pts.min(axis=0) - 8000.0, pts.max(axis=0) + 8000.0
+def map_box(terrain: Terrain, points_xy: np.ndarray, margin_m: float = 8000.0) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) around the points plus a margin, clipped to the map."""
+    lo, hi = points_xy.min(axis=0) - margin_m, points_xy.max(axis=0) + margin_m
     xmin, xmax, ymin, ymax = terrain.bounds
-    box = (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
-    aspect = (box[3] - box[2]) / max(box[1] - box[0], 1.0)
-    fig, ax = plt.subplots(figsize=(6.5, min(13.0, 5.5 * aspect + 1.0)), dpi=120)
-    sm = _shaded_relief(ax, terrain, box=box)
-    times = flight.times
-    for k, th in enumerate(scenario.threats):
-        track = np.array([th.center_at(t) for t in times[:: max(1, len(times) // 200)]]) / 1e3
-        ax.plot(track[:, 0], track[:, 1], color="crimson", lw=0.8, alpha=0.7)
-        end = np.asarray(th.center_at(times[-1])) / 1e3
-        ax.add_patch(plt.Circle(end[:2], th.r_obs / 1e3, color="crimson", alpha=0.25, lw=0))
-    xy = flight.positions / 1e3
-    ax.plot(xy[:, 0], xy[:, 1], color="white", lw=2.2)
-    ax.plot(xy[:, 0], xy[:, 1], color="black", lw=1.0, label=f"flight ({flight.status})")
-    ax.plot(*scenario.start[:2] / 1e3, "o", color="yellow", mec="black", label="start")
-    ax.plot(*scenario.goal[:2] / 1e3, "*", color="yellow", mec="black", ms=12, label="goal")
-    ax.set_xlim(box[0] / 1e3, box[1] / 1e3)
-    ax.set_ylim(box[2] / 1e3, box[3] / 1e3)
-    ax.legend(loc="lower right", fontsize=7)
-    fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.7)
-    ax.set_title(title or repr(flight), fontsize=9)
-    return _save(fig, path)
+    return (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
+
+
+def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
+    """Overhead view of one flight over the shaded relief around it, with the threats' tracks
+    during the flight, their kill zones (R_obs) at the end, start and goal."""
+    from rfppo.figures import overview_png
+
+    return overview_png(path, flight.scenario, {"flight": flight}, title=title or repr(flight))
 
 
 def _save(fig, path) -> str:

@@ -12,10 +12,16 @@ import numpy as np
 from rfppo import _core
 
 SHIPPED_POLICY = "policy.pt"
+SHIPPED_TRAINING_LOG = "policy_training.jsonl"
 
 
 def shipped_policy_path() -> str:
     return str(resources.files("rfppo") / "data" / SHIPPED_POLICY)
+
+
+def shipped_training_log() -> str:
+    """The shipped policy's training curve (progress.jsonl of its run)."""
+    return str(resources.files("rfppo") / "data" / SHIPPED_TRAINING_LOG)
 
 
 class PolicyController:

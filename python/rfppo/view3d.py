@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 
 from rfppo.figures import COLOURS, LABELS
+from rfppo.plots import map_box
 
 
 def _terrain_window(scenario, flights: dict[str, Any], margin_m: float = 8_000.0, max_nodes: int = 160):
     terrain = scenario.terrain
-    pts = np.vstack([f.positions[:, :2] for f in flights.values()] + [scenario.start[None, :2], scenario.goal[None, :2]])
-    xmin, xmax, ymin, ymax = terrain.bounds
-    lo = np.maximum(pts.min(axis=0) - margin_m, [xmin, ymin])
-    hi = np.minimum(pts.max(axis=0) + margin_m, [xmax, ymax])
+    box = map_box(terrain, np.vstack([f.positions[:, :2] for f in flights.values()] +
+                                     [scenario.start[None, :2], scenario.goal[None, :2]]), margin_m)
+    lo, hi = np.array([box[0], box[2]]), np.array([box[1], box[3]])
     step = max(terrain.resolution, float(max(hi - lo)) / max_nodes)
     xs = np.arange(lo[0], hi[0] + 1e-6, step)
     ys = np.arange(lo[1], hi[1] + 1e-6, step)
