@@ -466,31 +466,32 @@ class Trainer:
         b_ret = torch.from_numpy(ret.reshape(-1).astype(np.float32))
         nets, log_std = self.nets, self.nets.log_std
         half_log_2pi = 0.5 * math.log(2 * math.pi)
-        idx = np.arange(cfg.batch_size)
-        sums = torch.zeros(5, dtype=torch.float64)  # policy loss, value loss, entropy, approx kl, clip fraction
-        n = 0
+        parts: list = []  # per minibatch: policy loss, value loss, entropy, approx kl, clip fraction
+        mbs = cfg.minibatch_size
         for _ in range(cfg.update_epochs):
-            np.random.shuffle(idx)
-            for start in range(0, cfg.batch_size, cfg.minibatch_size):
-                mb = torch.from_numpy(idx[start:start + cfg.minibatch_size])
-                obs = b_obs[mb]
-                mean, value = nets.forward(obs)
-                logp = (-0.5 * ((b_act[mb] - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + self.act_dim * half_log_2pi)
-                log_ratio = logp - b_logp[mb]
+            # one shuffle per epoch (a gather per buffer); the minibatches are then contiguous views
+            perm = torch.from_numpy(np.random.permutation(cfg.batch_size))
+            e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (b_obs, b_act, b_logp, b_adv, b_ret))
+            for start in range(0, cfg.batch_size, mbs):
+                sl = slice(start, start + mbs)
+                mean, value = nets.forward(e_obs[sl])
+                logp = (-0.5 * ((e_act[sl] - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + self.act_dim * half_log_2pi)
+                log_ratio = logp - e_logp[sl]
                 ratio = log_ratio.exp()
-                a = b_adv[mb]
+                a = e_adv[sl]
                 a = (a - a.mean()) / (a.std() + 1e-8)
                 pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
                 entropy = (0.5 + half_log_2pi + log_std).sum()
-                v_loss = 0.5 * ((value - b_ret[mb]) ** 2).mean()
+                v_loss = 0.5 * ((value - e_ret[sl]) ** 2).mean()
                 nets.zero_grad()
                 (pg_loss - cfg.ent_coef * entropy + v_loss).backward()
                 nets.clip_grad_norms(cfg.max_grad_norm)
                 self.optimizer.step()
                 with torch.no_grad():
-                    sums += torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
-                                         ((ratio - 1).abs() > cfg.clip_coef).float().mean())).double()
-                n += 1
+                    parts.append(torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
+                                              ((ratio - 1).abs() > cfg.clip_coef).float().mean())))
+        sums = torch.stack(parts).double().sum(0)
+        n = len(parts)
         stats = dict(zip(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), (sums / n).tolist()))
         b_val = val_buf.reshape(-1).astype(np.float64)
         var_y = float(np.var(ret))
