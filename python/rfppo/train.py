@@ -89,8 +89,13 @@ class TrainConfig:
 
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # Tuned to learn quickly on two CPU cores.
-    "default": {},
+    # Tuned to learn quickly on two CPU cores (the shipped policy's recipe; docs/model.md §6 on
+    # why the env's reward weights differ from the paper's, docs/benchmarks.md for its numbers).
+    "default": {
+        "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "env_config": {"progress_weight": 0.0, "progress_gain": 100.0, "step_cost": 0.1, "turn_weight": 40.0,
+                       "w_h": 0.1, "w_p": 0.1, "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0},
+    },
     # The paper's settings (section III): batch 512, both learning rates 1e-3, gamma 0.98,
     # 10 000 episodes (about 7 M steps at ~700 steps per episode).
     "paper": {"num_envs": 8, "num_steps": 64, "lr_actor": 1e-3, "lr_critic": 1e-3, "gamma": 0.98,
@@ -107,6 +112,10 @@ def make_config(preset: str = "default", **overrides: Any) -> TrainConfig:
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r} (one of {', '.join(PRESETS)})")
     values = {**PRESETS[preset], **overrides}
+    if "env_config" in overrides and overrides["env_config"] is not None:  # merged, not replaced
+        if not isinstance(overrides["env_config"], dict):
+            raise ValueError(f"env_config must be a mapping of rfppo.EnvConfig settings, got {overrides['env_config']!r}")
+        values["env_config"] = {**PRESETS[preset].get("env_config", {}), **overrides["env_config"]}
     names = {f.name for f in dataclasses.fields(TrainConfig)}
     unknown = sorted(set(values) - names)
     if unknown:
