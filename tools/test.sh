@@ -17,7 +17,7 @@ status=0
 echo "== C++ tests (ctest)"
 .venv/bin/ctest --test-dir build/py --output-on-failure -j2 || status=1
 if [ "$sanitize" = 1 ]; then
-  echo "== C++ tests under ASan + UBSan (build/asan)"
+  echo "== C++ tests under ASan + UBSan (build/asan; the C++ tests only: the Python extension is not instrumented)"
   .venv/bin/cmake -S . -B build/asan -G Ninja -DBUILD_TESTING=ON -DRFPPO_BUILD_PYTHON=OFF \
     -DRFPPO_SANITIZE=address,undefined -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_MAKE_PROGRAM="$PWD/.venv/bin/ninja" >/dev/null

@@ -248,13 +248,16 @@ def report_markdown(report: dict[str, Any]) -> str:
     lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
     if "rfppo" in planners and "ifds" in planners:
         r, i = planners["rfppo"]["aggregate"], planners["ifds"]["aggregate"]
+        def lower(metric, digits):  # compared as printed: equal to the printed digits is not lower
+            return round(r[metric]["mean"], digits) < round(i[metric]["mean"], digits)
+
         checks = [("no collision", r["terrain_collisions"] + r["threat_collisions"] == 0,
                    f"{r['terrain_collisions']} terrain, {r['threat_collisions']} threat"),
-                  ("shorter mean path", r["path_length_km"]["mean"] < i["path_length_km"]["mean"],
+                  ("shorter mean path", lower("path_length_km", 2),
                    f"{r['path_length_km']['mean']:.2f} vs {i['path_length_km']['mean']:.2f} km"),
-                  ("lower smoothness value", r["smoothness"]["mean"] < i["smoothness"]["mean"],
+                  ("lower smoothness value", lower("smoothness", 5),
                    f"{r['smoothness']['mean']:.5f} vs {i['smoothness']['mean']:.5f}"),
-                  ("lower maximum climb angle", r["max_climb_deg"]["mean"] < i["max_climb_deg"]["mean"],
+                  ("lower maximum climb angle", lower("max_climb_deg", 2),
                    f"{r['max_climb_deg']['mean']:.2f}° vs {i['max_climb_deg']['mean']:.2f}°")]
         for what, ok, detail in checks:
             lines.append(f"- {'yes' if ok else '**no**'} — {what}: {detail}")
