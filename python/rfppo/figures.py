@@ -38,7 +38,7 @@ def overview_png(path, scenario, flights: dict[str, Any], title: str | None = No
                                      [scenario.start[None, :2], scenario.goal[None, :2]]))
     aspect = (box[3] - box[2]) / max(box[1] - box[0], 1.0)
     fig, ax = plt.subplots(figsize=(6.5, min(13.0, 5.5 * aspect + 1.0)), dpi=120)
-    sm = _shaded_relief(ax, terrain, box=box)
+    sm = _shaded_relief(ax, terrain, max_pixels=900, box=box)
     t_end = max(f.times[-1] for f in flights.values())
     times = np.linspace(0.0, t_end, 300)
     for k, th in enumerate(scenario.threats):
