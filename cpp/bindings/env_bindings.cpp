@@ -136,9 +136,16 @@ void bindEnv(py::module_& m) {
              if (max_iterations == 0) throw std::invalid_argument("max_iterations must be > 0");
              if (!(time_limit > 0) || !std::isfinite(time_limit)) throw std::invalid_argument("time_limit must be > 0");
              env.setJudge([terrain, config, max_iterations, time_limit](const ReachabilityQuery& q) {
-               const Reachability r = checkReachability(terrain, q.scenario->aircraft, config, q.state, q.time_s,
-                                                        q.scenario->goal, q.scenario->threats, max_iterations, time_limit);
-               return ReachabilityAnswer{r.reachable, r.fail_step};
+               try {
+                 const Reachability r = checkReachability(terrain, q.scenario->aircraft, config, q.state, q.time_s,
+                                                          q.scenario->goal, q.scenario->threats, max_iterations,
+                                                          time_limit);
+                 return ReachabilityAnswer{r.reachable, r.fail_step};
+               } catch (const std::invalid_argument&) {
+                 // A state the planner cannot represent (e.g. above its ceiling): no evidence that
+                 // the goal is unreachable, so no key-point penalty.
+                 return ReachabilityAnswer{true, 0.0};
+               }
              });
            },
            py::arg("terrain"), py::arg("config"), py::arg("max_iterations"), py::arg("time_limit"),

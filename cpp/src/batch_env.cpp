@@ -29,11 +29,12 @@ void RewardConfig::validate() const {
       {w_h, "w_h"}, {w_o, "w_o"}, {w_p, "w_p"}, {w_r, "w_r"}, {chi, "chi"}, {delta, "delta"},
       {progress_weight, "progress_weight"}, {alpha, "alpha"}, {beta, "beta"}, {k, "k"}, {phi, "phi"},
       {progress_gain, "progress_gain"}, {step_cost, "step_cost"}, {turn_weight, "turn_weight"}};
-  for (const auto& [v, name] : weights) detail::requireNonNegative(v, std::string("reward weight ") + name);
+  // bounded so no weighted term can overflow the float32 reward (found by fuzzing: w_h = 3.4e38)
+  for (const auto& [v, name] : weights) detail::requireRange(v, 0.0, 1e6, std::string("reward weight ") + name);
   detail::requireRange(good_climb_rad, 1e-3, 1.5, "good climb angle (rad)");
   detail::requireRange(good_track_rad, 1e-3, M_PI, "good track deviation (rad)");
-  detail::requireFinite(goal_reward, "goal reward");
-  detail::requireFinite(crash_reward, "crash reward");
+  detail::requireRange(goal_reward, -1e9, 1e9, "goal reward");
+  detail::requireRange(crash_reward, -1e9, 1e9, "crash reward");
 }
 
 void ActionMap::validate() const {

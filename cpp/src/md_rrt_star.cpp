@@ -96,6 +96,19 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
   detail::requireFinite(start.track_rad, "start track");
   detail::requireFinite(start.climb_rad, "start climb");
   detail::requireFinite(start_time_s, "start time");
+  // Found by fuzzing: a goal far above the state space gave an infinite fail step, and start ==
+  // goal made OMPL's informed sampler throw (a zero transverse diameter).
+  for (const auto& [p, name] : {std::pair{start.position, "planner start"}, std::pair{goal, "planner goal"}}) {
+    if (!terrain_->contains(p.x(), p.y()))
+      throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is off the map");
+    const double ceiling = terrain_->maxHeight() + 5000.0;
+    if (p.z() > ceiling)
+      throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is above the planner's ceiling (" +
+                                  detail::str(ceiling) + " m)");
+  }
+  if ((goal - start.position).norm() <= config_.goal_radius_m)
+    throw std::invalid_argument("planner start lies within the goal radius (" + detail::str(config_.goal_radius_m) +
+                                " m) of the goal: nothing to plan");
   for (std::size_t k = 0; k < threats.size(); ++k) {
     try {
       threats[k].validate();
@@ -414,6 +427,12 @@ Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const Air
                                std::size_t max_iterations, double time_limit_s) {
   if (max_iterations == 0) throw std::invalid_argument("max_iterations must be > 0");
   detail::requirePositive(time_limit_s, "time limit");
+  if (state.position.allFinite() && goal.allFinite() &&
+      (goal - state.position).norm() <= config.goal_radius_m) {
+    Reachability at_goal;
+    at_goal.reachable = true;  // already within the goal radius
+    return at_goal;
+  }
   MdRrtStar planner(std::move(terrain), aircraft, config);
   planner.setQuery(state, time_s, goal, threats);
   planner.setup();

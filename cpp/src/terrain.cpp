@@ -1,5 +1,7 @@
 #include "rfppo/terrain.hpp"
 
+#include "validate.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -33,9 +35,10 @@ Terrain::Terrain(GridSpec grid, std::vector<float> heights, std::shared_ptr<cons
   if (grid_.rows < 2 || grid_.cols < 2)
     throw std::invalid_argument("terrain grid must have at least 2 x 2 nodes, got " +
                                 std::to_string(grid_.rows) + " x " + std::to_string(grid_.cols));
-  if (!(grid_.resolution_m > 0) || !std::isfinite(grid_.resolution_m))
-    throw std::invalid_argument("terrain resolution must be positive and finite, got " +
-                                std::to_string(grid_.resolution_m));
+  // 1 mm .. 1000 km: finer spacings underflow the cell arithmetic (found by fuzzing: 5e-324 m)
+  if (!(grid_.resolution_m >= 1e-3 && grid_.resolution_m <= 1e6))
+    throw std::invalid_argument("terrain resolution must lie in [0.001, 1e6] m, got " +
+                                detail::str(grid_.resolution_m));
   if (!std::isfinite(grid_.x0_m) || !std::isfinite(grid_.y0_m))
     throw std::invalid_argument("terrain origin must be finite, got " +
                                 formatPoint(grid_.x0_m, grid_.y0_m));

@@ -82,7 +82,7 @@ TEST(BatchEnv, KeyPointJudgeEndsEpisodes) {
     for (std::size_t i = 0; i < 2; ++i)
       if (env.terminated()[i] && env.endStatus()[i] == kStatusUnreachable) {
         seen = true;
-        EXPECT_FLOAT_EQ(env.rewardTerms()[i * 5 + 3], -12.0f);
+        EXPECT_FLOAT_EQ(env.rewardTerms()[i * BatchEnv::kRewardTerms + 3], -12.0f);
       }
   }
   EXPECT_TRUE(seen);

@@ -434,3 +434,28 @@ def test_time_limits_of_zero_are_refused(flat):
         proc = subprocess.run([PLAN, str(SMALL_DEM), "--start", "1.17,42.01,500", "--goal", "1.5,42.05,500",
                                "--time-limit", "0"], capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2 and "--time-limit must lie in" in proc.stderr
+
+
+# ---------------------------------------------------------------------- bugs the long runs found (regressions)
+
+
+def test_found_denormal_resolution():
+    with pytest.raises(ValueError, match="resolution must lie in"):
+        rfppo.Terrain.from_array(np.zeros((2, 2)), 5e-324)
+
+
+def test_found_reward_weight_that_overflows_float32():
+    with pytest.raises(ValueError, match="reward weight w_h"):
+        TFTAVectorEnv(2, key_points=False, w_h=3.407935252609121e38)
+
+
+def test_found_start_equal_to_goal(planner):
+    with pytest.raises(ValueError, match="within the goal radius"):
+        planner.plan([5000.0, 5000.0, 500.0], [5000.0, 5000.0, 500.0], time_limit=0.05)
+    assert planner.reachable(([5000.0, 5000.0, 500.0], 0.0, 0.0), [5000.0, 5000.0, 500.0]) == (True, 0.0)
+
+
+def test_found_goal_above_the_ceiling(planner):
+    with pytest.raises(ValueError, match="ceiling"):
+        planner.reachable(([0.0, 0.0, 0.0], 0.0, 0.0), [0.0, 0.0, 1.3407807929942597e154], max_iterations=1,
+                          time_limit=0.05)
