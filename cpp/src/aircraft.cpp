@@ -18,14 +18,15 @@ double wrapAngle(double a) {
 }  // namespace
 
 void AircraftConfig::validate() const {
-  detail::requirePositive(cruise_speed_m_s, "cruise speed");
+  // 1 m/s .. 1000 m/s (found by fuzzing: 1e154 m/s overflowed positions to inf and NaN)
+  detail::requireRange(cruise_speed_m_s, 1.0, 1000.0, "cruise speed (m/s)");
   detail::requireRange(max_bank_rad, 1e-3, 1.4, "max bank angle (rad)");
   detail::requireRange(max_climb_rad, 1e-3, 1.4, "max climb angle (rad)");
   detail::requireRange(max_dive_rad, 1e-3, 1.4, "max dive angle (rad)");
   detail::requireRange(max_load_factor, 1.0 + 1e-6, 20.0, "max load factor");
   detail::requireRange(min_load_factor, -10.0, std::cos(std::max(max_climb_rad, max_dive_rad)) - 1e-6,
                        "min load factor");
-  detail::requireNonNegative(min_clearance_m, "min clearance");
+  detail::requireRange(min_clearance_m, 0.0, 10000.0, "min clearance (m)");
   detail::requireRange(safety_horizon_s, 0.0, 600.0, "safety horizon (s)");
 }
 

@@ -459,3 +459,8 @@ def test_found_goal_above_the_ceiling(planner):
     with pytest.raises(ValueError, match="ceiling"):
         planner.reachable(([0.0, 0.0, 0.0], 0.0, 0.0), [0.0, 0.0, 1.3407807929942597e154], max_iterations=1,
                           time_limit=0.05)
+
+
+def test_found_absurd_cruise_speed(flat):
+    with pytest.raises(ValueError, match="cruise speed"):
+        rfppo.Aircraft(cruise_speed=1.3407807929942597e154)
