@@ -291,11 +291,13 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     }
   }
   // Shaping (ours): potential-based progress, a cost per step, squared turn between steps
-  const Eigen::Vector3d direction = flightDirection(st);
-  const double turn = std::atan2(s.previous_direction.cross(direction).norm(), s.previous_direction.dot(direction));
-  const double r_shaping = rw.progress_gain * (s.previous_distance - d_now) / s.initial_distance - rw.step_cost -
-                           rw.turn_weight * turn * turn;
-  s.previous_direction = direction;
+  double r_shaping = rw.progress_gain * (s.previous_distance - d_now) / s.initial_distance - rw.step_cost;
+  if (rw.turn_weight > 0.0) {  // (the turn is only computed when it is weighted)
+    const Eigen::Vector3d direction = flightDirection(st);
+    const double turn = std::atan2(s.previous_direction.cross(direction).norm(), s.previous_direction.dot(direction));
+    r_shaping -= rw.turn_weight * turn * turn;
+    s.previous_direction = direction;
+  }
   s.previous_distance = d_now;
   double r_terminal = 0.0;
   if (status == FlightStatus::ReachedGoal) r_terminal = rw.goal_reward;

@@ -282,7 +282,10 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
 def _as_actions(actions) -> np.ndarray:
     """float32 actions; finite values are clamped to [-1, 1] first (as the env does), so a huge
     finite value is not turned into inf by the cast; NaN and inf stay and are refused."""
-    a = np.asarray(actions, dtype=np.float64)
+    a = np.asarray(actions)
+    if a.dtype == np.float32:
+        return a  # nothing to cast (the env validates and clamps)
+    a = a.astype(np.float64)
     return np.where(np.isfinite(a), np.clip(a, -1.0, 1.0), a).astype(np.float32)
 
 
