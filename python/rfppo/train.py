@@ -171,6 +171,12 @@ def mlp_forward(layers, x: np.ndarray) -> np.ndarray:
     return x
 
 
+def _denormals_flushed() -> bool:
+    """Whether this thread currently flushes denormal floats to zero."""
+    tiny = np.array([5e-324])
+    return bool((tiny * 1.0)[0] == 0.0)
+
+
 def _torch():
     import torch
 
@@ -254,10 +260,6 @@ class Trainer:
         self.out = Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(cfg.torch_threads)
-        # Flush denormal floats to zero (process-wide, this thread's SSE state: numpy too). The
-        # actor's tiny initial output layer and Adam's second moments produce values below
-        # 1e-38, which x86 handles about 100x slower; flushing them made an update ~1.5x faster.
-        torch.set_flush_denormal(True)
         random.seed(cfg.seed)
         np.random.seed(cfg.seed)
         torch.manual_seed(cfg.seed)
@@ -327,7 +329,6 @@ class Trainer:
 
     # -- the loop
     def train(self, progress: bool = True) -> dict[str, Any]:
-        torch = _torch()
         cfg = self.cfg
         T, N = cfg.num_steps, cfg.num_envs
         # Rollout buffers in numpy: the rollout runs the networks in numpy (a snapshot of the
@@ -349,10 +350,18 @@ class Trainer:
         recent: list[dict[str, Any]] = []
         self.interrupted = None
         restore = self._install_stop_handlers()
+        # Denormal floats flushed to zero while training (this thread's processor state, numpy
+        # included; restored afterwards): the actor's tiny initial output layer and Adam's second
+        # moments produce values below 1e-38, which x86 handles far slower (a minibatch update
+        # took 2.9 ms with them, 1.9 ms without, in a micro-benchmark).
+        torch = _torch()
+        flushed_before = _denormals_flushed()
+        torch.set_flush_denormal(True)
         try:
             self._loop(num_updates, writer, bar, t_start, steps_at_start, obs_buf, act_buf, logp_buf, rew_buf,
                        done_buf, val_buf, next_obs, recent)
         finally:
+            torch.set_flush_denormal(flushed_before)
             restore()
         save_checkpoint(self.out / "checkpoint.pt", self.payload())
         if bar is not None:

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 import rfppo
-from rfppo.envs import REWARD_TERMS, TFTAEnv, TFTAVectorEnv
+from rfppo.envs import TFTAEnv, TFTAVectorEnv
 
 
 @pytest.fixture(scope="module")

@@ -127,3 +127,10 @@ def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyr
     with pytest.raises(ValueError, match="Pendulum"):
         train.Trainer(tiny(total_steps=8 * 128), tmp_path / "p").train(progress=False)
         rfppo.PolicyController.load(tmp_path / "p")
+
+
+def test_training_restores_the_denormal_setting(tmp_path):
+    # The trainer flushes denormals while it runs; the caller's processor state comes back.
+    assert not train._denormals_flushed()
+    train.Trainer(tiny(total_steps=8 * 128), tmp_path).train(progress=False)
+    assert not train._denormals_flushed() and np.array([5e-324])[0] * 1.0 > 0.0

@@ -3,7 +3,6 @@ checkpoint interval, and --resume continues steps, curve and RNG state; SIGINT s
 gracefully with a final checkpoint."""
 
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -12,7 +12,6 @@ import time
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 from rfppo import train
 
