@@ -82,6 +82,17 @@ def test_terrain_from_array(heights, resolution):
     assert math.isfinite(t.height(0.5 * (xmin + xmax), 0.5 * (ymin + ymax)))
 
 
+def load_or_documented_error(path):
+    """Terrain.load: a terrain with finite heights, or a documented error with a message (None)."""
+    try:
+        t = rfppo.Terrain.load(path)
+    except DOCUMENTED as err:
+        assert str(err)
+        return None
+    assert np.isfinite(np.asarray(t.heights)).all()
+    return t
+
+
 def _ascii_grid(path, rows, cols, values, cell, nodata, georef: bool, header_rows=None):
     lines = [f"ncols {cols}", f"nrows {rows if header_rows is None else header_rows}",
              "xllcorner 1.0", "yllcorner 42.0", f"cellsize {cell}", f"NODATA_value {nodata}"]
@@ -104,13 +115,9 @@ def test_terrain_load_generated_rasters(tmp_path_factory, rows, cols, cell, fill
               "mixed": np.where(rng.random(n) < 0.3, -9999.0, rng.uniform(-500, 9000, n))}[fill]
     path = tmp_path_factory.mktemp("asc") / "grid.asc"
     _ascii_grid(path, rows, cols, values, cell, -9999, georef, header_rows)
-    try:
-        t = rfppo.Terrain.load(path)
-    except DOCUMENTED as err:
-        assert str(err)
-        return
-    assert np.isfinite(np.asarray(t.heights)).all()
-    assert_finite_tree(t.summary())
+    t = load_or_documented_error(path)
+    if t is not None:
+        assert_finite_tree(t.summary())
 
 
 @pytest.fixture(scope="module")
@@ -127,12 +134,7 @@ def test_terrain_load_corrupted_geotiff(tmp_path_factory, real_tif, cut, flips):
         data[min(int(where * len(data)), len(data) - 1)] = byte
     path = tmp_path_factory.mktemp("bad") / "corrupt.tif"
     path.write_bytes(bytes(data))
-    try:
-        t = rfppo.Terrain.load(path)
-    except DOCUMENTED as err:
-        assert str(err)
-        return
-    assert np.isfinite(np.asarray(t.heights)).all()
+    load_or_documented_error(path)
 
 
 # ---------------------------------------------------------------------- threats and scenarios
