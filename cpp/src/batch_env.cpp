@@ -135,14 +135,15 @@ void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
 void BatchEnv::beginEpisode(std::size_t i) {
   Slot& s = slots_[i];
   Scenario scenario;
+  // Number `k` of `count` choices: in order (env i's j-th episode: i + j * num_envs) or at random.
+  auto pick = [&](std::uint64_t count) -> std::uint64_t {
+    return config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % count : s.rng() % count;
+  };
   if (!scenarios_.empty()) {
-    const std::size_t k = config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % scenarios_.size()
-                                                       : s.rng() % scenarios_.size();
-    scenario = scenarios_[k];
+    scenario = scenarios_[pick(scenarios_.size())];
   } else {
-    const std::uint64_t span = config_.scenario_seed_high - config_.scenario_seed_low;
-    const std::uint64_t k = config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % span : s.rng() % span;
-    scenario = generator_->sample(config_.scenario_seed_low + k);
+    scenario = generator_->sample(config_.scenario_seed_low +
+                                  pick(config_.scenario_seed_high - config_.scenario_seed_low));
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;

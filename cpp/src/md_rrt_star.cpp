@@ -19,6 +19,11 @@ namespace ob = ompl::base;
 
 namespace rfppo {
 
+namespace {
+constexpr double kCeilingAboveSummit_m = 5000.0;  ///< the state space's top, above the highest summit
+}  // namespace
+
+
 void MdRrtStarConfig::validate() const {
   detail::requireRange(dt_s, 1e-3, 60.0, "planner dt (s)");
   if (steer_steps < 1 || steer_steps > 10000)
@@ -48,7 +53,7 @@ ob::SpaceInformationPtr MdRrtStar::makeSpaceInformation(std::shared_ptr<const Te
   ob::RealVectorBounds bounds(3);
   bounds.setLow(0, b.xmin), bounds.setHigh(0, b.xmax);
   bounds.setLow(1, b.ymin), bounds.setHigh(1, b.ymax);
-  bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->maxHeight() + 5000.0);
+  bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->maxHeight() + kCeilingAboveSummit_m);
   space->setBounds(bounds);
   auto si = std::make_shared<ob::SpaceInformation>(space);
   si->setStateValidityChecker([terrain, min_clearance_m](const ob::State* s) {
@@ -101,7 +106,7 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
   for (const auto& [p, name] : {std::pair{start.position, "planner start"}, std::pair{goal, "planner goal"}}) {
     if (!terrain_->contains(p.x(), p.y()))
       throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is off the map");
-    const double ceiling = terrain_->maxHeight() + 5000.0;
+    const double ceiling = terrain_->maxHeight() + kCeilingAboveSummit_m;
     if (p.z() > ceiling)
       throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is above the planner's ceiling (" +
                                   detail::str(ceiling) + " m)");

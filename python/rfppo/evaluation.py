@@ -23,6 +23,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from rfppo import figures
+from rfppo.cli import _fail
+
 PLANNERS = ("rfppo", "ifds", "rrt")
 SCENARIO_SETS = ("paper-table",)
 
@@ -310,7 +313,6 @@ def main(argv: list[str] | None = None) -> int:
     prog = parser.prog
     try:
         import rfppo
-        from rfppo import figures
 
         planners = [p.strip() for p in args.planners.split(",") if p.strip()]
         controllers = make_controllers(planners, args.policy, args.rrt_time_limit)
@@ -336,8 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out '{out}' exists and is not a folder")
     except (OSError, ValueError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
-        return 2
+        return _fail(prog, err)
 
     config = {"planners": planners, "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
               "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",

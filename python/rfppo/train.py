@@ -329,25 +329,10 @@ class Trainer:
 
     # -- the loop
     def train(self, progress: bool = True) -> dict[str, Any]:
-        cfg = self.cfg
-        T, N = cfg.num_steps, cfg.num_envs
-        # Rollout buffers in numpy: the rollout runs the networks in numpy (a snapshot of the
-        # weights per update: no autograd and no torch dispatch per step); the update in torch.
-        obs_buf = np.zeros((T, N, self.obs_dim), np.float32)
-        act_buf = np.zeros((T, N, self.act_dim), np.float32)
-        logp_buf = np.zeros((T, N), np.float32)
-        rew_buf = np.zeros((T, N), np.float32)
-        done_buf = np.zeros((T, N), np.float32)
-        val_buf = np.zeros((T, N), np.float32)
-        num_updates = max(1, cfg.total_steps // cfg.batch_size)
+        num_updates = max(1, self.cfg.total_steps // self.cfg.batch_size)
         self._truncate_log()
-        obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
-        next_obs = self._norm(obs, update=True)
         writer = self._writer()
         bar = self._progress(num_updates, progress)
-        t_start = time.perf_counter()
-        steps_at_start = self.global_step
-        recent: list[dict[str, Any]] = []
         self.interrupted = None
         restore = self._install_stop_handlers()
         # Denormal floats flushed to zero while training (this thread's processor state, numpy
@@ -358,8 +343,7 @@ class Trainer:
         flushed_before = _denormals_flushed()
         torch.set_flush_denormal(True)
         try:
-            self._loop(num_updates, writer, bar, t_start, steps_at_start, obs_buf, act_buf, logp_buf, rew_buf,
-                       done_buf, val_buf, next_obs, recent)
+            self._loop(num_updates, writer, bar)
         finally:
             torch.set_flush_denormal(flushed_before)
             restore()
@@ -414,10 +398,22 @@ class Trainer:
         tmp.write_text("".join(k + "\n" for k in keep), encoding="utf-8")
         os.replace(tmp, log)
 
-    def _loop(self, num_updates, writer, bar, t_start, steps_at_start, obs_buf, act_buf, logp_buf, rew_buf,
-              done_buf, val_buf, next_obs, recent) -> None:
+    def _loop(self, num_updates: int, writer, bar) -> None:
         cfg = self.cfg
         T, N = cfg.num_steps, cfg.num_envs
+        # Rollout buffers in numpy: the rollout runs the networks in numpy (a snapshot of the
+        # weights per update: no autograd and no torch dispatch per step); the update in torch.
+        obs_buf = np.zeros((T, N, self.obs_dim), np.float32)
+        act_buf = np.zeros((T, N, self.act_dim), np.float32)
+        logp_buf = np.zeros((T, N), np.float32)
+        rew_buf = np.zeros((T, N), np.float32)
+        done_buf = np.zeros((T, N), np.float32)
+        val_buf = np.zeros((T, N), np.float32)
+        obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
+        next_obs = self._norm(obs, update=True)
+        t_start = time.perf_counter()
+        steps_at_start = self.global_step
+        recent: list[dict[str, Any]] = []
         while self.update < num_updates and self.interrupted is None:
             if cfg.anneal_lr:
                 frac = 1.0 - self.update / num_updates
