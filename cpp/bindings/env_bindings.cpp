@@ -13,6 +13,7 @@
 #include "dict_reader.hpp"
 #include "rfppo/batch_env.hpp"
 #include "rfppo/md_rrt_star.hpp"
+#include "rfppo/rollout.hpp"
 
 namespace py = pybind11;
 using namespace rfppo;
@@ -61,6 +62,25 @@ EnvConfig configFromDict(const py::dict& d) {
 template <typename T>
 py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py::handle owner) {
   return py::array_t<T>(shape, v.data(), owner);
+}
+
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+
+/// A DenseNetwork from [(W [inputs, outputs], b [outputs]), ...] (numpy, float32).
+DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
+  DenseNetwork net;
+  if (layers.empty()) throw std::invalid_argument(std::string("the ") + name + " has no layers");
+  for (py::handle item : layers) {
+    auto pair = item.cast<py::tuple>();
+    if (pair.size() != 2) throw std::invalid_argument(std::string("each ") + name + " layer is a (weight, bias) pair");
+    auto w = pair[0].cast<FloatArray>();
+    auto b = pair[1].cast<FloatArray>();
+    if (w.ndim() != 2 || b.ndim() != 1)
+      throw std::invalid_argument(std::string("a ") + name + " layer needs a 2-D weight [inputs, outputs] and a 1-D bias");
+    net.addLayer(std::vector<float>(w.data(), w.data() + w.size()), std::vector<float>(b.data(), b.data() + b.size()),
+                 static_cast<std::size_t>(w.shape(0)), static_cast<std::size_t>(w.shape(1)));
+  }
+  return net;
 }
 
 }  // namespace
@@ -179,4 +199,68 @@ void bindEnv(py::module_& m) {
         const FieldAction f = e.config().action.map(a.data());
         return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
       }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
+
+  py::class_<RolloutCollector>(m, "RolloutCollector",
+                               "Collects a PPO rollout from a BatchEnv in one call (see rfppo/rollout.hpp).")
+      .def(py::init([](BatchEnv& env, std::size_t steps, double gamma, double reward_scale, bool normalize,
+                       double obs_clip) {
+             return std::make_unique<RolloutCollector>(env, RolloutSettings{steps, gamma, reward_scale, normalize, obs_clip});
+           }),
+           py::arg("env"), py::arg("steps"), py::arg("gamma"), py::arg("reward_scale") = 1.0,
+           py::arg("normalize") = true, py::arg("obs_clip") = 10.0, py::keep_alive<1, 2>())
+      .def("set_policy",
+           [](RolloutCollector& c, const py::list& actor, const py::list& critic, const FloatArray& log_std) {
+             c.setPolicy(networkFromLayers(actor, "actor"), networkFromLayers(critic, "critic"),
+                         std::vector<float>(log_std.data(), log_std.data() + log_std.size()));
+           },
+           py::arg("actor"), py::arg("critic"), py::arg("log_std"),
+           "actor/critic: [(W [inputs, outputs], b), ...] with ReLU between layers; log_std: 4 values.")
+      .def("collect",
+           [](RolloutCollector& c, py::array_t<float, py::array::c_style | py::array::forcecast> noise,
+              py::array_t<double, py::array::c_style> mean, py::array_t<double, py::array::c_style> var,
+              double count) {
+             const std::size_t T = c.settings().steps;
+             const py::ssize_t n = static_cast<py::ssize_t>(c.nextValues().size());
+             if (noise.ndim() != 3 || noise.shape(0) != static_cast<py::ssize_t>(T) || noise.shape(1) != n ||
+                 noise.shape(2) != 4)
+               throw std::invalid_argument("noise must have shape (" + std::to_string(T) + ", " + std::to_string(n) + ", 4)");
+             if (mean.ndim() != 1 || var.ndim() != 1 || mean.size() != var.size())
+               throw std::invalid_argument("mean and var must be 1-D arrays of one length");
+             if (!mean.writeable() || !var.writeable()) throw std::invalid_argument("mean and var must be writeable");
+             RunningMeanStd stats{std::vector<double>(mean.data(), mean.data() + mean.size()),
+                                  std::vector<double>(var.data(), var.data() + var.size()), count};
+             std::vector<EpisodeRecord> episodes;
+             {
+               py::gil_scoped_release release;
+               episodes = c.collect(noise.data(), stats);
+             }
+             std::copy(stats.mean.begin(), stats.mean.end(), mean.mutable_data());
+             std::copy(stats.var.begin(), stats.var.end(), var.mutable_data());
+             py::array_t<double> records({static_cast<py::ssize_t>(episodes.size()), py::ssize_t{3}});
+             auto r = records.mutable_unchecked<2>();
+             for (std::size_t k = 0; k < episodes.size(); ++k) {
+               r(k, 0) = episodes[k].episode_return;
+               r(k, 1) = episodes[k].length;
+               r(k, 2) = episodes[k].status;
+             }
+             return py::make_tuple(stats.count, records);
+           },
+           py::arg("noise"), py::arg("obs_mean"), py::arg("obs_var"), py::arg("obs_count"),
+           "Runs one rollout; updates obs_mean/obs_var in place; returns (obs_count, episodes [K, 3]: "
+           "return, length, status).")
+      .def("buffers", [](py::object self) {
+        const RolloutCollector& c = self.cast<const RolloutCollector&>();
+        const auto T = static_cast<py::ssize_t>(c.settings().steps);
+        const auto N = static_cast<py::ssize_t>(c.nextValues().size());
+        const auto D = static_cast<py::ssize_t>(c.observations().size() / static_cast<std::size_t>(T * N));
+        py::dict out;
+        out["obs"] = view(c.observations(), {T, N, D}, self);
+        out["actions"] = view(c.actions(), {T, N, 4}, self);
+        out["log_probs"] = view(c.logProbs(), {T, N}, self);
+        out["values"] = view(c.values(), {T, N}, self);
+        out["rewards"] = view(c.rewards(), {T, N}, self);
+        out["dones"] = view(c.dones(), {T, N}, self);
+        out["next_values"] = view(c.nextValues(), {N}, self);
+        return out;
+      }, "Views (no copies) of the buffers the next collect() overwrites.");
 }
