@@ -46,6 +46,8 @@ add_library(rfppo_core STATIC
   cpp/src/md_rrt_star.cpp
   cpp/src/versions.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
+# The rollout's dense layers: let the compiler fuse multiply-adds (ISO mode turns that off).
+set_source_files_properties(cpp/src/dense_network.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
 target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(rfppo_core

@@ -9,25 +9,48 @@ namespace rfppo {
 
 namespace {
 
-// One dense layer for a batch, y = x W + b (optionally ReLU). The inner loop runs over the
-// outputs of one input row, so it vectorises; on x86-64 with GCC or Clang it is compiled for
-// AVX-512, AVX2+FMA and baseline SSE2, chosen at load time (no -march flag needed).
+// One dense layer for a batch, y = x W + b (optionally ReLU). Blocks of 4 rows x 32 outputs
+// keep their sums in registers across the input loop (each loaded weight serves 4 rows); the
+// rest (narrow outputs, the last rows) takes the plain loop. On x86-64 with GCC or Clang the
+// function is compiled for AVX-512, AVX2+FMA and baseline SSE2, chosen at load time (no
+// -march flag needed). Results do not depend on the blocking: each output sums its inputs in
+// order k = 0, 1, ... either way.
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #endif
 void denseLayer(const float* __restrict x, std::size_t batch, std::size_t inputs, const float* __restrict w,
                 const float* __restrict b, std::size_t outputs, bool relu, float* __restrict y) {
+  constexpr std::size_t kRows = 4, kCols = 32;
+  const std::size_t block_rows = batch - batch % kRows, block_cols = outputs - outputs % kCols;
+  for (std::size_t n = 0; n < block_rows; n += kRows)
+    for (std::size_t j0 = 0; j0 < block_cols; j0 += kCols) {
+      float acc[kRows][kCols];
+      for (std::size_t r = 0; r < kRows; ++r)
+        for (std::size_t j = 0; j < kCols; ++j) acc[r][j] = b[j0 + j];
+      for (std::size_t k = 0; k < inputs; ++k) {
+        const float* wk = w + k * outputs + j0;
+        for (std::size_t r = 0; r < kRows; ++r) {
+          const float xk = x[(n + r) * inputs + k];
+          for (std::size_t j = 0; j < kCols; ++j) acc[r][j] += xk * wk[j];
+        }
+      }
+      for (std::size_t r = 0; r < kRows; ++r)
+        for (std::size_t j = 0; j < kCols; ++j) y[(n + r) * outputs + j0 + j] = relu ? std::max(acc[r][j], 0.0f) : acc[r][j];
+    }
+  // the rest: all rows for the columns past the blocks, the last rows for the blocked columns
   for (std::size_t n = 0; n < batch; ++n) {
+    const std::size_t j_begin = n < block_rows ? block_cols : 0;
+    if (j_begin == outputs) continue;
     const float* xn = x + n * inputs;
     float* yn = y + n * outputs;
-    for (std::size_t j = 0; j < outputs; ++j) yn[j] = b[j];
+    for (std::size_t j = j_begin; j < outputs; ++j) yn[j] = b[j];
     for (std::size_t k = 0; k < inputs; ++k) {
       const float xk = xn[k];
       const float* wk = w + k * outputs;
-      for (std::size_t j = 0; j < outputs; ++j) yn[j] += xk * wk[j];
+      for (std::size_t j = j_begin; j < outputs; ++j) yn[j] += xk * wk[j];
     }
     if (relu)
-      for (std::size_t j = 0; j < outputs; ++j) yn[j] = std::max(yn[j], 0.0f);
+      for (std::size_t j = j_begin; j < outputs; ++j) yn[j] = std::max(yn[j], 0.0f);
   }
 }
 

@@ -87,15 +87,20 @@ class ActorCritic:
         return w
 
     # -- torch forward (with autograd) for the update
-    def forward(self, obs):
-        """(tanh mean [B, act], value [B]) for normalised observations [B, obs]."""
+    def forward(self, obs, params: dict[str, Any] | None = None):
+        """(tanh mean [B, act], value [B]) for normalised observations [B, obs]; `params`
+        (views of another flat vector, see unflatten) instead of this object's own."""
         torch = _torch()
-        p = self.params
+        p = self.params if params is None else params
         x = torch.relu(torch.addmm(p["b0"], obs, p["w0"])).view(-1, 2, self.hidden).transpose(0, 1)
         x = torch.relu(torch.baddbmm(p["b1"], x, p["w1"]))
         x = torch.relu(torch.baddbmm(p["b2"], x, p["w2"]))
         out = torch.baddbmm(p["b3"], x, p["w3"])
         return torch.tanh(out[0]), out[1, :, 0]
+
+    def unflatten(self, flat) -> dict[str, Any]:
+        """The parameters as views of a flat vector laid out like self.flat."""
+        return {name: flat[self._slices[name]].view(shape) for name, shape in self.shapes.items()}
 
     @property
     def log_std(self):
@@ -106,12 +111,8 @@ class ActorCritic:
 
     def clip_grad_norms(self, max_norm: float) -> tuple[float, float]:
         """Scale the actor's and the critic's gradients each to an L2 norm <= max_norm."""
-        torch = _torch()
-        g = self.flat_grad
-        g2 = g * g
-        norms = torch.stack((torch.dot(g2, self.actor_mask), torch.dot(g2, self.critic_mask))).sqrt_()
-        scale = (max_norm / (norms + 1e-6)).clamp_(max=1.0)
-        g.mul_(self.actor_mask * scale[0] + self.critic_mask * scale[1])
+        clipped, norms = clip_by_network(self.flat_grad, self.actor_mask, self.critic_mask, max_norm)
+        self.flat_grad.copy_(clipped)
         return float(norms[0]), float(norms[1])
 
     # -- numpy snapshot for rollouts: the two networks as one block-diagonal stack
@@ -129,6 +130,18 @@ class ActorCritic:
         w[:h, :a], w[h:, a] = p["w3"][0], p["w3"][1, :, 0]
         layers.append((w, np.concatenate([p["b3"][0, 0], p["b3"][1, 0, :1]]).astype(np.float32)))
         return layers
+
+    def numpy_layers(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[tuple[np.ndarray, np.ndarray]]]:
+        """(actor layers, critic layers), each [(W [in, out], b)] in float32 with x @ W + b; the
+        actor's last layer gives the pre-tanh means, the critic's the value."""
+        h, a = self.hidden, self.act_dim
+        p = {k: v.detach().numpy() for k, v in self.params.items()}
+        nets = []
+        for net, out_dim in ((0, a), (1, 1)):
+            cols = slice(net * h, (net + 1) * h)
+            nets.append([(p["w0"][:, cols], p["b0"][cols]), (p["w1"][net], p["b1"][net, 0]),
+                         (p["w2"][net], p["b2"][net, 0]), (p["w3"][net, :, :out_dim], p["b3"][net, 0, :out_dim])])
+        return nets[0], nets[1]
 
     # -- state dicts in torch.nn.Linear layout ([out, in] weights), one per network
     def actor_state_dict(self) -> dict[str, Any]:
@@ -192,18 +205,22 @@ class FlatAdam:
     def set_learning_rates(self, lr_actor: float, lr_critic: float) -> None:
         self.lr_actor, self.lr_critic = float(lr_actor), float(lr_critic)
 
+    def learning_rates(self):
+        """Per-entry learning rates (the actor's on its entries, the critic's on the others),
+        rebuilt only when a rate changed."""
+        key = (self.lr_actor, self.lr_critic)
+        if getattr(self, "_rates_key", None) != key:
+            self._rates = self.nets.actor_mask * self.lr_actor + self.nets.critic_mask * self.lr_critic
+            self._rates_key = key
+        return self._rates
+
     def step(self) -> None:
         torch = _torch()
-        g = self.nets.flat_grad
         self.steps += 1
         with torch.no_grad():
-            self.m.lerp_(g, 1.0 - self.beta1)
-            self.v.mul_(self.beta2).addcmul_(g, g, value=1.0 - self.beta2)
-            bc1 = 1.0 - self.beta1 ** self.steps
-            bc2 = 1.0 - self.beta2 ** self.steps
-            denom = (self.v / bc2).sqrt_().add_(self.eps)
-            lr = self.nets.actor_mask * (self.lr_actor / bc1) + self.nets.critic_mask * (self.lr_critic / bc1)
-            self.nets.flat.addcmul_(lr, self.m / denom, value=-1.0)
+            flat, self.m, self.v = adam_step(self.nets.flat, self.nets.flat_grad, self.m, self.v, self.steps,
+                                             self.learning_rates(), self.beta1, self.beta2, self.eps)
+            self.nets.flat.copy_(flat)
 
     def state_dict(self) -> dict[str, Any]:
         return {"m": self.m.clone(), "v": self.v.clone(), "steps": self.steps, "betas": [self.beta1, self.beta2],
@@ -220,3 +237,86 @@ class FlatAdam:
         self.m.copy_(m)
         self.v.copy_(v)
         self.steps = steps
+
+
+# ---------------------------------------------------------------------- the update's maths
+# One definition each, used by the eager update (autograd on the flat parameters, in place)
+# and by CompiledMinibatchStep (the same functions traced into one graph).
+
+
+def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, clip_coef: float, ent_coef: float):
+    """(loss, stats) of one minibatch: clipped surrogate (paper II.A.2) with advantages
+    normalised over the minibatch, MSE value loss, minus the entropy bonus. stats: policy
+    loss, value loss, entropy, approximate KL, clip fraction."""
+    torch = _torch()
+    half_log_2pi = 0.5 * math.log(2 * math.pi)
+    logp = (-0.5 * ((actions - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + mean.shape[-1] * half_log_2pi)
+    log_ratio = logp - old_log_probs
+    ratio = log_ratio.exp()
+    a = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
+    entropy = (0.5 + half_log_2pi + log_std).sum()
+    v_loss = 0.5 * ((value - returns) ** 2).mean()
+    with torch.no_grad():
+        stats = torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
+                             ((ratio - 1).abs() > clip_coef).float().mean()))
+    return pg_loss - ent_coef * entropy + v_loss, stats
+
+
+def clip_by_network(grad, actor_mask, critic_mask, max_norm: float):
+    """(grad with the actor's and the critic's parts each scaled to L2 norm <= max_norm, the two norms)."""
+    torch = _torch()
+    g2 = grad * grad
+    norms = torch.stack((torch.dot(g2, actor_mask), torch.dot(g2, critic_mask))).sqrt()
+    scale = (max_norm / (norms + 1e-6)).clamp(max=1.0)
+    return grad * (actor_mask * scale[0] + critic_mask * scale[1]), norms
+
+
+def adam_step(flat, grad, m, v, step, learning_rates, beta1: float, beta2: float, eps: float):
+    """(new flat, m, v): torch.optim.Adam's update with bias correction; `step` counts from 1."""
+    m = m.lerp(grad, 1.0 - beta1)
+    v = v * beta2 + (1.0 - beta2) * grad * grad
+    denom = (v / (1.0 - beta2 ** step)).sqrt() + eps
+    return flat - (learning_rates / (1.0 - beta1 ** step)) * m / denom, m, v
+
+
+class CompiledMinibatchStep:
+    """One minibatch of the PPO update (forward, ppo_loss, gradients, clipping, Adam) as one
+    pure function of the flat parameters, compiled by torch.compile (TorchInductor: fused
+    C++ kernels, one Python call per minibatch instead of ~100 small ones). Same maths as the
+    eager update; the first call compiles (~15 s on the project VM) and, should the compiler
+    be unusable here, the caller falls back to the eager update."""
+
+    def __init__(self, nets: ActorCritic, optimizer: FlatAdam, clip_coef: float, ent_coef: float,
+                 max_grad_norm: float):
+        torch = _torch()
+        self.nets, self.optimizer = nets, optimizer
+        self.clip_coef, self.ent_coef, self.max_grad_norm = float(clip_coef), float(ent_coef), float(max_grad_norm)
+        self._compiled = torch.compile(self._step, dynamic=False)
+        self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
+
+    def _loss(self, flat, obs, actions, old_log_probs, advantages, returns):
+        params = self.nets.unflatten(flat)
+        mean, value = self.nets.forward(obs, params)
+        return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns,
+                        self.clip_coef, self.ent_coef)
+
+    def _step(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns):
+        torch = _torch()
+        grad, stats = torch.func.grad(self._loss, has_aux=True)(flat, obs, actions, old_log_probs, advantages, returns)
+        grad, _ = clip_by_network(grad, self.nets.actor_mask, self.nets.critic_mask, self.max_grad_norm)
+        opt = self.optimizer
+        flat, m, v = adam_step(flat, grad, m, v, step, learning_rates, opt.beta1, opt.beta2, opt.eps)
+        return flat, m, v, stats
+
+    def __call__(self, obs, actions, old_log_probs, advantages, returns):
+        """Updates the networks and the optimiser in place; returns the minibatch's stats."""
+        torch = _torch()
+        opt = self.optimizer
+        self._step_count.fill_(opt.steps + 1)
+        flat, m, v, stats = self._compiled(self.nets.flat.detach(), opt.m, opt.v, self._step_count, opt.learning_rates(),
+                                           obs, actions, old_log_probs, advantages, returns)
+        with torch.no_grad():
+            self.nets.flat.copy_(flat)
+        opt.m, opt.v, opt.steps = m, v, opt.steps + 1
+        return stats

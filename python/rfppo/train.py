@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.networks import ActorCritic, FlatAdam
+from rfppo.networks import ActorCritic, CompiledMinibatchStep, FlatAdam, ppo_loss
 
 CHECKPOINT_FORMAT = "rfppo-checkpoint/2"  # /2: the flat Adam state of rfppo.networks
 
@@ -61,6 +61,7 @@ class TrainConfig:
     eval_seed: int = 900_000           # validation scenarios: seeds from here (below 1 000 000)
     checkpoint_every: int = 10         # updates between checkpoints
     torch_threads: int = 1
+    compile: bool = False              # the minibatch step through torch.compile (faster past ~1 M steps)
 
     @property
     def batch_size(self) -> int:
@@ -93,6 +94,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     # why the env's reward weights differ from the paper's, docs/benchmarks.md for its numbers).
     "default": {
         "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "compile": True,
         "env_config": {"progress_weight": 0.0, "progress_gain": 100.0, "step_cost": 0.1, "turn_weight": 40.0,
                        "w_h": 0.1, "w_p": 0.1, "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0},
     },
@@ -253,6 +255,93 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
 # ---------------------------------------------------------------------- the trainer
 
 
+class PythonRollout:
+    """A rollout stepped from Python, for any gymnasium vector env with same-step autoreset:
+    the networks run in numpy (a snapshot of the weights per update: no autograd and no torch
+    dispatch per step)."""
+
+    def __init__(self, trainer: "Trainer"):
+        self.trainer = trainer
+        cfg = trainer.cfg
+        T, N = cfg.num_steps, cfg.num_envs
+        self.obs = np.zeros((T, N, trainer.obs_dim), np.float32)
+        self.actions = np.zeros((T, N, trainer.act_dim), np.float32)
+        self.log_probs = np.zeros((T, N), np.float32)
+        self.rewards = np.zeros((T, N), np.float32)
+        self.dones = np.zeros((T, N), np.float32)
+        self.values = np.zeros((T, N), np.float32)
+        self.next_obs: np.ndarray | None = None
+
+    def start(self, obs: np.ndarray) -> None:
+        self.next_obs = self.trainer._norm(obs, update=True)
+
+    def collect(self):
+        tr, cfg = self.trainer, self.trainer.cfg
+        layers = tr.nets.numpy_rollout_layers()  # both networks, one block-diagonal stack
+        A = tr.act_dim
+        log_std = tr.nets.log_std.detach().numpy().astype(np.float32)
+        std = np.exp(log_std)
+        logp_const = float(-log_std.sum() - 0.5 * A * math.log(2 * math.pi))
+        recent: list[dict[str, Any]] = []
+        for t in range(cfg.num_steps):
+            self.obs[t] = self.next_obs
+            out = mlp_forward(layers, self.next_obs)
+            mean = np.tanh(out[:, :A])
+            noise = np.random.standard_normal(mean.shape).astype(np.float32)
+            raw = mean + std * noise
+            self.log_probs[t] = logp_const - 0.5 * np.einsum("ij,ij->i", noise, noise)
+            self.values[t] = out[:, A]
+            self.actions[t] = raw
+            obs, reward, term, trunc, info = tr.envs.step(tr._env_action(raw))
+            reward = np.asarray(reward, np.float64) * cfg.reward_scale
+            done = np.logical_or(term, trunc)
+            if done.any():
+                final = info["final_obs"]
+                final = np.stack([np.asarray(f, np.float64) for f in final]) if final.dtype == object else final
+                # Bootstrap truncated (not terminated) episodes with V(final observation).
+                trunc_only = np.logical_and(trunc, ~np.asarray(term))
+                if trunc_only.any():
+                    final_norm = tr._norm(final[trunc_only], update=False)
+                    reward[trunc_only] += cfg.gamma * mlp_forward(layers, final_norm)[:, A]
+                recent.extend(tr._episode_records(info, done))
+            self.rewards[t] = reward
+            self.dones[t] = done
+            self.next_obs = tr._norm(obs, update=True)
+        next_value = mlp_forward(layers, self.next_obs)[:, A]
+        return (self.obs, self.actions, self.log_probs, self.rewards, self.dones, self.values, next_value), recent
+
+
+class NativeRollout:
+    """The rfppo env's rollout in one C++ call per update (rfppo/rollout.hpp): the same steps
+    as PythonRollout (tests/python/test_train.py compares the two), without a Python round
+    trip per step. The noise comes from numpy's global generator, as in PythonRollout."""
+
+    def __init__(self, trainer: "Trainer"):
+        from rfppo import _core
+
+        self.trainer = trainer
+        cfg = trainer.cfg
+        self.collector = _core.RolloutCollector(trainer.envs.native, cfg.num_steps, cfg.gamma, cfg.reward_scale,
+                                                cfg.norm_obs, cfg.obs_clip)
+        self.buffers = self.collector.buffers()
+
+    def start(self, obs: np.ndarray) -> None:
+        if self.trainer.cfg.norm_obs:
+            self.trainer.obs_rms.update(obs.reshape(obs.shape[0], -1).astype(np.float64))
+
+    def collect(self):
+        tr, cfg = self.trainer, self.trainer.cfg
+        actor, critic = tr.nets.numpy_layers()
+        self.collector.set_policy(actor, critic, tr.nets.log_std.detach().numpy())
+        noise = np.random.standard_normal((cfg.num_steps, cfg.num_envs, tr.act_dim)).astype(np.float32)
+        rms = tr.obs_rms
+        rms.mean, rms.var = np.array(rms.mean, np.float64), np.array(rms.var, np.float64)  # own, writeable
+        rms.count, episodes = self.collector.collect(noise, rms.mean, rms.var, rms.count)
+        recent = [{"r": float(r), "l": int(l), "status": int(s)} for r, l, s in episodes]
+        b = self.buffers
+        return (b["obs"], b["actions"], b["log_probs"], b["rewards"], b["dones"], b["values"], b["next_values"]), recent
+
+
 class Trainer:
     def __init__(self, cfg: TrainConfig, out_dir: str | os.PathLike, resume: dict[str, Any] | None = None):
         torch = _torch()
@@ -278,6 +367,10 @@ class Trainer:
         self.episodes = 0
         self.history: list[dict[str, Any]] = []
         self.best_score: list[float] | None = None
+        self.force_python_rollout = False  # tests: the step-by-step loop on the rfppo env too
+        self._compiled_step = (CompiledMinibatchStep(self.nets, self.optimizer, cfg.clip_coef, cfg.ent_coef,
+                                                     cfg.max_grad_norm) if cfg.compile else None)
+        self._compile_checked = False
         if resume is not None:
             self._restore(resume)
 
@@ -400,59 +493,23 @@ class Trainer:
 
     def _loop(self, num_updates: int, writer, bar) -> None:
         cfg = self.cfg
-        T, N = cfg.num_steps, cfg.num_envs
-        # Rollout buffers in numpy: the rollout runs the networks in numpy (a snapshot of the
-        # weights per update: no autograd and no torch dispatch per step); the update in torch.
-        obs_buf = np.zeros((T, N, self.obs_dim), np.float32)
-        act_buf = np.zeros((T, N, self.act_dim), np.float32)
-        logp_buf = np.zeros((T, N), np.float32)
-        rew_buf = np.zeros((T, N), np.float32)
-        done_buf = np.zeros((T, N), np.float32)
-        val_buf = np.zeros((T, N), np.float32)
+        rollout = self._rollout_source()
         obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
-        next_obs = self._norm(obs, update=True)
+        rollout.start(obs)
         t_start = time.perf_counter()
         steps_at_start = self.global_step
-        recent: list[dict[str, Any]] = []
         while self.update < num_updates and self.interrupted is None:
             if cfg.anneal_lr:
                 frac = 1.0 - self.update / num_updates
                 self.optimizer.set_learning_rates(frac * cfg.lr_actor, frac * cfg.lr_critic)
-            layers = self.nets.numpy_rollout_layers()  # both networks, one block-diagonal stack
-            A = self.act_dim
-            log_std = self.nets.log_std.detach().numpy().astype(np.float32)
-            std = np.exp(log_std)
-            logp_const = float(-log_std.sum() - 0.5 * A * math.log(2 * math.pi))
-            for t in range(T):
-                obs_buf[t] = next_obs
-                out = mlp_forward(layers, next_obs)
-                mean = np.tanh(out[:, :A])
-                noise = np.random.standard_normal(mean.shape).astype(np.float32)
-                raw = mean + std * noise
-                logp_buf[t] = logp_const - 0.5 * np.einsum("ij,ij->i", noise, noise)
-                val_buf[t] = out[:, A]
-                act_buf[t] = raw
-                obs, reward, term, trunc, info = self.envs.step(self._env_action(raw))
-                reward = np.asarray(reward, np.float64) * cfg.reward_scale
-                self.global_step += N
-                done = np.logical_or(term, trunc)
-                if done.any():
-                    final = info["final_obs"]
-                    final = np.stack([np.asarray(f, np.float64) for f in final]) if final.dtype == object else final
-                    # Bootstrap truncated (not terminated) episodes with V(final observation).
-                    tr = np.logical_and(trunc, ~np.asarray(term))
-                    if tr.any():
-                        reward[tr] += cfg.gamma * mlp_forward(layers, self._norm(final[tr], update=False))[:, A]
-                    recent.extend(self._episode_records(info, done))
-                rew_buf[t] = reward
-                done_buf[t] = done
-                next_obs = self._norm(obs, update=True)
-            next_value = mlp_forward(layers, next_obs)[:, A]
-            losses = self._update(obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value)
+            buffers, recent = rollout.collect()
+            self.global_step += cfg.num_steps * cfg.num_envs
+            self.episodes += len(recent)
+            losses = self._update(*buffers)
             self.update += 1
-            sps = (self.global_step - steps_at_start) / max(time.perf_counter() - t_start, 1e-9)
-            row = self._log(writer, losses, recent, sps)
-            recent = []
+            elapsed = time.perf_counter() - t_start
+            sps = (self.global_step - steps_at_start) / max(elapsed, 1e-9)
+            row = self._log(writer, losses, recent, sps, elapsed)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(ret=f"{row.get('episodic_return', float('nan')):.1f}", sps=f"{sps:.0f}")
@@ -462,6 +519,14 @@ class Trainer:
                 self._keep_best(result)
             if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
                 save_checkpoint(self.out / "checkpoint.pt", self.payload())
+
+    def _rollout_source(self):
+        """The rfppo env collects a rollout in one C++ call; any other env steps from Python."""
+        from rfppo.envs import TFTAVectorEnv
+
+        if isinstance(self.envs, TFTAVectorEnv) and not self.force_python_rollout:
+            return NativeRollout(self)
+        return PythonRollout(self)
 
     def _update(self, obs_buf, act_buf, logp_buf, rew_buf, done_buf, val_buf, next_value) -> dict[str, float]:
         torch = _torch()
@@ -482,8 +547,6 @@ class Trainer:
         b_logp = torch.from_numpy(logp_buf.reshape(-1))
         b_adv = torch.from_numpy(adv.reshape(-1).astype(np.float32))
         b_ret = torch.from_numpy(ret.reshape(-1).astype(np.float32))
-        nets, log_std = self.nets, self.nets.log_std
-        half_log_2pi = 0.5 * math.log(2 * math.pi)
         parts: list = []  # per minibatch: policy loss, value loss, entropy, approx kl, clip fraction
         mbs = cfg.minibatch_size
         for _ in range(cfg.update_epochs):
@@ -492,28 +555,37 @@ class Trainer:
             e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (b_obs, b_act, b_logp, b_adv, b_ret))
             for start in range(0, cfg.batch_size, mbs):
                 sl = slice(start, start + mbs)
-                mean, value = nets.forward(e_obs[sl])
-                logp = (-0.5 * ((e_act[sl] - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + self.act_dim * half_log_2pi)
-                log_ratio = logp - e_logp[sl]
-                ratio = log_ratio.exp()
-                a = e_adv[sl]
-                a = (a - a.mean()) / (a.std() + 1e-8)
-                pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
-                entropy = (0.5 + half_log_2pi + log_std).sum()
-                v_loss = 0.5 * ((value - e_ret[sl]) ** 2).mean()
-                nets.zero_grad()
-                (pg_loss - cfg.ent_coef * entropy + v_loss).backward()
-                nets.clip_grad_norms(cfg.max_grad_norm)
-                self.optimizer.step()
-                with torch.no_grad():
-                    parts.append(torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
-                                              ((ratio - 1).abs() > cfg.clip_coef).float().mean())))
+                parts.append(self._minibatch_step(e_obs[sl], e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl]))
         sums = torch.stack(parts).double().sum(0)
         n = len(parts)
         stats = dict(zip(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), (sums / n).tolist()))
         b_val = val_buf.reshape(-1).astype(np.float64)
         var_y = float(np.var(ret))
         stats["explained_variance"] = float("nan") if var_y == 0 else 1.0 - float(np.var(ret.reshape(-1) - b_val)) / var_y
+        return stats
+
+    def _minibatch_step(self, obs, actions, old_log_probs, advantages, returns):
+        """One gradient step on a minibatch; returns its stats (see networks.ppo_loss)."""
+        if self._compiled_step is not None:
+            try:
+                stats = self._compiled_step(obs, actions, old_log_probs, advantages, returns)
+                self._compile_checked = True
+                return stats
+            except Exception as err:  # noqa: BLE001 - any compiler failure: the eager update is the same maths
+                if self._compile_checked:
+                    raise  # it compiled and ran before: a real error, not the compiler's
+                print(f"rfppo-train: torch.compile is unusable here ({type(err).__name__}: "
+                      f"{str(err).splitlines()[0] if str(err) else ''}); using the eager update", file=sys.stderr)
+                self._compiled_step = None
+        cfg = self.cfg
+        nets = self.nets
+        mean, value = nets.forward(obs)
+        loss, stats = ppo_loss(mean, value, nets.log_std, actions, old_log_probs, advantages, returns,
+                               cfg.clip_coef, cfg.ent_coef)
+        nets.zero_grad()
+        loss.backward()
+        nets.clip_grad_norms(cfg.max_grad_norm)
+        self.optimizer.step()
         return stats
 
     def _episode_records(self, info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
@@ -528,7 +600,6 @@ class Trainer:
             if status is not None:
                 rec["status"] = int(status[i])
             out.append(rec)
-            self.episodes += 1
         return out
 
     def deterministic_action(self, obs: np.ndarray) -> np.ndarray:
@@ -594,9 +665,11 @@ class Trainer:
 
         return tqdm(total=total, unit="update", dynamic_ncols=True, file=sys.stderr)
 
-    def _log(self, writer, losses: dict[str, float], recent: list[dict[str, Any]], sps: float) -> dict[str, Any]:
+    def _log(self, writer, losses: dict[str, float], recent: list[dict[str, Any]], sps: float,
+             elapsed: float) -> dict[str, Any]:
+        # sps and time_s count from the start of this train() call (a resumed run restarts them)
         row: dict[str, Any] = {"update": self.update, "global_step": self.global_step, "episodes": self.episodes,
-                               "sps": sps, **{f"loss_{k}": v for k, v in losses.items()}}
+                               "sps": sps, "time_s": elapsed, **{f"loss_{k}": v for k, v in losses.items()}}
         if recent:
             rs = [e["r"] for e in recent if "r" in e]
             if rs:

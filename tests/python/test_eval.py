@@ -16,7 +16,7 @@ def policy_path(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("policy")
     cfg = train.make_config("default", num_envs=4, num_steps=32, total_steps=4 * 32 * 2, key_points=False,
-                            eval_every=1, eval_episodes=2, checkpoint_every=0)
+                            eval_every=1, eval_episodes=2, checkpoint_every=0, compile=False)
     train.Trainer(cfg, out).train(progress=False)
     return out
 

@@ -81,7 +81,7 @@ def test_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
 
 def test_rfppo_env_tiny_run_with_key_points(tmp_path):
     cfg = train.make_config("default", num_envs=4, num_steps=32, total_steps=2 * 4 * 32, eval_every=1,
-                            eval_episodes=2, env_config={"route_length_m": 30000.0})
+                            eval_episodes=2, env_config={"route_length_m": 30000.0}, compile=False)
     trainer = train.Trainer(cfg, tmp_path)
     out = trainer.train(progress=False)
     assert out["global_step"] == 256
@@ -113,7 +113,7 @@ def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyr
     from rfppo.envs import TFTAVectorEnv
 
     cfg = train.make_config("default", num_envs=2, num_steps=16, total_steps=2 * 2 * 16, eval_every=0,
-                            key_points=False)
+                            key_points=False, compile=False)
     train.Trainer(cfg, tmp_path).train(progress=False)
     controller = rfppo.PolicyController.load(tmp_path)
     scenario = rfppo.Scenario.paper(3, pyrenees)
@@ -134,3 +134,98 @@ def test_training_restores_the_denormal_setting(tmp_path):
     assert not train._denormals_flushed()
     train.Trainer(tiny(total_steps=8 * 128), tmp_path).train(progress=False)
     assert not train._denormals_flushed() and np.array([5e-324])[0] * 1.0 > 0.0
+
+
+def _rfppo_run(tmp_path, name, updates=3, **kw):
+    """A tiny rfppo-env run (episodes truncate inside the rollouts); returns the trainer and
+    each update's rollout buffers."""
+    cfg = train.make_config("default", num_envs=8, num_steps=32, total_steps=8 * 32 * updates, key_points=False,
+                            eval_every=0, checkpoint_every=0, env_config={"max_steps": 20}, **kw)
+    return train.Trainer(cfg, tmp_path / name)
+
+
+def _train_capturing(trainer):
+    seen = []
+    update = trainer._update
+
+    def capture(*buffers):
+        seen.append([np.array(b, copy=True) for b in buffers])
+        return update(*buffers)
+
+    trainer._update = capture
+    trainer.train(progress=False)
+    return seen
+
+
+def test_native_rollout_matches_the_python_loop(tmp_path):
+    """The C++ rollout collector and the step-by-step Python loop (used for foreign envs) give
+    the same buffers, episodes and weights on the rfppo env (to float rounding)."""
+    native = _rfppo_run(tmp_path, "native", compile=False)
+    a = _train_capturing(native)
+    python = _rfppo_run(tmp_path, "python", compile=False)  # (re)seeds numpy's global generator
+    python.force_python_rollout = True
+    b = _train_capturing(python)
+    assert len(a) == len(b) == 3
+    for update_a, update_b in zip(a, b):
+        for x, y in zip(update_a, update_b):  # obs, actions, log probs, rewards, dones, values, next values
+            np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-4)
+    assert native.episodes == python.episodes > 0  # truncations were bootstrapped on both sides
+    np.testing.assert_allclose(native.nets.flat.numpy(), python.nets.flat.numpy(), atol=1e-5)
+    np.testing.assert_allclose(native.obs_rms.mean, python.obs_rms.mean, rtol=1e-5, atol=1e-7)
+    assert native.obs_rms.count == python.obs_rms.count
+
+
+def test_compiled_update_matches_the_eager_update(tmp_path):
+    """torch.compile's minibatch step (the default preset's) is the eager update's maths."""
+    eager = _rfppo_run(tmp_path, "eager", updates=2, compile=False)
+    eager.train(progress=False)
+    compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True)
+    compiled.train(progress=False)
+    assert compiled._compiled_step is not None, "torch.compile fell back to eager on this machine"
+    np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), atol=1e-5)
+    np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-12)
+    assert compiled.optimizer.steps == eager.optimizer.steps == 2 * 4 * 4
+    for row_c, row_e in zip(compiled.history, eager.history):
+        assert row_c["loss_value_loss"] == pytest.approx(row_e["loss_value_loss"], rel=1e-4)
+
+
+def test_a_compiler_failure_falls_back_to_the_eager_update_once(tmp_path, capsys):
+    trainer = _rfppo_run(tmp_path, "fallback", updates=1, compile=True)
+
+    def broken(*args):
+        raise RuntimeError("no C++ compiler")
+
+    trainer._compiled_step._compiled = broken
+    trainer.train(progress=False)
+    assert trainer._compiled_step is None and trainer.optimizer.steps == 16
+    assert "torch.compile is unusable here (RuntimeError: no C++ compiler)" in capsys.readouterr().err
+    # after a successful compiled step, an error is an error
+    trainer = _rfppo_run(tmp_path, "raises", updates=2, compile=True)
+    trainer._compile_checked = True
+    trainer._compiled_step._compiled = broken
+    with pytest.raises(RuntimeError, match="no C"):
+        trainer.train(progress=False)
+
+
+def test_rollout_collector_refuses_bad_shapes():
+    from rfppo import _core
+    from rfppo.envs import TFTAVectorEnv
+
+    env = TFTAVectorEnv(2, route_length_m=30000.0)
+    env.reset(seed=0)
+    collector = _core.RolloutCollector(env.native, 4, 0.99)
+    d = env.single_observation_space.shape[0]
+    layer = lambda i, o: (np.zeros((i, o), np.float32), np.zeros(o, np.float32))  # noqa: E731
+    with pytest.raises(ValueError, match="inputs"):
+        collector.set_policy([layer(d + 1, 4)], [layer(d, 1)], np.zeros(4, np.float32))
+    with pytest.raises(ValueError, match="previous layer"):
+        collector.set_policy([layer(d, 8), layer(9, 4)], [layer(d, 1)], np.zeros(4, np.float32))
+    with pytest.raises(RuntimeError, match="before setPolicy"):
+        collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
+    collector.set_policy([layer(d, 8), layer(8, 4)], [layer(d, 1)], np.zeros(4, np.float32))
+    with pytest.raises(ValueError, match=r"noise must have shape \(4, 2, 4\)"):
+        collector.collect(np.zeros((3, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
+    with pytest.raises(ValueError, match="statistics"):
+        collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d - 1), np.ones(d - 1), 1.0)
+    count, episodes = collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
+    assert count == 1.0 + 4 * 2 and episodes.shape[1] == 3
