@@ -295,15 +295,18 @@ class CompiledMinibatchStep:
         self._compiled = torch.compile(self._step, dynamic=False)
         self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
 
-    def _loss(self, flat, obs, actions, old_log_probs, advantages, returns):
-        params = self.nets.unflatten(flat)
+    def _loss(self, params, obs, actions, old_log_probs, advantages, returns):
         mean, value = self.nets.forward(obs, params)
         return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns,
                         self.clip_coef, self.ent_coef)
 
     def _step(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns):
         torch = _torch()
-        grad, stats = torch.func.grad(self._loss, has_aux=True)(flat, obs, actions, old_log_probs, advantages, returns)
+        # gradients per parameter, then one concatenation (a gradient taken through the flat
+        # vector's slices compiles into masked selects over every entry, far slower)
+        grads, stats = torch.func.grad(self._loss, has_aux=True)(self.nets.unflatten(flat), obs, actions,
+                                                                 old_log_probs, advantages, returns)
+        grad = torch.cat([grads[name].reshape(-1) for name in self.nets.shapes])
         grad, _ = clip_by_network(grad, self.nets.actor_mask, self.nets.critic_mask, self.max_grad_norm)
         opt = self.optimizer
         flat, m, v = adam_step(flat, grad, m, v, step, learning_rates, opt.beta1, opt.beta2, opt.eps)
