@@ -72,6 +72,9 @@ class TrainConfig:
         return self.batch_size // self.num_minibatches
 
     def validate(self) -> None:
+        for name in ("anneal_lr", "norm_obs", "key_points", "compile"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
         for name in ("num_envs", "num_steps", "total_steps", "hidden", "update_epochs", "num_minibatches",
                      "torch_threads", "key_point_iterations"):
             if int(getattr(self, name)) < 1:

@@ -97,6 +97,8 @@ def test_bad_configs():
         train.make_config("default", gamma=1.5)
     with pytest.raises(ValueError, match="divisible"):
         train.make_config("default", num_envs=3, num_steps=3, num_minibatches=4)
+    with pytest.raises(ValueError, match="compile must be true or false, got 'maybe'"):
+        train.make_config("default", compile="maybe")
 
 
 def test_cli_errors_are_one_line(tmp_path):
