@@ -6,19 +6,10 @@
 #include <stdexcept>
 
 #include "rfppo/batch_env.hpp"
+#include "test_terrains.hpp"
 
 using namespace rfppo;
-
-namespace {
-std::shared_ptr<Terrain> hills() {
-  const std::size_t n = 301;
-  std::vector<float> h(n * n);
-  for (std::size_t r = 0; r < n; ++r)
-    for (std::size_t c = 0; c < n; ++c)
-      h[r * n + c] = static_cast<float>(600.0 + 400.0 * std::sin(r * 0.05) * std::cos(c * 0.04));
-  return std::make_shared<Terrain>(GridSpec{-75000, -75000, 500.0, n, n}, h, nullptr);
-}
-}  // namespace
+using rfppo::test_terrains::hills;
 
 TEST(BatchEnv, StepsManyEpisodesWithAutoresetAndFiniteOutputs) {
   EnvConfig config;

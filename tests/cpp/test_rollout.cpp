@@ -9,18 +9,12 @@
 #include "rfppo/batch_env.hpp"
 #include "rfppo/dense_network.hpp"
 #include "rfppo/rollout.hpp"
+#include "test_terrains.hpp"
 
 using namespace rfppo;
+using rfppo::test_terrains::hills;
 
 namespace {
-std::shared_ptr<Terrain> hills() {
-  const std::size_t n = 201;
-  std::vector<float> h(n * n);
-  for (std::size_t r = 0; r < n; ++r)
-    for (std::size_t c = 0; c < n; ++c)
-      h[r * n + c] = static_cast<float>(600.0 + 400.0 * std::sin(r * 0.05) * std::cos(c * 0.04));
-  return std::make_shared<Terrain>(GridSpec{-50000, -50000, 500.0, n, n}, h, nullptr);
-}
 
 std::vector<float> randomValues(std::size_t n, std::mt19937& rng, float scale) {
   std::normal_distribution<float> g(0.0f, scale);
@@ -113,7 +107,7 @@ TEST(RolloutCollector, MatchesAStepByStepLoopOnATwinEnvIncludingTruncationBootst
   config.generator.route_length_m = 30000;
   config.max_steps = 7;  // episodes truncate inside the rollout
   const std::size_t n_envs = 3, steps = 20;
-  BatchEnv env(hills(), n_envs, config), twin(hills(), n_envs, config);
+  BatchEnv env(hills(201), n_envs, config), twin(hills(201), n_envs, config);
   env.reset(5);
   twin.reset(5);
   const std::size_t dim = env.observationSize();
@@ -184,7 +178,7 @@ TEST(RolloutCollector, MatchesAStepByStepLoopOnATwinEnvIncludingTruncationBootst
 TEST(RolloutCollector, RefusesNetworksThatDoNotFitTheEnvAndCollectBeforeAPolicy) {
   EnvConfig config;
   config.generator.route_length_m = 30000;
-  BatchEnv env(hills(), 2, config);
+  BatchEnv env(hills(201), 2, config);
   env.reset(1);
   const std::size_t dim = env.observationSize();
   std::mt19937 rng(1);
