@@ -134,14 +134,15 @@ class ActorCritic:
     def numpy_layers(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[tuple[np.ndarray, np.ndarray]]]:
         """(actor layers, critic layers), each [(W [in, out], b)] in float32 with x @ W + b; the
         actor's last layer gives the pre-tanh means, the critic's the value."""
-        h, a = self.hidden, self.act_dim
-        p = {k: v.detach().numpy() for k, v in self.params.items()}
-        nets = []
-        for net, out_dim in ((0, a), (1, 1)):
-            cols = slice(net * h, (net + 1) * h)
-            nets.append([(p["w0"][:, cols], p["b0"][cols]), (p["w1"][net], p["b1"][net, 0]),
-                         (p["w2"][net], p["b2"][net, 0]), (p["w3"][net, :, :out_dim], p["b3"][net, 0, :out_dim])])
-        return nets[0], nets[1]
+        return tuple([(w.detach().numpy(), b.detach().numpy()) for w, b in self._net_layers(net, out_dim)]
+                     for net, out_dim in ((0, self.act_dim), (1, 1)))
+
+    def _net_layers(self, net: int, out_dim: int) -> list[tuple[Any, Any]]:
+        """Network `net`'s (W [in, out], b) per layer: views into the stacked parameters."""
+        h, p = self.hidden, self.params
+        cols = slice(net * h, (net + 1) * h)
+        return [(p["w0"][:, cols], p["b0"][cols]), (p["w1"][net], p["b1"][net, 0]),
+                (p["w2"][net], p["b2"][net, 0]), (p["w3"][net, :, :out_dim], p["b3"][net, 0, :out_dim])]
 
     # -- state dicts in torch.nn.Linear layout ([out, in] weights), one per network
     def actor_state_dict(self) -> dict[str, Any]:
@@ -151,13 +152,9 @@ class ActorCritic:
         return self._net_state(1, prefix="", out_dim=1)
 
     def _net_state(self, net: int, prefix: str, out_dim: int) -> dict[str, Any]:
-        h, p = self.hidden, self.params
-        cols = slice(net * h, (net + 1) * h)
-        weights = [(p["w0"][:, cols].T, p["b0"][cols]), (p["w1"][net].T, p["b1"][net, 0]),
-                   (p["w2"][net].T, p["b2"][net, 0]), (p["w3"][net, :, :out_dim].T, p["b3"][net, 0, :out_dim])]
         out = {}
-        for k, (w, b) in enumerate(weights):
-            out[f"{prefix}{2 * k}.weight"] = w.detach().clone().contiguous()
+        for k, (w, b) in enumerate(self._net_layers(net, out_dim)):
+            out[f"{prefix}{2 * k}.weight"] = w.T.detach().clone().contiguous()
             out[f"{prefix}{2 * k}.bias"] = b.detach().clone().contiguous()
         return out
 

@@ -329,8 +329,7 @@ class NativeRollout:
         self.buffers = self.collector.buffers()
 
     def start(self, obs: np.ndarray) -> None:
-        if self.trainer.cfg.norm_obs:
-            self.trainer.obs_rms.update(obs.reshape(obs.shape[0], -1).astype(np.float64))
+        self.trainer._norm(obs, update=True)  # the statistics take the first observations in
 
     def collect(self):
         tr, cfg = self.trainer, self.trainer.cfg
