@@ -40,6 +40,7 @@ add_library(rfppo_core STATIC
   cpp/src/aircraft.cpp
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
+  cpp/src/safety_filter.cpp
   cpp/src/batch_env.cpp
   cpp/src/dense_network.cpp
   cpp/src/rollout.cpp
@@ -107,7 +108,8 @@ if(BUILD_TESTING)
     tests/cpp/test_physics.cpp
     tests/cpp/test_batch_env.cpp
     tests/cpp/test_md_rrt_star.cpp
-    tests/cpp/test_rollout.cpp)
+    tests/cpp/test_rollout.cpp
+    tests/cpp/test_safety_filter.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

@@ -11,8 +11,10 @@
 #include <optional>
 #include <stdexcept>
 
+#include "dict_reader.hpp"
 #include "rfppo/aircraft.hpp"
 #include "rfppo/flight.hpp"
+#include "rfppo/safety_filter.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/scenario.hpp"
 #include "rfppo/threat.hpp"
@@ -70,7 +72,19 @@ py::dict metricsDict(const FlightMetrics& m) {
   d["decision_ms_p99"] = m.decision_ms_p99;
   d["max_turn_rate_deg_s"] = m.max_turn_rate_deg_s;
   d["max_climb_rate_deg_s"] = m.max_climb_rate_deg_s;
+  d["safety_filter_steps"] = m.safety_filter_steps;
   return d;
+}
+
+SafetyFilterConfig safetyFilterFromDict(const py::dict& d) {
+  SafetyFilterConfig c;
+  bindings::DictReader r(d, "safety filter setting");
+  r.get("horizon_steps", c.horizon_steps);
+  r.get("margin_m", c.margin_m);
+  r.get("threat_acceleration_m_s2", c.threat_acceleration_m_s2);
+  r.rejectUnknown();
+  c.validate();
+  return c;
 }
 
 }  // namespace
@@ -338,7 +352,18 @@ void bindPhysics(py::module_& m) {
 
   // ------------------------------------------------------------------ simulator
   py::class_<FlightSimulator>(m, "FlightSimulator")
-      .def(py::init<Scenario>(), py::arg("scenario"))
+      .def(py::init([](Scenario scenario, const py::object& safety_filter) {
+             auto sim = std::make_unique<FlightSimulator>(std::move(scenario));
+             if (!safety_filter.is_none()) {
+               if (!py::isinstance<py::dict>(safety_filter))
+                 throw std::invalid_argument("safety_filter must be None or a dict of settings");
+               sim->setSafetyFilter(safetyFilterFromDict(safety_filter.cast<py::dict>()));
+             }
+             return sim;
+           }),
+           py::arg("scenario"), py::arg("safety_filter") = py::none(),
+           "safety_filter: None (off) or a dict of SafetyFilterConfig settings (horizon_steps, margin_m; "
+           "{} for the defaults).")
       .def("step",
            [](FlightSimulator& sim, double beta, double rho, double sigma, double theta, double extra) {
              return std::string(statusName(sim.step(makeAction(beta, rho, sigma, theta), extra)));
@@ -413,6 +438,7 @@ void bindPhysics(py::module_& m) {
         d["turn_limited_steps"] = f.turn_limited_steps;
         d["climb_limited_steps"] = f.climb_limited_steps;
         d["ground_safety_steps"] = f.ground_safety_steps;
+        d["safety_filter_steps"] = f.safety_filter_steps;
         return d;
       })
       .def("metrics", [](const FlightSimulator& sim) { return metricsDict(computeMetrics(sim.flight(), sim.scenario())); });

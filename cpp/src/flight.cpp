@@ -120,9 +120,29 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   seen_.clear();
   for (int k : perceived_) seen_.push_back(threats_now_[static_cast<std::size_t>(k)]);
   const double speed = scenario_.aircraft.cruise_speed_m_s;
-  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen_, terrain, action, speed,
+  last_filtered_ = false;
+  FieldAction flown = action;
+  if (safety_filter_) {
+    predicted_.clear();
+    for (int k : perceived_)
+      predicted_.push_back({threats_now_[static_cast<std::size_t>(k)], scenario_.threats[static_cast<std::size_t>(k)].r_obs_m});
+    const SafetyDecision d = filterAction(scenario_, state_, predicted_, action, *safety_filter_);
+    last_filtered_ = d.intervened;
+    flight_.safety_filter_steps += d.intervened;
+    if (d.manoeuvre.kind == Manoeuvre::Kind::Heading) {
+      const FieldAction none{NAN, NAN, NAN, NAN};
+      return advance(state_.position + d.manoeuvre.heading * (speed * scenario_.dt_s), none, t0, extra_decision_s);
+    }
+    flown = d.manoeuvre.action;
+  }
+  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen_, terrain, flown, speed,
                                           scenario_.field);
-  return advance(state_.position + u * scenario_.dt_s, action, t0, extra_decision_s);
+  return advance(state_.position + u * scenario_.dt_s, flown, t0, extra_decision_s);
+}
+
+void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& config) {
+  if (config) config->validate();
+  safety_filter_ = config;
 }
 
 FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& action,
@@ -238,6 +258,7 @@ FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
   m.threat_collision = f.status == FlightStatus::ThreatCollision;
   m.left_map = f.status == FlightStatus::LeftMap;
   m.steps = f.actions.size();
+  m.safety_filter_steps = f.safety_filter_steps;
   double length = 0.0, max_climb = 0.0, smooth = 0.0;
   std::size_t corners = 0;
   for (std::size_t k = 1; k < f.positions.size(); ++k) {

@@ -1,10 +1,12 @@
 """``rfppo-eval``: fly planners on a set of scenarios and write the paper's comparison (Table I
 and more), its figures (Fig 3-6, 8) and an interactive 3-D view.
 
-Planners: ``rfppo`` (a trained policy, by default the shipped one), ``ifds`` (the fixed
-parameters rho = 0.6, sigma = 0.8, theta = 1.1) and ``rrt`` (MD-RRT* planned once at take-off,
-blind to the threats' motion, then flown). Every flight goes through ``rfppo.simulate``: the same
-physics, the same metrics.
+Planners: ``rfppo`` (a trained policy, by default the shipped one, behind the look-ahead safety
+filter as ``PolicyController`` flies it), ``rfppo-unfiltered`` (the same policy without the
+filter), ``ifds`` (the fixed parameters rho = 0.6, sigma = 0.8, theta = 1.1, the paper's
+baseline), ``ifds-filtered`` (IFDS behind the same filter) and ``rrt`` (MD-RRT* planned once at
+take-off, blind to the threats' motion, then flown). Every flight goes through
+``rfppo.simulate``: the same physics, the same metrics.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 from rfppo import figures
 from rfppo.cli import _fail
 
-PLANNERS = ("rfppo", "ifds", "rrt")
+PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "rrt")
 SCENARIO_SETS = ("paper-table",)
 
 # The paper's Table I (its own numbers, its own terrain and scenario; smoothness there is the sum
@@ -36,10 +38,12 @@ PAPER_TABLE_I = {
     "ifds": {"path_length_km": 131.0, "max_climb_deg": 25.0, "smoothness": 0.3498},
     "rrt": {"path_length_km": 129.0, "max_climb_deg": 15.58, "smoothness": 0.2917},
 }
-PLANNER_LABELS = {"rfppo": "RFPPO", "ifds": "IFDS", "rrt": "RRT* (global)"}
+PLANNER_LABELS = {"rfppo": "RFPPO", "rfppo-unfiltered": "RFPPO (no safety filter)", "ifds": "IFDS",
+                  "ifds-filtered": "IFDS + safety filter", "rrt": "RRT* (global)"}
 
 METRIC_KEYS = ("path_length_km", "max_climb_deg", "smoothness", "min_threat_distance_m", "clearance_in_band_frac",
-               "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s")
+               "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s",
+               "safety_filter_steps")
 
 PAPER_TABLE_SEED = 2_000_000  # start/goal pairs of the paper-table set: Scenario.paper seeds from here
 
@@ -119,10 +123,10 @@ def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_tim
         raise ValueError(f"unknown planner(s) {', '.join(unknown) or '(none given)'}; choose from {', '.join(PLANNERS)}")
     out: dict[str, Any] = {}
     for name in planners:
-        if name == "rfppo":
-            out[name] = rfppo.PolicyController.load(policy)
-        elif name == "ifds":
-            out[name] = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1)
+        if name in ("rfppo", "rfppo-unfiltered"):
+            out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo")
+        elif name in ("ifds", "ifds-filtered"):
+            out[name] = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1, safety_filter=name == "ifds-filtered")
         else:
             out[name] = rfppo.GlobalRRTController(time_limit=rrt_time_limit)
     return out
@@ -234,20 +238,21 @@ def report_markdown(report: dict[str, Any]) -> str:
     lines += ["", "The paper's own Table I (its terrain, its scenario, its path discretisation — "
               "not comparable number for number; its smoothness is per path segment, ours per 1 s step):", "",
               "| planner (paper) | path length (km) | max climb angle (°) | smoothness |", "|---|---|---|---|"]
-    for name in planners:
+    for name in (n for n in planners if n in PAPER_TABLE_I):
         t = PAPER_TABLE_I[name]
         lines.append(f"| {PLANNER_LABELS[name]} (paper) | {t['path_length_km']:.0f} | {t['max_climb_deg']:.2f} | "
                      f"{t['smoothness']:.4f} |")
     lines += ["", "## Outcomes and more", "",
               "| planner | success | terrain coll. | threat coll. | min threat dist. (m, median) | "
-              "clearance in band | decision time (ms, median) | decision p99 (ms, median) |",
-              "|---|---|---|---|---|---|---|---|"]
+              "clearance in band | decision time (ms, median) | decision p99 (ms, median) | filtered steps |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for name, p in planners.items():
         a = p["aggregate"]
         lines.append(f"| {PLANNER_LABELS[name]} | {100 * a['success_rate']:.0f} % | {a['terrain_collisions']} | "
                      f"{a['threat_collisions']} | {_fmt(a['min_threat_distance_m']['median'], 0)} | "
                      f"{_fmt(a['clearance_in_band_frac']['mean'], 3)} | {_fmt(a['decision_ms_median']['median'], 4)} | "
-                     f"{_fmt(a['decision_ms_p99']['median'], 4)} |")
+                     f"{_fmt(a['decision_ms_p99']['median'], 4)} | "
+                     f"{int(round(a['safety_filter_steps']['mean'] * a['scenarios']))} |")
     lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
     if "rfppo" in planners and "ifds" in planners:
         r, i = planners["rfppo"]["aggregate"], planners["ifds"]["aggregate"]
@@ -284,7 +289,8 @@ def _parse(argv):
     src.add_argument("--scenario-set", choices=SCENARIO_SETS, help="a named set (paper-table: the paper's Table I)")
     parser.add_argument("--seed", type=int, default=1_000_000, help="first paper scenario seed (default 1000000, "
                         "the test seeds)")
-    parser.add_argument("--planners", default="rfppo,ifds,rrt", help="comma-separated from rfppo, ifds, rrt")
+    parser.add_argument("--planners", default="rfppo,ifds,rrt",
+                        help="comma-separated from rfppo, rfppo-unfiltered, ifds, ifds-filtered, rrt")
     parser.add_argument("--out", default="runs/eval", metavar="DIR")
     parser.add_argument("--training-log", nargs="+", metavar="[LABEL=]PATH",
                         help="progress.jsonl or run folder(s) for the training-curve figure (Fig 8)")

@@ -17,8 +17,10 @@ import numpy as np
 
 from rfppo.plots import _pyplot, _save, _shaded_relief, map_box
 
-COLOURS = {"rfppo": "#d62728", "ifds": "#1f77b4", "rrt": "#2ca02c"}
-LABELS = {"rfppo": "RFPPO", "ifds": "IFDS", "rrt": "RRT* (global)"}
+COLOURS = {"rfppo": "#d62728", "rfppo-unfiltered": "#ff9896", "ifds": "#1f77b4", "ifds-filtered": "#9edae5",
+           "rrt": "#2ca02c"}
+LABELS = {"rfppo": "RFPPO", "rfppo-unfiltered": "RFPPO (no safety filter)", "ifds": "IFDS",
+          "ifds-filtered": "IFDS + safety filter", "rrt": "RRT* (global)"}
 
 
 def _distance_km(flight) -> np.ndarray:

@@ -36,19 +36,23 @@ class IFDSController:
     """The paper's fixed-parameter IFDS baseline: the same (beta, rho, sigma, theta) every step.
     ``simulate`` runs it entirely in C++ (one call for the whole flight)."""
 
-    def __init__(self, rho: float = 0.6, sigma: float = 0.8, theta: float = 1.1, beta: float = 1.0):
+    def __init__(self, rho: float = 0.6, sigma: float = 0.8, theta: float = 1.1, beta: float = 1.0,
+                 safety_filter: bool | dict = False):
         values = (float(beta), float(rho), float(sigma), float(theta))
         if not all(math.isfinite(v) for v in values) or min(values[:3]) <= 0:
             raise ValueError(f"IFDS needs finite beta, rho, sigma > 0 and a finite theta, got "
                              f"beta={beta}, rho={rho}, sigma={sigma}, theta={theta}")
+        _safety_filter_settings(safety_filter)
         self.action = values
+        self.safety_filter = safety_filter  # read by simulate (the paper's baseline: off)
 
     def act(self, state: ControllerInput) -> tuple[float, float, float, float]:
         return self.action
 
     def __repr__(self) -> str:
         b, r, s, t = self.action
-        return f"IFDSController(rho={r}, sigma={s}, theta={t}, beta={b})"
+        extra = f", safety_filter={self.safety_filter!r}" if self.safety_filter else ""
+        return f"IFDSController(rho={r}, sigma={s}, theta={t}, beta={b}{extra})"
 
 
 class GlobalRRTController:
@@ -115,17 +119,46 @@ class Flight:
         return f"Flight({self.status}, {m['steps']} steps, {m['path_length_km']:.1f} km)"
 
 
-def simulate(scenario: Scenario, controller: Controller, max_steps: int | None = None) -> Flight:
+SAFETY_FILTER_SETTINGS = frozenset({"horizon_steps", "margin_m", "threat_acceleration_m_s2"})
+
+
+def _safety_filter_settings(value: Any) -> dict | None:
+    if value is None or value is False:
+        return None
+    if value is True:
+        return {}
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - SAFETY_FILTER_SETTINGS)
+        if unknown:
+            raise ValueError(f"unknown safety filter setting(s) {', '.join(map(repr, unknown))}; "
+                             f"known: {', '.join(sorted(SAFETY_FILTER_SETTINGS))}")
+        return dict(value)
+    raise TypeError(f"safety_filter must be None, a bool or a dict of settings, got {value!r}")
+
+
+def simulate(scenario: Scenario, controller: Controller, max_steps: int | None = None,
+             safety_filter: bool | dict | None = None) -> Flight:
     """Flies ``scenario`` with ``controller`` until the goal, a collision, leaving the map or the
     step limit (``max_steps``, default the scenario's). An :class:`IFDSController` runs the whole
     loop in C++; other controllers are asked for an action every step (their time counts in the
-    decision times)."""
+    decision times).
+
+    ``safety_filter``: the look-ahead safety filter (docs/model.md, section 5) between the
+    controller and the aircraft — True for the defaults, a dict of settings (``horizon_steps``,
+    ``margin_m``), False for none; None (default) takes the controller's own ``safety_filter``
+    attribute (a :class:`PolicyController` has it on), else none. The flight's metrics count the
+    steps it changed (``safety_filter_steps``). Not for the global RRT* baseline, which flies its
+    plan."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be an rfppo.Scenario, got {type(scenario).__name__}")
     limit = scenario.step_limit if max_steps is None else int(max_steps)
     if limit < 0:
         raise ValueError(f"max_steps must be >= 0, got {max_steps}")
-    sim = _core.FlightSimulator(scenario.native)
+    settings = _safety_filter_settings(getattr(controller, "safety_filter", None) if safety_filter is None
+                                       else safety_filter)
+    if settings is not None and isinstance(controller, GlobalRRTController):
+        raise ValueError("the safety filter acts on field actions; the global RRT* baseline flies a path")
+    sim = _core.FlightSimulator(scenario.native, settings)
     if isinstance(controller, IFDSController):
         sim.run(*controller.action, limit)
     elif isinstance(controller, GlobalRRTController):

@@ -25,10 +25,18 @@ def shipped_training_log() -> str:
 
 
 class PolicyController:
-    """Flies ``rfppo.simulate`` with a policy trained by ``rfppo-train`` on rfppo/TFTA-v0."""
+    """Flies ``rfppo.simulate`` with a policy trained by ``rfppo-train`` on rfppo/TFTA-v0.
 
-    def __init__(self, payload: dict[str, Any], source: str = "<payload>"):
+    ``safety_filter`` (default on): ``simulate`` puts the look-ahead safety filter between the
+    policy and the aircraft (docs/model.md, section 5): True for its defaults, a dict of
+    settings, False for the bare policy."""
+
+    def __init__(self, payload: dict[str, Any], source: str = "<payload>", safety_filter: bool | dict = True):
         from rfppo.envs import EnvConfig
+        from rfppo.flight import _safety_filter_settings
+
+        _safety_filter_settings(safety_filter)
+        self.safety_filter = safety_filter
 
         cfg = payload["config"]
         if cfg.get("env_id") != "rfppo/TFTA-v0":
@@ -52,14 +60,14 @@ class PolicyController:
         self.previous = np.zeros(4, np.float32)
 
     @classmethod
-    def load(cls, path: str | os.PathLike | None = None) -> PolicyController:
+    def load(cls, path: str | os.PathLike | None = None, safety_filter: bool | dict = True) -> PolicyController:
         """From a checkpoint file or run folder; None loads the policy shipped in rfppo/data."""
         from rfppo.train import load_checkpoint
 
         target = shipped_policy_path() if path is None else os.fspath(path)
         if path is None and not os.path.exists(target):
             raise FileNotFoundError(f"no shipped policy in this rfppo build ({target}); train one with rfppo-train")
-        return cls(load_checkpoint(target), target)
+        return cls(load_checkpoint(target), target, safety_filter)
 
     def action(self, observation: np.ndarray) -> np.ndarray:
         """The deterministic action in [-1, 1]^4 for one observation."""

@@ -58,6 +58,21 @@ def test_report_schema(two_scenario_run):
     assert "Table I" in md and "(paper)" in md and "108" in md  # the paper's numbers, labelled
 
 
+def test_filtered_and_unfiltered_planners(tmp_path, policy_path):
+    out = tmp_path / "run"
+    code = evaluation.main(["--policy", str(policy_path), "--scenarios", "1", "--seed", "28", "--out", str(out),
+                            "--planners", "rfppo,rfppo-unfiltered,ifds,ifds-filtered", "--no-html", "--quiet"])
+    assert code == 0
+    report = json.loads((out / "report.json").read_text())
+    p = report["planners"]
+    # seed 28: IFDS hits a threat, IFDS behind the safety filter does not
+    assert p["ifds"]["aggregate"]["threat_collisions"] == 1 and p["ifds-filtered"]["aggregate"]["threat_collisions"] == 0
+    assert p["ifds"]["scenarios"][0]["safety_filter_steps"] == 0 < p["ifds-filtered"]["scenarios"][0]["safety_filter_steps"]
+    assert p["rfppo-unfiltered"]["scenarios"][0]["safety_filter_steps"] == 0
+    md = (out / "report.md").read_text()
+    assert "IFDS + safety filter" in md and "RFPPO (no safety filter)" in md and "filtered steps" in md
+
+
 def test_every_figure_and_the_html_are_written(two_scenario_run):
     names = [n for n, _ in figures.FIGURES] + ["fig8_training.png", "flight.html"]
     for name in names:

@@ -258,3 +258,36 @@ def test_fly_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-c", "import sys, rfppo.cli; sys.exit(rfppo.cli.fly_main())",
                           "--rho", "-1"], capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "rho" in bad.stderr and bad.stderr.count("\n") == 1
+
+
+# ---------------------------------------------------------------- the safety filter
+
+
+def test_safety_filter_settings_are_checked_before_flying(pyrenees):
+    scenario = rfppo.Scenario.paper(28, pyrenees)
+    with pytest.raises(TypeError, match="safety_filter"):
+        rfppo.simulate(scenario, rfppo.IFDSController(), safety_filter="on")
+    with pytest.raises(ValueError, match="'horizon'"):
+        rfppo.simulate(scenario, rfppo.IFDSController(), safety_filter={"horizon": 30})
+    with pytest.raises(ValueError, match="horizon_steps"):
+        rfppo.simulate(scenario, rfppo.IFDSController(), safety_filter={"horizon_steps": 0})
+    with pytest.raises(ValueError, match="margin_m"):
+        rfppo.IFDSController(safety_filter={"margin": 1.0})
+    with pytest.raises(ValueError, match="global RRT"):
+        rfppo.simulate(scenario, rfppo.GlobalRRTController(time_limit=0.1), safety_filter=True)
+
+
+def test_safety_filter_keeps_ifds_out_of_a_threat_it_hits(pyrenees):
+    # Paper seed 28 on the bundled map: IFDS hits a threat; behind the filter it does not.
+    scenario = rfppo.Scenario.paper(28, pyrenees)
+    bare = rfppo.simulate(scenario, rfppo.IFDSController())
+    filtered = rfppo.simulate(scenario, rfppo.IFDSController(safety_filter=True))
+    assert bare.status == "threat_collision" and bare.metrics()["safety_filter_steps"] == 0
+    assert filtered.status == "reached_goal"
+    assert filtered.metrics()["safety_filter_steps"] > 0
+    # the controller's own setting is overridden by simulate's argument
+    again = rfppo.simulate(scenario, rfppo.IFDSController(safety_filter=True), safety_filter=False)
+    assert again.status == "threat_collision"
+    dist = filtered.threat_distances.min(axis=0)
+    r_obs = np.array([t.r_obs for t in scenario.threats])
+    assert (dist > r_obs).all()

@@ -1,4 +1,6 @@
-"""The shipped policy against the IFDS baseline, flown in the same run through rfppo-eval's code:
+"""The shipped policy against the IFDS baseline, flown in the same run through rfppo-eval's code
+(the policy behind the look-ahead safety filter, as PolicyController flies it; the bare policy and
+IFDS behind the same filter are flown and reported too, not checked):
 on the 100 test seeds (issue 6: goal >= 95 %, median path length and smoothness no worse than
 IFDS) and on the paper-table set (issue 7: no collision, shorter mean path, lower smoothness,
 lower maximum climb angle). Prints one JSON object with the ratios to IFDS.
@@ -29,7 +31,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=100)
     args = parser.parse_args()
     terrain = rfppo.Terrain.default()
-    controllers = evaluation.make_controllers(["rfppo", "ifds"], args.policy)
+    controllers = evaluation.make_controllers(["rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered"], args.policy)
     t0 = time.perf_counter()
     test = fly([rfppo.Scenario.paper(1_000_000 + k, terrain) for k in range(args.seeds)], controllers)
     table = fly(evaluation.paper_table_scenarios(terrain), controllers)
@@ -45,11 +47,11 @@ def main() -> None:
                     "lower_mean_max_climb": round(tr["max_climb_deg"]["mean"], 2) < round(ti["max_climb_deg"]["mean"], 2)}
     print(json.dumps({
         "benchmark": "policy_vs_ifds", "policy": controllers["rfppo"].source, "wall_time_s": time.perf_counter() - t0,
-        "test_seeds": {"first": 1_000_000, "count": args.seeds, "rfppo": r, "ifds": i,
+        "test_seeds": {"first": 1_000_000, "count": args.seeds, **test,
                        "ratio_median_path": r["path_length_km"]["median"] / i["path_length_km"]["median"],
                        "ratio_median_smoothness": r["smoothness"]["median"] / i["smoothness"]["median"],
                        "checks": checks_test},
-        "paper_table": {"rfppo": tr, "ifds": ti,
+        "paper_table": {**table,
                         "ratio_mean_path": tr["path_length_km"]["mean"] / ti["path_length_km"]["mean"],
                         "ratio_mean_smoothness": tr["smoothness"]["mean"] / ti["smoothness"]["mean"],
                         "ratio_mean_max_climb": tr["max_climb_deg"]["mean"] / ti["max_climb_deg"]["mean"],

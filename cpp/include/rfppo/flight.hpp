@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "rfppo/safety_filter.hpp"
 #include "rfppo/scenario.hpp"
 
 namespace rfppo {
@@ -27,6 +29,7 @@ struct Flight {
   std::vector<double> min_step_clearances;  ///< one per step: exact minimum over the segment
   std::size_t threat_count = 0;
   std::size_t turn_limited_steps = 0, climb_limited_steps = 0, ground_safety_steps = 0;
+  std::size_t safety_filter_steps = 0;  ///< steps where the safety filter replaced the action
   FlightStatus status = FlightStatus::Flying;
   int hit_threat = -1;
 };
@@ -38,6 +41,7 @@ struct FlightMetrics {
       clearance_in_band_frac, min_clearance_m, decision_ms_median, decision_ms_p99,
       flight_time_s, max_turn_rate_deg_s, max_climb_rate_deg_s;
   std::size_t steps;
+  std::size_t safety_filter_steps;  ///< steps where the safety filter replaced the action
 };
 FlightMetrics computeMetrics(const Flight& flight, const Scenario& scenario);
 
@@ -66,7 +70,14 @@ class FlightSimulator {
   const std::vector<ThreatSample>& threatStates() const { return threats_now_; }
   bool threatActive(std::size_t k) const { return active_[k] != 0; }
 
-  /// Advances one step with `action`; `extra_decision_s` (e.g. a Python policy's time) is
+  /// Turns the look-ahead safety filter on (every later step filters its action) or off.
+  void setSafetyFilter(const std::optional<SafetyFilterConfig>& config);
+  const std::optional<SafetyFilterConfig>& safetyFilter() const { return safety_filter_; }
+  /// True when the safety filter replaced the last step's action.
+  bool lastStepFiltered() const { return last_filtered_; }
+
+  /// Advances one step with `action` (through the safety filter when it is on: the recorded
+  /// action is then what was flown, NaN for a constant-heading manoeuvre); `extra_decision_s` (e.g. a Python policy's time) is
   /// added to the step's decision time. Throws std::logic_error when the flight is over.
   FlightStatus step(const FieldAction& action, double extra_decision_s = 0.0);
   /// Steps with a fixed action until the flight ends or `max_steps` more steps were taken.
@@ -89,6 +100,9 @@ class FlightSimulator {
 
   Scenario scenario_;
   bool record_ = true;
+  std::optional<SafetyFilterConfig> safety_filter_;
+  bool last_filtered_ = false;
+  std::vector<PredictedThreat> predicted_;
   std::size_t steps_ = 0;
   double last_clearance_ = INFINITY;
   AircraftState state_;

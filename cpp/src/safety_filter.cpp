@@ -1,0 +1,121 @@
+#include "rfppo/safety_filter.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "validate.hpp"
+
+namespace rfppo {
+
+void SafetyFilterConfig::validate() const {
+  if (horizon_steps == 0 || horizon_steps > 1000)
+    throw std::invalid_argument("safety filter horizon_steps must be in 1..1000, got " + std::to_string(horizon_steps));
+  detail::requireNonNegative(margin_m, "safety filter margin_m");
+  detail::requireNonNegative(threat_acceleration_m_s2, "safety filter threat_acceleration_m_s2");
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// Distance from the origin to the segment a-b.
+double segmentOriginDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double s = len2 > 0 ? std::clamp(-a.dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + s * ab).norm();
+}
+
+/// True when no look-ahead can come within reach of any threat: each is farther than the
+/// horizon's largest closing distance beyond R_obs + margin.
+bool surelyClear(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
+                 const SafetyFilterConfig& config) {
+  const double horizon_s = static_cast<double>(config.horizon_steps) * sc.dt_s;
+  for (const PredictedThreat& th : threats) {
+    const double reach = horizon_s * (sc.aircraft.cruise_speed_m_s + th.now.velocity.norm()) + th.r_obs_m +
+                         config.margin_m + 0.5 * config.threat_acceleration_m_s2 * horizon_s * horizon_s;
+    if ((th.now.center - state.position).norm() <= reach) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+double predictedThreatMargin(const Scenario& sc, const AircraftState& start, const std::vector<PredictedThreat>& threats,
+                             const Manoeuvre& manoeuvre, const SafetyFilterConfig& config) {
+  const Terrain& terrain = *sc.terrain;
+  const double dt = sc.dt_s;
+  const double speed = sc.aircraft.cruise_speed_m_s;
+  std::vector<ThreatSample> predicted;
+  predicted.reserve(threats.size());
+  for (const PredictedThreat& th : threats) predicted.push_back(th.now);
+  AircraftState state = start;
+  double margin = INFINITY;
+  for (std::size_t step = 0; step < config.horizon_steps; ++step) {
+    const Eigen::Vector3d u = manoeuvre.kind == Manoeuvre::Kind::Field
+                                  ? fieldVelocity(state.position, sc.goal, predicted, terrain, manoeuvre.action, speed, sc.field)
+                                  : Eigen::Vector3d(manoeuvre.heading * speed);
+    const AircraftState next = kinematicCorrection(state, state.position + u * dt, dt, sc.aircraft, &terrain).next;
+    const Eigen::Vector3d& p = next.position;
+    if (!terrain.contains(p.x(), p.y()) || p.z() <= terrain.heightClamped(p.x(), p.y())) return -INFINITY;
+    const double t_end = static_cast<double>(step + 1) * dt;
+    const double keep_out = config.margin_m + 0.5 * config.threat_acceleration_m_s2 * t_end * t_end;
+    for (std::size_t i = 0; i < predicted.size(); ++i) {
+      // Closest approach over the step, both moving in a straight line (as the hit test).
+      const Eigen::Vector3d c0 = predicted[i].center;
+      const Eigen::Vector3d c1 = c0 + predicted[i].velocity * dt;
+      margin = std::min(margin, segmentOriginDistance(state.position - c0, p - c1) - threats[i].r_obs_m - keep_out);
+      predicted[i].center = c1;
+    }
+    if (segmentOriginDistance(state.position - sc.goal, p - sc.goal) <= sc.goal_radius_m) break;
+    state = next;
+  }
+  return margin;
+}
+
+SafetyDecision filterAction(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
+                            const FieldAction& proposed, const SafetyFilterConfig& config) {
+  proposed.validate();
+  config.validate();
+  Manoeuvre m;
+  m.action = proposed;
+  SafetyDecision best{m, false, INFINITY};
+  if (threats.empty() || surelyClear(sc, state, threats, config)) return best;
+  best.predicted_margin_m = predictedThreatMargin(sc, state, threats, m, config);
+  if (best.predicted_margin_m >= 0.0) return best;
+
+  auto consider = [&](const Manoeuvre& candidate) {
+    const double margin = predictedThreatMargin(sc, state, threats, candidate, config);
+    if (margin > best.predicted_margin_m) best = SafetyDecision{candidate, true, margin};
+    return margin >= 0.0;
+  };
+  // Stronger fields: the flight stays a field flight, closest to what the policy asked.
+  const FieldAction ifds{};
+  for (double s : {1.0, 2.0, 4.0}) {
+    for (double theta : {proposed.theta, ifds.theta, 0.5 * kPi, -0.5 * kPi}) {
+      Manoeuvre c;
+      c.action = FieldAction{proposed.beta, std::max(proposed.rho, s * ifds.rho), std::max(proposed.sigma, s * ifds.sigma), theta};
+      if (consider(c)) return best;
+    }
+  }
+  // Constant headings, the smallest turn first (left before right at equal turns).
+  const std::array<double, 3> climbs{0.0, sc.aircraft.max_climb_rad, -0.5 * sc.aircraft.max_dive_rad};
+  for (int turn = 0; turn <= 8; ++turn) {
+    for (int side : {1, -1}) {
+      if ((turn == 0 || turn == 8) && side < 0) continue;
+      const double chi = state.track_rad + side * turn * (kPi / 8.0);
+      for (double gamma : climbs) {
+        Manoeuvre c;
+        c.kind = Manoeuvre::Kind::Heading;
+        c.heading = Eigen::Vector3d(std::cos(gamma) * std::cos(chi), std::cos(gamma) * std::sin(chi), std::sin(gamma));
+        if (consider(c)) return best;
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace rfppo

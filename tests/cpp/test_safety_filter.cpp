@@ -1,0 +1,135 @@
+// The look-ahead safety filter: it keeps a safe proposal, its prediction is the geometry of
+// the look-ahead, it turns a head-on hit into a flight to the goal, bad settings are refused.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "rfppo/flight.hpp"
+#include "rfppo/safety_filter.hpp"
+
+using namespace rfppo;
+
+namespace {
+
+std::shared_ptr<Terrain> flat(double height = 300.0, double size = 200000.0, double res = 1000.0) {
+  const auto n = static_cast<std::size_t>(size / res) + 1;
+  return std::make_shared<Terrain>(GridSpec{-size / 2, -size / 2, res, n, n},
+                                   std::vector<float>(n * n, static_cast<float>(height)), nullptr);
+}
+
+/// Start and goal 80 km apart along x, 500 m above flat ground; one threat per call.
+Scenario corridor(const std::vector<Threat>& threats) {
+  Scenario s;
+  s.terrain = flat();
+  s.start = {-40000, 0, 800};
+  s.goal = {40000, 0, 800};
+  s.threats = threats;
+  s.perception.dropout_probability = 0.0;
+  return s;
+}
+
+/// A sphere whose field zone is its kill zone (the field alone then lags into it).
+Threat sphere(const Eigen::Vector3d& c, double r, const Motion& motion = Motion::still()) {
+  Threat t;
+  t.center_m = c;
+  t.semi_axes_m = Eigen::Vector3d::Constant(r);
+  t.r_obs_m = r;
+  t.motion = motion;
+  return t;
+}
+
+PredictedThreat predicted(const Threat& t, double time_s = 0.0) { return {sampleThreat(t, time_s), t.r_obs_m}; }
+
+Manoeuvre heading(double track_rad, double climb_rad = 0.0) {
+  Manoeuvre m;
+  m.kind = Manoeuvre::Kind::Heading;
+  m.heading = {std::cos(climb_rad) * std::cos(track_rad), std::cos(climb_rad) * std::sin(track_rad), std::sin(climb_rad)};
+  return m;
+}
+
+}  // namespace
+
+TEST(SafetyFilter, KeepsTheProposalWhenNothingIsNear) {
+  const Scenario s = corridor({sphere({0, 30000, 800}, 2000)});
+  AircraftState st;
+  st.position = s.start;
+  const FieldAction weak{1.0, 0.05, 0.05, 0.3};
+  // No perceived threat, and one beyond any reach of the horizon: the proposal, untouched.
+  for (const auto& threats : {std::vector<PredictedThreat>{}, std::vector<PredictedThreat>{predicted(s.threats[0])}}) {
+    const SafetyDecision d = filterAction(s, st, threats, weak, SafetyFilterConfig{});
+    EXPECT_FALSE(d.intervened);
+    EXPECT_EQ(d.manoeuvre.kind, Manoeuvre::Kind::Field);
+    EXPECT_EQ(d.manoeuvre.action.rho, weak.rho);
+    EXPECT_EQ(d.manoeuvre.action.theta, weak.theta);
+  }
+}
+
+TEST(SafetyFilter, PredictionIsTheGeometryOfTheLookAhead) {
+  // Flying straight along +x past a threat 5 km to the side: the smallest predicted margin is
+  // 5 km - R_obs - margin (no acceleration allowance), up to the 150 m step's chord.
+  const Threat side = sphere({4000, 5000, 800}, 1500);
+  Scenario s = corridor({side});
+  AircraftState st;
+  st.position = {0, 0, 800};
+  SafetyFilterConfig cfg;
+  cfg.horizon_steps = 60;
+  cfg.margin_m = 200.0;
+  cfg.threat_acceleration_m_s2 = 0.0;
+  EXPECT_NEAR(predictedThreatMargin(s, st, {predicted(side)}, heading(0.0), cfg), 5000.0 - 1500.0 - 200.0, 1.0);
+  // The same threat coming toward the line at 20 m/s: 60 s later it is 1200 m closer.
+  const Threat closing = sphere({9000, 5000, 800}, 1500, Motion::straight({0, -20, 0}));
+  const double m = predictedThreatMargin(s, st, {predicted(closing)}, heading(0.0), cfg);
+  EXPECT_NEAR(m, 5000.0 - 1200.0 - 1500.0 - 200.0, 5.0);
+  // With the acceleration allowance the margin shrinks by 0.5 a t^2 at the closest point.
+  cfg.threat_acceleration_m_s2 = 1.0;
+  EXPECT_LT(predictedThreatMargin(s, st, {predicted(closing)}, heading(0.0), cfg), m - 1000.0);
+  // 10 m above flat ground, diving: the look-ahead reaches the ground and says -infinity.
+  st.position = {0, 0, 310};
+  st.climb_rad = -0.4;
+  EXPECT_EQ(predictedThreatMargin(s, st, {predicted(side)}, heading(0.0, -0.4), cfg), -INFINITY);
+}
+
+TEST(SafetyFilter, TurnsAHeadOnHitIntoAFlightToTheGoal) {
+  // A threat flying down the corridor at the aircraft; a policy that asks for almost no
+  // repulsion flies into it, the same policy behind the filter does not.
+  const Threat oncoming = sphere({10000, 0, 800}, 2000, Motion::straight({-30, 0, 0}));
+  const Scenario s = corridor({oncoming});
+  const FieldAction weak{1.0, 0.02, 0.02, 0.0};
+  FlightSimulator bare(s), filtered(s);
+  filtered.setSafetyFilter(SafetyFilterConfig{});
+  bare.run(weak, 100000);
+  filtered.run(weak, 100000);
+  ASSERT_EQ(bare.status(), FlightStatus::ThreatCollision);
+  EXPECT_EQ(filtered.status(), FlightStatus::ReachedGoal);
+  EXPECT_GT(filtered.flight().safety_filter_steps, 0u);
+  EXPECT_EQ(bare.flight().safety_filter_steps, 0u);
+  for (double d : filtered.flight().threat_distances) EXPECT_GT(d, oncoming.r_obs_m);
+  EXPECT_EQ(computeMetrics(filtered.flight(), s).safety_filter_steps, filtered.flight().safety_filter_steps);
+}
+
+TEST(SafetyFilter, BadSettingsAreRefusedByName) {
+  auto expectMessage = [](SafetyFilterConfig c, const std::string& word) {
+    try {
+      c.validate();
+      FAIL() << "expected an exception containing " << word;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  SafetyFilterConfig c;
+  c.horizon_steps = 0;
+  expectMessage(c, "horizon_steps");
+  c = {};
+  c.margin_m = -1.0;
+  expectMessage(c, "margin_m");
+  c = {};
+  c.threat_acceleration_m_s2 = NAN;
+  expectMessage(c, "threat_acceleration");
+  FlightSimulator sim(corridor({}));
+  SafetyFilterConfig bad;
+  bad.horizon_steps = 5000;
+  EXPECT_THROW(sim.setSafetyFilter(bad), std::invalid_argument);
+  EXPECT_FALSE(sim.safetyFilter().has_value());
+}
