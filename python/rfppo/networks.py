@@ -238,7 +238,7 @@ class FlatAdam:
 
 # ---------------------------------------------------------------------- the update's maths
 # One definition each, used by the eager update (autograd on the flat parameters, in place)
-# and by CompiledMinibatchStep (the same functions traced into one graph).
+# and by CompiledEpoch (the same functions traced into one graph).
 
 
 def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, clip_coef: float, ent_coef: float):
@@ -277,19 +277,23 @@ def adam_step(flat, grad, m, v, step, learning_rates, beta1: float, beta2: float
     return flat - (learning_rates / (1.0 - beta1 ** step)) * m / denom, m, v
 
 
-class CompiledMinibatchStep:
-    """One minibatch of the PPO update (forward, ppo_loss, gradients, clipping, Adam) as one
-    pure function of the flat parameters, compiled by torch.compile (TorchInductor: fused
-    C++ kernels, one Python call per minibatch instead of ~100 small ones). Same maths as the
-    eager update; the first call compiles (~15 s on the project VM) and, should the compiler
-    be unusable here, the caller falls back to the eager update."""
+class CompiledEpoch:
+    """One epoch of the PPO update — every minibatch of a shuffled batch in turn: gather,
+    forward, ppo_loss, gradients, clipping, Adam — as one pure function of the flat parameters,
+    compiled by torch.compile (TorchInductor with its C++ wrapper: fused C++ kernels and the
+    matrix products called from C++, one Python call per epoch instead of ~100 small ones per
+    minibatch). Same maths as the eager update; the first call compiles (15-20 s on the project
+    VM, a few s from the on-disk cache) and, should the compiler be unusable here, the caller
+    falls back to the eager update."""
 
     def __init__(self, nets: ActorCritic, optimizer: FlatAdam, clip_coef: float, ent_coef: float,
-                 max_grad_norm: float):
+                 max_grad_norm: float, batch_size: int, minibatch_size: int):
         torch = _torch()
         self.nets, self.optimizer = nets, optimizer
         self.clip_coef, self.ent_coef, self.max_grad_norm = float(clip_coef), float(ent_coef), float(max_grad_norm)
-        self._compiled = torch.compile(self._step, dynamic=False)
+        # the minibatches of an epoch, as the eager loop slices them (the last one may be shorter)
+        self.slices = [(start, min(start + minibatch_size, batch_size)) for start in range(0, batch_size, minibatch_size)]
+        self._compiled = torch.compile(self._epoch, dynamic=False, options={"cpp_wrapper": True})
         self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
 
     def _loss(self, params, obs, actions, old_log_probs, advantages, returns):
@@ -297,7 +301,7 @@ class CompiledMinibatchStep:
         return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns,
                         self.clip_coef, self.ent_coef)
 
-    def _step(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns):
+    def _minibatch(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns):
         torch = _torch()
         # gradients per parameter, then one concatenation (a gradient taken through the flat
         # vector's slices compiles into masked selects over every entry, far slower)
@@ -309,14 +313,25 @@ class CompiledMinibatchStep:
         flat, m, v = adam_step(flat, grad, m, v, step, learning_rates, opt.beta1, opt.beta2, opt.eps)
         return flat, m, v, stats
 
-    def __call__(self, obs, actions, old_log_probs, advantages, returns):
-        """Updates the networks and the optimiser in place; returns the minibatch's stats."""
+    def _epoch(self, flat, m, v, step, learning_rates, permutation, obs, actions, old_log_probs, advantages, returns):
+        torch = _torch()
+        stats = []
+        for k, (start, end) in enumerate(self.slices):
+            idx = permutation[start:end]
+            flat, m, v, s = self._minibatch(flat, m, v, step + k, learning_rates, obs[idx], actions[idx],
+                                            old_log_probs[idx], advantages[idx], returns[idx])
+            stats.append(s)
+        return flat, m, v, torch.stack(stats)
+
+    def __call__(self, permutation, obs, actions, old_log_probs, advantages, returns):
+        """Runs the epoch's minibatches (rows `permutation[start:end]` each) and updates the
+        networks and the optimiser in place; returns the stats, one row per minibatch."""
         torch = _torch()
         opt = self.optimizer
         self._step_count.fill_(opt.steps + 1)
         flat, m, v, stats = self._compiled(self.nets.flat.detach(), opt.m, opt.v, self._step_count, opt.learning_rates(),
-                                           obs, actions, old_log_probs, advantages, returns)
+                                           permutation, obs, actions, old_log_probs, advantages, returns)
         with torch.no_grad():
             self.nets.flat.copy_(flat)
-        opt.m, opt.v, opt.steps = m, v, opt.steps + 1
+        opt.m, opt.v, opt.steps = m, v, opt.steps + len(self.slices)
         return stats

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.networks import ActorCritic, CompiledMinibatchStep, FlatAdam, ppo_loss
+from rfppo.networks import ActorCritic, CompiledEpoch, FlatAdam, ppo_loss
 
 CHECKPOINT_FORMAT = "rfppo-checkpoint/2"  # /2: the flat Adam state of rfppo.networks
 
@@ -370,8 +370,8 @@ class Trainer:
         self.history: list[dict[str, Any]] = []
         self.best_score: list[float] | None = None
         self.force_python_rollout = False  # tests: the step-by-step loop on the rfppo env too
-        self._compiled_step = (CompiledMinibatchStep(self.nets, self.optimizer, cfg.clip_coef, cfg.ent_coef,
-                                                     cfg.max_grad_norm) if cfg.compile else None)
+        self._compiled_epoch = (CompiledEpoch(self.nets, self.optimizer, cfg.clip_coef, cfg.ent_coef, cfg.max_grad_norm,
+                                              cfg.batch_size, cfg.minibatch_size) if cfg.compile else None)
         self._compile_checked = False
         if resume is not None:
             self._restore(resume)
@@ -550,14 +550,9 @@ class Trainer:
         b_adv = torch.from_numpy(adv.reshape(-1).astype(np.float32))
         b_ret = torch.from_numpy(ret.reshape(-1).astype(np.float32))
         parts: list = []  # per minibatch: policy loss, value loss, entropy, approx kl, clip fraction
-        mbs = cfg.minibatch_size
         for _ in range(cfg.update_epochs):
-            # one shuffle per epoch (a gather per buffer); the minibatches are then contiguous views
             perm = torch.from_numpy(np.random.permutation(cfg.batch_size))
-            e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (b_obs, b_act, b_logp, b_adv, b_ret))
-            for start in range(0, cfg.batch_size, mbs):
-                sl = slice(start, start + mbs)
-                parts.append(self._minibatch_step(e_obs[sl], e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl]))
+            parts.extend(self._epoch(perm, b_obs, b_act, b_logp, b_adv, b_ret))
         sums = torch.stack(parts).double().sum(0)
         n = len(parts)
         stats = dict(zip(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), (sums / n).tolist()))
@@ -566,29 +561,36 @@ class Trainer:
         stats["explained_variance"] = float("nan") if var_y == 0 else 1.0 - float(np.var(ret.reshape(-1) - b_val)) / var_y
         return stats
 
-    def _minibatch_step(self, obs, actions, old_log_probs, advantages, returns):
-        """One gradient step on a minibatch; returns its stats (see networks.ppo_loss)."""
-        if self._compiled_step is not None:
+    def _epoch(self, perm, obs, actions, old_log_probs, advantages, returns) -> list:
+        """One epoch over a shuffled batch (minibatch k: rows perm[k*mbs:(k+1)*mbs]); the stats
+        of each minibatch (see networks.ppo_loss)."""
+        if self._compiled_epoch is not None:
             try:
-                stats = self._compiled_step(obs, actions, old_log_probs, advantages, returns)
+                stats = self._compiled_epoch(perm, obs, actions, old_log_probs, advantages, returns)
                 self._compile_checked = True
-                return stats
+                return list(stats)
             except Exception as err:  # noqa: BLE001 - any compiler failure: the eager update is the same maths
                 if self._compile_checked:
                     raise  # it compiled and ran before: a real error, not the compiler's
                 print(f"rfppo-train: torch.compile is unusable here ({type(err).__name__}: "
                       f"{str(err).splitlines()[0] if str(err) else ''}); using the eager update", file=sys.stderr)
-                self._compiled_step = None
+                self._compiled_epoch = None
         cfg = self.cfg
         nets = self.nets
-        mean, value = nets.forward(obs)
-        loss, stats = ppo_loss(mean, value, nets.log_std, actions, old_log_probs, advantages, returns,
-                               cfg.clip_coef, cfg.ent_coef)
-        nets.zero_grad()
-        loss.backward()
-        nets.clip_grad_norms(cfg.max_grad_norm)
-        self.optimizer.step()
-        return stats
+        # one gather per buffer, then the minibatches are contiguous views
+        e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (obs, actions, old_log_probs, advantages, returns))
+        out = []
+        for start in range(0, cfg.batch_size, cfg.minibatch_size):
+            sl = slice(start, start + cfg.minibatch_size)
+            mean, value = nets.forward(e_obs[sl])
+            loss, stats = ppo_loss(mean, value, nets.log_std, e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl],
+                                   cfg.clip_coef, cfg.ent_coef)
+            nets.zero_grad()
+            loss.backward()
+            nets.clip_grad_norms(cfg.max_grad_norm)
+            self.optimizer.step()
+            out.append(stats)
+        return out
 
     def _episode_records(self, info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
         out = []

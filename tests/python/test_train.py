@@ -180,12 +180,12 @@ def test_native_rollout_matches_the_python_loop(tmp_path):
 
 
 def test_compiled_update_matches_the_eager_update(tmp_path):
-    """torch.compile's minibatch step (the default preset's) is the eager update's maths."""
+    """torch.compile's epoch (the default preset's) is the eager update's maths."""
     eager = _rfppo_run(tmp_path, "eager", updates=2, compile=False)
     eager.train(progress=False)
     compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True)
     compiled.train(progress=False)
-    assert compiled._compiled_step is not None, "torch.compile fell back to eager on this machine"
+    assert compiled._compiled_epoch is not None, "torch.compile fell back to eager on this machine"
     np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), atol=1e-5)
     np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-12)
     assert compiled.optimizer.steps == eager.optimizer.steps == 2 * 4 * 4
@@ -199,14 +199,14 @@ def test_a_compiler_failure_falls_back_to_the_eager_update_once(tmp_path, capsys
     def broken(*args):
         raise RuntimeError("no C++ compiler")
 
-    trainer._compiled_step._compiled = broken
+    trainer._compiled_epoch._compiled = broken
     trainer.train(progress=False)
-    assert trainer._compiled_step is None and trainer.optimizer.steps == 16
+    assert trainer._compiled_epoch is None and trainer.optimizer.steps == 16
     assert "torch.compile is unusable here (RuntimeError: no C++ compiler)" in capsys.readouterr().err
     # after a successful compiled step, an error is an error
     trainer = _rfppo_run(tmp_path, "raises", updates=2, compile=True)
     trainer._compile_checked = True
-    trainer._compiled_step._compiled = broken
+    trainer._compiled_epoch._compiled = broken
     with pytest.raises(RuntimeError, match="no C"):
         trainer.train(progress=False)
 
