@@ -61,7 +61,7 @@ class TrainConfig:
     eval_seed: int = 900_000           # validation scenarios: seeds from here (below 1 000 000)
     checkpoint_every: int = 10         # updates between checkpoints
     torch_threads: int = 1
-    compile: bool = False              # the minibatch step through torch.compile (faster past ~1 M steps)
+    compile: bool = False              # each update epoch through torch.compile (faster past ~1 M steps)
 
     @property
     def batch_size(self) -> int:
