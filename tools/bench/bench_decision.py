@@ -1,6 +1,7 @@
 """Decision time per step through the Python API: the RFPPO policy controller (observation built
-by the env's C++ code, numpy forward of the actor) beside the IFDS controller, both asked every
-step by ``rfppo.simulate`` (IFDS also in its all-C++ loop), on the same scenarios. Prints JSON.
+by the env's C++ code, numpy forward of the actor; with its look-ahead safety filter, as shipped,
+and without) beside the IFDS controller, both asked every step by ``rfppo.simulate`` (IFDS also
+in its all-C++ loop), on the same scenarios. Prints JSON.
 
     python tools/bench/bench_decision.py [--scenarios 10] [--policy PATH]
 """
@@ -34,7 +35,9 @@ def main() -> None:
     args = parser.parse_args()
     terrain = rfppo.Terrain.default()
     scenarios = [rfppo.Scenario.paper(1_000_000 + k, terrain) for k in range(args.scenarios)]
-    controllers = {"rfppo": rfppo.PolicyController.load(args.policy), "ifds_python": PythonIFDS(),
+    controllers = {"rfppo": rfppo.PolicyController.load(args.policy),
+                   "rfppo_unfiltered": rfppo.PolicyController.load(args.policy, safety_filter=False),
+                   "ifds_python": PythonIFDS(),
                    "ifds_native_loop": rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1)}
     out = {}
     for name, c in controllers.items():
