@@ -54,6 +54,9 @@ EnvConfig configFromDict(const py::dict& d) {
   get("sequential_scenarios", c.sequential_scenarios);
   get("max_threats_per_group", c.generator.max_threats_per_group);
   get("start_clearance_m", c.generator.altitude_above_ground_m); get("num_threads", c.num_threads);
+  get("safety_filter", c.safety_filter); get("safety_horizon_steps", c.safety.horizon_steps);
+  get("safety_margin_m", c.safety.margin_m);
+  get("safety_threat_acceleration_m_s2", c.safety.threat_acceleration_m_s2);
   reader.rejectUnknown();
   c.validate();
   return c;

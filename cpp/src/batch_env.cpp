@@ -63,6 +63,7 @@ FieldAction ActionMap::map(const float* a) const {
 void EnvConfig::validate() const {
   reward.validate();
   action.validate();
+  safety.validate();
   if (threat_slots < 0 || threat_slots > 64)
     throw std::invalid_argument("threat_slots must lie in [0, 64], got " + std::to_string(threat_slots));
   detail::requirePositive(threat_scale_m, "threat scale");
@@ -151,6 +152,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
   }
   ++s.episodes;
   s.sim = std::make_unique<FlightSimulator>(std::move(scenario), /*record=*/false);
+  if (config_.safety_filter) s.sim->setSafetyFilter(config_.safety);
   const Scenario& sc = s.sim->scenario();
   s.initial_distance = std::max(1.0, (sc.goal - sc.start).norm());
   s.previous_distance = s.initial_distance;

@@ -110,6 +110,12 @@ class EnvConfig:
     sequential_scenarios: bool = False
     # threads per batch step of the vector env
     num_threads: int = 1
+    # every flight behind the look-ahead safety filter (docs/model.md 5.1; off: the policy alone,
+    # as trained for the shipped one). The settings are also the ones PolicyController uses.
+    safety_filter: bool = False
+    safety_horizon_steps: int = 30
+    safety_margin_m: float = 300.0
+    safety_threat_acceleration_m_s2: float = 2.0
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
@@ -124,7 +130,8 @@ class EnvConfig:
         d["profile_ahead_m"] = [float(v) for v in d["profile_ahead_m"]]
         d["key_distances_m"] = [float(v) for v in d["key_distances_m"]]
         for key in ("threat_slots", "max_steps", "threat_groups", "min_threats_per_group",
-                    "max_threats_per_group", "num_threads", "scenario_seed_low", "scenario_seed_high"):
+                    "max_threats_per_group", "num_threads", "scenario_seed_low", "scenario_seed_high",
+                    "safety_horizon_steps"):
             value = d[key]
             if isinstance(value, float) and not value.is_integer():
                 raise ValueError(f"env config '{key}' must be an integer, got {value}")

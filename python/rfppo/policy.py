@@ -36,13 +36,17 @@ class PolicyController:
         from rfppo.flight import _safety_filter_settings
 
         _safety_filter_settings(safety_filter)
-        self.safety_filter = safety_filter
 
         cfg = payload["config"]
         if cfg.get("env_id") != "rfppo/TFTA-v0":
             raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r}, not rfppo/TFTA-v0")
         self.source = source
         self.env_config = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
+        # True: the filter with the settings of the policy's env config (the defaults unless set)
+        ec = self.env_config
+        self.safety_filter = ({"horizon_steps": ec.safety_horizon_steps, "margin_m": ec.safety_margin_m,
+                               "threat_acceleration_m_s2": ec.safety_threat_acceleration_m_s2}
+                              if safety_filter is True else safety_filter)
         self.native_config = _core.NativeEnvConfig(self.env_config.to_native())
         if payload["obs_dim"] != self.native_config.observation_size or payload["act_dim"] != 4:
             raise ValueError(f"'{source}' expects observations of {payload['obs_dim']} values, "

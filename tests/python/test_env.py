@@ -336,3 +336,21 @@ def test_generated_seeds_come_from_the_configured_range_and_match_scenario_paper
     assert all(0 <= train_env._env.scenario(i).seed < 900_000 for i in range(8))
     with pytest.raises(ValueError, match="low < high"):
         TFTAVectorEnv(1, pyrenees, key_points=False, scenario_seed_low=5, scenario_seed_high=5)
+
+
+def test_env_safety_filter_setting(pyrenees):
+    # a = 0 is the IFDS baseline, which hits a threat on paper seed 28; the env with the
+    # safety filter on flies the same scenario to the goal.
+    scenario = rfppo.Scenario.paper(28, pyrenees)
+    outcome = {}
+    for on in (False, True):
+        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, safety_filter=on)
+        env.reset(seed=0)
+        for _ in range(scenario.step_limit):
+            _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+            if term or trunc:
+                break
+        outcome[on] = info["status"]
+    assert outcome == {False: "threat_collision", True: "reached_goal"}
+    with pytest.raises(ValueError, match="horizon_steps"):
+        TFTAEnv(pyrenees, scenarios=[scenario], safety_filter=True, safety_horizon_steps=0)

@@ -69,6 +69,9 @@ struct EnvConfig {
   /// seed low + that mod (high - low) (for evaluation: one env per scenario, in order).
   bool sequential_scenarios = false;
   int num_threads = 1;                   ///< threads per batch step
+  /// Every environment's flight behind the look-ahead safety filter (docs/model.md 5.1).
+  bool safety_filter = false;
+  SafetyFilterConfig safety;
   void validate() const;
   std::size_t observationSize() const;
 };
