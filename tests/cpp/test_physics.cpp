@@ -12,15 +12,13 @@
 #include "rfppo/scenario.hpp"
 #include "rfppo/threat.hpp"
 
+#include "test_terrains.hpp"
+
 using namespace rfppo;
 
 namespace {
 
-std::shared_ptr<Terrain> flatTerrain(double height = 0.0, double size = 200000.0, double res = 500.0) {
-  const auto n = static_cast<std::size_t>(size / res) + 1;
-  return std::make_shared<Terrain>(GridSpec{-size / 2, -size / 2, res, n, n},
-                                   std::vector<float>(n * n, static_cast<float>(height)), nullptr);
-}
+using test_terrains::flat;
 
 Threat sphere(const Eigen::Vector3d& c, double r) {
   Threat t;
@@ -117,7 +115,7 @@ TEST(Field, ThreatFunctionIsOneOnTheSurfaceAndNormalIsItsGradient) {
 // ---------------------------------------------------------------- the field (Eq 2-7)
 
 TEST(Field, FarFromEveryThreatTheFlowIsNominal) {
-  const auto terrain = flatTerrain();
+  const auto terrain = flat();
   const FluidFieldConfig cfg;
   const Eigen::Vector3d p(0, 0, 500), goal(50000, 20000, 800);
   const std::vector<ThreatSample> far = {
@@ -171,7 +169,7 @@ TEST(Field, WeightsSumToOneAndSelectAThreatOnItsSurface) {
 }
 
 TEST(Field, NoFlowThroughTheSurfaceOfAStaticThreat) {
-  const auto terrain = flatTerrain();
+  const auto terrain = flat();
   const FluidFieldConfig cfg;
   const Threat t = sphere({10000, 0, 2000}, 2500);
   const std::vector<ThreatSample> ks = {sampleThreat(t, 0.0),
@@ -191,7 +189,7 @@ TEST(Field, NoFlowThroughTheSurfaceOfAStaticThreat) {
 }
 
 TEST(Field, StreamlinesNeverEnterAStaticThreat) {
-  const auto terrain = flatTerrain();
+  const auto terrain = flat();
   const FluidFieldConfig cfg;
   const ThreatSample k = sampleThreat(sphere({10000, 0, 3000}, 2500), 0.0);
   std::mt19937 rng(4);
@@ -219,7 +217,7 @@ TEST(Field, StreamlinesNeverEnterAStaticThreat) {
 }
 
 TEST(Field, MovingObstacleTermVanishesAsFGrows) {
-  const auto terrain = flatTerrain();
+  const auto terrain = flat();
   FluidFieldConfig cfg;
   cfg.influence_radius_m = 1e9;
   Threat moving = sphere({0, 0, 2000}, 1000);
@@ -319,7 +317,7 @@ TEST(Kinematics, GroundSafetyClimbsOverARidgeThatLevelFlightWouldHit) {
 
 TEST(Scenario, BadStartsAndGoalsAreRefusedByName) {
   Scenario s;
-  s.terrain = flatTerrain(100.0);
+  s.terrain = flat(100.0);
   s.start = {0, 0, 600};
   s.goal = {50000, 0, 600};
   EXPECT_NO_THROW(s.validate());
@@ -355,7 +353,7 @@ TEST(Scenario, BadStartsAndGoalsAreRefusedByName) {
 }
 
 TEST(Scenario, PaperGeneratorIsDeterministicAndFollowsThePaper) {
-  const auto terrain = flatTerrain(300.0, 300000.0, 1000.0);
+  const auto terrain = flat(300.0, 300000.0, 1000.0);
   const Scenario a = paperScenario(terrain, 7), b = paperScenario(terrain, 7), c = paperScenario(terrain, 8);
   EXPECT_EQ(a.start, b.start);
   EXPECT_EQ(a.threats.size(), b.threats.size());
@@ -372,7 +370,7 @@ TEST(Scenario, PaperGeneratorIsDeterministicAndFollowsThePaper) {
 }
 
 TEST(Flight, SameScenarioSameFlight) {
-  const auto terrain = flatTerrain(300.0, 300000.0, 1000.0);
+  const auto terrain = flat(300.0, 300000.0, 1000.0);
   const Scenario s = paperScenario(terrain, 3);
   FlightSimulator one(s), two(s);
   one.run({}, 100000);

@@ -8,21 +8,17 @@
 
 #include "rfppo/flight.hpp"
 #include "rfppo/safety_filter.hpp"
+#include "test_terrains.hpp"
 
 using namespace rfppo;
 
 namespace {
 
-std::shared_ptr<Terrain> flat(double height = 300.0, double size = 200000.0, double res = 1000.0) {
-  const auto n = static_cast<std::size_t>(size / res) + 1;
-  return std::make_shared<Terrain>(GridSpec{-size / 2, -size / 2, res, n, n},
-                                   std::vector<float>(n * n, static_cast<float>(height)), nullptr);
-}
 
 /// Start and goal 80 km apart along x, 500 m above flat ground; one threat per call.
 Scenario corridor(const std::vector<Threat>& threats) {
   Scenario s;
-  s.terrain = flat();
+  s.terrain = test_terrains::flat(300.0, 200000.0, 1000.0);
   s.start = {-40000, 0, 800};
   s.goal = {40000, 0, 800};
   s.threats = threats;

@@ -18,4 +18,11 @@ inline std::shared_ptr<Terrain> hills(std::size_t n = 301) {
   return std::make_shared<Terrain>(GridSpec{-half, -half, 500.0, n, n}, h, nullptr);
 }
 
+/// Flat ground at `height` on a square of side `size` (m) centred on the origin, cells of `res`.
+inline std::shared_ptr<Terrain> flat(double height = 0.0, double size = 200000.0, double res = 500.0) {
+  const auto n = static_cast<std::size_t>(size / res) + 1;
+  return std::make_shared<Terrain>(GridSpec{-size / 2, -size / 2, res, n, n},
+                                   std::vector<float>(n * n, static_cast<float>(height)), nullptr);
+}
+
 }  // namespace rfppo::test_terrains
