@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Maintainer script: trains the shipped policy with the default preset on the bundled map, copies
 # the best validation checkpoint, its config and its training curve into python/rfppo/data/, and
-# evaluates it against IFDS on the 100 test seeds (Scenario.paper 1000000-1000099).
+# evaluates it (behind the safety filter, as PolicyController flies it, and bare) against IFDS on
+# the 100 test seeds (Scenario.paper 1000000-1000099).
 #   bash tools/train_policy.sh [--no-key-points] [--seed N]      (about 6 min without key points,
 #                                                                 25 min with, on 2 cores)
 set -euo pipefail
@@ -17,7 +18,7 @@ cp "$out/config.yaml" "$data/policy_config.yaml"
 cp "$out/progress.jsonl" "$data/policy_training.jsonl"
 echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"
 .venv/bin/pip install -q --no-build-isolation -C build-dir=build/py . >/dev/null  # ship the new files
-.venv/bin/rfppo-eval --policy "$data/policy.pt" --planners rfppo,ifds --scenarios 100 --seed 1000000 \
+.venv/bin/rfppo-eval --policy "$data/policy.pt" --planners rfppo,rfppo-unfiltered,ifds --scenarios 100 --seed 1000000 \
   --no-html --quiet --out "$out/test_eval"
 .venv/bin/python - "$out/test_eval/report.json" <<'PY'
 import json, sys
