@@ -282,7 +282,7 @@ class CompiledEpoch:
     forward, ppo_loss, gradients, clipping, Adam — as one pure function of the flat parameters,
     compiled by torch.compile (TorchInductor with its C++ wrapper: fused C++ kernels and the
     matrix products called from C++, one Python call per epoch instead of ~100 small ones per
-    minibatch). Same maths as the eager update; the first call compiles (15-20 s on the project
+    minibatch). Same maths as the eager update; the first call compiles (about 30 s on the project
     VM, a few s from the on-disk cache) and, should the compiler be unusable here, the caller
     falls back to the eager update."""
 
