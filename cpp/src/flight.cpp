@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rfppo/segment.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -26,14 +27,6 @@ const char* statusName(FlightStatus status) {
 namespace {
 
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-/// Distance from q to the segment a-b.
-double segmentPointDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& q) {
-  const Eigen::Vector3d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double s = len2 > 0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + s * ab - q).norm();
-}
 
 }  // namespace
 
@@ -176,13 +169,10 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
     } else {
       for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
         if (!active_[k]) continue;  // provably out of reach
-        // A hit: closer than the fire-control radius R_obs during the step. Both move in a
-        // straight line over the step: the closest approach of the relative motion.
+        // A hit: closer than the fire-control radius R_obs during the step.
         const Eigen::Vector3d before = was_active_[k] ? threats_before_[k].center
                                                       : scenario_.threats[k].centerAt(time_ - scenario_.dt_s);
-        const Eigen::Vector3d r0 = from - before;
-        const Eigen::Vector3d r1 = to - threats_now_[k].center;
-        if (segmentPointDistance(r0, r1, Eigen::Vector3d::Zero()) < scenario_.threats[k].r_obs_m) {
+        if (closestApproach(from, to, before, threats_now_[k].center) < scenario_.threats[k].r_obs_m) {
           flight_.status = FlightStatus::ThreatCollision;
           flight_.hit_threat = static_cast<int>(k);
           break;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rfppo/segment.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -21,22 +22,20 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// Distance from the origin to the segment a-b.
-double segmentOriginDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Vector3d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double s = len2 > 0 ? std::clamp(-a.dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + s * ab).norm();
+/// What the look-ahead keeps clear beyond R_obs at t seconds ahead: the margin and the drift
+/// a threat may have from its straight line by then.
+double keepOut(const SafetyFilterConfig& config, double t_s) {
+  return config.margin_m + 0.5 * config.threat_acceleration_m_s2 * t_s * t_s;
 }
 
 /// True when no look-ahead can come within reach of any threat: each is farther than the
-/// horizon's largest closing distance beyond R_obs + margin.
+/// horizon's largest closing distance beyond R_obs + the keep-out at the horizon.
 bool surelyClear(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                  const SafetyFilterConfig& config) {
   const double horizon_s = static_cast<double>(config.horizon_steps) * sc.dt_s;
   for (const PredictedThreat& th : threats) {
     const double reach = horizon_s * (sc.aircraft.cruise_speed_m_s + th.now.velocity.norm()) + th.r_obs_m +
-                         config.margin_m + 0.5 * config.threat_acceleration_m_s2 * horizon_s * horizon_s;
+                         keepOut(config, horizon_s);
     if ((th.now.center - state.position).norm() <= reach) return false;
   }
   return true;
@@ -61,16 +60,15 @@ double predictedThreatMargin(const Scenario& sc, const AircraftState& start, con
     const AircraftState next = kinematicCorrection(state, state.position + u * dt, dt, sc.aircraft, &terrain).next;
     const Eigen::Vector3d& p = next.position;
     if (!terrain.contains(p.x(), p.y()) || p.z() <= terrain.heightClamped(p.x(), p.y())) return -INFINITY;
-    const double t_end = static_cast<double>(step + 1) * dt;
-    const double keep_out = config.margin_m + 0.5 * config.threat_acceleration_m_s2 * t_end * t_end;
+    const double keep_out = keepOut(config, static_cast<double>(step + 1) * dt);
     for (std::size_t i = 0; i < predicted.size(); ++i) {
-      // Closest approach over the step, both moving in a straight line (as the hit test).
+      // Closest approach over the step, judged as the simulator's hit test judges it.
       const Eigen::Vector3d c0 = predicted[i].center;
       const Eigen::Vector3d c1 = c0 + predicted[i].velocity * dt;
-      margin = std::min(margin, segmentOriginDistance(state.position - c0, p - c1) - threats[i].r_obs_m - keep_out);
+      margin = std::min(margin, closestApproach(state.position, p, c0, c1) - threats[i].r_obs_m - keep_out);
       predicted[i].center = c1;
     }
-    if (segmentOriginDistance(state.position - sc.goal, p - sc.goal) <= sc.goal_radius_m) break;
+    if (segmentPointDistance(state.position, p, sc.goal) <= sc.goal_radius_m) break;
     state = next;
   }
   return margin;

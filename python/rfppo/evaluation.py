@@ -38,8 +38,7 @@ PAPER_TABLE_I = {
     "ifds": {"path_length_km": 131.0, "max_climb_deg": 25.0, "smoothness": 0.3498},
     "rrt": {"path_length_km": 129.0, "max_climb_deg": 15.58, "smoothness": 0.2917},
 }
-PLANNER_LABELS = {"rfppo": "RFPPO", "rfppo-unfiltered": "RFPPO (no safety filter)", "ifds": "IFDS",
-                  "ifds-filtered": "IFDS + safety filter", "rrt": "RRT* (global)"}
+PLANNER_LABELS = figures.LABELS  # one set of names for the tables and the figures
 
 METRIC_KEYS = ("path_length_km", "max_climb_deg", "smoothness", "min_threat_distance_m", "clearance_in_band_frac",
                "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s",

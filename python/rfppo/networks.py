@@ -241,6 +241,11 @@ class FlatAdam:
 # and by CompiledEpoch (the same functions traced into one graph).
 
 
+def minibatch_slices(batch_size: int, minibatch_size: int) -> list[tuple[int, int]]:
+    """The (start, end) rows of an epoch's minibatches (the last one may be shorter)."""
+    return [(start, min(start + minibatch_size, batch_size)) for start in range(0, batch_size, minibatch_size)]
+
+
 def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, clip_coef: float, ent_coef: float):
     """(loss, stats) of one minibatch: clipped surrogate (paper II.A.2) with advantages
     normalised over the minibatch, MSE value loss, minus the entropy bonus. stats: policy
@@ -291,8 +296,7 @@ class CompiledEpoch:
         torch = _torch()
         self.nets, self.optimizer = nets, optimizer
         self.clip_coef, self.ent_coef, self.max_grad_norm = float(clip_coef), float(ent_coef), float(max_grad_norm)
-        # the minibatches of an epoch, as the eager loop slices them (the last one may be shorter)
-        self.slices = [(start, min(start + minibatch_size, batch_size)) for start in range(0, batch_size, minibatch_size)]
+        self.slices = minibatch_slices(batch_size, minibatch_size)
         self._compiled = torch.compile(self._epoch, dynamic=False, options={"cpp_wrapper": True})
         self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.networks import ActorCritic, CompiledEpoch, FlatAdam, ppo_loss
+from rfppo.networks import ActorCritic, CompiledEpoch, FlatAdam, minibatch_slices, ppo_loss
 
 CHECKPOINT_FORMAT = "rfppo-checkpoint/2"  # /2: the flat Adam state of rfppo.networks
 
@@ -580,8 +580,8 @@ class Trainer:
         # one gather per buffer, then the minibatches are contiguous views
         e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (obs, actions, old_log_probs, advantages, returns))
         out = []
-        for start in range(0, cfg.batch_size, cfg.minibatch_size):
-            sl = slice(start, start + cfg.minibatch_size)
+        for start, end in minibatch_slices(cfg.batch_size, cfg.minibatch_size):
+            sl = slice(start, end)
             mean, value = nets.forward(e_obs[sl])
             loss, stats = ppo_loss(mean, value, nets.log_std, e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl],
                                    cfg.clip_coef, cfg.ent_coef)
