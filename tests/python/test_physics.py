@@ -275,6 +275,11 @@ def test_safety_filter_settings_are_checked_before_flying(pyrenees):
         rfppo.IFDSController(safety_filter={"margin": 1.0})
     with pytest.raises(ValueError, match="global RRT"):
         rfppo.simulate(scenario, rfppo.GlobalRRTController(time_limit=0.1), safety_filter=True)
+    # the native simulator refuses bad settings by name too
+    for bad, word in (("on", "dict"), ({"horizon_steps": -1}, "horizon_steps"),
+                      ({"margin_m": float("nan")}, "margin_m"), ({"bogus": 1}, "bogus")):
+        with pytest.raises(ValueError, match=word):
+            _core.FlightSimulator(scenario.native, bad)
 
 
 def test_safety_filter_keeps_ifds_out_of_a_threat_it_hits(pyrenees):
