@@ -45,13 +45,24 @@ VPY=.venv/bin/python
 PIP=("$VPY" -m pip --disable-pip-version-check -q)
 
 if ! "$VPY" -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '$TORCH_VERSION')" 2>/dev/null; then
-  log "installing torch==$TORCH_VERSION (CPU)"
-  "${PIP[@]}" install "torch==$TORCH_VERSION"
+  # The CPU wheel: from a local wheel folder when one holds it (RFPPO_WHEEL_DIR, pip's own
+  # PIP_FIND_LINKS, or /opt/wheels), else from PyTorch's CPU index (PyPI's Linux wheel of the
+  # same version is the multi-GB CUDA build).
+  torch_source=(--index-url https://download.pytorch.org/whl/cpu --extra-index-url https://pypi.org/simple)
+  for dir in ${RFPPO_WHEEL_DIR:-} ${PIP_FIND_LINKS:-} /opt/wheels; do
+    if compgen -G "$dir/torch-$TORCH_VERSION+cpu-*.whl" >/dev/null; then
+      torch_source=(--find-links "$dir")
+      break
+    fi
+  done
+  log "installing torch==$TORCH_VERSION (CPU) with ${torch_source[*]}"
+  "${PIP[@]}" install "${torch_source[@]}" "torch==$TORCH_VERSION"
 fi
 "${PIP[@]}" install "scikit-build-core>=0.10" "pybind11>=2.12" "cmake>=3.20" ninja
 
 # ---- rfppo itself, with its test extras; the C++ unit tests are built in the same tree
 log "building and installing rfppo"
+# --config-settings, not its short form -C: Debian 12's pip 23.0 knows only the long one.
 "${PIP[@]}" install --no-build-isolation \
-  -C build-dir=build/py -C cmake.define.BUILD_TESTING=ON ".[test]"
+  --config-settings=build-dir=build/py --config-settings=cmake.define.BUILD_TESTING=ON ".[test]"
 log "done: activate with 'source .venv/bin/activate'"

@@ -17,7 +17,7 @@ cp "$out/best.pt" "$data/policy.pt"
 cp "$out/config.yaml" "$data/policy_config.yaml"
 cp "$out/progress.jsonl" "$data/policy_training.jsonl"
 echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"
-.venv/bin/pip install -q --no-build-isolation -C build-dir=build/py . >/dev/null  # ship the new files
+.venv/bin/pip install -q --no-build-isolation --config-settings=build-dir=build/py . >/dev/null  # ship the new files
 .venv/bin/rfppo-eval --policy "$data/policy.pt" --planners rfppo,rfppo-unfiltered,ifds --scenarios 100 --seed 1000000 \
   --no-html --quiet --out "$out/test_eval"
 .venv/bin/python - "$out/test_eval/report.json" <<'PY'
