@@ -13,12 +13,12 @@ start=$(date +%s)
 .venv/bin/rfppo-train --preset default --out "$out" --quiet "$@"
 wall=$(( $(date +%s) - start ))
 data=python/rfppo/data
-cp "$out/best.pt" "$data/policy.pt"
+cp "$out/best.safetensors" "$data/policy.safetensors"
 cp "$out/config.yaml" "$data/policy_config.yaml"
 cp "$out/progress.jsonl" "$data/policy_training.jsonl"
 echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"
 .venv/bin/pip install -q --no-build-isolation --config-settings=build-dir=build/py . >/dev/null  # ship the new files
-.venv/bin/rfppo-eval --policy "$data/policy.pt" --planners rfppo,rfppo-unfiltered,ifds --scenarios 100 --seed 1000000 \
+.venv/bin/rfppo-eval --policy "$data/policy.safetensors" --planners rfppo,rfppo-unfiltered,ifds --scenarios 100 --seed 1000000 \
   --no-html --quiet --out "$out/test_eval"
 .venv/bin/python - "$out/test_eval/report.json" <<'PY'
 import json, sys

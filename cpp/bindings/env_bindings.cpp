@@ -127,6 +127,38 @@ void bindEnv(py::module_& m) {
              env.step(actions.data());
            },
            py::arg("actions"))
+      .def("episode_replays",
+           [](const BatchEnv& env) {
+             py::list out;
+             for (const EpisodeReplay& r : env.episodeReplays()) {
+               py::array_t<float> actions({static_cast<py::ssize_t>(r.actions.size() / 4), py::ssize_t{4}});
+               std::copy(r.actions.begin(), r.actions.end(), actions.mutable_data());
+               py::dict d;
+               d["rng_state"] = r.rng_state;
+               d["episodes_before"] = r.episodes_before;
+               d["actions"] = actions;
+               out.append(d);
+             }
+             return out;
+           },
+           "Per environment {rng_state, episodes_before, actions (steps x 4)}: what resumes its episode.")
+      .def("restore_episode_replays",
+           [](BatchEnv& env, const py::list& replays) {
+             std::vector<EpisodeReplay> native;
+             for (const py::handle& item : replays) {
+               const auto d = item.cast<py::dict>();
+               for (const char* key : {"rng_state", "episodes_before", "actions"})
+                 if (!d.contains(key)) throw std::invalid_argument(std::string("an episode replay lacks '") + key + "'");
+               const auto actions = d["actions"].cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
+               if (actions.ndim() != 2 || actions.shape(1) != 4)
+                 throw std::invalid_argument("an episode replay's actions must have shape (steps, 4)");
+               native.push_back({d["rng_state"].cast<std::string>(), d["episodes_before"].cast<std::uint64_t>(),
+                                 std::vector<float>(actions.data(), actions.data() + actions.size())});
+             }
+             py::gil_scoped_release release;
+             env.restoreEpisodeReplays(native);
+           },
+           py::arg("replays"), "Rebuilds every environment's episode in progress from episode_replays().")
       .def("set_judge",
            [](BatchEnv& env, py::object judge) {
              if (judge.is_none()) {

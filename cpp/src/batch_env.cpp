@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "rfppo/parallel.hpp"
@@ -135,6 +136,8 @@ void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
 
 void BatchEnv::beginEpisode(std::size_t i) {
   Slot& s = slots_[i];
+  s.rng_at_episode_start = s.rng;
+  s.actions_flown.clear();
   Scenario scenario;
   // Number `k` of `count` choices: in order (env i's j-th episode: i + j * num_envs) or at random.
   auto pick = [&](std::uint64_t count) -> std::uint64_t {
@@ -249,7 +252,10 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   const RewardConfig& rw = config_.reward;
   const FieldAction fa = config_.action.map(action);
   const FlightStatus status = sim.step(fa);
-  for (int a = 0; a < 4; ++a) s.previous_action[a] = std::clamp(action[a], -1.0f, 1.0f);
+  for (int a = 0; a < 4; ++a) {
+    s.previous_action[a] = std::clamp(action[a], -1.0f, 1.0f);
+    s.actions_flown.push_back(s.previous_action[a]);
+  }
 
   const AircraftState& st = sim.state();
   const Eigen::Vector3d& p = st.position;
@@ -281,9 +287,10 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   // Alg 2: key points
   double r_rrt = 0.0;
   bool unreachable = false;
-  if (status == FlightStatus::Flying && config_.key_points && judge_) {
+  if (status == FlightStatus::Flying && config_.key_points && (judge_ || replaying_)) {
     while (s.next_key < config_.key_distances_m.size() && d_now <= config_.key_distances_m[s.next_key]) {
       ++s.next_key;
+      if (replaying_) continue;  // judged reachable when first flown: the episode went on
       key_checks_.fetch_add(1, std::memory_order_relaxed);
       const ReachabilityAnswer answer = judge_({st, sim.time(), &sc});
       if (!answer.reachable) {
@@ -333,6 +340,62 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     beginEpisode(i);
   }
   observe(i, &obs_[i * obs_dim_]);
+}
+
+std::vector<EpisodeReplay> BatchEnv::episodeReplays() const {
+  std::vector<EpisodeReplay> out(slots_.size());
+  for (std::size_t i = 0; i < slots_.size(); ++i) {
+    const Slot& s = slots_[i];
+    std::ostringstream rng;
+    rng << s.rng_at_episode_start;
+    out[i] = {rng.str(), s.episodes - 1, s.actions_flown};
+  }
+  return out;
+}
+
+void BatchEnv::restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays) {
+  if (replays.size() != slots_.size())
+    throw std::invalid_argument("episode replays for " + std::to_string(replays.size()) + " environments, this env has " +
+                                std::to_string(slots_.size()));
+  std::vector<std::mt19937_64> generators(replays.size());
+  for (std::size_t i = 0; i < replays.size(); ++i) {  // validate everything before changing anything
+    std::istringstream in(replays[i].rng_state);
+    in >> generators[i];
+    if (in.fail()) throw std::invalid_argument("episode replay " + std::to_string(i) + " has no valid generator state");
+    if (replays[i].actions.size() % 4 != 0)
+      throw std::invalid_argument("episode replay " + std::to_string(i) + " holds " +
+                                  std::to_string(replays[i].actions.size()) + " action values, not a multiple of 4");
+    for (float a : replays[i].actions)
+      if (!std::isfinite(a))
+        throw std::invalid_argument("episode replay " + std::to_string(i) + " holds a non-finite action (" +
+                                    detail::str(a) + ")");
+  }
+  replaying_ = true;
+  try {
+    for (std::size_t i = 0; i < replays.size(); ++i) {
+      Slot& s = slots_[i];
+      s.rng = generators[i];
+      s.episodes = replays[i].episodes_before;
+      beginEpisode(i);
+      const std::vector<float>& actions = replays[i].actions;
+      for (std::size_t k = 0; k < actions.size(); k += 4) {
+        stepOne(i, &actions[k]);
+        if (final_mask_[i])
+          throw std::invalid_argument("episode replay " + std::to_string(i) + " ended its episode at step " +
+                                      std::to_string(k / 4 + 1) + " of " + std::to_string(actions.size() / 4) +
+                                      ": it was taken from an env with another terrain or configuration");
+      }
+      final_mask_[i] = terminated_[i] = truncated_[i] = 0;
+      rewards_[i] = 0.0f;
+      end_status_[i] = 0;
+      std::fill_n(&terms_[i * kTermCount], kTermCount, 0.0f);
+    }
+  } catch (...) {
+    replaying_ = false;
+    reset(0);  // a consistent env rather than a half-restored one
+    throw;
+  }
+  replaying_ = false;
 }
 
 void BatchEnv::step(const float* actions) {

@@ -11,7 +11,7 @@ import numpy as np
 
 from rfppo import _core
 
-SHIPPED_POLICY = "policy.pt"
+SHIPPED_POLICY = "policy.safetensors"
 SHIPPED_TRAINING_LOG = "policy_training.jsonl"
 
 
@@ -54,7 +54,7 @@ class PolicyController:
         state = payload["actor"]
         # body.0, body.2, body.4 (ReLU between), body.6: the 4 fully connected layers
         names = sorted({k.rsplit(".", 1)[0] for k in state if k.startswith("body.")}, key=lambda n: int(n.split(".")[1]))
-        self.layers = [(state[f"{n}.weight"].numpy().astype(np.float64), state[f"{n}.bias"].numpy().astype(np.float64))
+        self.layers = [(np.asarray(state[f"{n}.weight"], np.float64), np.asarray(state[f"{n}.bias"], np.float64))
                        for n in names]
         rms = payload["obs_rms"]
         self.mean = np.asarray(rms["mean"], np.float64)
@@ -66,7 +66,7 @@ class PolicyController:
     @classmethod
     def load(cls, path: str | os.PathLike | None = None, safety_filter: bool | dict = True) -> PolicyController:
         """From a checkpoint file or run folder; None loads the policy shipped in rfppo/data."""
-        from rfppo.train import load_checkpoint
+        from rfppo.checkpoint import load_checkpoint
 
         target = shipped_policy_path() if path is None else os.fspath(path)
         if path is None and not os.path.exists(target):

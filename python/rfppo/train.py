@@ -23,9 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from rfppo import env_state
+from rfppo.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, resolve_checkpoint_path, save_checkpoint  # noqa: F401
 from rfppo.networks import ActorCritic, CompiledEpoch, FlatAdam, minibatch_slices, ppo_loss
 
-CHECKPOINT_FORMAT = "rfppo-checkpoint/2"  # /2: the flat Adam state of rfppo.networks
+CHECKPOINT_FILE, BEST_FILE = "checkpoint.safetensors", "best.safetensors"
 
 
 @dataclass
@@ -130,6 +132,23 @@ def make_config(preset: str = "default", **overrides: Any) -> TrainConfig:
     return cfg
 
 
+def saved_config(saved: dict[str, Any]) -> TrainConfig:
+    """A run's settings exactly as its checkpoint saved them (no preset merged in): what
+    ``--resume`` continues with. Settings this version has and the checkpoint lacks take the
+    TrainConfig defaults; settings this version does not know are refused."""
+    if not isinstance(saved, dict):
+        raise ValueError(f"the checkpoint's config is a {type(saved).__name__}, not a mapping of settings")
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(saved) - names)
+    if unknown:
+        raise ValueError(f"the checkpoint has training setting(s) this rfppo does not know: {', '.join(unknown)}")
+    if not isinstance(saved.get("env_config", {}), dict):
+        raise ValueError(f"the checkpoint's env_config is not a mapping: {saved['env_config']!r}")
+    cfg = TrainConfig(**saved)
+    cfg.validate()
+    return cfg
+
+
 # ---------------------------------------------------------------------- numerics
 
 
@@ -153,7 +172,7 @@ class RunningMeanStd:
         return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -clip, clip).astype(np.float32)
 
     def state(self) -> dict[str, Any]:
-        return {"mean": self.mean.tolist(), "var": self.var.tolist(), "count": self.count}
+        return {"mean": self.mean.copy(), "var": self.var.copy(), "count": self.count}
 
     def load(self, state: dict[str, Any]) -> None:
         mean, var = np.asarray(state["mean"], np.float64), np.asarray(state["var"], np.float64)
@@ -209,50 +228,14 @@ def make_envs(cfg: TrainConfig, num_envs: int):
         return env
     try:
         env = gym.make_vec(cfg.env_id, num_envs=num_envs, vectorization_mode="sync",
-                           vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP})
+                           vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP},
+                           wrappers=[env_state.EpisodeRecorder])  # what a checkpoint needs to resume
     except gym.error.Error as err:
         raise ValueError(f"cannot make env {cfg.env_id!r}: {err}") from None
     if not isinstance(env.single_action_space, gym.spaces.Box):
         raise ValueError(f"env {cfg.env_id!r} has a {type(env.single_action_space).__name__} action space; "
                          "the trainer needs a Box")
     return gym.wrappers.vector.RecordEpisodeStatistics(env)
-
-
-# ---------------------------------------------------------------------- checkpoints
-
-
-def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
-    """Atomic: written to a temporary file in the same folder, then renamed over the target."""
-    torch = _torch()
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        torch.save(payload, fh)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
-    """Loads and validates a checkpoint; a missing, corrupt or foreign file raises ValueError
-    (FileNotFoundError when missing) naming the path and the problem."""
-    torch = _torch()
-    path = Path(path)
-    if path.is_dir():
-        path = path / "checkpoint.pt"
-    if not path.exists():
-        raise FileNotFoundError(f"no checkpoint at '{path}'")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as err:  # torch raises many kinds for a corrupt file
-        raise ValueError(f"'{path}' is not a readable checkpoint ({type(err).__name__}: {err})") from None
-    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
-        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
-        raise ValueError(f"'{path}' is not an rfppo checkpoint (format {found!r}, expected {CHECKPOINT_FORMAT!r})")
-    for key in ("config", "actor", "critic", "obs_rms", "obs_dim", "act_dim", "global_step", "update"):
-        if key not in payload:
-            raise ValueError(f"checkpoint '{path}' lacks the field '{key}'")
-    return payload
 
 
 # ---------------------------------------------------------------------- the trainer
@@ -275,8 +258,8 @@ class PythonRollout:
         self.values = np.zeros((T, N), np.float32)
         self.next_obs: np.ndarray | None = None
 
-    def start(self, obs: np.ndarray) -> None:
-        self.next_obs = self.trainer._norm(obs, update=True)
+    def start(self, obs: np.ndarray, update_stats: bool = True) -> None:
+        self.next_obs = self.trainer._norm(obs, update=update_stats)
 
     def collect(self):
         tr, cfg = self.trainer, self.trainer.cfg
@@ -328,8 +311,9 @@ class NativeRollout:
                                                 cfg.norm_obs, cfg.obs_clip)
         self.buffers = self.collector.buffers()
 
-    def start(self, obs: np.ndarray) -> None:
-        self.trainer._norm(obs, update=True)  # the statistics take the first observations in
+    def start(self, obs: np.ndarray, update_stats: bool = True) -> None:
+        if update_stats:
+            self.trainer._norm(obs, update=True)  # the statistics take the first observations in
 
     def collect(self):
         tr, cfg = self.trainer, self.trainer.cfg
@@ -386,27 +370,39 @@ class Trainer:
                 "obs_rms": self.obs_rms.state(), "global_step": self.global_step, "update": self.update,
                 "episodes": self.episodes, "history": self.history, "best_score": self.best_score,
                 "rng": {"python": random.getstate(), "numpy": np.random.get_state(),
-                        "torch": torch.get_rng_state()}}
+                        "torch": torch.get_rng_state()},
+                "env_state": env_state.snapshot(self.envs)}
 
     def _restore(self, p: dict[str, Any]) -> None:
         torch = _torch()
         if p["obs_dim"] != self.obs_dim or p["act_dim"] != self.act_dim:
             raise ValueError(f"checkpoint spaces (obs {p['obs_dim']}, act {p['act_dim']}) do not match the env "
                              f"(obs {self.obs_dim}, act {self.act_dim})")
+        def tensors(state: dict[str, Any]) -> dict[str, Any]:
+            return {k: torch.from_numpy(np.array(v)) if isinstance(v, np.ndarray) else v for k, v in state.items()}
+
         try:
-            self.nets.load_state_dicts(p["actor"], p["critic"])
-            self.optimizer.load_state_dict(p["optimizer"])
+            self.nets.load_state_dicts(tensors(p["actor"]), tensors(p["critic"]))
+            self.optimizer.load_state_dict(tensors(p["optimizer"]))
         except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as err:
             raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
         self.obs_rms.load(p["obs_rms"])
         self.global_step, self.update, self.episodes = int(p["global_step"]), int(p["update"]), int(p.get("episodes", 0))
         self.history = list(p.get("history", []))
         self.best_score = p.get("best_score")
-        rng = p.get("rng", {})
-        if rng:
-            random.setstate(rng["python"])
-            np.random.set_state(rng["numpy"])
-            torch.set_rng_state(rng["torch"])
+        rng = p.get("rng") or {}
+        try:
+            if rng:
+                version, internal, gauss = rng["python"]
+                random.setstate((int(version), tuple(int(x) for x in internal), gauss))
+                name, key, pos, has_gauss, cached = rng["numpy"]
+                np.random.set_state((str(name), np.asarray(key, np.uint32), int(pos), int(has_gauss), float(cached)))
+                torch.set_rng_state(torch.from_numpy(np.asarray(rng["torch"], np.uint8).copy()))
+        except (KeyError, ValueError, TypeError, RuntimeError) as err:
+            raise ValueError(f"checkpoint random generator states are unreadable: {err}") from None
+        # The episodes in progress: rebuilt when the checkpoint has them (then training goes on
+        # exactly as if never stopped), else the envs start afresh (checkpoints converted from /2).
+        self._resume_obs = env_state.restore(self.envs, p["env_state"]) if p.get("env_state") else None
 
     # -- policy
     def _norm(self, obs: np.ndarray, update: bool) -> np.ndarray:
@@ -442,7 +438,7 @@ class Trainer:
         finally:
             torch.set_flush_denormal(flushed_before)
             restore()
-        save_checkpoint(self.out / "checkpoint.pt", self.payload())
+        save_checkpoint(self.out / CHECKPOINT_FILE, self.payload())
         if bar is not None:
             bar.close()
         if writer is not None:
@@ -496,8 +492,12 @@ class Trainer:
     def _loop(self, num_updates: int, writer, bar) -> None:
         cfg = self.cfg
         rollout = self._rollout_source()
-        obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
-        rollout.start(obs)
+        resumed_obs, self._resume_obs = getattr(self, "_resume_obs", None), None
+        if resumed_obs is not None:  # the restored episodes go on; their observations are counted already
+            rollout.start(resumed_obs, update_stats=False)
+        else:
+            obs, _ = self.envs.reset(seed=cfg.seed + 7919 * self.update)
+            rollout.start(obs)
         t_start = time.perf_counter()
         steps_at_start = self.global_step
         while self.update < num_updates and self.interrupted is None:
@@ -520,7 +520,7 @@ class Trainer:
                 self._log_eval(writer, result)
                 self._keep_best(result)
             if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
-                save_checkpoint(self.out / "checkpoint.pt", self.payload())
+                save_checkpoint(self.out / CHECKPOINT_FILE, self.payload())
 
     def _rollout_source(self):
         """The rfppo env collects a rollout in one C++ call; any other env steps from Python."""
@@ -698,7 +698,7 @@ class Trainer:
         return row
 
     def _keep_best(self, result: dict[str, float]) -> None:
-        """best.pt: the checkpoint with the highest validation score so far (success rate first,
+        """best.safetensors: the checkpoint with the highest validation score so far (success rate first,
         then mean return; mean return alone for foreign envs). Model selection uses only the
         validation seeds, never the test seeds."""
         if not result:
@@ -706,7 +706,7 @@ class Trainer:
         score = [result.get("eval/success_rate", 0.0), result["eval/return_mean"]]
         if self.best_score is None or score > self.best_score:
             self.best_score = score
-            save_checkpoint(self.out / "best.pt", self.payload())
+            save_checkpoint(self.out / BEST_FILE, self.payload())
 
     def _log_eval(self, writer, result: dict[str, float]) -> None:
         if not result:
@@ -732,14 +732,36 @@ def write_config(cfg: TrainConfig, out: Path) -> None:
 # ---------------------------------------------------------------------- command line
 
 
+def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
+    """--resume: the saved settings unchanged but for --total-steps (said on stderr)."""
+    given = [flag for flag, value in (("--config", args.config), ("--preset", args.preset), ("--seed", args.seed),
+                                      ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs),
+                                      ("--no-key-points", args.no_key_points), ("--set", args.set)) if value]
+    if given:
+        raise ValueError(f"--resume continues a run with the settings it was started with; {', '.join(given)} "
+                         "cannot change them (only --total-steps can)")
+    payload = load_checkpoint(args.resume)
+    cfg = saved_config(payload["config"])
+    note = ""
+    if args.total_steps and args.total_steps != cfg.total_steps:
+        note = f"; total_steps changed from {cfg.total_steps} to {args.total_steps}"
+        cfg = dataclasses.replace(cfg, total_steps=args.total_steps)
+        cfg.validate()
+    print(f"rfppo-train: resuming {args.resume} at update {payload['update']} (step {payload['global_step']}) "
+          f"with its saved settings{note}", file=sys.stderr)
+    return cfg, payload
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rfppo-train", description="Train a PPO policy (rfppo/TFTA-v0 by default).")
     parser.add_argument("--config", metavar="FILE", help="YAML file of TrainConfig settings")
-    parser.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
+    parser.add_argument("--preset", help=f"one of {', '.join(PRESETS)} (default: default)")
     parser.add_argument("--total-steps", type=int)
     parser.add_argument("--seed", type=int)
-    parser.add_argument("--out", metavar="DIR", default="runs/train", help="output folder (default runs/train)")
-    parser.add_argument("--resume", metavar="DIR", help="continue the run whose checkpoint is in DIR")
+    parser.add_argument("--out", metavar="DIR", help="output folder (default runs/train)")
+    parser.add_argument("--resume", metavar="DIR",
+                        help="continue the run whose checkpoint is in DIR, with the settings it was started with "
+                             "(only --total-steps may change)")
     parser.add_argument("--env", metavar="ID", help="gymnasium env id with a Box action space")
     parser.add_argument("--no-key-points", action="store_true", help="disable Alg 2's key points (ablation)")
     parser.add_argument("--num-envs", type=int)
@@ -751,11 +773,8 @@ def main(argv: list[str] | None = None) -> int:
         import yaml
 
         if args.resume:
-            payload = load_checkpoint(args.resume)
-            cfg = make_config("default", **payload["config"])
+            cfg, payload = _resume(args)
             out = Path(args.resume)
-            if args.total_steps:
-                cfg = dataclasses.replace(cfg, total_steps=args.total_steps)
         else:
             values: dict[str, Any] = {}
             if args.config:
@@ -775,9 +794,9 @@ def main(argv: list[str] | None = None) -> int:
                     values[key] = value
             if args.no_key_points:
                 values["key_points"] = False
-            cfg = make_config(args.preset, **values)
+            cfg = make_config(args.preset or "default", **values)
             payload = None
-            out = Path(args.out)
+            out = Path(args.out or "runs/train")
         write_config(cfg, out)
         trainer = Trainer(cfg, out, resume=payload)
         result = trainer.train(progress=not args.quiet)

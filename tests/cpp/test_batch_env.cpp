@@ -4,6 +4,8 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "rfppo/batch_env.hpp"
 #include "test_terrains.hpp"
@@ -78,4 +80,72 @@ TEST(BatchEnv, KeyPointJudgeEndsEpisodes) {
   }
   EXPECT_TRUE(seen);
   EXPECT_GE(env.keyPointChecks(), 1u);
+}
+
+TEST(BatchEnv, EpisodeReplaysRebuildTheRunningEpisodesAndTheStepsAfter) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  config.key_distances_m = {39500.0, 20000.0};
+  BatchEnv original(hills(), 6, config), rebuilt(hills(), 6, config);
+  int judged = 0;
+  original.setJudge([&](const ReachabilityQuery&) { ++judged; return ReachabilityAnswer{true, 0.0}; });
+  rebuilt.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{false, 5.0}; });  // must not be asked
+  original.reset(21);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-1.2f, 1.2f);
+  std::vector<float> actions(6 * 4);
+  auto random_actions = [&] {
+    for (float& a : actions) a = u(rng);
+  };
+  int ended = 0;
+  for (int step = 0; step < 400; ++step) {  // several episodes end: replays start mid-sequence
+    random_actions();
+    original.step(actions.data());
+    for (std::size_t i = 0; i < 6; ++i) ended += original.finalMask()[i];
+  }
+  ASSERT_GT(ended, 0);
+  ASSERT_GT(judged, 0);
+  rebuilt.restoreEpisodeReplays(original.episodeReplays());
+  EXPECT_EQ(rebuilt.observations(), original.observations());
+  EXPECT_EQ(rebuilt.keyPointChecks(), 0u);
+  // the next steps, episode ends and new episodes included, are the same
+  rebuilt.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{true, 0.0}; });
+  for (int step = 0; step < 300; ++step) {
+    random_actions();
+    original.step(actions.data());
+    rebuilt.step(actions.data());
+    ASSERT_EQ(rebuilt.observations(), original.observations()) << "step " << step;
+    ASSERT_EQ(rebuilt.rewards(), original.rewards()) << "step " << step;
+    ASSERT_EQ(rebuilt.finalMask(), original.finalMask()) << "step " << step;
+  }
+}
+
+TEST(BatchEnv, BadEpisodeReplaysAreRefusedByName) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  BatchEnv env(hills(), 2, config);
+  env.reset(1);
+  std::vector<float> actions(8, 0.1f);
+  env.step(actions.data());
+  const std::vector<float> before = env.observations();
+  std::vector<EpisodeReplay> replays = env.episodeReplays();
+  EXPECT_THROW(env.restoreEpisodeReplays({replays[0]}), std::invalid_argument);  // one for two envs
+  std::vector<EpisodeReplay> bad = replays;
+  bad[1].rng_state = "not a generator";
+  EXPECT_THROW(env.restoreEpisodeReplays(bad), std::invalid_argument);
+  bad = replays;
+  bad[0].actions.push_back(0.0f);  // not a multiple of 4
+  EXPECT_THROW(env.restoreEpisodeReplays(bad), std::invalid_argument);
+  bad = replays;
+  bad[0].actions[2] = NAN;
+  EXPECT_THROW(env.restoreEpisodeReplays(bad), std::invalid_argument);
+  EXPECT_EQ(env.observations(), before);  // refused before anything changed
+  bad = replays;
+  bad[0].actions.assign(4 * 100000, 0.0f);  // longer than any episode: it ends during the replay
+  try {
+    env.restoreEpisodeReplays(bad);
+    FAIL() << "a replay that ends its episode was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ended its episode"), std::string::npos) << e.what();
+  }
 }

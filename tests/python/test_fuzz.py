@@ -325,7 +325,7 @@ def checkpoint_bytes(tmp_path_factory):
     out = tmp_path_factory.mktemp("ckpt")
     cfg = train.make_config("pendulum", num_envs=2, num_steps=64, num_minibatches=2, total_steps=128)
     train.Trainer(cfg, out).train(progress=False)
-    return (out / "checkpoint.pt").read_bytes()
+    return (out / "checkpoint.safetensors").read_bytes()
 
 
 @given(kind=st.sampled_from(["truncate", "flip", "random", "empty"]), where=st.floats(0.0, 1.0),
@@ -341,33 +341,42 @@ def test_corrupt_checkpoints(tmp_path_factory, checkpoint_bytes, kind, where, ju
         data = bytearray(junk)
     else:
         data = bytearray()
-    path = tmp_path_factory.mktemp("c") / "checkpoint.pt"
+    path = tmp_path_factory.mktemp("c") / "checkpoint.safetensors"
     path.write_bytes(bytes(data))
     try:
         payload = train.load_checkpoint(path)
         rfppo.PolicyController  # noqa: B018 - loading is what is fuzzed; a loadable file must also restore
-        cfg = train.make_config("default", **payload["config"])
-        train.Trainer(cfg, path.parent / "resumed", resume=payload)
+        train.Trainer(train.saved_config(payload["config"]), path.parent / "resumed", resume=payload)
     except DOCUMENTED as err:
         assert str(err)
 
 
-@given(version=st.sampled_from(["rfppo-checkpoint/1", "rfppo-checkpoint/3", None, 7]),
+@given(version=st.sampled_from(["rfppo-checkpoint/2", "rfppo-checkpoint/4", None, 7]),
        drop=st.sampled_from([None, "actor", "optimizer", "obs_rms", "config"]))
 def test_foreign_checkpoint_versions(tmp_path_factory, checkpoint_bytes, version, drop):
-    import io
+    import json
 
-    import torch
+    from safetensors.numpy import load, save
 
-    payload = torch.load(io.BytesIO(checkpoint_bytes), weights_only=False)
-    payload["format"] = version if version is not None else payload["format"]
+    from rfppo import checkpoint
+
+    source = tmp_path_factory.mktemp("s") / "checkpoint.safetensors"
+    source.write_bytes(checkpoint_bytes)
+    from safetensors import safe_open
+
+    with safe_open(str(source), framework="numpy") as fh:
+        metadata = dict(fh.metadata())
+    document = json.loads(metadata["payload"])
     if drop:
-        payload.pop(drop)
-    path = tmp_path_factory.mktemp("v") / "checkpoint.pt"
-    torch.save(payload, path)
+        document.pop(drop)
+    metadata["payload"] = json.dumps(document)
+    if version is not None:
+        metadata["format"] = str(version)
+    path = tmp_path_factory.mktemp("v") / "checkpoint.safetensors"
+    path.write_bytes(save(load(checkpoint_bytes), metadata=metadata))
     try:
-        p = train.load_checkpoint(path)
-        train.Trainer(train.make_config("default", **p["config"]), path.parent / "r", resume=p)
+        p = checkpoint.load_checkpoint(path)
+        train.Trainer(train.saved_config(p["config"]), path.parent / "r", resume=p)
     except DOCUMENTED as err:
         assert str(err)
         return

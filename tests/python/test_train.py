@@ -1,5 +1,6 @@
 """The PPO trainer at tiny scale: it runs, learns a little, and its checkpoints are safe."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -27,7 +28,7 @@ def test_pendulum_tiny_run_learns_and_checkpoints(tmp_path):
     assert len(rows) == 10 and all(np.isfinite(r["loss_value_loss"]) for r in rows)
     # the critic learns: its loss falls from the first updates to the last
     assert np.mean([r["loss_value_loss"] for r in rows[-3:]]) < np.mean([r["loss_value_loss"] for r in rows[:3]])
-    assert (tmp_path / "checkpoint.pt").exists() and not (tmp_path / "checkpoint.pt.tmp").exists()
+    assert (tmp_path / "checkpoint.safetensors").exists() and not (tmp_path / "checkpoint.safetensors.tmp").exists()
     assert any((tmp_path / "tensorboard").iterdir())
 
 
@@ -38,7 +39,7 @@ def test_save_load_gives_identical_actions_and_resume_continues(tmp_path):
     first = train.Trainer(cfg, tmp_path)
     first.train(progress=False)
     payload = train.load_checkpoint(tmp_path)
-    resumed = train.Trainer(train.make_config("pendulum", **{**payload["config"], "total_steps": 4 * 8 * 128}),
+    resumed = train.Trainer(dataclasses.replace(train.saved_config(payload["config"]), total_steps=4 * 8 * 128),
                             tmp_path, resume=payload)
     obs = torch.randn(16, first.obs_dim)
     torch.testing.assert_close(resumed.nets.forward(obs), first.nets.forward(obs), rtol=0, atol=0)
@@ -60,23 +61,78 @@ def test_same_seed_same_first_update(tmp_path):
 
 def test_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
     train.Trainer(tiny(total_steps=8 * 128), tmp_path).train(progress=False)
-    good = (tmp_path / "checkpoint.pt").read_bytes()
-    bad = tmp_path / "bad.pt"
-    for content, word in ((good[: len(good) // 2], "not a readable checkpoint"),
-                          (b"\x00" * 100, "not a readable checkpoint"), (b"hello", "not a readable checkpoint")):
+    good = (tmp_path / "checkpoint.safetensors").read_bytes()
+    bad = tmp_path / "bad.safetensors"
+    for content in (good[: len(good) // 2], b"\x00" * 100, b"hello"):
         bad.write_bytes(content)
-        with pytest.raises(ValueError, match=word):
+        with pytest.raises(ValueError, match="not a readable checkpoint"):
             train.load_checkpoint(bad)
-    import torch
-
-    torch.save({"format": "something-else/9"}, bad)
-    with pytest.raises(ValueError, match="not an rfppo checkpoint"):
-        train.load_checkpoint(bad)
-    torch.save({"format": train.CHECKPOINT_FORMAT}, bad)
-    with pytest.raises(ValueError, match="lacks the field"):
+    payload = train.load_checkpoint(tmp_path)
+    payload.pop("actor")
+    train.save_checkpoint(bad, payload)
+    with pytest.raises(ValueError, match="lacks the field 'actor'"):
         train.load_checkpoint(bad)
     with pytest.raises(FileNotFoundError):
-        train.load_checkpoint(tmp_path / "missing.pt")
+        train.load_checkpoint(tmp_path / "missing.safetensors")
+
+
+SMALL = {"default": dict(num_envs=4, num_steps=32, num_minibatches=4, eval_every=0, compile=False,
+                         key_point_iterations=300),
+         "paper": dict(num_envs=4, num_steps=32, num_minibatches=4, eval_every=0, key_point_iterations=300),
+         "pendulum": dict(num_envs=2, num_steps=96, num_minibatches=4)}
+
+
+@pytest.mark.parametrize("preset", sorted(SMALL))
+def test_a_resumed_run_keeps_its_settings_and_makes_the_uninterrupted_runs_next_update(tmp_path, preset):
+    import torch
+
+    per_update = SMALL[preset]["num_envs"] * SMALL[preset]["num_steps"]
+    cfg = train.make_config(preset, total_steps=3 * per_update, checkpoint_every=1, **SMALL[preset])
+    whole = train.Trainer(cfg, tmp_path / "whole")
+    whole_out = whole.train(progress=False)
+    part = train.Trainer(cfg, tmp_path / "part")  # stopped after its second update, as Ctrl-C would
+    log = part._log
+
+    def log_then_stop(*args, **kwargs):
+        row = log(*args, **kwargs)
+        if part.update == 2:
+            part.interrupted = "SIGINT"
+        return row
+
+    part._log = log_then_stop
+    assert part.train(progress=False)["updates"] == 2
+    payload = train.load_checkpoint(tmp_path / "part")
+    saved = train.saved_config(payload["config"])
+    assert dataclasses.asdict(saved) == dataclasses.asdict(cfg)  # field by field, env_config included
+    resumed = train.Trainer(saved, tmp_path / "part", resume=payload)
+    out = resumed.train(progress=False)
+    assert out["updates"] == 3
+    keys = sorted(k for k in whole_out["history"][2] if k.startswith(("loss_", "episodic_", "success", "collision")))
+    assert [out["history"][2][k] for k in keys] == [whole_out["history"][2][k] for k in keys]
+    assert torch.equal(resumed.nets.flat, whole.nets.flat)
+    np.testing.assert_array_equal(resumed.obs_rms.mean, whole.obs_rms.mean)
+
+
+def test_cli_resume_changes_nothing_but_total_steps_and_says_so(tmp_path):
+    import yaml
+
+    out = tmp_path / "run"
+    base = [sys.executable, "-m", "rfppo.train", "--quiet"]
+    first = subprocess.run(base + ["--preset", "paper", "--out", str(out), "--total-steps", "128", "--no-key-points",
+                                   "--set", "num_envs=2", "--set", "num_steps=32", "--set", "num_minibatches=2",
+                                   "--set", "eval_every=0"], capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    saved = yaml.safe_load((out / "config.yaml").read_text())
+    assert saved["env_config"] == {}  # the paper preset's: no reward shaping
+    again = subprocess.run(base + ["--resume", str(out), "--total-steps", "192"], capture_output=True, text=True,
+                           timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "total_steps changed from 128 to 192" in again.stderr
+    assert yaml.safe_load((out / "config.yaml").read_text()) == {**saved, "total_steps": 192}
+    assert train.load_checkpoint(out)["config"] == {**saved, "total_steps": 192}
+    refused = subprocess.run(base + ["--resume", str(out), "--seed", "3", "--set", "w_h=1"], capture_output=True,
+                             text=True, timeout=300)
+    assert refused.returncode == 2 and "--seed, --set cannot change them" in refused.stderr
 
 
 def test_rfppo_env_tiny_run_with_key_points(tmp_path):
@@ -102,10 +158,12 @@ def test_bad_configs():
 
 
 def test_cli_errors_are_one_line(tmp_path):
-    for args, word in ((["--preset", "nope"], "unknown preset"), (["--set", "bogus=1"], "unknown training setting"),
+    out = ["--out", str(tmp_path / "o")]
+    for args, word in ((["--preset", "nope", *out], "unknown preset"), (["--set", "bogus=1", *out], "unknown training setting"),
                        (["--resume", str(tmp_path / "none")], "no checkpoint"),
-                       (["--env", "NotAnEnv-v9", "--total-steps", "10"], "NotAnEnv")):
-        r = subprocess.run([sys.executable, "-m", "rfppo.train", *args, "--out", str(tmp_path / "o"), "--quiet"],
+                       (["--resume", str(tmp_path / "none"), *out], "--out cannot change them"),
+                       (["--env", "NotAnEnv-v9", "--total-steps", "10", *out], "NotAnEnv")):
+        r = subprocess.run([sys.executable, "-m", "rfppo.train", *args, "--quiet"],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and word in r.stderr and r.stderr.strip().count("\n") == 0, (args, r.stderr)
 

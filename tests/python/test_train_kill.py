@@ -2,6 +2,7 @@
 checkpoint interval, and --resume continues steps, curve and RNG state; SIGINT stops a run
 gracefully with a final checkpoint."""
 
+import dataclasses
 import json
 import signal
 import subprocess
@@ -47,7 +48,7 @@ def test_sigkill_then_resume_continues(tmp_path):
     out = tmp_path / "run"
     proc = start(out, total_updates=10_000)
     wait_for_updates(out, 12, proc)
-    proc.send_signal(signal.SIGKILL)  # checkpoint.pt is rewritten after every update
+    proc.send_signal(signal.SIGKILL)  # checkpoint.safetensors is rewritten after every update
     proc.wait(timeout=30)
     logged = max(r["update"] for r in rows(out))
     payload = train.load_checkpoint(out)  # never a torn file: temp file + rename
@@ -55,7 +56,7 @@ def test_sigkill_then_resume_continues(tmp_path):
     assert logged - saved <= 1, (logged, saved)  # at most one checkpoint interval lost
     assert payload["global_step"] == saved * STEPS_PER_UPDATE
     # resume in-process to inspect the state right after the restore
-    cfg = train.make_config("default", **{**payload["config"], "total_steps": (saved + 3) * STEPS_PER_UPDATE})
+    cfg = dataclasses.replace(train.saved_config(payload["config"]), total_steps=(saved + 3) * STEPS_PER_UPDATE)
     trainer = train.Trainer(cfg, out, resume=payload)
     state = np.random.get_state()
     assert np.array_equal(state[1], payload["rng"]["numpy"][1]) and state[2] == payload["rng"]["numpy"][2]
@@ -93,4 +94,4 @@ def test_sigint_stops_gracefully_with_a_final_checkpoint(tmp_path, sig):
     payload = train.load_checkpoint(out)
     assert payload["update"] == summary["updates"] == max(r["update"] for r in rows(out))  # nothing lost
     assert payload["global_step"] == summary["global_step"]
-    assert not (out / "checkpoint.pt.tmp").exists()
+    assert not (out / "checkpoint.safetensors.tmp").exists()

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "rfppo/flight.hpp"
@@ -95,6 +96,16 @@ struct ReachabilityAnswer {
 };
 using ReachabilityJudge = std::function<ReachabilityAnswer(const ReachabilityQuery&)>;
 
+/// What resumes one environment's episode in progress exactly, for training checkpoints: the
+/// environment's scenario generator state before the episode's scenario was drawn, the number
+/// of episodes begun before it, and the actions flown since. A flight is a deterministic
+/// function of its scenario and actions, so replaying them rebuilds every state.
+struct EpisodeReplay {
+  std::string rng_state;        ///< std::mt19937_64 in its standard text form
+  std::uint64_t episodes_before = 0;
+  std::vector<float> actions;   ///< steps x 4, as the environment received them (clamped)
+};
+
 /// Episode outcome codes (FlightStatus values, plus one for Alg 2).
 constexpr int kStatusUnreachable = 100;
 
@@ -121,6 +132,16 @@ class BatchEnv {
 
   void setJudge(ReachabilityJudge judge) { judge_ = std::move(judge); }
 
+  /// Every environment's episode in progress (see EpisodeReplay).
+  std::vector<EpisodeReplay> episodeReplays() const;
+  /// Rebuilds every environment's episode in progress from episodeReplays() of an env with the
+  /// same terrain, configuration and size: the same observations, rewards and later steps as the
+  /// env they were taken from. Key points passed during the replay are not judged again (the
+  /// episode went on, so they were reachable). Throws std::invalid_argument on a size mismatch,
+  /// a bad generator state or a non-finite action (nothing changed), or when a replay ends its
+  /// episode early (the env is then reset with seed 0).
+  void restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays);
+
   // Buffers of the last reset/step (rows per environment).
   const std::vector<float>& observations() const { return obs_; }
   const std::vector<float>& finalObservations() const { return final_obs_; }
@@ -142,6 +163,8 @@ class BatchEnv {
   struct Slot {
     std::unique_ptr<FlightSimulator> sim;
     std::mt19937_64 rng;
+    std::mt19937_64 rng_at_episode_start;  ///< rng before the running episode's draw
+    std::vector<float> actions_flown;      ///< the running episode's actions (4 per step)
     double initial_distance = 1.0;
     double previous_distance = 0.0;
     Eigen::Vector3d previous_direction = Eigen::Vector3d::UnitX();
@@ -167,6 +190,7 @@ class BatchEnv {
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   ReachabilityJudge judge_;
+  bool replaying_ = false;  ///< restoreEpisodeReplays() in progress: key points are not judged
   std::atomic<std::size_t> key_checks_{0};
 };
 
