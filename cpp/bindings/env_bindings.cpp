@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "dict_reader.hpp"
+#include "settings_dict.hpp"
 #include "rfppo/batch_env.hpp"
 #include "rfppo/md_rrt_star.hpp"
 #include "rfppo/rollout.hpp"
@@ -20,47 +20,8 @@ using namespace rfppo;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
-/// Fills an EnvConfig from a dict of Python values; unknown keys are refused by name.
-EnvConfig configFromDict(const py::dict& d) {
-  EnvConfig c;
-  bindings::DictReader reader(d, "env config");
-  auto get = [&](const char* key, auto& target) { reader.get(key, target); };
-  auto getDeg = [&](const char* key, double& target_rad) {
-    double deg = target_rad / kDeg;
-    get(key, deg);
-    target_rad = deg * kDeg;
-  };
-  RewardConfig& r = c.reward;
-  get("w_h", r.w_h); get("w_o", r.w_o); get("w_p", r.w_p); get("w_r", r.w_r);
-  get("chi", r.chi); get("delta", r.delta); get("progress_weight", r.progress_weight);
-  get("alpha", r.alpha); get("beta_obs", r.beta); get("k", r.k); get("phi", r.phi);
-  getDeg("good_climb_deg", r.good_climb_rad); getDeg("good_track_deg", r.good_track_rad);
-  get("goal_reward", r.goal_reward); get("crash_reward", r.crash_reward);
-  get("progress_gain", r.progress_gain); get("step_cost", r.step_cost); get("turn_weight", r.turn_weight);
-  ActionMap& a = c.action;
-  get("action_beta", a.beta); get("action_rho", a.rho); get("action_sigma", a.sigma); get("action_theta", a.theta);
-  get("action_beta_log_span", a.beta_log_span); get("action_rho_log_span", a.rho_log_span);
-  get("action_sigma_log_span", a.sigma_log_span); get("action_theta_span", a.theta_span);
-  get("threat_slots", c.threat_slots); get("threat_scale_m", c.threat_scale_m);
-  get("distance_scale_m", c.distance_scale_m); get("height_scale_m", c.height_scale_m);
-  get("profile_ahead_m", c.profile_ahead_m); get("key_points", c.key_points);
-  get("key_distances_m", c.key_distances_m); get("sensor_range_m", c.sensor_range_m);
-  get("dropout", c.dropout_probability); get("goal_radius_m", c.goal_radius_m); get("max_steps", c.max_steps);
-  get("route_length_m", c.generator.route_length_m); get("threat_groups", c.generator.threat_groups);
-  get("min_threats_per_group", c.generator.min_threats_per_group);
-  get("scenario_seed_low", c.scenario_seed_low); get("scenario_seed_high", c.scenario_seed_high);
-  get("sequential_scenarios", c.sequential_scenarios);
-  get("max_threats_per_group", c.generator.max_threats_per_group);
-  get("start_clearance_m", c.generator.altitude_above_ground_m); get("num_threads", c.num_threads);
-  get("safety_filter", c.safety_filter); get("safety_horizon_steps", c.safety.horizon_steps);
-  get("safety_margin_m", c.safety.margin_m);
-  get("safety_threat_acceleration_m_s2", c.safety.threat_acceleration_m_s2);
-  reader.rejectUnknown();
-  c.validate();
-  return c;
-}
+/// An EnvConfig from a dict of Python values (names, kinds and ranges from envConfigSettings()).
+EnvConfig configFromDict(const py::dict& d) { return bindings::configFromDict(envConfigSettings(), d, "env config"); }
 
 template <typename T>
 py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py::handle owner) {
@@ -90,9 +51,15 @@ DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
 
 void bindEnv(py::module_& m) {
   m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;
+  m.def("env_config_settings", [] { return bindings::settingsInfo(envConfigSettings()); },
+        "The schema of the env config: [{name, kind, unit, default, min, max, max_entries, doc}].");
+  m.def("safety_filter_settings", [] { return bindings::settingsInfo(safetyFilterSettings()); },
+        "The schema of the safety filter's settings.");
   py::class_<EnvConfig>(m, "NativeEnvConfig", "An env config (observation layout, action map, rewards).")
       .def(py::init([](const py::dict& d) { return configFromDict(d); }), py::arg("config") = py::dict())
       .def_property_readonly("observation_size", &EnvConfig::observationSize)
+      .def("settings", [](const EnvConfig& c) { return bindings::settingsDict(envConfigSettings(), c); },
+           "Every setting by name, as the C++ config holds it.")
       .def("map_action", [](const EnvConfig& c, const std::vector<float>& a) {
         if (a.size() != 4) throw std::invalid_argument("an action has 4 components");
         const FieldAction f = c.action.map(a.data());

@@ -11,7 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "dict_reader.hpp"
+#include "settings_dict.hpp"
 #include "rfppo/aircraft.hpp"
 #include "rfppo/flight.hpp"
 #include "rfppo/safety_filter.hpp"
@@ -77,14 +77,7 @@ py::dict metricsDict(const FlightMetrics& m) {
 }
 
 SafetyFilterConfig safetyFilterFromDict(const py::dict& d) {
-  SafetyFilterConfig c;
-  bindings::DictReader r(d, "safety filter setting");
-  r.get("horizon_steps", c.horizon_steps);
-  r.get("margin_m", c.margin_m);
-  r.get("threat_acceleration_m_s2", c.threat_acceleration_m_s2);
-  r.rejectUnknown();
-  c.validate();
-  return c;
+  return bindings::configFromDict(safetyFilterSettings(), d, "safety filter setting");
 }
 
 }  // namespace
@@ -342,7 +335,7 @@ void bindPhysics(py::module_& m) {
           c.threat_groups = groups;
           c.min_threats_per_group = min_per_group;
           c.max_threats_per_group = max_per_group;
-          c.altitude_above_ground_m = altitude;
+          c.start_clearance_m = altitude;
           py::gil_scoped_release release;
           return paperScenario(terrain, seed, c);
         },

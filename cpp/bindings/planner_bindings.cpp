@@ -19,7 +19,7 @@
 #include <ompl/geometric/planners/rrt/InformedRRTstar.h>
 #include <ompl/util/Console.h>
 
-#include "dict_reader.hpp"
+#include "settings_dict.hpp"
 #include "rfppo/md_rrt_star.hpp"
 
 namespace py = pybind11;
@@ -28,19 +28,7 @@ using namespace rfppo;
 namespace {
 
 MdRrtStarConfig plannerConfig(const py::dict& d) {
-  MdRrtStarConfig c;
-  bindings::DictReader reader(d, "planner parameter");
-  auto get = [&](const char* key, auto& target) { reader.get(key, target); };
-  get("dt", c.dt_s); get("steer_steps", c.steer_steps); get("min_clearance_m", c.min_clearance_m);
-  get("band_low_m", c.band_low_m); get("band_high_m", c.band_high_m); get("tf_weight", c.tf_weight);
-  get("tf_scale_m", c.tf_scale_m); get("goal_radius_m", c.goal_radius_m); get("goal_bias", c.goal_bias);
-  get("rewire_radius_factor", c.rewire_radius_factor); get("max_parent_candidates", c.max_parent_candidates);
-  get("informed", c.informed); get("predict_threats", c.predict_threats); get("threat_margin_m", c.threat_margin_m);
-  get("seed", c.seed); get("max_nodes", c.max_nodes); get("first_goal_bias", c.first_goal_bias);
-  get("rewire_after_first", c.rewire_after_first); get("altitude_span_m", c.altitude_span_m);
-  reader.rejectUnknown();
-  c.validate();
-  return c;
+  return bindings::configFromDict(mdRrtStarSettings(), d, "planner parameter");
 }
 
 py::dict pathDict(const std::vector<PathPoint>& path) {
@@ -151,6 +139,8 @@ void bindPlanner(py::module_& m) {
         py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("min_clearance"), py::arg("goal_radius"),
         py::arg("range"), py::arg("time_limit"));
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);  // no "Info:" lines from OMPL on stderr
+  m.def("md_rrt_star_settings", [] { return bindings::settingsInfo(mdRrtStarSettings()); },
+        "The schema of MD-RRT*'s parameters (each one an OMPL parameter of the planner).");
   py::class_<MdRrtStarConfig>(m, "MdRrtStarConfig")
       .def(py::init([](const py::dict& params) { return plannerConfig(params); }), py::arg("params") = py::dict());
   py::class_<MdRrtStar, std::shared_ptr<MdRrtStar>>(m, "MdRrtStar")
@@ -158,6 +148,29 @@ void bindPlanner(py::module_& m) {
              return std::make_shared<MdRrtStar>(terrain, aircraft, plannerConfig(params));
            }),
            py::arg("terrain"), py::arg("aircraft"), py::arg("params") = py::dict())
+      .def("set_param",
+           [](MdRrtStar& p, const std::string& name, const py::object& value) {
+             // through OMPL's ParamSet, as any OMPL tool would set it; the table's check first,
+             // so that a refusal raises ValueError with the reason (OMPL only returns false)
+             const Setting<MdRrtStarConfig>& s = findSetting(mdRrtStarSettings(), name, "planner parameter");
+             const SettingValue v = bindings::settingValue(s, value, "planner parameter");
+             checkSetting(s, v, "planner parameter");
+             if (!p.params().setParam(name, settings::paramString(v)))
+               throw std::invalid_argument("OMPL refused planner parameter '" + name + "' = " + settings::show(v));
+           },
+           py::arg("name"), py::arg("value"), "Sets one parameter through OMPL's ParamSet (checked by name).")
+      .def("get_param", [](const MdRrtStar& p, const std::string& name) {
+             findSetting(mdRrtStarSettings(), name, "planner parameter");
+             std::string out;
+             p.params().getParam(name, out);
+             return out;
+           }, py::arg("name"), "A parameter's value as OMPL's ParamSet reports it (a string).")
+      .def("ompl_params", [](const MdRrtStar& p) {
+             std::vector<std::string> names;
+             p.params().getParamNames(names);
+             return names;
+           }, "The names of the planner's OMPL parameters.")
+      .def("settings", [](const MdRrtStar& p) { return bindings::settingsDict(mdRrtStarSettings(), p.config()); })
       .def("plan",
            [](MdRrtStar& p, const Eigen::Vector3d& start, double track, double climb, double start_time,
               const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double time_limit,

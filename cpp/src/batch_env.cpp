@@ -25,30 +25,6 @@ Eigen::Vector3d flightDirection(const AircraftState& st) {
 }
 }  // namespace
 
-void RewardConfig::validate() const {
-  const std::pair<double, const char*> weights[] = {
-      {w_h, "w_h"}, {w_o, "w_o"}, {w_p, "w_p"}, {w_r, "w_r"}, {chi, "chi"}, {delta, "delta"},
-      {progress_weight, "progress_weight"}, {alpha, "alpha"}, {beta, "beta"}, {k, "k"}, {phi, "phi"},
-      {progress_gain, "progress_gain"}, {step_cost, "step_cost"}, {turn_weight, "turn_weight"}};
-  // bounded so no weighted term can overflow the float32 reward (found by fuzzing: w_h = 3.4e38)
-  for (const auto& [v, name] : weights) detail::requireRange(v, 0.0, 1e6, std::string("reward weight ") + name);
-  detail::requireRange(good_climb_rad, 1e-3, 1.5, "good climb angle (rad)");
-  detail::requireRange(good_track_rad, 1e-3, M_PI, "good track deviation (rad)");
-  detail::requireRange(goal_reward, -1e9, 1e9, "goal reward");
-  detail::requireRange(crash_reward, -1e9, 1e9, "crash reward");
-}
-
-void ActionMap::validate() const {
-  detail::requirePositive(beta, "action centre beta");
-  detail::requirePositive(rho, "action centre rho");
-  detail::requirePositive(sigma, "action centre sigma");
-  detail::requireFinite(theta, "action centre theta");
-  detail::requireRange(beta_log_span, 0.0, 5.0, "beta log span");
-  detail::requireRange(rho_log_span, 0.0, 5.0, "rho log span");
-  detail::requireRange(sigma_log_span, 0.0, 5.0, "sigma log span");
-  detail::requireRange(theta_span, 0.0, 2.0 * M_PI, "theta span");
-}
-
 FieldAction ActionMap::map(const float* a) const {
   double c[4];
   for (int i = 0; i < 4; ++i) {
@@ -61,27 +37,100 @@ FieldAction ActionMap::map(const float* a) const {
           sigma * std::exp(c[2] * sigma_log_span), theta + c[3] * theta_span};
 }
 
+const SettingTable<EnvConfig>& envConfigSettings() {
+  using C = EnvConfig;
+  namespace st = settings;
+  constexpr double kWeight = 1e6;  // bounded so no weighted term can overflow the float32 reward (fuzzing: 3.4e38)
+  constexpr double kBig = 1e12, kTiny = 1e-12, kDeg = M_PI / 180.0;
+  static const SettingTable<C> table = [] {
+    SettingTable<C> t;
+    auto weight = [&](const char* name, const char* doc, double& (*ref)(C&)) {
+      t.push_back(st::real<C>(name, "", 0, kWeight, doc, ref));
+    };
+    weight("w_h", "Eq 10: weight of the terrain-following term r_h", [](C& c) -> double& { return c.reward.w_h; });
+    weight("w_o", "Eq 10: weight of the threat term r_obs", [](C& c) -> double& { return c.reward.w_o; });
+    weight("w_p", "Eq 10: weight of the attitude term r_p", [](C& c) -> double& { return c.reward.w_p; });
+    weight("w_r", "Eq 10: weight of the key-point term r_rrt", [](C& c) -> double& { return c.reward.w_r; });
+    weight("chi", "Eq 11: weight below the band", [](C& c) -> double& { return c.reward.chi; });
+    weight("delta", "Eq 11: weight above the band", [](C& c) -> double& { return c.reward.delta; });
+    weight("progress_weight", "Eq 11: weight of d_now / d_all", [](C& c) -> double& { return c.reward.progress_weight; });
+    weight("alpha", "Eq 12: weight inside R_obs (kill zone)", [](C& c) -> double& { return c.reward.alpha; });
+    weight("beta_obs", "Eq 12: weight inside R_obs + R_threat (warning zone)",
+           [](C& c) -> double& { return c.reward.beta_obs; });
+    weight("k", "Eq 13: weight of the climb-angle excess", [](C& c) -> double& { return c.reward.k; });
+    weight("phi", "Eq 13: weight of the goal-bearing deviation excess", [](C& c) -> double& { return c.reward.phi; });
+    t.push_back(st::real<C>("good_climb_deg", "deg", 0.06, 85.0, "Eq 13: climb angle below which r_p is zero",
+                            [](C& c) -> double& { return c.reward.good_climb_rad; }, kDeg));
+    t.push_back(st::real<C>("good_track_deg", "deg", 0.06, 180.0, "Eq 13: goal-bearing deviation below which r_p is zero",
+                            [](C& c) -> double& { return c.reward.good_track_rad; }, kDeg));
+    t.push_back(st::real<C>("goal_reward", "", -1e9, 1e9, "added on reaching the goal (ours)",
+                            [](C& c) -> double& { return c.reward.goal_reward; }));
+    t.push_back(st::real<C>("crash_reward", "", -1e9, 1e9, "added on a collision or on leaving the map (ours)",
+                            [](C& c) -> double& { return c.reward.crash_reward; }));
+    weight("progress_gain", "shaping (ours): gain x (d_prev - d_now) / d_all", [](C& c) -> double& { return c.reward.progress_gain; });
+    weight("step_cost", "shaping (ours): subtracted every step", [](C& c) -> double& { return c.reward.step_cost; });
+    weight("turn_weight", "shaping (ours): times the squared angle between consecutive flown directions (rad^2)",
+           [](C& c) -> double& { return c.reward.turn_weight; });
+    t.push_back(st::real<C>("action_beta", "", kTiny, kBig, "beta at a = 0 (the IFDS baseline's)",
+                            [](C& c) -> double& { return c.action.beta; }));
+    t.push_back(st::real<C>("action_rho", "", kTiny, kBig, "rho at a = 0", [](C& c) -> double& { return c.action.rho; }));
+    t.push_back(st::real<C>("action_sigma", "", kTiny, kBig, "sigma at a = 0", [](C& c) -> double& { return c.action.sigma; }));
+    t.push_back(st::real<C>("action_theta", "rad", -1e6, 1e6, "theta at a = 0", [](C& c) -> double& { return c.action.theta; }));
+    t.push_back(st::real<C>("action_beta_log_span", "", 0, 5, "beta = centre x exp(a0 x span)",
+                            [](C& c) -> double& { return c.action.beta_log_span; }));
+    t.push_back(st::real<C>("action_rho_log_span", "", 0, 5, "rho = centre x exp(a1 x span)",
+                            [](C& c) -> double& { return c.action.rho_log_span; }));
+    t.push_back(st::real<C>("action_sigma_log_span", "", 0, 5, "sigma = centre x exp(a2 x span)",
+                            [](C& c) -> double& { return c.action.sigma_log_span; }));
+    t.push_back(st::real<C>("action_theta_span", "rad", 0, 2 * M_PI, "theta = centre + a3 x span",
+                            [](C& c) -> double& { return c.action.theta_span; }));
+    t.push_back(st::integer<C>("threat_slots", "", 0, 64, "nearest perceived threats in the observation",
+                               [](C& c) -> int& { return c.threat_slots; }));
+    t.push_back(st::real<C>("threat_scale_m", "m", kTiny, kBig, "normalisation of threat vectors",
+                            [](C& c) -> double& { return c.threat_scale_m; }));
+    t.push_back(st::real<C>("distance_scale_m", "m", kTiny, kBig, "normalisation of start and goal vectors",
+                            [](C& c) -> double& { return c.distance_scale_m; }));
+    t.push_back(st::real<C>("height_scale_m", "m", kTiny, kBig, "normalisation of heights",
+                            [](C& c) -> double& { return c.height_scale_m; }));
+    t.push_back(st::realList<C>("profile_ahead_m", "m", 0, 1e7, 64, "terrain profile samples ahead along the track",
+                                [](C& c) -> std::vector<double>& { return c.profile_ahead_m; }));
+    t.push_back(st::boolean<C>("key_points", "Alg 2 reachability checks (when a judge is set)",
+                               [](C& c) -> bool& { return c.key_points; }));
+    t.push_back(st::realList<C>("key_distances_m", "m", kTiny, 1e9, 1000, "distances to the goal of the key points",
+                                [](C& c) -> std::vector<double>& { return c.key_distances_m; }));
+    t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
+                            [](C& c) -> double& { return c.sensor_range_m; }));
+    t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
+                            [](C& c) -> double& { return c.dropout_probability; }));
+    t.push_back(st::real<C>("goal_radius_m", "m", kTiny, 1e9, "the goal is reached within this distance",
+                            [](C& c) -> double& { return c.goal_radius_m; }));
+    t.push_back(st::integer<C>("max_steps", "steps", 0, 1e7, "episode step limit (0: the scenario's default)",
+                               [](C& c) -> std::size_t& { return c.max_steps; }));
+    settings::appendNested(t, paperScenarioSettings(), "", [](C& c) -> PaperScenarioConfig& { return c.generator; });
+    t.push_back(st::integer<C>("scenario_seed_low", "", 0, 9.2e18, "generated scenarios: seeds from here (training: 0)",
+                               [](C& c) -> std::uint64_t& { return c.scenario_seed_low; }));
+    t.push_back(st::integer<C>("scenario_seed_high", "", 0, 9.2e18,
+                               "... to here, exclusive (training: 900000; validation 900000-999999; test from 1000000)",
+                               [](C& c) -> std::uint64_t& { return c.scenario_seed_high; }));
+    t.push_back(st::boolean<C>("sequential_scenarios",
+                               "env i's j-th episode takes scenario number i + j x num_envs instead of a random draw",
+                               [](C& c) -> bool& { return c.sequential_scenarios; }));
+    t.push_back(st::integer<C>("num_threads", "", 1, 256, "threads per batch step",
+                               [](C& c) -> int& { return c.num_threads; }));
+    t.push_back(st::boolean<C>("safety_filter", "every flight behind the look-ahead safety filter (docs/model.md 5.1)",
+                               [](C& c) -> bool& { return c.safety_filter; }));
+    settings::appendNested(t, safetyFilterSettings(), "safety_", [](C& c) -> SafetyFilterConfig& { return c.safety; });
+    return t;
+  }();
+  return table;
+}
+
 void EnvConfig::validate() const {
-  reward.validate();
-  action.validate();
-  safety.validate();
-  if (threat_slots < 0 || threat_slots > 64)
-    throw std::invalid_argument("threat_slots must lie in [0, 64], got " + std::to_string(threat_slots));
-  detail::requirePositive(threat_scale_m, "threat scale");
-  detail::requirePositive(distance_scale_m, "distance scale");
-  detail::requirePositive(height_scale_m, "height scale");
-  if (profile_ahead_m.size() > 64) throw std::invalid_argument("at most 64 terrain profile samples");
-  for (double d : profile_ahead_m) detail::requireNonNegative(d, "terrain profile distance");
-  for (double d : key_distances_m) detail::requirePositive(d, "key-point distance");
-  detail::requireNonNegative(sensor_range_m, "sensor range");
-  detail::requireRange(dropout_probability, 0.0, 1.0, "dropout probability");
-  detail::requirePositive(goal_radius_m, "goal radius");
-  if (max_steps > 10'000'000) throw std::invalid_argument("max_steps exceeds the limit of 10000000");
+  checkSettings(envConfigSettings(), *this, "env config");
+  generator.validate();  // its cross-setting check
   if (!(scenario_seed_low < scenario_seed_high))
     throw std::invalid_argument("scenario seeds need low < high, got [" + std::to_string(scenario_seed_low) + ", " +
                                 std::to_string(scenario_seed_high) + ")");
-  if (num_threads < 1 || num_threads > 256)
-    throw std::invalid_argument("num_threads must lie in [1, 256], got " + std::to_string(num_threads));
 }
 
 std::size_t EnvConfig::observationSize() const {
@@ -275,7 +324,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     const double d = (now[j].center - p).norm();
     const double warn = th.r_obs_m + th.r_threaten_m;
     const double pen = rw.alpha * std::max(0.0, (th.r_obs_m - d) / th.r_obs_m) +
-                       rw.beta * std::max(0.0, (warn - d) / warn);
+                       rw.beta_obs * std::max(0.0, (warn - d) / warn);
     obs_penalty = std::max(obs_penalty, pen);
   }
   const double r_obs = -obs_penalty;

@@ -24,25 +24,54 @@ constexpr double kCeilingAboveSummit_m = 5000.0;  ///< the state space's top, ab
 }  // namespace
 
 
+const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
+  using C = MdRrtStarConfig;
+  namespace st = settings;
+  constexpr double kBig = 1e7;
+  static const SettingTable<C> table = {
+      st::real<C>("dt", "s", 1e-3, 60, "integration step of the edges (the env's dt)", [](C& c) -> double& { return c.dt_s; }),
+      st::integer<C>("steer_steps", "steps", 1, 10000, "steps per extension (range = steps x speed x dt)",
+                     [](C& c) -> int& { return c.steer_steps; }),
+      st::real<C>("min_clearance_m", "m", 0, kBig, "an edge closer to the terrain than this is invalid",
+                  [](C& c) -> double& { return c.min_clearance_m; }),
+      st::real<C>("band_low_m", "m", -kBig, kBig, "terrain-following band, lower edge (cost outside the band)",
+                  [](C& c) -> double& { return c.band_low_m; }),
+      st::real<C>("band_high_m", "m", -kBig, kBig, "terrain-following band, upper edge",
+                  [](C& c) -> double& { return c.band_high_m; }),
+      st::real<C>("tf_weight", "", 0, kBig, "cost = horizontal length x (1 + tf_weight x band deviation / tf_scale_m)",
+                  [](C& c) -> double& { return c.tf_weight; }),
+      st::real<C>("tf_scale_m", "m", 1e-6, kBig, "band deviation scale of the cost", [](C& c) -> double& { return c.tf_scale_m; }),
+      st::real<C>("goal_radius_m", "m", 1e-6, kBig, "a node this close to the goal reaches it",
+                  [](C& c) -> double& { return c.goal_radius_m; }),
+      st::real<C>("goal_bias", "", 0, 1, "probability of sampling the goal once a solution exists",
+                  [](C& c) -> double& { return c.goal_bias; }),
+      st::real<C>("first_goal_bias", "", 0, 1, "probability of sampling the goal until the first solution",
+                  [](C& c) -> double& { return c.first_goal_bias; }),
+      st::boolean<C>("rewire_after_first", "plain RRT until the first solution, RRT* after it",
+                     [](C& c) -> bool& { return c.rewire_after_first; }),
+      st::real<C>("altitude_span_m", "m", 0, kBig, "samples lie from band_low_m to band_high_m + this above the terrain",
+                  [](C& c) -> double& { return c.altitude_span_m; }),
+      st::real<C>("rewire_radius_factor", "", 1e-6, 1e3, "near radius = factor x extension range",
+                  [](C& c) -> double& { return c.rewire_radius_factor; }),
+      st::integer<C>("max_parent_candidates", "", 0, 1000, "near nodes tried by ChooseParent",
+                     [](C& c) -> int& { return c.max_parent_candidates; }),
+      st::boolean<C>("informed", "sample the ellipse of the best solution (Alg 1)", [](C& c) -> bool& { return c.informed; }),
+      st::boolean<C>("predict_threats", "check threats at their predicted positions along each edge",
+                     [](C& c) -> bool& { return c.predict_threats; }),
+      st::real<C>("threat_margin_m", "m", 0, kBig, "extra distance kept from R_obs",
+                  [](C& c) -> double& { return c.threat_margin_m; }),
+      st::integer<C>("seed", "", 0, 4294967295.0, "seed of the planner's random generator (ompl::RNG)",
+                     [](C& c) -> std::uint32_t& { return c.seed; }),
+      st::integer<C>("max_nodes", "", 1, 5e7, "tree size limit", [](C& c) -> std::size_t& { return c.max_nodes; }),
+  };
+  return table;
+}
+
 void MdRrtStarConfig::validate() const {
-  detail::requireRange(dt_s, 1e-3, 60.0, "planner dt (s)");
-  if (steer_steps < 1 || steer_steps > 10000)
-    throw std::invalid_argument("steer_steps must lie in [1, 10000], got " + std::to_string(steer_steps));
-  detail::requireNonNegative(min_clearance_m, "planner min clearance");
-  detail::requireFinite(band_low_m, "band low");
-  detail::requireFinite(band_high_m, "band high");
-  if (!(band_low_m < band_high_m)) throw std::invalid_argument("planner band needs low < high");
-  detail::requireNonNegative(tf_weight, "tf_weight");
-  detail::requirePositive(tf_scale_m, "tf_scale_m");
-  detail::requirePositive(goal_radius_m, "goal radius");
-  detail::requireRange(goal_bias, 0.0, 1.0, "goal bias");
-  detail::requireRange(first_goal_bias, 0.0, 1.0, "first goal bias");
-  detail::requireNonNegative(altitude_span_m, "altitude span");
-  detail::requirePositive(rewire_radius_factor, "rewire radius factor");
-  if (max_parent_candidates < 0 || max_parent_candidates > 1000)
-    throw std::invalid_argument("max_parent_candidates must lie in [0, 1000]");
-  detail::requireNonNegative(threat_margin_m, "threat margin");
-  if (max_nodes < 1 || max_nodes > 50'000'000) throw std::invalid_argument("max_nodes must lie in [1, 5e7]");
+  checkSettings(mdRrtStarSettings(), *this, "planner parameter");
+  if (!(band_low_m < band_high_m))
+    throw std::invalid_argument("planner band needs band_low_m < band_high_m, got " + detail::str(band_low_m) + " and " +
+                                detail::str(band_high_m));
 }
 
 ob::SpaceInformationPtr MdRrtStar::makeSpaceInformation(std::shared_ptr<const Terrain> terrain,
@@ -73,23 +102,31 @@ MdRrtStar::MdRrtStar(std::shared_ptr<const Terrain> terrain, AircraftConfig airc
   specs_.approximateSolutions = true;
   specs_.optimizingPaths = true;
   specs_.canReportIntermediateSolutions = false;
-  // Every tunable, the OMPL way (ParamSet with setter, getter and a range suggestion).
-  params_.declareParam<int>("steer_steps", [this](int v) { config_.steer_steps = v; },
-                            [this] { return config_.steer_steps; });
-  params_["steer_steps"].setRangeSuggestion("1:1:1000");
-  params_.declareParam<double>("goal_bias", [this](double v) { config_.goal_bias = v; },
-                               [this] { return config_.goal_bias; });
-  params_["goal_bias"].setRangeSuggestion("0.:.05:1.");
-  params_.declareParam<double>("min_clearance_m", [this](double v) { config_.min_clearance_m = v; },
-                               [this] { return config_.min_clearance_m; });
-  params_["min_clearance_m"].setRangeSuggestion("0.:10.:2000.");
-  params_.declareParam<double>("tf_weight", [this](double v) { config_.tf_weight = v; },
-                               [this] { return config_.tf_weight; });
-  params_["tf_weight"].setRangeSuggestion("0.:.1:10.");
-  params_.declareParam<double>("rewire_radius_factor", [this](double v) { config_.rewire_radius_factor = v; },
-                               [this] { return config_.rewire_radius_factor; });
-  params_["rewire_radius_factor"].setRangeSuggestion("0.5:.1:5.");
-  params_.declareParam<bool>("informed", [this](bool v) { config_.informed = v; }, [this] { return config_.informed; });
+  // Every setting of the table is an OMPL parameter (ParamSet: setter, getter, range
+  // suggestion); a value outside the table's range is refused (setParam returns false and OMPL
+  // warns, naming the parameter) and leaves the setting as it was.
+  for (const Setting<MdRrtStarConfig>& s : mdRrtStarSettings()) {
+    auto set = [this, &s](SettingValue v) { setSetting(mdRrtStarSettings(), config_, s.name, v, "planner parameter"); };
+    switch (s.kind) {
+      case SettingKind::Bool:
+        params_.declareParam<bool>(s.name, [set](bool v) { set(v); },
+                                   [this, &s] { return std::get<bool>(s.get(config_)); });
+        params_[s.name].setRangeSuggestion("0,1");
+        break;
+      case SettingKind::Integer:
+        params_.declareParam<long long>(
+            s.name, [set](long long v) { set(static_cast<std::int64_t>(v)); },
+            [this, &s] { return static_cast<long long>(std::get<std::int64_t>(s.get(config_))); });
+        params_[s.name].setRangeSuggestion(settings::show(s.min) + ":" + settings::show(s.max));
+        break;
+      case SettingKind::Real:
+        params_.declareParam<double>(s.name, [set](double v) { set(v); },
+                                     [this, &s] { return std::get<double>(s.get(config_)); });
+        break;
+      case SettingKind::RealList:
+        break;  // (none in this table)
+    }
+  }
   addPlannerProgressProperty("iterations INTEGER", [this] { return std::to_string(iterations_); });
   addPlannerProgressProperty("best cost REAL", [this] { return std::to_string(bestCost()); });
 }
@@ -140,6 +177,7 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
 }
 
 void MdRrtStar::setup() {
+  config_.validate();  // the cross-setting checks (each setting was checked when it was set)
   ob::Planner::setup();
   if (!nn_) {
     nn_ = std::make_shared<ompl::NearestNeighborsGNATNoThreadSafety<Node*>>();

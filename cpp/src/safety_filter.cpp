@@ -11,12 +11,21 @@
 
 namespace rfppo {
 
-void SafetyFilterConfig::validate() const {
-  if (horizon_steps == 0 || horizon_steps > 1000)
-    throw std::invalid_argument("safety filter horizon_steps must be in 1..1000, got " + std::to_string(horizon_steps));
-  detail::requireNonNegative(margin_m, "safety filter margin_m");
-  detail::requireNonNegative(threat_acceleration_m_s2, "safety filter threat_acceleration_m_s2");
+const SettingTable<SafetyFilterConfig>& safetyFilterSettings() {
+  using C = SafetyFilterConfig;
+  static const SettingTable<C> table = {
+      settings::integer<C>("horizon_steps", "steps", 1, 1000, "look-ahead length, in steps of the scenario's dt",
+                           [](C& c) -> std::size_t& { return c.horizon_steps; }),
+      settings::real<C>("margin_m", "m", 0, 1e6, "distance kept beyond R_obs from every predicted threat centre",
+                        [](C& c) -> double& { return c.margin_m; }),
+      settings::real<C>("threat_acceleration_m_s2", "m/s^2", 0, 1e3,
+                        "drift allowed from a threat's straight line: 0.5 a t^2 is added to the keep-out radius",
+                        [](C& c) -> double& { return c.threat_acceleration_m_s2; }),
+  };
+  return table;
 }
+
+void SafetyFilterConfig::validate() const { checkSettings(safetyFilterSettings(), *this, "safety filter setting"); }
 
 namespace {
 

@@ -80,16 +80,36 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 }  // namespace
 
+const SettingTable<PaperScenarioConfig>& paperScenarioSettings() {
+  using C = PaperScenarioConfig;
+  namespace st = settings;
+  static const SettingTable<C> table = {
+      st::real<C>("route_length_m", "m", 1.0, 1e8, "start-goal distance (shortened on small maps)",
+                  [](C& c) -> double& { return c.route_length_m; }),
+      st::integer<C>("threat_groups", "", 0, 1000, "groups of moving threats near the route",
+                     [](C& c) -> int& { return c.threat_groups; }),
+      st::integer<C>("min_threats_per_group", "", 0, 10, "threats per group, at least",
+                     [](C& c) -> int& { return c.min_threats_per_group; }),
+      st::integer<C>("max_threats_per_group", "", 0, 10, "threats per group, at most",
+                     [](C& c) -> int& { return c.max_threats_per_group; }),
+      st::real<C>("start_clearance_m", "m", 1e-3, 1e5, "height of start and goal above the terrain",
+                  [](C& c) -> double& { return c.start_clearance_m; }),
+  };
+  return table;
+}
+
+void PaperScenarioConfig::validate() const {
+  checkSettings(paperScenarioSettings(), *this, "paper scenario setting");
+  if (max_threats_per_group < min_threats_per_group)
+    throw std::invalid_argument("paper scenario: max_threats_per_group (" + std::to_string(max_threats_per_group) +
+                                ") is below min_threats_per_group (" + std::to_string(min_threats_per_group) + ")");
+}
+
 PaperScenarioGenerator::PaperScenarioGenerator(std::shared_ptr<const Terrain> terrain,
                                                const PaperScenarioConfig& config)
     : terrain_(std::move(terrain)), config_(config) {
   if (!terrain_) throw std::invalid_argument("paper scenario needs a terrain");
-  if (config.threat_groups < 0 || config.threat_groups > 1000 || config.min_threats_per_group < 0 ||
-      config.max_threats_per_group < config.min_threats_per_group || config.max_threats_per_group > 10)
-    throw std::invalid_argument("paper scenario: threat groups must be in [0, 1000] with 0 <= "
-                                "min <= max <= 10 threats per group");
-  detail::requirePositive(config.route_length_m, "route length");
-  detail::requirePositive(config.altitude_above_ground_m, "altitude above ground");
+  config.validate();
   const Terrain& t = *terrain_;
   const Bounds b = t.bounds();
   along_y_ = (b.ymax - b.ymin) >= (b.xmax - b.xmin);
@@ -159,8 +179,8 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
   Scenario s;
   s.terrain = terrain;
   s.seed = seed;
-  s.start = withClearance(point(centre - 0.5 * along, start_lat), config.altitude_above_ground_m);
-  s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config.altitude_above_ground_m);
+  s.start = withClearance(point(centre - 0.5 * along, start_lat), config.start_clearance_m);
+  s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config.start_clearance_m);
 
   // Threat groups along the route, each with one motion pattern; the four patterns cycle.
   const Eigen::Vector2d route = (s.goal - s.start).head<2>();

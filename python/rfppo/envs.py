@@ -22,10 +22,7 @@ Reward (Eq 10-13, terms in ``info``): see ``docs/model.md``.
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -33,7 +30,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from rfppo import _core
+from rfppo import _core, settings
 from rfppo.scenario import Scenario
 from rfppo.terrain import Terrain
 
@@ -43,104 +40,9 @@ STATUS_NAMES = {0: "running", 1: "reached_goal", 2: "terrain_collision", 3: "thr
                 4: "left_map", 5: "step_limit", _core.STATUS_UNREACHABLE: "unreachable"}
 
 
-@dataclass
-class EnvConfig:
-    """Every setting of the environment, with SI defaults (degrees where the name says so)."""
-
-    # Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt (+ terminal rewards)
-    w_h: float = 1.0
-    w_o: float = 1.0
-    w_p: float = 1.0
-    w_r: float = 1.0
-    # Eq 11: r_h = -chi (h_down - h)+/h - delta (h - h_up)+/h - progress_weight d_now/d_all
-    chi: float = 1.0
-    delta: float = 1.0
-    progress_weight: float = 1.0
-    # Eq 12: r_obs = -alpha (R_obs - d)+/R_obs - beta_obs (R_obs + R_thr - d)+/(R_obs + R_thr)
-    alpha: float = 1.0
-    beta_obs: float = 1.0
-    # Eq 13: r_p = -k ln(1 + (|climb| - good)+/good) - phi ln(1 + (|deviation| - good)+/good)
-    k: float = 1.0
-    phi: float = 1.0
-    good_climb_deg: float = 15.0
-    good_track_deg: float = 60.0
-    # terminal rewards (ours; the paper gives none explicitly)
-    goal_reward: float = 100.0
-    crash_reward: float = -100.0
-    # shaping (ours, off by default): r_shaping = progress_gain (d_prev - d_now)/d_all - step_cost
-    #   - turn_weight * (angle between consecutive flown directions, rad)^2
-    progress_gain: float = 0.0
-    step_cost: float = 0.0
-    turn_weight: float = 0.0
-    # action mapping (a = 0 -> these centres)
-    action_beta: float = 1.0
-    action_rho: float = 0.6
-    action_sigma: float = 0.8
-    action_theta: float = 1.1
-    action_beta_log_span: float = math.log(3.0)
-    action_rho_log_span: float = math.log(5.0)
-    action_sigma_log_span: float = math.log(5.0)
-    action_theta_span: float = math.pi
-    # observation
-    threat_slots: int = 4
-    threat_scale_m: float = 10_000.0
-    distance_scale_m: float = 100_000.0
-    height_scale_m: float = 1_000.0
-    profile_ahead_m: tuple[float, ...] = (500.0, 1000.0, 2000.0, 4000.0, 8000.0)
-    # Alg 2 key points (distances to the goal at which the judge is asked)
-    key_points: bool = True
-    key_distances_m: tuple[float, ...] = (90e3, 75e3, 60e3, 45e3, 30e3, 15e3)
-    # perception and episodes (applied to generated scenarios)
-    sensor_range_m: float = 10_000.0
-    dropout: float = 0.05
-    goal_radius_m: float = 1_500.0
-    max_steps: int = 0
-    # the paper's scenario generator
-    route_length_m: float = 100_000.0
-    threat_groups: int = 10
-    min_threats_per_group: int = 1
-    max_threats_per_group: int = 2
-    start_clearance_m: float = 500.0
-    # generated scenarios: seeds drawn from [low, high) (default: the training seeds; validation
-    # 900 000 - 999 999, test from 1 000 000)
-    scenario_seed_low: int = 0
-    scenario_seed_high: int = 900_000
-    # True: env i's j-th episode takes scenario number (i + j * num_envs) of the list (or seed
-    # low + that number modulo the range) instead of a random draw (for evaluation)
-    sequential_scenarios: bool = False
-    # threads per batch step of the vector env
-    num_threads: int = 1
-    # every flight behind the look-ahead safety filter (docs/model.md 5.1; off: the policy alone,
-    # as trained for the shipped one). The settings are also the ones PolicyController uses.
-    safety_filter: bool = False
-    safety_horizon_steps: int = 30
-    safety_margin_m: float = 300.0
-    safety_threat_acceleration_m_s2: float = 2.0
-
-    @classmethod
-    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(kwargs) - names)
-        if unknown:
-            raise ValueError(f"unknown env config key(s): {', '.join(unknown)}")
-        return cls(**kwargs)
-
-    def to_native(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["profile_ahead_m"] = [float(v) for v in d["profile_ahead_m"]]
-        d["key_distances_m"] = [float(v) for v in d["key_distances_m"]]
-        for key in ("threat_slots", "max_steps", "threat_groups", "min_threats_per_group",
-                    "max_threats_per_group", "num_threads", "scenario_seed_low", "scenario_seed_high",
-                    "safety_horizon_steps"):
-            value = d[key]
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError(f"env config '{key}' must be an integer, got {value}")
-            d[key] = int(value)
-            if key.startswith("scenario_seed") and d[key] < 0:
-                raise ValueError(f"env config '{key}' must be >= 0, got {value}")
-            if key == "max_steps" and d[key] < 0:
-                raise ValueError(f"env config 'max_steps' must be >= 0, got {value}")
-        return d
+EnvConfig = settings.make_dataclass(
+    "EnvConfig", _core.env_config_settings(), "Every setting of the environment, with SI defaults (degrees where "
+    "the name says so); made from the C++ table (envConfigSettings in cpp/src/batch_env.cpp).", __name__, "env config")
 
 
 def _terrain(terrain: Terrain | str | Sequence[str] | None) -> Terrain:
@@ -187,11 +89,6 @@ class _NativeEnvMixin:
 
     def use_md_rrt_key_points(self, max_iterations: int = 5000, time_limit: float = 0.2, **planner_params) -> None:
         """Alg 2 with MD-RRT* in C++ (no Python in the loop); see rfppo.MdRrtStar for parameters."""
-        from rfppo.planner import PLANNER_PARAMS
-
-        unknown = sorted(set(planner_params) - set(PLANNER_PARAMS))
-        if unknown:
-            raise ValueError(f"unknown planner parameter(s): {', '.join(unknown)}")
         self._env.set_md_rrt_judge(self.terrain.native, _core.MdRrtStarConfig(dict(planner_params)),
                                    int(max_iterations), float(time_limit))
 

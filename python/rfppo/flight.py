@@ -9,7 +9,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rfppo import _core
+from rfppo import _core, settings
 from rfppo.scenario import Scenario
 
 
@@ -119,7 +119,7 @@ class Flight:
         return f"Flight({self.status}, {m['steps']} steps, {m['path_length_km']:.1f} km)"
 
 
-SAFETY_FILTER_SETTINGS = frozenset({"horizon_steps", "margin_m", "threat_acceleration_m_s2"})
+SAFETY_FILTER_SETTINGS = frozenset(settings.names(_core.safety_filter_settings()))  # the C++ table
 
 
 def _safety_filter_settings(value: Any) -> dict | None:

@@ -13,16 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from rfppo import _core
+from rfppo import _core, settings
 from rfppo._core import Aircraft, Threat
 from rfppo.terrain import Terrain
 
-PLANNER_PARAMS = (
-    "dt", "steer_steps", "min_clearance_m", "band_low_m", "band_high_m", "tf_weight", "tf_scale_m",
-    "goal_radius_m", "goal_bias", "first_goal_bias", "rewire_after_first", "altitude_span_m",
-    "rewire_radius_factor", "max_parent_candidates", "informed", "predict_threats", "threat_margin_m",
-    "seed", "max_nodes",
-)
+PLANNER_SETTINGS = _core.md_rrt_star_settings()  # the C++ table (mdRrtStarSettings), each an OMPL parameter
+PLANNER_PARAMS = settings.names(PLANNER_SETTINGS)
 
 
 @dataclass
@@ -49,22 +45,27 @@ def _vec3(v, name: str) -> np.ndarray:
 
 
 class MdRrtStar:
-    """MD-RRT* over a terrain for an aircraft. Parameters (all optional, SI units): dt,
-    steer_steps, min_clearance_m, band_low_m, band_high_m, tf_weight, tf_scale_m, goal_radius_m,
-    goal_bias, first_goal_bias, rewire_after_first, altitude_span_m, rewire_radius_factor,
-    max_parent_candidates, informed, predict_threats, threat_margin_m, seed, max_nodes."""
+    """MD-RRT* over a terrain for an aircraft; ``params`` are any of its settings (listed below,
+    from the C++ table), each also an OMPL parameter of the planner (``set_param``)."""
 
     def __init__(self, terrain: Terrain, aircraft: Aircraft | None = None, **params: Any):
         if not isinstance(terrain, Terrain):
             raise TypeError(f"terrain must be an rfppo.Terrain, got {type(terrain).__name__}")
-        unknown = sorted(set(params) - set(PLANNER_PARAMS))
-        if unknown:
-            raise ValueError(f"unknown planner parameter(s): {', '.join(unknown)}")
         self.terrain = terrain
         self.aircraft = aircraft or Aircraft()
         self.params = dict(params)
         self._native = _core.MdRrtStar(terrain.native, self.aircraft, self.params)
         self._config = _core.MdRrtStarConfig(self.params)
+
+    def set_param(self, name: str, value: Any) -> None:
+        """Sets one parameter through OMPL's ParamSet; a bad name or value raises ValueError naming it."""
+        self._native.set_param(name, value)
+        self.params[name] = value
+        self._config = _core.MdRrtStarConfig(self.params)
+
+    def get_param(self, name: str) -> str:
+        """A parameter's value as OMPL's ParamSet gives it (a string)."""
+        return self._native.get_param(name)
 
     def plan(self, start: Sequence[float], goal: Sequence[float], threats: Sequence[Threat] = (), *,
              time_limit: float = 1.0, max_iterations: int = 0, stop_at_first: bool = False,
@@ -97,3 +98,6 @@ class MdRrtStar:
                                                   float(climb), float(time), g, list(threats), int(max_iterations),
                                                   float(time_limit))
         return bool(ok), float(fail)
+
+
+MdRrtStar.__doc__ += "\n\nParameters:\n\n" + "\n".join(f"- {settings.describe(p)}" for p in PLANNER_SETTINGS)

@@ -33,7 +33,7 @@ class PolicyController:
 
     def __init__(self, payload: dict[str, Any], source: str = "<payload>", safety_filter: bool | dict = True):
         from rfppo.envs import EnvConfig
-        from rfppo.flight import _safety_filter_settings
+        from rfppo.flight import SAFETY_FILTER_SETTINGS, _safety_filter_settings
 
         _safety_filter_settings(safety_filter)
 
@@ -44,8 +44,7 @@ class PolicyController:
         self.env_config = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
         # True: the filter with the settings of the policy's env config (the defaults unless set)
         ec = self.env_config
-        self.safety_filter = ({"horizon_steps": ec.safety_horizon_steps, "margin_m": ec.safety_margin_m,
-                               "threat_acceleration_m_s2": ec.safety_threat_acceleration_m_s2}
+        self.safety_filter = ({name: getattr(ec, "safety_" + name) for name in SAFETY_FILTER_SETTINGS}
                               if safety_filter is True else safety_filter)
         self.native_config = _core.NativeEnvConfig(self.env_config.to_native())
         if payload["obs_dim"] != self.native_config.observation_size or payload["act_dim"] != 4:

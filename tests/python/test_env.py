@@ -256,16 +256,18 @@ def test_action_mapping_clips_and_centres(pyrenees):
 
 
 @pytest.mark.parametrize("kwargs, word", [
-    (dict(goal_radius_m=-5.0), "goal radius"),
-    (dict(sensor_range_m=-1.0), "sensor range"),
-    (dict(dropout=1.5), "dropout"),
-    (dict(chi=-1.0), "chi"),
-    (dict(threat_slots=-1), "threat_slots"),
-    (dict(key_distances_m=(10e3, -5.0)), "key-point"),
-    (dict(num_threads=0), "num_threads"),
-    (dict(max_steps=-3), "max_steps"),
-    (dict(not_a_setting=1), "unknown"),
-    (dict(route_length_m=0.0), "route length"),
+    (dict(goal_radius_m=-5.0), "'goal_radius_m' must lie in .*got -5"),
+    (dict(sensor_range_m=-1.0), "'sensor_range_m' must lie in"),
+    (dict(dropout=1.5), "'dropout' must lie in \\[0, 1\\], got 1.5"),
+    (dict(chi=-1.0), "'chi' must lie in"),
+    (dict(threat_slots=-1), "'threat_slots' must lie in"),
+    (dict(key_distances_m=(10e3, -5.0)), "'key_distances_m' must lie in .*got -5"),
+    (dict(num_threads=0), "'num_threads' must lie in"),
+    (dict(max_steps=-3), "'max_steps' must lie in"),
+    (dict(not_a_setting=1), "unknown env config key\\(s\\): not_a_setting"),
+    (dict(route_length_m=0.0), "'route_length_m' must lie in"),
+    (dict(min_threats_per_group=3, max_threats_per_group=2), "max_threats_per_group \\(2\\) is below"),
+    (dict(scenario_seed_low=5, scenario_seed_high=5), "low < high"),
 ])
 def test_bad_config(pyrenees, kwargs, word):
     with pytest.raises(ValueError, match=word):

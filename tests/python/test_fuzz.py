@@ -456,7 +456,7 @@ def test_found_denormal_resolution():
 
 
 def test_found_reward_weight_that_overflows_float32():
-    with pytest.raises(ValueError, match="reward weight w_h"):
+    with pytest.raises(ValueError, match="env config .w_h. must lie in"):
         TFTAVectorEnv(2, key_points=False, w_h=3.407935252609121e38)
 
 

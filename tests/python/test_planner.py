@@ -61,7 +61,7 @@ def test_bad_planner_input(pyrenees):
         planner.plan(s.start, s.goal, time_limit=0.0)
     with pytest.raises(ValueError, match="unknown planner parameter"):
         rfppo.MdRrtStar(pyrenees, steps=3)
-    with pytest.raises(ValueError, match="goal bias"):
+    with pytest.raises(ValueError, match="planner parameter 'goal_bias' must lie in"):
         rfppo.MdRrtStar(pyrenees, goal_bias=2.0)
     with pytest.raises(ValueError, match="position"):
         planner.reachable(s.start, s.goal)  # a bare position is not a (position, heading, climb) state

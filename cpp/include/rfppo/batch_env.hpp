@@ -20,7 +20,7 @@ struct RewardConfig {
   double w_h = 1.0, w_o = 1.0, w_p = 1.0, w_r = 1.0;  ///< Eq 10
   double chi = 1.0, delta = 1.0;                      ///< Eq 11: below / above the band
   double progress_weight = 1.0;                       ///< Eq 11: weight of d_now / d_all
-  double alpha = 1.0, beta = 1.0;                     ///< Eq 12: kill zone / warning zone
+  double alpha = 1.0, beta_obs = 1.0;                 ///< Eq 12: kill zone / warning zone
   double k = 1.0, phi = 1.0;                          ///< Eq 13: climb / track deviation
   double good_climb_rad = 0.2617993877991494;         ///< phi_good for the climb angle (15 deg)
   double good_track_rad = 1.0471975511965976;         ///< phi_good for the goal-bearing deviation (60 deg)
@@ -30,7 +30,6 @@ struct RewardConfig {
   double progress_gain = 0.0;  ///< potential-based progress: gain * (d_prev - d_now) / d_all
   double step_cost = 0.0;      ///< subtracted every step (prefers shorter flights)
   double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
-  void validate() const;
 };
 
 /// Maps a in [-1, 1]^4 to (beta, rho, sigma, theta); a = 0 gives the centre (the IFDS
@@ -41,7 +40,6 @@ struct ActionMap {
   double rho_log_span = 1.6094379124341003;    ///< ln 5: rho in [0.12, 3]
   double sigma_log_span = 1.6094379124341003;  ///< ln 5: sigma in [0.16, 4]
   double theta_span = 3.141592653589793;       ///< theta in [1.1 - pi, 1.1 + pi]
-  void validate() const;
   /// Clips each component to [-1, 1]; throws std::invalid_argument on NaN/inf.
   FieldAction map(const float* a) const;
 };
@@ -73,9 +71,14 @@ struct EnvConfig {
   /// Every environment's flight behind the look-ahead safety filter (docs/model.md 5.1).
   bool safety_filter = false;
   SafetyFilterConfig safety;
+  /// Throws std::invalid_argument naming a setting outside its range (envConfigSettings()),
+  /// or seeds with low >= high.
   void validate() const;
   std::size_t observationSize() const;
 };
+
+/// The schema of EnvConfig: every setting's name (as Python spells it), unit, range and meaning.
+const SettingTable<EnvConfig>& envConfigSettings();
 
 /// The observation of paper II.A (layout in docs/model.md section 6) for a flight in progress:
 /// the one code path of the environment and of policy controllers flying rfppo.simulate.

@@ -17,6 +17,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include "rfppo/aircraft.hpp"
+#include "rfppo/config_table.hpp"
 #include "rfppo/terrain.hpp"
 #include "rfppo/threat.hpp"
 
@@ -42,8 +43,14 @@ struct MdRrtStarConfig {
   double threat_margin_m = 0.0;    ///< extra distance kept from R_obs
   std::uint32_t seed = 1;
   std::size_t max_nodes = 500000;
+  /// Throws std::invalid_argument naming a setting outside its range (mdRrtStarSettings()) or
+  /// a band with low >= high.
   void validate() const;
 };
+
+/// The schema of MdRrtStarConfig: every setting is also an OMPL parameter of MdRrtStar
+/// (params().setParam(name, value) checks the value against this table).
+const SettingTable<MdRrtStarConfig>& mdRrtStarSettings();
 
 /// One state of a flown path.
 struct PathPoint {

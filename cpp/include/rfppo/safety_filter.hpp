@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rfppo/aircraft.hpp"
+#include "rfppo/config_table.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/scenario.hpp"
 
@@ -21,10 +22,12 @@ struct SafetyFilterConfig {
   /// How far a threat may leave its straight line: 0.5 a t^2 after t seconds is added to the
   /// keep-out radius (0: trust the straight line; 2 m/s^2 chosen on training seeds 0-3999).
   double threat_acceleration_m_s2 = 2.0;
-  /// Throws std::invalid_argument for a horizon outside 1..1000 steps or a negative /
-  /// non-finite margin or acceleration.
+  /// Throws std::invalid_argument for a setting outside its range (safetyFilterSettings()).
   void validate() const;
 };
+
+/// The schema of SafetyFilterConfig (names, units, ranges, meanings).
+const SettingTable<SafetyFilterConfig>& safetyFilterSettings();
 
 /// A perceived threat as the filter predicts it: straight on at its current velocity.
 struct PredictedThreat {

@@ -9,6 +9,7 @@
 
 #include "rfppo/aircraft.hpp"
 #include "rfppo/fluid_field.hpp"
+#include "rfppo/config_table.hpp"
 #include "rfppo/terrain.hpp"
 #include "rfppo/threat.hpp"
 
@@ -48,8 +49,13 @@ struct PaperScenarioConfig {
   int threat_groups = 10;
   int min_threats_per_group = 1;
   int max_threats_per_group = 2;
-  double altitude_above_ground_m = 500.0;  ///< start and goal clearance
+  double start_clearance_m = 500.0;  ///< start and goal clearance
+  /// Throws std::invalid_argument naming a setting outside its range or min > max threats.
+  void validate() const;
 };
+
+/// The schema of PaperScenarioConfig.
+const SettingTable<PaperScenarioConfig>& paperScenarioSettings();
 
 /// The paper's experiment on a map: start and goal about 100 km apart across the map's most
 /// mountainous stretch along its long axis, 10 groups of moving threats (sine, circular,

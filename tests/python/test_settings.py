@@ -1,0 +1,70 @@
+"""One schema per config: the Python dataclasses are made from the C++ setting tables, their
+defaults are what C++ holds, and every MD-RRT* parameter is an OMPL parameter that refuses a
+bad value by name."""
+
+import dataclasses
+import math
+
+import pytest
+
+import rfppo
+from rfppo import _core
+from rfppo.envs import EnvConfig
+from rfppo.flight import SAFETY_FILTER_SETTINGS
+from rfppo.planner import PLANNER_PARAMS
+
+
+def test_python_env_config_defaults_are_the_cpp_defaults_field_by_field():
+    python = EnvConfig().to_native()
+    cpp = _core.NativeEnvConfig({}).settings()  # a default-constructed C++ EnvConfig, read back
+    assert list(python) == list(cpp)  # the same names, in the table's order
+    for name, value in cpp.items():
+        assert python[name] == pytest.approx(value, rel=1e-15, abs=0), name
+    # and a config set from Python reads back the same through C++
+    custom = dataclasses.replace(EnvConfig(), w_h=0.25, good_climb_deg=12.5, profile_ahead_m=(100.0, 300.0),
+                                 threat_groups=3, safety_margin_m=50.0, dropout=0.0)
+    back = _core.NativeEnvConfig(custom.to_native()).settings()
+    assert back["w_h"] == 0.25 and math.isclose(back["good_climb_deg"], 12.5) and back["profile_ahead_m"] == [100.0, 300.0]
+    assert back["threat_groups"] == 3 and back["safety_margin_m"] == 50.0 and back["dropout"] == 0.0
+
+
+def test_safety_filter_and_planner_names_come_from_the_cpp_tables():
+    assert SAFETY_FILTER_SETTINGS == {s["name"] for s in _core.safety_filter_settings()}
+    assert {f"safety_{n}" for n in SAFETY_FILTER_SETTINGS} <= {f.name for f in dataclasses.fields(EnvConfig)}
+    assert PLANNER_PARAMS == tuple(s["name"] for s in _core.md_rrt_star_settings())
+    assert all(name in rfppo.MdRrtStar.__doc__ for name in PLANNER_PARAMS)
+    assert all(f.name in EnvConfig.__doc__ for f in dataclasses.fields(EnvConfig))
+
+
+def test_env_settings_out_of_range_or_of_the_wrong_type_are_refused_by_name():
+    for key, value, word in (("dropout", 2.0, "env config 'dropout' must lie in \\[0, 1\\], got 2"),
+                             ("threat_slots", 65, "'threat_slots' must lie in \\[0, 64\\]"),
+                             ("w_h", "big", "'w_h' has the wrong type"), ("key_points", 1, "'key_points' must be true or false"),
+                             ("threat_slots", 2.5, "'threat_slots' must be an integer"),
+                             ("safety_horizon_steps", 0, "'safety_horizon_steps' must lie in \\[1, 1000\\]"),
+                             ("profile_ahead_m", [1.0] * 65, "'profile_ahead_m' holds 65 entries"),
+                             ("nonsense", 1, "unknown env config 'nonsense'")):
+        with pytest.raises(ValueError, match=word):
+            _core.NativeEnvConfig({key: value})
+    assert _core.NativeEnvConfig({"max_steps": 300.0}).settings()["max_steps"] == 300  # integral floats (YAML 3e2)
+
+
+def test_every_md_rrt_star_parameter_is_an_ompl_parameter_that_refuses_a_bad_value_by_name(pyrenees):
+    planner = rfppo.MdRrtStar(pyrenees)
+    assert sorted(planner._native.ompl_params()) == sorted(PLANNER_PARAMS)
+    table = {s["name"]: s for s in _core.md_rrt_star_settings()}
+    for name, s in table.items():
+        before = planner.get_param(name)
+        bad = {"float": s["max"] * 10 + 1, "int": int(s["max"]) + 1, "bool": 2}[s["kind"]]
+        with pytest.raises(ValueError, match=f"planner parameter '{name}'"):
+            planner.set_param(name, bad)
+        assert planner.get_param(name) == before, name  # refused: unchanged
+    planner.set_param("goal_bias", 0.25)
+    planner.set_param("informed", False)
+    planner.set_param("steer_steps", 12)
+    assert float(planner.get_param("goal_bias")) == 0.25 and planner.get_param("steer_steps") == "12"
+    assert planner._native.settings()["informed"] is False
+    with pytest.raises(ValueError, match="unknown planner parameter 'nope'"):
+        planner.set_param("nope", 1)
+    with pytest.raises(ValueError, match="unknown planner parameter 'nope'"):
+        rfppo.MdRrtStar(pyrenees, nope=1)
