@@ -41,6 +41,7 @@ add_library(rfppo_core STATIC
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
   cpp/src/safety_filter.cpp
+  cpp/src/reward.cpp
   cpp/src/batch_env.cpp
   cpp/src/dense_network.cpp
   cpp/src/rollout.cpp
@@ -107,6 +108,7 @@ if(BUILD_TESTING)
     tests/cpp/test_dem.cpp
     tests/cpp/test_physics.cpp
     tests/cpp/test_batch_env.cpp
+    tests/cpp/test_reward.cpp
     tests/cpp/test_md_rrt_star.cpp
     tests/cpp/test_rollout.cpp
     tests/cpp/test_safety_filter.cpp)

@@ -51,6 +51,16 @@ DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
 
 void bindEnv(py::module_& m) {
   m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;
+  {
+    py::dict statuses;  // every episode outcome code and its name (FlightStatus, plus Alg 2's)
+    for (FlightStatus s : {FlightStatus::Flying, FlightStatus::ReachedGoal, FlightStatus::TerrainCollision,
+                           FlightStatus::ThreatCollision, FlightStatus::LeftMap, FlightStatus::StepLimit})
+      statuses[py::int_(static_cast<int>(s))] = statusName(s);
+    statuses[py::int_(kStatusUnreachable)] = "unreachable";
+    m.attr("EPISODE_STATUSES") = statuses;
+    const FieldAction paper;
+    m.attr("PAPER_IFDS") = py::make_tuple(paper.beta, paper.rho, paper.sigma, paper.theta);
+  }
   m.def("env_config_settings", [] { return bindings::settingsInfo(envConfigSettings()); },
         "The schema of the env config: [{name, kind, unit, default, min, max, max_entries, doc}].");
   m.def("safety_filter_settings", [] { return bindings::settingsInfo(safetyFilterSettings()); },

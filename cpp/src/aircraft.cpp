@@ -59,12 +59,8 @@ Eigen::Vector2d horizontalArcStep(double track, double turn, double distance) {
   return {c * bx - s * by, s * bx + c * by};
 }
 
-namespace {
-
-// Eq 8-9 forward over one step: constant turn rate, climb angle moving linearly from the
-// current to the new one (the segment's flight-path angle is their mean).
-AircraftState integrate(const AircraftState& s, double turn, double new_climb, double dt,
-                        double speed) {
+// Eq 8-9 forward
+AircraftState integrateStep(const AircraftState& s, double turn, double new_climb, double dt, double speed) {
   const double mean_climb = 0.5 * (s.climb_rad + new_climb);
   const double distance = speed * dt;
   AircraftState next;
@@ -76,6 +72,32 @@ AircraftState integrate(const AircraftState& s, double turn, double new_climb, d
   next.climb_rad = new_climb;
   return next;
 }
+
+// Eq 8 (inverse)
+DesiredAngles desiredAngles(const AircraftState& state, const Eigen::Vector3d& unrestricted_next) {
+  const Eigen::Vector3d d = unrestricted_next - state.position;
+  const double horizontal = std::hypot(d.x(), d.y());
+  return {horizontal > 1e-9 ? std::atan2(d.y(), d.x()) : state.track_rad,
+          d.norm() > 1e-9 ? std::atan2(d.z(), horizontal) : state.climb_rad};
+}
+
+// Eq 8 (turn limit)
+LimitedAngle limitTurn(const AircraftState& state, double desired_track, double dt, const AircraftConfig& ac) {
+  const double max_turn = ac.maxTurnRate() * dt;
+  const double wanted_turn = wrapAngle(desired_track - state.track_rad);
+  return {std::clamp(wanted_turn, -max_turn, max_turn), std::abs(wanted_turn) > max_turn};
+}
+
+// Eq 9 (climb limits)
+double climbCeiling(const AircraftState& state, double dt, const AircraftConfig& ac) {
+  return std::min(ac.max_climb_rad, state.climb_rad + ac.maxClimbRateUp(state.climb_rad) * dt);
+}
+
+double climbFloor(const AircraftState& state, double dt, const AircraftConfig& ac) {
+  return std::max(-ac.max_dive_rad, state.climb_rad + ac.maxClimbRateDown(state.climb_rad) * dt);
+}
+
+namespace {
 
 bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                    double min_clearance) {
@@ -136,44 +158,32 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt,
                                      const AircraftConfig& ac, const Terrain* terrain) {
   CorrectionResult out;
-  // Inverse of Eq 8-9: the track and climb angles that would reach the unrestricted point.
-  const Eigen::Vector3d d = unrestricted_next - state.position;
-  const double horizontal = std::hypot(d.x(), d.y());
-  const double desired_track = horizontal > 1e-9 ? std::atan2(d.y(), d.x()) : state.track_rad;
-  const double desired_climb =
-      d.norm() > 1e-9 ? std::atan2(d.z(), horizontal) : state.climb_rad;
-
-  // Turn: |d chi| <= (v / R_min) dt, R_min = v^2 / (g tan(phi_max)).
-  const double max_turn = ac.maxTurnRate() * dt;
-  const double wanted_turn = wrapAngle(desired_track - state.track_rad);
-  out.turn_rad = std::clamp(wanted_turn, -max_turn, max_turn);
-  out.turn_limited = std::abs(wanted_turn) > max_turn;
-
-  // Climb: within [-dive, climb] and the climb-angle rate of Eq 9 with n_z bounds.
-  const double climb_hi = std::min(ac.max_climb_rad, state.climb_rad + ac.maxClimbRateUp(state.climb_rad) * dt);
-  const double climb_lo = std::max(-ac.max_dive_rad, state.climb_rad + ac.maxClimbRateDown(state.climb_rad) * dt);
-  const double climb = std::clamp(desired_climb, climb_lo, climb_hi);
-  out.climb_limited = climb != desired_climb;
-
-  out.next = integrate(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
+  const DesiredAngles desired = desiredAngles(state, unrestricted_next);
+  const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac);
+  out.turn_rad = turn.value_rad;
+  out.turn_limited = turn.limited;
+  const double climb_hi = climbCeiling(state, dt, ac);
+  const double climb = std::clamp(desired.climb_rad, climbFloor(state, dt, ac), climb_hi);
+  out.climb_limited = climb != desired.climb_rad;
+  out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
 
   // Ground-safety rule: keep an escape manoeuvre available; otherwise climb harder (the least
   // extra climb that restores it, or the most the limits allow).
   if (terrain && !escapeClearsTerrain(out.next, ac, *terrain) && climb < climb_hi) {
     out.ground_safety = true;
-    const AircraftState steepest = integrate(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
+    const AircraftState steepest = integrateStep(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
     if (!escapeClearsTerrain(steepest, ac, *terrain)) {
       out.next = steepest;
     } else {
       double lo = climb, hi = climb_hi;
       for (int it = 0; it < 8; ++it) {  // climb to within 1/256 of the allowed range
         const double mid = 0.5 * (lo + hi);
-        if (escapeClearsTerrain(integrate(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain))
+        if (escapeClearsTerrain(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain))
           hi = mid;
         else
           lo = mid;
       }
-      out.next = integrate(state, out.turn_rad, hi, dt, ac.cruise_speed_m_s);
+      out.next = integrateStep(state, out.turn_rad, hi, dt, ac.cruise_speed_m_s);
     }
   }
   return out;

@@ -294,6 +294,24 @@ void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, doub
   for (int a = 0; a < 4; ++a) put(previous_action[a]);
 }
 
+BatchEnv::KeyPointVerdict BatchEnv::judgeKeyPoints(Slot& s, const AircraftState& st, const FlightSimulator& sim,
+                                                   double d_now, FlightStatus status) {
+  KeyPointVerdict out;
+  if (status != FlightStatus::Flying || !config_.key_points || !(judge_ || replaying_)) return out;
+  while (s.next_key < config_.key_distances_m.size() && d_now <= config_.key_distances_m[s.next_key]) {
+    ++s.next_key;
+    if (replaying_) continue;  // judged reachable when first flown: the episode went on
+    key_checks_.fetch_add(1, std::memory_order_relaxed);
+    const ReachabilityAnswer answer = judge_({st, sim.time(), &sim.scenario()});
+    if (!answer.reachable) {
+      out.unreachable = true;
+      out.r_rrt = -std::max(0.0, answer.fail_step);
+      break;
+    }
+  }
+  return out;
+}
+
 void BatchEnv::stepOne(std::size_t i, const float* action) {
   Slot& s = slots_[i];
   FlightSimulator& sim = *s.sim;
@@ -310,68 +328,38 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   const Eigen::Vector3d& p = st.position;
   const double h = p.z() - terrain_->heightClamped(p.x(), p.y());
   const double d_now = (sc.goal - p).norm();
-  // Eq 11 (penalties outside the band only; h guarded at >= 1 m)
-  const double h_safe = std::max(h, 1.0);
-  const double r_h = -rw.chi * std::max(0.0, (sc.band_low_m - h) / h_safe) -
-                     rw.delta * std::max(0.0, (h - sc.band_high_m) / h_safe) -
-                     rw.progress_weight * d_now / s.initial_distance;
-  // Eq 12 (penalties inside the warning zone only), nearest threat by its own radii
-  double obs_penalty = 0.0;
+  RewardTerms t;
+  t.r_h = terrainFollowingReward(h, sc.band_low_m, sc.band_high_m, d_now, s.initial_distance, rw);  // Eq 11
+  double obs_penalty = 0.0;  // Eq 12: the nearest threat by its own radii
   const std::vector<ThreatSample>& now = sim.threatStates();
   for (std::size_t j = 0; j < sc.threats.size(); ++j) {
     if (!sim.threatActive(j)) continue;  // provably outside its warning zone
     const Threat& th = sc.threats[j];
-    const double d = (now[j].center - p).norm();
-    const double warn = th.r_obs_m + th.r_threaten_m;
-    const double pen = rw.alpha * std::max(0.0, (th.r_obs_m - d) / th.r_obs_m) +
-                       rw.beta_obs * std::max(0.0, (warn - d) / warn);
-    obs_penalty = std::max(obs_penalty, pen);
+    obs_penalty = std::max(obs_penalty, threatPenalty((now[j].center - p).norm(), th.r_obs_m, th.r_threaten_m, rw));
   }
-  const double r_obs = -obs_penalty;
-  // Eq 13 (guarded: zero within phi_good, -ln(1 + excess / phi_good) beyond)
+  t.r_obs = -obs_penalty;
   const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
-  const double deviation = std::abs(wrapAngle(bearing - st.track_rad));
-  const double r_p = -rw.k * std::log1p(std::max(0.0, std::abs(st.climb_rad) - rw.good_climb_rad) / rw.good_climb_rad) -
-                     rw.phi * std::log1p(std::max(0.0, deviation - rw.good_track_rad) / rw.good_track_rad);
-  // Alg 2: key points
-  double r_rrt = 0.0;
-  bool unreachable = false;
-  if (status == FlightStatus::Flying && config_.key_points && (judge_ || replaying_)) {
-    while (s.next_key < config_.key_distances_m.size() && d_now <= config_.key_distances_m[s.next_key]) {
-      ++s.next_key;
-      if (replaying_) continue;  // judged reachable when first flown: the episode went on
-      key_checks_.fetch_add(1, std::memory_order_relaxed);
-      const ReachabilityAnswer answer = judge_({st, sim.time(), &sc});
-      if (!answer.reachable) {
-        unreachable = true;
-        r_rrt = -std::max(0.0, answer.fail_step);
-        break;
-      }
-    }
-  }
-  // Shaping (ours): potential-based progress, a cost per step, squared turn between steps
-  double r_shaping = rw.progress_gain * (s.previous_distance - d_now) / s.initial_distance - rw.step_cost;
+  t.r_p = attitudeReward(st.climb_rad, std::abs(wrapAngle(bearing - st.track_rad)), rw);  // Eq 13
+  const KeyPointVerdict key = judgeKeyPoints(s, st, sim, d_now, status);  // Alg 2
+  t.r_rrt = key.r_rrt;
+  const bool unreachable = key.unreachable;
+  t.r_shaping = progressShaping(s.previous_distance, d_now, s.initial_distance, rw);
   if (rw.turn_weight > 0.0) {  // (the turn is only computed when it is weighted)
     const Eigen::Vector3d direction = flightDirection(st);
-    const double turn = std::atan2(s.previous_direction.cross(direction).norm(), s.previous_direction.dot(direction));
-    r_shaping -= rw.turn_weight * turn * turn;
+    t.r_shaping -= turnPenalty(s.previous_direction, direction, rw);
     s.previous_direction = direction;
   }
   s.previous_distance = d_now;
-  double r_terminal = 0.0;
-  if (status == FlightStatus::ReachedGoal) r_terminal = rw.goal_reward;
-  if (status == FlightStatus::TerrainCollision || status == FlightStatus::ThreatCollision ||
-      status == FlightStatus::LeftMap)
-    r_terminal = rw.crash_reward;
-  const double reward = rw.w_h * r_h + rw.w_o * r_obs + rw.w_p * r_p + rw.w_r * r_rrt + r_shaping + r_terminal;
+  t.r_terminal = terminalReward(status, rw);
+  const double reward = totalReward(t, rw);  // Eq 10
 
   float* terms = &terms_[i * kTermCount];
-  terms[0] = static_cast<float>(r_h);
-  terms[1] = static_cast<float>(r_obs);
-  terms[2] = static_cast<float>(r_p);
-  terms[3] = static_cast<float>(r_rrt);
-  terms[4] = static_cast<float>(r_terminal);
-  terms[5] = static_cast<float>(r_shaping);
+  terms[0] = static_cast<float>(t.r_h);
+  terms[1] = static_cast<float>(t.r_obs);
+  terms[2] = static_cast<float>(t.r_p);
+  terms[3] = static_cast<float>(t.r_rrt);
+  terms[4] = static_cast<float>(t.r_terminal);
+  terms[5] = static_cast<float>(t.r_shaping);
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;

@@ -57,12 +57,8 @@ Eigen::Vector3d threatNormal(const ThreatSample& k, const Eigen::Vector3d& p) {
   return n;
 }
 
-// Eq 2 (standard IFDS form)
-Eigen::Matrix3d repulsiveTerm(const Eigen::Vector3d& n, double F, double rho) {
-  const double nn = n.squaredNorm();
-  if (nn == 0.0) return Eigen::Matrix3d::Zero();
-  return -(n * n.transpose()) / (std::pow(std::abs(F), 1.0 / rho) * nn);
-}
+// Eq 2 (standard IFDS form): R x = -c (n^T x) n
+double repulsiveCoefficient(double log_F, double inv_rho, double nn) { return std::exp(-log_F * inv_rho) / nn; }
 
 // Eq 5
 Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta) {
@@ -85,12 +81,17 @@ Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double cos_theta, 
   return cos_theta * t1 + sin_theta * t2;
 }
 
-// Eq 4
-Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& t, double F,
-                               double sigma) {
-  const double scale = std::pow(std::abs(F), 1.0 / sigma) * t.norm() * n.norm();
-  if (scale == 0.0) return Eigen::Matrix3d::Zero();
-  return (t * n.transpose()) / scale;
+// Eq 4: T x = c (n^T x) t, |t| = 1
+double tangentialCoefficient(double log_F, double inv_sigma, double nn) {
+  return std::exp(-log_F * inv_sigma) / std::sqrt(nn);
+}
+
+// Eq 7: v_bar
+Eigen::Vector3d movingThreatVelocity(const double* F, const Eigen::Vector3d* const* velocities, const double* w,
+                                     std::size_t K, double lambda) {
+  Eigen::Vector3d v_bar = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < K; ++k) v_bar += w[k] * std::exp(-(std::max(F[k], 1.0) - 1.0) / lambda) * *velocities[k];
+  return v_bar;
 }
 
 // Eq 6
@@ -178,10 +179,12 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
     ++K;
   }
   if (K == 0) return flow;
-  threatWeights(F, K, w);
-  Eigen::Vector3d v_bar = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < K; ++k)
-    v_bar += w[k] * std::exp(-(std::max(near[k].F, 1.0) - 1.0) / config.moving_lambda) * near[k].velocity;
+  threatWeights(F, K, w);  // Eq 6
+  std::array<const Eigen::Vector3d*, kStack> v_stack;
+  std::vector<const Eigen::Vector3d*> v_heap(K > kStack ? K : 0);
+  const Eigen::Vector3d** velocities = K > kStack ? v_heap.data() : v_stack.data();
+  for (std::size_t k = 0; k < K; ++k) velocities[k] = &near[k].velocity;
+  const Eigen::Vector3d v_bar = movingThreatVelocity(F, velocities, w, K, config.moving_lambda);
   const Eigen::Vector3d x = flow - v_bar;
   const double cos_theta = std::cos(action.theta), sin_theta = std::sin(action.theta);
   const double inv_rho = 1.0 / action.rho, inv_sigma = 1.0 / action.sigma;
@@ -191,10 +194,9 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
     const double nn = n.squaredNorm();
     if (nn == 0.0) continue;
     const double nx = n.dot(x);
-    // Eq 2: R x = -n (n^T x) / (|F|^(1/rho) n^T n); Eq 4: T x = t (n^T x) / (|F|^(1/sigma) |t| |n|)
-    const double repulse = std::exp(-near[k].log_F * inv_rho) / nn;
-    const double tangent = std::exp(-near[k].log_F * inv_sigma) / std::sqrt(nn);
-    out += w[k] * nx * (tangent * tangentialDirection(n, cos_theta, sin_theta) - repulse * n);
+    const double repulse = repulsiveCoefficient(near[k].log_F, inv_rho, nn);     // Eq 2
+    const double tangent = tangentialCoefficient(near[k].log_F, inv_sigma, nn);  // Eq 4
+    out += w[k] * nx * (tangent * tangentialDirection(n, cos_theta, sin_theta) - repulse * n);  // Eq 7
   }
   return out;
 }

@@ -22,6 +22,7 @@ Reward (Eq 10-13, terms in ``info``): see ``docs/model.md``.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,8 +37,10 @@ from rfppo.terrain import Terrain
 
 ENV_ID = "rfppo/TFTA-v0"
 REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping")
-STATUS_NAMES = {0: "running", 1: "reached_goal", 2: "terrain_collision", 3: "threat_collision",
-                4: "left_map", 5: "step_limit", _core.STATUS_UNREACHABLE: "unreachable"}
+STATUS_NAMES = {int(code): str(name) for code, name in _core.EPISODE_STATUSES.items()}  # from C++
+EpisodeStatus = enum.IntEnum("EpisodeStatus", {name.upper(): code for code, name in STATUS_NAMES.items()})
+EpisodeStatus.__doc__ = "Episode outcome codes of the env (info['status']): FlightStatus values and Alg 2's UNREACHABLE."
+COLLISIONS = (EpisodeStatus.TERRAIN_COLLISION, EpisodeStatus.THREAT_COLLISION)
 
 
 EnvConfig = settings.make_dataclass(

@@ -27,6 +27,7 @@ import numpy as np
 
 from rfppo import figures
 from rfppo.cli import _fail
+from rfppo.flight import PAPER_IFDS
 
 PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "rrt")
 SCENARIO_SETS = ("paper-table",)
@@ -125,7 +126,7 @@ def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_tim
         if name in ("rfppo", "rfppo-unfiltered"):
             out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo")
         elif name in ("ifds", "ifds-filtered"):
-            out[name] = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1, safety_filter=name == "ifds-filtered")
+            out[name] = rfppo.IFDSController(safety_filter=name == "ifds-filtered")  # the paper's parameters
         else:
             out[name] = rfppo.GlobalRRTController(time_limit=rrt_time_limit)
     return out
@@ -348,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     config = {"planners": planners, "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
               "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
               "scenario_source": source, "scenario_count": len(scenarios),
-              "seeds": [s.seed for s in scenarios], "ifds": {"rho": 0.6, "sigma": 0.8, "theta": 1.1, "beta": 1.0},
+              "seeds": [s.seed for s in scenarios], "ifds": dict(zip(("beta", "rho", "sigma", "theta"), PAPER_IFDS)),
               "rrt_time_limit_s": args.rrt_time_limit, "figure_scenario": args.figure_scenario,
               "training_logs": {k: str(v) for k, v in logs.items()}}
     t0 = time.perf_counter()

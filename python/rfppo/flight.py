@@ -12,6 +12,8 @@ import numpy as np
 from rfppo import _core, settings
 from rfppo.scenario import Scenario
 
+PAPER_IFDS = tuple(_core.PAPER_IFDS)  # (beta, rho, sigma, theta) of the paper's IFDS baseline (section III)
+
 
 @dataclass(frozen=True)
 class ControllerInput:
@@ -36,8 +38,8 @@ class IFDSController:
     """The paper's fixed-parameter IFDS baseline: the same (beta, rho, sigma, theta) every step.
     ``simulate`` runs it entirely in C++ (one call for the whole flight)."""
 
-    def __init__(self, rho: float = 0.6, sigma: float = 0.8, theta: float = 1.1, beta: float = 1.0,
-                 safety_filter: bool | dict = False):
+    def __init__(self, rho: float = PAPER_IFDS[1], sigma: float = PAPER_IFDS[2], theta: float = PAPER_IFDS[3],
+                 beta: float = PAPER_IFDS[0], safety_filter: bool | dict = False):
         values = (float(beta), float(rho), float(sigma), float(theta))
         if not all(math.isfinite(v) for v in values) or min(values[:3]) <= 0:
             raise ValueError(f"IFDS needs finite beta, rho, sigma > 0 and a finite theta, got "

@@ -649,8 +649,10 @@ class Trainer:
                 break
         out = {"eval/return_mean": float(returns.mean())}
         if self.cfg.env_id == "rfppo/TFTA-v0":
-            out["eval/success_rate"] = float(np.mean(statuses == 1))
-            out["eval/collision_rate"] = float(np.mean((statuses == 2) | (statuses == 3)))
+            from rfppo.envs import COLLISIONS, EpisodeStatus
+
+            out["eval/success_rate"] = float(np.mean(statuses == EpisodeStatus.REACHED_GOAL))
+            out["eval/collision_rate"] = float(np.mean(np.isin(statuses, COLLISIONS)))
         return out
 
     # -- logging
@@ -682,8 +684,10 @@ class Trainer:
             st = [e["status"] for e in recent if "status" in e]
             if st:
                 st = np.asarray(st)
-                row["success_rate"] = float(np.mean(st == 1))
-                row["collision_rate"] = float(np.mean((st == 2) | (st == 3)))
+                from rfppo.envs import COLLISIONS, EpisodeStatus
+
+                row["success_rate"] = float(np.mean(st == EpisodeStatus.REACHED_GOAL))
+                row["collision_rate"] = float(np.mean(np.isin(st, COLLISIONS)))
         self.history.append(row)
         with open(self.out / "progress.jsonl", "a", encoding="utf-8") as fh:
             fh.write(json.dumps(row) + "\n")

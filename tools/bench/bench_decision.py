@@ -22,7 +22,7 @@ class PythonIFDS:
     """The IFDS baseline asked through the per-step Python controller path (not the C++ loop)."""
 
     def __init__(self):
-        self.action = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1).action
+        self.action = rfppo.IFDSController().action
 
     def act(self, state):
         return self.action
@@ -38,7 +38,7 @@ def main() -> None:
     controllers = {"rfppo": rfppo.PolicyController.load(args.policy),
                    "rfppo_unfiltered": rfppo.PolicyController.load(args.policy, safety_filter=False),
                    "ifds_python": PythonIFDS(),
-                   "ifds_native_loop": rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1)}
+                   "ifds_native_loop": rfppo.IFDSController()}
     out = {}
     for name, c in controllers.items():
         times = np.concatenate([rfppo.simulate(s, c).decision_times for s in scenarios]) * 1e3

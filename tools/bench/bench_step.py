@@ -49,7 +49,7 @@ def main() -> None:
         threats.append(rfppo.Threat(c, [4000.0] * 3, r_obs=2000.0, r_threat=2000.0, motion=motions[k % 4]))
     assert all(np.linalg.norm(np.asarray(t.center_at(30.0)) - p) < 20000 for t in threats)
     ac, field, dt, t = rfppo.Aircraft(), rfppo.FieldConfig(), 1.0, 30.0
-    action = (1.0, 0.6, 0.8, 1.1)
+    action = rfppo.flight.PAPER_IFDS
     track, climb = math.radians(80.0), 0.0
 
     # Same work as the numpy peer: threat motion, Eq 1-7, Eq 8-9 (no ground-safety look-ahead).

@@ -21,7 +21,7 @@ def main() -> None:
     parser.add_argument("--beta", type=float, default=1.0)
     args = parser.parse_args()
     terrain = rfppo.Terrain.default()
-    controller = rfppo.IFDSController(rho=0.6, sigma=0.8, theta=1.1, beta=args.beta)
+    controller = rfppo.IFDSController(beta=args.beta)  # the paper's rho, sigma, theta
     rows = []
     t0 = time.perf_counter()
     for seed in range(args.seeds):

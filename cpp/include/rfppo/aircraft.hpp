@@ -45,11 +45,38 @@ struct CorrectionResult {
   bool ground_safety = false;  ///< the ground-safety rule raised the climb angle
 };
 
+/// Eq 8 inverted: the track and climb angles that would take the aircraft from `state` straight
+/// to `unrestricted_next` (the current ones where the point is the aircraft's own).
+struct DesiredAngles {
+  double track_rad, climb_rad;
+};
+DesiredAngles desiredAngles(const AircraftState& state, const Eigen::Vector3d& unrestricted_next);
+
+/// Eq 8's turn limit: the heading change toward `desired_track_rad`, clamped to
+/// |d chi| <= (v / R_min) dt with R_min = v^2 / (g tan(phi_max)); `limited` when it was clamped.
+struct LimitedAngle {
+  double value_rad;
+  bool limited;
+};
+LimitedAngle limitTurn(const AircraftState& state, double desired_track_rad, double dt_s, const AircraftConfig& aircraft);
+
+/// Eq 9's climb limits over one step: the largest climb angle reachable from `state`, within
+/// +max_climb and the climb-angle rate g (n_z,max - cos gamma) / V (and the smallest, with
+/// -max_dive and n_z,min).
+double climbCeiling(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
+double climbFloor(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
+
+/// Eq 8-9 forward over one step: constant turn rate, the climb angle moving linearly from the
+/// current to `new_climb_rad` (the segment's flight-path angle is their mean), at `speed_m_s`.
+AircraftState integrateStep(const AircraftState& state, double turn_rad, double new_climb_rad, double dt_s,
+                            double speed_m_s);
+
 /// Eq 8-9: from the current state and the unrestricted next point P + u_bar dt, recover the
-/// desired track and climb angles (inverse), clamp them to the turn, climb and climb-rate
-/// limits, and integrate forward at cruise speed (forward): the restricted next point.
-/// The ground-safety rule (docs/model.md) then raises the climb angle, within the limits, when
-/// the escape manoeuvre from the new state would not clear the terrain ahead.
+/// desired track and climb angles (desiredAngles), clamp them to the turn, climb and climb-rate
+/// limits (limitTurn, climbCeiling / climbFloor), and integrate forward at cruise speed
+/// (integrateStep): the restricted next point. The ground-safety rule (docs/model.md) then
+/// raises the climb angle, within the limits, when the escape manoeuvre from the new state
+/// would not clear the terrain ahead.
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt_s,
                                      const AircraftConfig& aircraft, const Terrain* terrain);

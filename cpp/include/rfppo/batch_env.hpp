@@ -11,31 +11,15 @@
 #include <vector>
 
 #include "rfppo/flight.hpp"
+#include "rfppo/reward.hpp"
 #include "rfppo/scenario.hpp"
 
 namespace rfppo {
 
-/// Weights of Eq 10-13 and the terminal rewards (all documented in docs/model.md).
-struct RewardConfig {
-  double w_h = 1.0, w_o = 1.0, w_p = 1.0, w_r = 1.0;  ///< Eq 10
-  double chi = 1.0, delta = 1.0;                      ///< Eq 11: below / above the band
-  double progress_weight = 1.0;                       ///< Eq 11: weight of d_now / d_all
-  double alpha = 1.0, beta_obs = 1.0;                 ///< Eq 12: kill zone / warning zone
-  double k = 1.0, phi = 1.0;                          ///< Eq 13: climb / track deviation
-  double good_climb_rad = 0.2617993877991494;         ///< phi_good for the climb angle (15 deg)
-  double good_track_rad = 1.0471975511965976;         ///< phi_good for the goal-bearing deviation (60 deg)
-  double goal_reward = 100.0;                         ///< added on reaching the goal
-  double crash_reward = -100.0;                       ///< added on a collision or leaving the map
-  // Shaping terms (ours, all off by default; see docs/model.md):
-  double progress_gain = 0.0;  ///< potential-based progress: gain * (d_prev - d_now) / d_all
-  double step_cost = 0.0;      ///< subtracted every step (prefers shorter flights)
-  double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
-};
-
 /// Maps a in [-1, 1]^4 to (beta, rho, sigma, theta); a = 0 gives the centre (the IFDS
 /// baseline's parameters). beta, rho, sigma: centre * exp(a * log_span); theta: centre + a * span.
 struct ActionMap {
-  double beta = 1.0, rho = 0.6, sigma = 0.8, theta = 1.1;
+  double beta = FieldAction{}.beta, rho = FieldAction{}.rho, sigma = FieldAction{}.sigma, theta = FieldAction{}.theta;
   double beta_log_span = 1.0986122886681098;   ///< ln 3: beta in [1/3, 3]
   double rho_log_span = 1.6094379124341003;    ///< ln 5: rho in [0.12, 3]
   double sigma_log_span = 1.6094379124341003;  ///< ln 5: sigma in [0.16, 4]
@@ -180,6 +164,13 @@ class BatchEnv {
   void beginEpisode(std::size_t i);
   void observe(std::size_t i, float* out) const;
   void stepOne(std::size_t i, const float* action);
+  struct KeyPointVerdict {
+    bool unreachable = false;
+    double r_rrt = 0.0;  ///< -fail_step when unreachable
+  };
+  /// Alg 2: asks the judge at every key distance passed this step (none once the episode ended).
+  KeyPointVerdict judgeKeyPoints(Slot& slot, const AircraftState& state, const FlightSimulator& sim, double d_now,
+                                 FlightStatus status);
 
   std::shared_ptr<const Terrain> terrain_;
   EnvConfig config_;

@@ -9,7 +9,8 @@
 
 namespace rfppo {
 
-/// The policy's four field parameters, in physical units.
+/// The policy's four field parameters, in physical units. The defaults are the paper's IFDS
+/// baseline (section III: rho = 0.6, sigma = 0.8, theta = 1.1; beta = 1): their one definition.
 struct FieldAction {
   double beta = 1.0;   ///< ground disturbance intensity (> 0)
   double rho = 0.6;    ///< repulsive field strength (> 0)
@@ -38,16 +39,17 @@ ThreatSample sampleThreat(const Threat& threat, double t_s);
 double threatFunction(const ThreatSample& threat, const Eigen::Vector3d& p);
 /// Eq 2: n_k = grad F.
 Eigen::Vector3d threatNormal(const ThreatSample& threat, const Eigen::Vector3d& p);
-/// Eq 2 (standard IFDS form): R = -n n^T / (|F|^(1/rho) n^T n).
-Eigen::Matrix3d repulsiveTerm(const Eigen::Vector3d& n, double F, double rho);
+/// Eq 2 (standard IFDS form): the repulsive modulation R = -n n^T / (|F|^(1/rho) n^T n), as
+/// its coefficient c with R x = -c (n^T x) n; log_F = ln F, nn = n^T n (> 0).
+double repulsiveCoefficient(double log_F, double inv_rho, double nn);
 /// Eq 5: t = cos(theta) t1/|t1| + sin(theta) t2/|t2| with t1 = (Fy, -Fx, 0),
 /// t2 = (Fx Fz, Fy Fz, -Fx^2 - Fy^2); a unit vector orthogonal to n.
 Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double theta);
 /// Eq 5 with cos(theta), sin(theta) given (hot loops).
 Eigen::Vector3d tangentialDirection(const Eigen::Vector3d& n, double cos_theta, double sin_theta);
-/// Eq 4: T = t n^T / (|F|^(1/sigma) |t| |n|).
-Eigen::Matrix3d tangentialTerm(const Eigen::Vector3d& n, const Eigen::Vector3d& t, double F,
-                               double sigma);
+/// Eq 4: the tangential modulation T = t n^T / (|F|^(1/sigma) |t| |n|) for a unit t (Eq 5), as
+/// its coefficient c with T x = c (n^T x) t.
+double tangentialCoefficient(double log_F, double inv_sigma, double nn);
 /// Eq 6: w_k = prod_{i != k} (F_i - 1) / ((F_i - 1) + (F_k - 1)), normalised to sum 1.
 std::vector<double> threatWeights(const std::vector<double>& F);
 /// Eq 6 into a caller's buffer w[0..K) (no allocation).
@@ -58,6 +60,9 @@ void threatWeights(const double* F, std::size_t K, double* w);
 Eigen::Vector3d groundDisturbanceVelocity(double height_above_ground_m,
                                           const Eigen::Vector3d& ground_normal, double beta,
                                           double cruise_speed_m_s, const FluidFieldConfig& config);
+/// Eq 7's moving-threat velocity v_bar = sum_k w_k exp(-(F_k - 1)/lambda) v_k (F below 1 counts as 1).
+Eigen::Vector3d movingThreatVelocity(const double* F, const Eigen::Vector3d* const* velocities, const double* w,
+                                     std::size_t K, double lambda);
 /// Nominal flow u: the cruise speed toward the goal.
 Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                             double cruise_speed_m_s);

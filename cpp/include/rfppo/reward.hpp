@@ -1,0 +1,62 @@
+#pragma once
+// The reward of the RL environment (paper II.E, Eq 10-13) and our shaping and terminal terms:
+// one named function per term, pure functions of explicit inputs (docs/model.md section 6).
+#include <Eigen/Core>
+
+#include "rfppo/flight.hpp"
+
+namespace rfppo {
+
+/// Weights of Eq 10-13 and the terminal rewards (all documented in docs/model.md).
+struct RewardConfig {
+  double w_h = 1.0, w_o = 1.0, w_p = 1.0, w_r = 1.0;  ///< Eq 10
+  double chi = 1.0, delta = 1.0;                      ///< Eq 11: below / above the band
+  double progress_weight = 1.0;                       ///< Eq 11: weight of d_now / d_all
+  double alpha = 1.0, beta_obs = 1.0;                 ///< Eq 12: kill zone / warning zone
+  double k = 1.0, phi = 1.0;                          ///< Eq 13: climb / track deviation
+  double good_climb_rad = 0.2617993877991494;         ///< phi_good for the climb angle (15 deg)
+  double good_track_rad = 1.0471975511965976;         ///< phi_good for the goal-bearing deviation (60 deg)
+  double goal_reward = 100.0;                         ///< added on reaching the goal
+  double crash_reward = -100.0;                       ///< added on a collision or leaving the map
+  // Shaping terms (ours, all off by default; see docs/model.md):
+  double progress_gain = 0.0;  ///< potential-based progress: gain * (d_prev - d_now) / d_all
+  double step_cost = 0.0;      ///< subtracted every step (prefers shorter flights)
+  double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
+};
+
+/// Eq 11: r_h = -chi (h_low - h)+ / h - delta (h - h_high)+ / h - progress_weight d_now / d_all,
+/// with h guarded at >= 1 m (zero inside the band but for the progress part).
+double terrainFollowingReward(double height_m, double band_low_m, double band_high_m, double distance_to_goal_m,
+                              double initial_distance_m, const RewardConfig& config);
+
+/// Eq 12 for one threat at distance d of its centre: alpha (R_obs - d)+ / R_obs + beta_obs
+/// (R_obs + R_threat - d)+ / (R_obs + R_threat), a penalty >= 0 (zero outside the warning zone).
+/// r_obs is minus the largest penalty over the threats.
+double threatPenalty(double distance_m, double r_obs_m, double r_threaten_m, const RewardConfig& config);
+
+/// Eq 13 (guarded): r_p = -k ln(1 + (|climb| - good_climb)+ / good_climb)
+///                        - phi ln(1 + (|deviation| - good_track)+ / good_track): zero within the good angles.
+double attitudeReward(double climb_rad, double goal_bearing_deviation_rad, const RewardConfig& config);
+
+/// Our potential-based progress shaping minus the step cost:
+/// progress_gain (d_prev - d_now) / d_all - step_cost.
+double progressShaping(double previous_distance_m, double distance_m, double initial_distance_m,
+                       const RewardConfig& config);
+
+/// Our turn shaping: turn_weight x (angle between consecutive flown directions)^2 (a penalty >= 0).
+double turnPenalty(const Eigen::Vector3d& previous_direction, const Eigen::Vector3d& direction,
+                   const RewardConfig& config);
+
+/// The terminal reward of an episode that ended with `status`: goal_reward, crash_reward for a
+/// collision or leaving the map, else 0.
+double terminalReward(FlightStatus status, const RewardConfig& config);
+
+/// The unweighted terms of one step.
+struct RewardTerms {
+  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0;
+};
+
+/// Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt, plus our shaping and terminal terms.
+double totalReward(const RewardTerms& terms, const RewardConfig& config);
+
+}  // namespace rfppo

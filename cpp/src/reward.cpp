@@ -1,0 +1,53 @@
+#include "rfppo/reward.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace rfppo {
+
+// Eq 11
+double terrainFollowingReward(double h, double band_low, double band_high, double d_now, double d_all,
+                              const RewardConfig& rw) {
+  const double h_safe = std::max(h, 1.0);
+  return -rw.chi * std::max(0.0, (band_low - h) / h_safe) - rw.delta * std::max(0.0, (h - band_high) / h_safe) -
+         rw.progress_weight * d_now / d_all;
+}
+
+// Eq 12 (one threat)
+double threatPenalty(double d, double r_obs, double r_threaten, const RewardConfig& rw) {
+  const double warn = r_obs + r_threaten;
+  return rw.alpha * std::max(0.0, (r_obs - d) / r_obs) + rw.beta_obs * std::max(0.0, (warn - d) / warn);
+}
+
+// Eq 13
+double attitudeReward(double climb, double deviation, const RewardConfig& rw) {
+  return -rw.k * std::log1p(std::max(0.0, std::abs(climb) - rw.good_climb_rad) / rw.good_climb_rad) -
+         rw.phi * std::log1p(std::max(0.0, std::abs(deviation) - rw.good_track_rad) / rw.good_track_rad);
+}
+
+double progressShaping(double d_prev, double d_now, double d_all, const RewardConfig& rw) {
+  return rw.progress_gain * (d_prev - d_now) / d_all - rw.step_cost;
+}
+
+double turnPenalty(const Eigen::Vector3d& previous, const Eigen::Vector3d& direction, const RewardConfig& rw) {
+  const double turn = std::atan2(previous.cross(direction).norm(), previous.dot(direction));
+  return rw.turn_weight * turn * turn;
+}
+
+double terminalReward(FlightStatus status, const RewardConfig& rw) {
+  switch (status) {
+    case FlightStatus::ReachedGoal: return rw.goal_reward;
+    case FlightStatus::TerrainCollision:
+    case FlightStatus::ThreatCollision:
+    case FlightStatus::LeftMap: return rw.crash_reward;
+    default: return 0.0;
+  }
+}
+
+// Eq 10
+double totalReward(const RewardTerms& t, const RewardConfig& rw) {
+  return rw.w_h * t.r_h + rw.w_o * t.r_obs + rw.w_p * t.r_p + rw.w_r * t.r_rrt + t.r_shaping + t.r_terminal;
+}
+
+}  // namespace rfppo
