@@ -31,11 +31,13 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(RfppoDependencies)
 
 # ---------------------------------------------------------------- core library
+find_package(nlohmann_json 3 REQUIRED)  # Debian's nlohmann-json3-dev (header-only): the threats' JSON
 add_library(rfppo_core STATIC
   cpp/src/geo_frame.cpp
   cpp/src/terrain.cpp
   cpp/src/dem.cpp
   cpp/src/threat.cpp
+  cpp/src/threat_json.cpp
   cpp/src/fluid_field.cpp
   cpp/src/aircraft.cpp
   cpp/src/scenario.cpp
@@ -46,6 +48,9 @@ add_library(rfppo_core STATIC
   cpp/src/dense_network.cpp
   cpp/src/rollout.cpp
   cpp/src/md_rrt_star.cpp
+  cpp/src/ompl_baseline.cpp
+  cpp/src/key_point_judge.cpp
+  cpp/src/step_timing.cpp
   cpp/src/versions.cpp)
 add_library(rfppo::core ALIAS rfppo_core)
 # The rollout's dense layers: let the compiler fuse multiply-adds (ISO mode turns that off).
@@ -54,7 +59,7 @@ target_include_directories(rfppo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(rfppo_core
   PUBLIC Eigen3::Eigen Threads::Threads rfppo::ompl
-  PRIVATE GDAL::GDAL)
+  PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json)
 set_target_properties(rfppo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_definitions(rfppo_core PUBLIC RFPPO_VERSION="${PROJECT_VERSION}")
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -62,7 +67,6 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 
 # ---------------------------------------------------------------- command-line tools
-find_package(nlohmann_json 3 REQUIRED)
 add_executable(rfppo-dem-info cpp/apps/dem_info.cpp)
 target_link_libraries(rfppo-dem-info PRIVATE rfppo_core)
 add_executable(rfppo-plan cpp/apps/rfppo_plan.cpp)

@@ -18,6 +18,7 @@
 #include "rfppo/dem.hpp"
 #include "rfppo/errors.hpp"
 #include "rfppo/md_rrt_star.hpp"
+#include "rfppo/threat_json.hpp"
 
 using json = nlohmann::json;
 using namespace rfppo;
@@ -90,82 +91,16 @@ Eigen::Vector3d toMetric(const Terrain& t, const std::vector<double>& v, bool me
   return p;
 }
 
-Eigen::Vector3d vec3(const json& j, const std::string& what) {
-  if (!j.is_array() || j.size() != 3) throw std::invalid_argument(what + " must be a list of 3 numbers");
-  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
-}
-
-Threat threatFromJson(const json& j, const Terrain& t, std::size_t index) {
-  const std::string where = "threat " + std::to_string(index);
-  if (!j.is_object()) throw std::invalid_argument(where + " must be an object");
-  Threat th;
-  if (j.contains("center_lonlat")) {
-    const Eigen::Vector3d ll = vec3(j["center_lonlat"], where + " center_lonlat");
-    double x, y;
-    t.frame()->toXY(&ll.x(), &ll.y(), &x, &y, 1);
-    th.center_m = {x, y, ll.z()};
-  } else if (j.contains("center")) {
-    th.center_m = vec3(j["center"], where + " center");
-  } else {
-    throw std::invalid_argument(where + " needs \"center\" or \"center_lonlat\"");
-  }
-  if (!j.contains("semi_axes")) throw std::invalid_argument(where + " needs \"semi_axes\"");
-  th.semi_axes_m = vec3(j["semi_axes"], where + " semi_axes");
-  th.exponents = j.contains("exponents") ? vec3(j["exponents"], where + " exponents") : Eigen::Vector3d::Ones();
-  th.r_obs_m = j.value("r_obs", th.semi_axes_m.maxCoeff());
-  th.r_threaten_m = j.value("r_threat", th.r_obs_m);
-  if (j.contains("motion")) {
-    const json& m = j["motion"];
-    const std::string kind = m.value("kind", "static");
-    auto dir = [&](const char* key) {
-      const json& d = m.at(key);
-      if (!d.is_array() || d.size() < 2) throw std::invalid_argument(where + " motion " + key + " must have 2 numbers");
-      return Eigen::Vector2d(d.at(0).get<double>(), d.at(1).get<double>());
-    };
-    if (kind == "static") th.motion = Motion::still();
-    else if (kind == "straight") th.motion = Motion::straight(vec3(m.at("velocity"), where + " velocity"));
-    else if (kind == "circular") {
-      Eigen::Vector2d c;
-      if (m.contains("center_lonlat")) {
-        const Eigen::Vector2d ll = dir("center_lonlat");
-        t.frame()->toXY(&ll.x(), &ll.y(), &c.x(), &c.y(), 1);
-      } else {
-        c = dir("center");
-      }
-      th.motion = Motion::circular(c, m.at("radius").get<double>(), m.at("angular_speed").get<double>());
-    } else if (kind == "sine") {
-      th.motion = Motion::sine(dir("direction"), m.at("amplitude").get<double>(), m.at("period").get<double>(),
-                               m.at("speed").get<double>());
-    } else if (kind == "tangent") {
-      th.motion = Motion::tangent(dir("direction"), m.at("amplitude").get<double>(), m.at("period").get<double>(),
-                                  m.at("speed").get<double>(), m.value("max_angle", 1.2));
-    } else {
-      throw std::invalid_argument(where + " has an unknown motion kind '" + kind + "'");
-    }
-  }
-  th.validate();
-  return th;
-}
-
 std::vector<Threat> readThreats(const std::string& path, const Terrain& t) {
   std::ifstream in(path);
   if (!in) throw FileNotFound(path);
-  json j;
+  std::stringstream text;
+  text << in.rdbuf();
   try {
-    in >> j;
-  } catch (const json::exception& e) {
-    throw std::invalid_argument("'" + path + "' is not valid JSON: " + e.what());
-  }
-  if (j.is_object() && j.contains("threats")) j = j["threats"];
-  if (!j.is_array()) throw std::invalid_argument("'" + path + "' must hold a list of threats");
-  if (j.size() > 10000) throw std::invalid_argument("'" + path + "' has more than 10000 threats");
-  std::vector<Threat> out;
-  try {
-    for (std::size_t k = 0; k < j.size(); ++k) out.push_back(threatFromJson(j[k], t, k));
-  } catch (const json::exception& e) {
+    return threatsFromJson(text.str(), &t);
+  } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("'" + path + "': " + e.what());
   }
-  return out;
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 
 #include "settings_dict.hpp"
 #include "rfppo/batch_env.hpp"
-#include "rfppo/md_rrt_star.hpp"
+#include "rfppo/key_point_judge.hpp"
 #include "rfppo/rollout.hpp"
 
 namespace py = pybind11;
@@ -163,23 +163,7 @@ void bindEnv(py::module_& m) {
            "judge(position, track, climb, time, scenario) -> (reachable, fail_step), or None.")
       .def("set_md_rrt_judge",
            [](BatchEnv& env, std::shared_ptr<Terrain> terrain, const MdRrtStarConfig& config, std::size_t max_iterations,
-              double time_limit) {
-             config.validate();
-             if (max_iterations == 0) throw std::invalid_argument("max_iterations must be > 0");
-             if (!(time_limit > 0) || !std::isfinite(time_limit)) throw std::invalid_argument("time_limit must be > 0");
-             env.setJudge([terrain, config, max_iterations, time_limit](const ReachabilityQuery& q) {
-               try {
-                 const Reachability r = checkReachability(terrain, q.scenario->aircraft, config, q.state, q.time_s,
-                                                          q.scenario->goal, q.scenario->threats, max_iterations,
-                                                          time_limit);
-                 return ReachabilityAnswer{r.reachable, r.fail_step};
-               } catch (const std::invalid_argument&) {
-                 // A state the planner cannot represent (e.g. above its ceiling): no evidence that
-                 // the goal is unreachable, so no key-point penalty.
-                 return ReachabilityAnswer{true, 0.0};
-               }
-             });
-           },
+              double time_limit) { env.setJudge(mdRrtStarJudge(terrain, config, max_iterations, time_limit)); },
            py::arg("terrain"), py::arg("config"), py::arg("max_iterations"), py::arg("time_limit"),
            "Alg 2 with MD-RRT* in C++ (no Python in the loop).")
       .def("observations", [](py::object self) {

@@ -15,6 +15,8 @@
 #include "rfppo/aircraft.hpp"
 #include "rfppo/flight.hpp"
 #include "rfppo/safety_filter.hpp"
+#include "rfppo/step_timing.hpp"
+#include "rfppo/threat_json.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/scenario.hpp"
 #include "rfppo/threat.hpp"
@@ -122,15 +124,8 @@ void bindPhysics(py::module_& m) {
       .def(py::init([](const std::vector<double>& center, const std::vector<double>& semi_axes,
                        const std::vector<double>& exponents, std::optional<double> r_obs,
                        std::optional<double> r_threat, std::optional<Motion> mo) {
-             Threat t;
-             t.center_m = vec3(center, "center");
-             t.semi_axes_m = vec3(semi_axes, "semi_axes");
-             t.exponents = vec3(exponents, "exponents");
-             t.r_obs_m = r_obs.value_or(t.semi_axes_m.maxCoeff());
-             t.r_threaten_m = r_threat.value_or(t.r_obs_m);
-             if (mo) t.motion = *mo;
-             t.validate();
-             return t;
+             return Threat::make(vec3(center, "center"), vec3(semi_axes, "semi_axes"), vec3(exponents, "exponents"),
+                                 r_obs, r_threat, mo.value_or(Motion{}));
            }),
            py::arg("center"), py::arg("semi_axes"), py::arg("exponents") = std::vector<double>{1, 1, 1},
            py::arg("r_obs") = py::none(), py::arg("r_threat") = py::none(), py::arg("motion") = py::none(),
@@ -156,6 +151,15 @@ void bindPhysics(py::module_& m) {
                ", " + std::to_string(t.center_m.z()) + "), r_obs=" + std::to_string(t.r_obs_m) +
                ", motion=" + t.motion.name() + ")";
       });
+
+  m.def("threat_from_json",
+        [](const std::string& text, const Terrain* terrain, std::size_t index) { return threatFromJson(text, terrain, index); },
+        py::arg("text"), py::arg("terrain") = nullptr, py::arg("index") = 0,
+        "A threat from its JSON object (rfppo/threat_json.hpp); lon/lat need a geographic terrain.");
+  m.def("threats_from_json",
+        [](const std::string& text, const Terrain* terrain) { return threatsFromJson(text, terrain); },
+        py::arg("text"), py::arg("terrain") = nullptr, "A list of threats (or {\"threats\": [...]}) from JSON.");
+  m.def("threat_to_json", &threatToJson, py::arg("threat"), "The threat's JSON object, read back exactly.");
 
   // ------------------------------------------------------------------ aircraft and field
   py::class_<AircraftConfig>(m, "Aircraft", "Aircraft limits (paper defaults: climb and dive within 25 deg).")
@@ -252,31 +256,10 @@ void bindPhysics(py::module_& m) {
            const std::vector<Threat>& threats, double t, const Terrain& terrain, double beta, double rho,
            double sigma, double theta, const AircraftConfig& aircraft, const FluidFieldConfig& field, double dt,
            bool ground_safety, int samples, int repeats) {
-          // Benchmark harness: median over `samples` of the mean time of `repeats` calls of one
-          // decision step (threat sampling, Eq 1-7 field, Eq 8-9 correction with ground safety).
           const FieldAction a = makeAction(beta, rho, sigma, theta);
-          if (samples < 1 || repeats < 1) throw std::invalid_argument("samples and repeats must be >= 1");
-          std::vector<double> times;
-          Eigen::Vector3d sink = Eigen::Vector3d::Zero();
-          {
-            py::gil_scoped_release release;
-            std::vector<ThreatSample> seen;
-            const AircraftState state{p, track, climb};
-            for (int s = 0; s < samples; ++s) {
-              const auto t0 = std::chrono::steady_clock::now();
-              for (int r = 0; r < repeats; ++r) {
-                seen.clear();
-                for (const Threat& th : threats) seen.push_back(sampleThreat(th, t));
-                const Eigen::Vector3d u = fieldVelocity(p, goal, seen, terrain, a, aircraft.cruise_speed_m_s, field);
-                sink += kinematicCorrection(state, p + u * dt, dt, aircraft, ground_safety ? &terrain : nullptr)
-                            .next.position;
-              }
-              times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats);
-            }
-          }
-          if (!sink.allFinite()) throw std::runtime_error("non-finite step result");
-          std::sort(times.begin(), times.end());
-          return times[times.size() / 2];
+          py::gil_scoped_release release;
+          return timeDecisionStep({p, track, climb}, goal, threats, t, terrain, a, aircraft, field, dt, ground_safety,
+                                  samples, repeats);
         },
         py::arg("p"), py::arg("track"), py::arg("climb"), py::arg("goal"), py::arg("threats"), py::arg("t"),
         py::arg("terrain"), py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"),

@@ -10,17 +10,11 @@
 #include <string>
 
 #include <ompl/base/PlannerTerminationCondition.h>
-#include <ompl/base/MotionValidator.h>
-#include <ompl/base/ProblemDefinition.h>
-#include <ompl/base/goals/GoalState.h>
-#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
-#include <ompl/base/spaces/RealVectorStateSpace.h>
-#include <ompl/geometric/PathGeometric.h>
-#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
 #include <ompl/util/Console.h>
 
 #include "settings_dict.hpp"
 #include "rfppo/md_rrt_star.hpp"
+#include "rfppo/ompl_baseline.hpp"
 
 namespace py = pybind11;
 using namespace rfppo;
@@ -49,95 +43,30 @@ py::dict pathDict(const std::vector<PathPoint>& path) {
   return d;
 }
 
-/// Straight-line edges checked with the same exact terrain clearance as MD-RRT*'s steps.
-class ClearanceMotionValidator : public ompl::base::MotionValidator {
- public:
-  ClearanceMotionValidator(const ompl::base::SpaceInformationPtr& si, std::shared_ptr<const Terrain> t, double m)
-      : ompl::base::MotionValidator(si), terrain_(std::move(t)), min_clearance_(m) {}
-  bool checkMotion(const ompl::base::State* a, const ompl::base::State* b) const override {
-    const Eigen::Vector3d p = point(a), q = point(b);
-    if (!terrain_->contains(q.x(), q.y())) {
-      invalid_++;
-      return false;
-    }
-    const bool ok = terrain_->clears(p, q, min_clearance_);
-    (ok ? valid_ : invalid_)++;
-    return ok;
-  }
-  bool checkMotion(const ompl::base::State* a, const ompl::base::State* b,
-                   std::pair<ompl::base::State*, double>& last) const override {
-    const bool ok = checkMotion(a, b);
-    if (!ok) {
-      si_->copyState(last.first, a);
-      last.second = 0.0;
-    }
-    return ok;
-  }
-
- private:
-  static Eigen::Vector3d point(const ompl::base::State* s) {
-    const auto* v = s->as<ompl::base::RealVectorStateSpace::StateType>();
-    return {v->values[0], v->values[1], v->values[2]};
-  }
-  std::shared_ptr<const Terrain> terrain_;
-  double min_clearance_;
-};
-
 }  // namespace
 
 void bindPlanner(py::module_& m) {
   m.def("ompl_informed_rrtstar",
         [](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
            double min_clearance, double goal_radius, double range, double time_limit) {
-          // OMPL's own InformedRRTstar on positions (straight-line edges, path-length objective),
-          // with the same clearance checks: the peer of the planner benchmark.
-          namespace ob = ompl::base;
-          auto si = MdRrtStar::makeSpaceInformation(terrain, min_clearance);
-          si->setMotionValidator(std::make_shared<ClearanceMotionValidator>(si, terrain, min_clearance));
-          si->setup();
-          auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-          ob::ScopedState<ob::RealVectorStateSpace> s(si->getStateSpace()), g(si->getStateSpace());
-          for (int i = 0; i < 3; ++i) s[i] = start[i], g[i] = goal[i];
-          pdef->addStartState(s);
-          auto gs = std::make_shared<ob::GoalState>(si);
-          gs->setState(g);
-          gs->setThreshold(goal_radius);
-          pdef->setGoal(gs);
-          pdef->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si));
-          double first = -1.0;
-          const auto t0 = std::chrono::steady_clock::now();
-          pdef->setIntermediateSolutionCallback(
-              [&](const ob::Planner*, const std::vector<const ob::State*>&, const ob::Cost&) {
-                if (first < 0) first = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-              });
-          auto planner = std::make_shared<ompl::geometric::InformedRRTstar>(si);
-          planner->setRange(range);
-          planner->setProblemDefinition(pdef);
-          planner->setup();
-          ob::PlannerStatus status;
+          OmplBaselinePlan plan;
           {
             py::gil_scoped_release release;
-            status = planner->solve(ob::timedPlannerTerminationCondition(time_limit));
+            plan = planOmplInformedRrtStar(terrain, start, goal, min_clearance, goal_radius, range, time_limit);
           }
           py::dict out;
-          const bool found = status == ob::PlannerStatus::EXACT_SOLUTION;
-          out["found"] = found;
-          out["first_solution_time_s"] = first >= 0 ? py::object(py::float_(first)) : py::object(py::none());
-          std::vector<double> flat;
-          if (pdef->hasSolution()) {
-            auto path = pdef->getSolutionPath()->as<ompl::geometric::PathGeometric>();
-            for (std::size_t k = 0; k < path->getStateCount(); ++k) {
-              const auto* v = path->getState(k)->as<ob::RealVectorStateSpace::StateType>();
-              for (int i = 0; i < 3; ++i) flat.push_back(v->values[i]);
-            }
-          }
-          py::array_t<double> pos({static_cast<py::ssize_t>(flat.size() / 3), py::ssize_t{3}});
-          std::copy(flat.begin(), flat.end(), pos.mutable_data());
+          out["found"] = plan.found;
+          out["first_solution_time_s"] = plan.first_solution_time_s ? py::object(py::float_(*plan.first_solution_time_s))
+                                                                    : py::object(py::none());
+          py::array_t<double> pos({static_cast<py::ssize_t>(plan.positions.size()), py::ssize_t{3}});
+          for (std::size_t k = 0; k < plan.positions.size(); ++k)
+            for (int i = 0; i < 3; ++i) pos.mutable_at(static_cast<py::ssize_t>(k), i) = plan.positions[k][i];
           out["positions"] = pos;
           return out;
         },
         py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("min_clearance"), py::arg("goal_radius"),
-        py::arg("range"), py::arg("time_limit"));
+        py::arg("range"), py::arg("time_limit"),
+        "OMPL's InformedRRTstar with the same clearance checks: the planner benchmark's peer (rfppo/ompl_baseline.hpp).");
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);  // no "Info:" lines from OMPL on stderr
   m.def("md_rrt_star_settings", [] { return bindings::settingsInfo(mdRrtStarSettings()); },
         "The schema of MD-RRT*'s parameters (each one an OMPL parameter of the planner).");
@@ -175,26 +104,12 @@ void bindPlanner(py::module_& m) {
            [](MdRrtStar& p, const Eigen::Vector3d& start, double track, double climb, double start_time,
               const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double time_limit,
               std::size_t max_iterations, bool stop_at_first) {
-             if (!(time_limit >= 0.0) || !std::isfinite(time_limit))
-               throw std::invalid_argument("time_limit must be a finite number of seconds >= 0, got " +
-                                           std::to_string(time_limit));
-             if (time_limit == 0.0 && max_iterations == 0)
-               throw std::invalid_argument("give a time_limit > 0 or max_iterations > 0");
              p.setQuery({start, track, climb}, start_time, goal, threats);
-             if (!p.isSetup()) p.setup();
+             double elapsed = 0.0;
              ompl::base::PlannerStatus status;
-             double elapsed;
              {
                py::gil_scoped_release release;
-               const auto t0 = std::chrono::steady_clock::now();
-               const auto deadline = t0 + std::chrono::duration<double>(time_limit);
-               const ompl::base::PlannerTerminationCondition ptc([&] {
-                 return (max_iterations > 0 && p.iterations() >= max_iterations) ||
-                        (time_limit > 0.0 && std::chrono::steady_clock::now() > deadline) ||
-                        (stop_at_first && p.hasSolution());
-               });
-               status = p.solve(ptc);
-               elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+               status = p.solveWithin(time_limit, max_iterations, stop_at_first, elapsed);
              }
              if (status == ompl::base::PlannerStatus::INVALID_START)
                throw std::invalid_argument("start is off the map or under the ground");

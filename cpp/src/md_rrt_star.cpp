@@ -287,6 +287,23 @@ void MdRrtStar::updateSolution(Node* node) {
   if (d <= config_.goal_radius_m && (!best_goal_ || node->cost < best_goal_->cost)) best_goal_ = node;
 }
 
+ob::PlannerStatus MdRrtStar::solveWithin(double time_limit_s, std::size_t max_iterations, bool stop_at_first,
+                                         double& elapsed_s) {
+  if (!(time_limit_s >= 0.0) || !std::isfinite(time_limit_s))
+    throw std::invalid_argument("time_limit must be a finite number of seconds >= 0, got " + detail::str(time_limit_s));
+  if (time_limit_s == 0.0 && max_iterations == 0) throw std::invalid_argument("give a time_limit > 0 or max_iterations > 0");
+  if (!isSetup()) setup();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(time_limit_s);
+  const ob::PlannerTerminationCondition ptc([&] {
+    return (max_iterations > 0 && iterations() >= max_iterations) ||
+           (time_limit_s > 0.0 && std::chrono::steady_clock::now() > deadline) || (stop_at_first && hasSolution());
+  });
+  const ob::PlannerStatus status = solve(ptc);
+  elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return status;
+}
+
 ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   if (!query_set_) throw std::logic_error("MdRrtStar::solve before setQuery");
   checkValidity();
@@ -478,19 +495,11 @@ Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const Air
   }
   MdRrtStar planner(std::move(terrain), aircraft, config);
   planner.setQuery(state, time_s, goal, threats);
-  planner.setup();
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto deadline = t0 + std::chrono::duration<double>(time_limit_s);
+  Reachability r;
   // Stop at the first solution (reachable), or after the iteration budget (deterministic), or
   // at the time limit (a safety cap).
-  const ob::PlannerTerminationCondition ptc([&] {
-    return planner.hasSolution() || planner.iterations() >= max_iterations ||
-           std::chrono::steady_clock::now() > deadline;
-  });
-  const ob::PlannerStatus status = planner.solve(ptc);
-  Reachability r;
+  const ob::PlannerStatus status = planner.solveWithin(time_limit_s, max_iterations, true, r.planning_time_s);
   r.iterations = planner.iterations();
-  r.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.reachable = status == ob::PlannerStatus::EXACT_SOLUTION;
   const double step = aircraft.cruise_speed_m_s * config.dt_s;
   r.fail_step = r.reachable ? 0.0

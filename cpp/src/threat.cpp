@@ -117,6 +117,19 @@ void Motion::validate() const {
   }
 }
 
+Threat Threat::make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m, const Eigen::Vector3d& exponents,
+                    std::optional<double> r_obs_m, std::optional<double> r_threaten_m, const Motion& motion) {
+  Threat t;
+  t.center_m = center_m;
+  t.semi_axes_m = semi_axes_m;
+  t.exponents = exponents;
+  t.r_obs_m = r_obs_m.value_or(semi_axes_m.maxCoeff());
+  t.r_threaten_m = r_threaten_m.value_or(t.r_obs_m);
+  t.motion = motion;
+  t.validate();
+  return t;
+}
+
 void Threat::validate() const {
   requireFinite(center_m, "threat centre");
   for (int i = 0; i < 3; ++i) {

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from rfppo import _core
-from rfppo._core import Aircraft, FieldConfig, Motion, Threat
+from rfppo._core import Aircraft, FieldConfig, Threat
 from rfppo.terrain import Terrain
 
 SCENARIO_FORMAT = "rfppo-scenario/1"
@@ -147,11 +147,12 @@ class Scenario:
         fmt = data.get("format", SCENARIO_FORMAT)
         if fmt != SCENARIO_FORMAT:
             raise ValueError(f"unknown scenario format {fmt!r} (expected {SCENARIO_FORMAT!r})")
+        terrain = terrain or Terrain.default()
         try:
             aircraft = Aircraft(**data.get("aircraft", {}))
             field = FieldConfig(**data.get("field", {}))
-            threats = [threat_from_dict(t, k) for k, t in enumerate(_list(data.get("threats", []), "threats"))]
-            return cls(terrain or Terrain.default(), data["start"], data["goal"], threats, aircraft,
+            threats = [threat_from_dict(t, k, terrain) for k, t in enumerate(_list(data.get("threats", []), "threats"))]
+            return cls(terrain, data["start"], data["goal"], threats, aircraft,
                        float(data.get("dt", 1.0)), field=field,
                        sensor_range=float(data.get("sensor_range", 10_000.0)),
                        dropout=float(data.get("dropout", 0.05)),
@@ -186,50 +187,15 @@ def _lonlat(terrain: Terrain, p: np.ndarray) -> list[float] | None:
     return [lon, lat]
 
 
-def motion_to_dict(m: Motion) -> dict[str, Any]:
-    kind = m.kind
-    if kind == "static":
-        return {"kind": kind}
-    if kind == "straight":
-        return {"kind": kind, "velocity": np.asarray(m.velocity).tolist()}
-    if kind == "circular":
-        return {"kind": kind, "center": np.asarray(m.center).tolist(), "radius": m.radius,
-                "angular_speed": m.angular_speed}
-    out = {"kind": kind, "direction": np.asarray(m.direction).tolist(), "amplitude": m.amplitude,
-           "period": m.period, "speed": m.speed}
-    if kind == "tangent":
-        out["max_angle"] = m.max_angle
-    return out
-
-
-def motion_from_dict(d: dict[str, Any]) -> Motion:
-    if not isinstance(d, dict) or "kind" not in d:
-        raise ValueError(f"a motion must be an object with a 'kind', got {d!r}")
-    kind = d["kind"]
-    args = {k: v for k, v in d.items() if k != "kind"}
-    makers = {"static": Motion.static, "straight": Motion.straight, "circular": Motion.circular,
-              "sine": Motion.sine, "tangent": Motion.tangent}
-    if kind not in makers:
-        raise ValueError(f"unknown motion kind {kind!r} (one of {sorted(makers)})")
-    try:
-        return makers[kind](**args)
-    except TypeError as err:
-        raise ValueError(f"bad parameters for {kind} motion {args!r}: {err}") from None
-
-
 def threat_to_dict(t: Threat) -> dict[str, Any]:
-    return {"center": np.asarray(t.center).tolist(), "semi_axes": np.asarray(t.semi_axes).tolist(),
-            "exponents": np.asarray(t.exponents).tolist(), "r_obs": t.r_obs, "r_threat": t.r_threat,
-            "motion": motion_to_dict(t.motion)}
+    """The threat's JSON object (rfppo/threat_json.hpp: the format rfppo-plan reads too)."""
+    return json.loads(_core.threat_to_json(t))
 
 
-def threat_from_dict(d: dict[str, Any], index: int = 0) -> Threat:
-    if not isinstance(d, dict):
-        raise ValueError(f"threat {index} must be an object, got {type(d).__name__}")
+def threat_from_dict(d: dict[str, Any], index: int = 0, terrain: Terrain | None = None) -> Threat:
+    """A threat from its JSON object (``center`` or, with a geographic terrain, ``center_lonlat``)."""
     try:
-        return Threat(d["center"], d["semi_axes"], d.get("exponents", [1.0, 1.0, 1.0]),
-                      d.get("r_obs"), d.get("r_threat"), motion_from_dict(d.get("motion", {"kind": "static"})))
-    except KeyError as err:
-        raise ValueError(f"threat {index} is missing the key {err.args[0]!r}") from None
+        text = json.dumps(d, allow_nan=False)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"threat {index}: {err}") from None
+        raise ValueError(f"threat {index} cannot be written as JSON: {err}") from None
+    return _core.threat_from_json(text, None if terrain is None else terrain.native, index)

@@ -219,8 +219,13 @@ def test_bad_scenarios(pyrenees):
         rfppo.Scenario.from_json('{"start": [0, 0, 1000]}', pyrenees)
     with pytest.raises(ValueError, match="JSON"):
         rfppo.Scenario.from_json("{not json", pyrenees)
-    with pytest.raises(ValueError, match="motion kind"):
-        rfppo.scenario.motion_from_dict({"kind": "zigzag"})
+    with pytest.raises(ValueError, match="threat 3 has an unknown motion kind 'zigzag'"):
+        rfppo.scenario.threat_from_dict({"center": [0, 0, 0], "semi_axes": [1, 1, 1], "motion": {"kind": "zigzag"}}, 3)
+    with pytest.raises(ValueError, match="threat 0 is missing the key 'semi_axes'"):
+        rfppo.scenario.threat_from_dict({"center": [0, 0, 0]})
+    with pytest.raises(ValueError, match="threat 0 sine motion is missing the key 'period'"):
+        rfppo.scenario.threat_from_dict({"center": [0, 0, 0], "semi_axes": [1, 1, 1],
+                                         "motion": {"kind": "sine", "direction": [1, 0], "amplitude": 5, "speed": 2}})
 
 
 def test_nan_actions_from_a_controller_raise(pyrenees):

@@ -72,6 +72,12 @@ class MdRrtStar : public ompl::base::Planner {
                 std::vector<Threat> threats = {});
 
   ompl::base::PlannerStatus solve(const ompl::base::PlannerTerminationCondition& ptc) override;
+  /// Solves until `time_limit_s` seconds (0: no time limit), `max_iterations` iterations of this
+  /// query (0: none) or, with `stop_at_first`, the first solution; sets `elapsed_s`. Throws
+  /// std::invalid_argument for a negative or non-finite time or no limit at all (an invalid start
+  /// or goal is the returned status).
+  ompl::base::PlannerStatus solveWithin(double time_limit_s, std::size_t max_iterations, bool stop_at_first,
+                                        double& elapsed_s);
   void clear() override;
   void setup() override;
   void getPlannerData(ompl::base::PlannerData& data) const override;

@@ -2,6 +2,7 @@
 // Threats: super-ellipsoids (Eq 1) with a fire-control radius R_obs, a warning radius
 // R_threaten and an analytic motion model (static, straight, circular, sine, tangent).
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 namespace rfppo {
@@ -47,6 +48,10 @@ struct Threat {
 
   /// Throws std::invalid_argument naming a non-finite value, non-positive semi-axis or radius.
   void validate() const;
+  /// A validated threat; R_obs defaults to the largest semi-axis and R_threat to R_obs.
+  static Threat make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m,
+                     const Eigen::Vector3d& exponents, std::optional<double> r_obs_m = std::nullopt,
+                     std::optional<double> r_threaten_m = std::nullopt, const Motion& motion = Motion{});
 
   Eigen::Vector3d centerAt(double t_s) const;
   Eigen::Vector3d velocityAt(double t_s) const;
