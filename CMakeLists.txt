@@ -46,6 +46,7 @@ add_library(rfppo_core STATIC
   cpp/src/reward.cpp
   cpp/src/batch_env.cpp
   cpp/src/dense_network.cpp
+  cpp/src/gaussian_policy.cpp
   cpp/src/rollout.cpp
   cpp/src/md_rrt_star.cpp
   cpp/src/ompl_baseline.cpp

@@ -196,6 +196,71 @@ void bindEnv(py::module_& m) {
         return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
       }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
 
+  using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  auto rows = [](const FloatArray& x, std::size_t dim, const char* what) {
+    if (x.ndim() != 2 || static_cast<std::size_t>(x.shape(1)) != dim)
+      throw std::invalid_argument(std::string(what) + " must have shape (rows, " + std::to_string(dim) + ")");
+    return static_cast<std::size_t>(x.shape(0));
+  };
+  py::class_<GaussianPolicy>(m, "GaussianPolicy", "The policy outside autograd (rfppo/gaussian_policy.hpp).")
+      .def(py::init([](const py::list& actor, const py::list& critic, const FloatArray& log_std, std::size_t dim) {
+             return GaussianPolicy(networkFromLayers(actor, "actor"),
+                                   critic.empty() ? DenseNetwork{} : networkFromLayers(critic, "critic"),
+                                   std::vector<float>(log_std.data(), log_std.data() + log_std.size()), dim);
+           }),
+           py::arg("actor"), py::arg("critic"), py::arg("log_std"), py::arg("observation_size"),
+           "actor/critic: [(W [inputs, outputs], b), ...] float32, ReLU between layers (critic [] to act only).")
+      .def("mean", [rows](const GaussianPolicy& p, const FloatArray& x) {
+             const std::size_t n = rows(x, p.observationSize(), "observations");
+             py::array_t<float> out({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(p.actionSize())});
+             std::vector<float> scratch;
+             p.mean(x.data(), n, out.mutable_data(), scratch);
+             return out;
+           }, py::arg("normalized"), "tanh(actor(x)) for normalised observations [rows, D]: the deterministic action.")
+      .def("value", [rows](const GaussianPolicy& p, const FloatArray& x) {
+             const std::size_t n = rows(x, p.observationSize(), "observations");
+             py::array_t<float> out(static_cast<py::ssize_t>(n));
+             std::vector<float> scratch;
+             p.value(x.data(), n, out.mutable_data(), scratch);
+             return out;
+           }, py::arg("normalized"))
+      .def("sample", [rows](const GaussianPolicy& p, const FloatArray& x, const FloatArray& noise) {
+             const std::size_t n = rows(x, p.observationSize(), "observations");
+             if (rows(noise, p.actionSize(), "noise") != n) throw std::invalid_argument("noise needs one row per observation");
+             py::array_t<float> raw({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(p.actionSize())}),
+                 logp(static_cast<py::ssize_t>(n)),
+                 values(static_cast<py::ssize_t>(n));
+             std::vector<float> scratch;
+             p.sample(x.data(), n, noise.data(), raw.mutable_data(), logp.mutable_data(), values.mutable_data(), scratch);
+             return py::make_tuple(raw, logp, values);
+           }, py::arg("normalized"), py::arg("noise"), "(raw actions, log probabilities, values) for given noise.");
+  m.def("normalize_observations",
+        [rows](const FloatArray& x, const DoubleArray& mean, const DoubleArray& var, double clip) {
+          const std::size_t dim = static_cast<std::size_t>(mean.size());
+          if (var.size() != mean.size()) throw std::invalid_argument("mean and var differ in length");
+          const std::size_t n = rows(x, dim, "observations");
+          const RunningMeanStd stats{std::vector<double>(mean.data(), mean.data() + dim),
+                                     std::vector<double>(var.data(), var.data() + dim), 0.0};
+          py::array_t<float> out({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(dim)});
+          stats.normalize(x.data(), n, clip, out.mutable_data());
+          return out;
+        }, py::arg("observations"), py::arg("mean"), py::arg("var"), py::arg("clip"),
+        "clip((x - mean) / sqrt(var + 1e-8), -clip, clip) as float32 (the rollouts' normalisation).");
+  m.def("update_observation_statistics",
+        [rows](const FloatArray& x, py::array_t<double, py::array::c_style> mean, py::array_t<double, py::array::c_style> var,
+               double count) {
+          const std::size_t dim = static_cast<std::size_t>(mean.size());
+          if (var.size() != mean.size() || !mean.writeable() || !var.writeable())
+            throw std::invalid_argument("mean and var must be writeable arrays of one length");
+          const std::size_t n = rows(x, dim, "observations");
+          RunningMeanStd stats{std::vector<double>(mean.data(), mean.data() + dim),
+                               std::vector<double>(var.data(), var.data() + dim), count};
+          stats.update(x.data(), n);
+          std::copy(stats.mean.begin(), stats.mean.end(), mean.mutable_data());
+          std::copy(stats.var.begin(), stats.var.end(), var.mutable_data());
+          return stats.count;
+        }, py::arg("observations"), py::arg("mean"), py::arg("var"), py::arg("count"),
+        "Adds a batch to running statistics (mean, var updated in place); returns the new count.");
   py::class_<RolloutCollector>(m, "RolloutCollector",
                                "Collects a PPO rollout from a BatchEnv in one call (see rfppo/rollout.hpp).")
       .def(py::init([](BatchEnv& env, std::size_t steps, double gamma, double reward_scale, bool normalize,

@@ -4,18 +4,10 @@
 #include <array>
 #include <cmath>
 
+#include "rfppo/angles.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
-namespace {
-
-double wrapAngle(double a) {
-  a = std::fmod(a + M_PI, 2.0 * M_PI);
-  if (a < 0) a += 2.0 * M_PI;
-  return a - M_PI;
-}
-
-}  // namespace
 
 void AircraftConfig::validate() const {
   // 1 m/s .. 1000 m/s (found by fuzzing: 1e154 m/s overflowed positions to inf and NaN)

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rfppo/angles.hpp"
 #include "rfppo/parallel.hpp"
 #include "validate.hpp"
 
@@ -17,7 +18,6 @@ constexpr int kThreatFeatures = 8;
 constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
 constexpr float kObsLimit = 10.0f;
 
-double wrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 Eigen::Vector3d flightDirection(const AircraftState& st) {
   return {std::cos(st.climb_rad) * std::cos(st.track_rad), std::cos(st.climb_rad) * std::sin(st.track_rad),

@@ -1,5 +1,7 @@
 #include "rfppo/flight.hpp"
 
+#include "rfppo/angles.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -277,7 +279,7 @@ FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
   m.flight_time_s = f.times.empty() ? 0.0 : f.times.back();
   double max_turn = 0.0, max_climb_rate = 0.0;
   for (std::size_t k = 1; k < f.track_angles.size(); ++k) {
-    double dchi = std::remainder(f.track_angles[k] - f.track_angles[k - 1], 2.0 * M_PI);
+    double dchi = wrapAngle(f.track_angles[k] - f.track_angles[k - 1]);
     max_turn = std::max(max_turn, std::abs(dchi) / s.dt_s);
     max_climb_rate = std::max(max_climb_rate, std::abs(f.climb_angles[k] - f.climb_angles[k - 1]) / s.dt_s);
   }

@@ -65,29 +65,12 @@ RolloutCollector::RolloutCollector(BatchEnv& env, RolloutSettings settings) : en
 }
 
 void RolloutCollector::setPolicy(DenseNetwork actor, DenseNetwork critic, std::vector<float> log_std) {
-  const std::size_t dim = env_.observationSize();
-  if (actor.layerCount() == 0 || critic.layerCount() == 0) throw std::invalid_argument("the actor and the critic need layers");
-  if (actor.inputSize() != dim || critic.inputSize() != dim)
-    throw std::invalid_argument("the networks take " + std::to_string(actor.inputSize()) + " / " +
-                                std::to_string(critic.inputSize()) + " inputs, the env observes " + std::to_string(dim));
-  if (actor.outputSize() != kActionSize)
-    throw std::invalid_argument("the actor gives " + std::to_string(actor.outputSize()) + " outputs, the env takes 4");
-  if (critic.outputSize() != 1)
-    throw std::invalid_argument("the critic gives " + std::to_string(critic.outputSize()) + " outputs, expected 1");
-  if (log_std.size() != kActionSize)
-    throw std::invalid_argument("log_std has " + std::to_string(log_std.size()) + " entries, expected 4");
-  for (float v : log_std)
-    if (!std::isfinite(v)) throw std::invalid_argument("log_std holds a non-finite value (" + detail::str(v) + ")");
-  actor_ = std::move(actor);
-  critic_ = std::move(critic);
-  log_std_ = std::move(log_std);
+  if (critic.layerCount() == 0) throw std::invalid_argument("the actor and the critic need layers");
+  GaussianPolicy policy(std::move(actor), std::move(critic), std::move(log_std), env_.observationSize());
+  if (policy.actionSize() != kActionSize)
+    throw std::invalid_argument("the actor gives " + std::to_string(policy.actionSize()) + " outputs, the env takes 4");
+  policy_ = std::move(policy);
   has_policy_ = true;
-}
-
-void RolloutCollector::evaluate(const float* normalized, std::size_t rows, float* means, float* values) {
-  actor_.forward(normalized, rows, means, scratch_);
-  for (std::size_t k = 0; k < rows * kActionSize; ++k) means[k] = std::tanh(means[k]);
-  critic_.forward(normalized, rows, values, scratch_);
 }
 
 std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, RunningMeanStd& stats) {
@@ -102,16 +85,6 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
     else
       std::copy(raw, raw + rows * dim, out);
   };
-  const double kLogSqrt2Pi = 0.5 * std::log(2.0 * M_PI);
-  double log_std_sum = 0.0;
-  std::vector<float> std_dev(A);
-  for (std::size_t a = 0; a < A; ++a) {
-    log_std_sum += log_std_[a];
-    std_dev[a] = std::exp(log_std_[a]);
-  }
-  const double log_prob_const = -log_std_sum - static_cast<double>(A) * kLogSqrt2Pi;
-  means_.resize(n_envs * A);
-  value_rows_.resize(n_envs);
   env_actions_.resize(n_envs * A);
   std::vector<EpisodeRecord> episodes;
 
@@ -122,18 +95,8 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
     float* obs_t = observations_.data() + t * n_envs * dim;
     float* act_t = actions_.data() + t * n_envs * A;
     const float* noise_t = noise + t * n_envs * A;
-    evaluate(obs_t, n_envs, means_.data(), values_.data() + t * n_envs);
-    for (std::size_t i = 0; i < n_envs; ++i) {
-      double squares = 0.0;
-      for (std::size_t a = 0; a < A; ++a) {
-        const float z = noise_t[i * A + a];
-        const float raw = means_[i * A + a] + std_dev[a] * z;
-        act_t[i * A + a] = raw;
-        env_actions_[i * A + a] = std::clamp(raw, -1.0f, 1.0f);
-        squares += static_cast<double>(z) * z;
-      }
-      log_probs_[t * n_envs + i] = static_cast<float>(log_prob_const - 0.5 * squares);
-    }
+    policy_.sample(obs_t, n_envs, noise_t, act_t, log_probs_.data() + t * n_envs, values_.data() + t * n_envs, scratch_);
+    for (std::size_t k = 0; k < n_envs * A; ++k) env_actions_[k] = std::clamp(act_t[k], -1.0f, 1.0f);
     env_.step(env_actions_.data());
 
     const std::vector<std::uint8_t>& term = env_.terminated();
@@ -151,7 +114,7 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
     if (!truncated.empty()) {
       final_normalized_.resize(final_rows_.size());
       normalize(final_rows_.data(), truncated.size(), final_normalized_.data());
-      critic_.forward(final_normalized_.data(), truncated.size(), bootstrap.data(), scratch_);
+      policy_.value(final_normalized_.data(), truncated.size(), bootstrap.data(), scratch_);
     }
     std::size_t next_truncated = 0;
     for (std::size_t i = 0; i < n_envs; ++i) {
@@ -169,7 +132,7 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
     } else {
       final_normalized_.resize(n_envs * dim);
       normalize(env_.observations().data(), n_envs, final_normalized_.data());
-      critic_.forward(final_normalized_.data(), n_envs, next_values_.data(), scratch_);
+      policy_.value(final_normalized_.data(), n_envs, next_values_.data(), scratch_);
     }
   }
   return episodes;

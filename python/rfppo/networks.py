@@ -115,21 +115,13 @@ class ActorCritic:
         self.flat_grad.copy_(clipped)
         return float(norms[0]), float(norms[1])
 
-    # -- numpy snapshot for rollouts: the two networks as one block-diagonal stack
-    def numpy_rollout_layers(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """[(W, b)] with x @ W + b; the last layer's columns are the actor mean (pre-tanh)
-        followed by the critic value."""
-        h, a = self.hidden, self.act_dim
-        p = {k: v.detach().numpy() for k, v in self.params.items()}
-        layers = [(p["w0"].astype(np.float32).copy(), p["b0"].astype(np.float32).copy())]
-        for name in ("w1", "w2"):
-            w = np.zeros((2 * h, 2 * h), np.float32)
-            w[:h, :h], w[h:, h:] = p[name][0], p[name][1]
-            layers.append((w, np.concatenate([p["b" + name[1]][0, 0], p["b" + name[1]][1, 0]]).astype(np.float32)))
-        w = np.zeros((2 * h, a + 1), np.float32)
-        w[:h, :a], w[h:, a] = p["w3"][0], p["w3"][1, :, 0]
-        layers.append((w, np.concatenate([p["b3"][0, 0], p["b3"][1, 0, :1]]).astype(np.float32)))
-        return layers
+    # -- the C++ policy (rfppo/gaussian_policy.hpp) for rollouts and deterministic actions
+    def gaussian_policy(self, with_critic: bool = True):
+        """A snapshot of the weights as the C++ GaussianPolicy every rollout samples from."""
+        from rfppo import _core
+
+        actor, critic = self.numpy_layers()
+        return _core.GaussianPolicy(actor, critic if with_critic else [], self.log_std.detach().numpy(), self.obs_dim)
 
     def numpy_layers(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[tuple[np.ndarray, np.ndarray]]]:
         """(actor layers, critic layers), each [(W [in, out], b)] in float32 with x @ W + b; the

@@ -1,5 +1,6 @@
 """A trained policy as a controller for ``rfppo.simulate``: the actor's deterministic action
-(its mean), evaluated in numpy from a checkpoint's weights and frozen normalisation."""
+(its mean) from a checkpoint's weights and frozen normalisation, computed by the same C++ code
+(rfppo/gaussian_policy.hpp) that sampled the training rollouts."""
 
 from __future__ import annotations
 
@@ -50,14 +51,15 @@ class PolicyController:
         if payload["obs_dim"] != self.native_config.observation_size or payload["act_dim"] != 4:
             raise ValueError(f"'{source}' expects observations of {payload['obs_dim']} values, "
                              f"the env config gives {self.native_config.observation_size}")
+        # the actor as the C++ policy the training rollouts sampled from (torch.nn.Linear layout in the file)
         state = payload["actor"]
-        # body.0, body.2, body.4 (ReLU between), body.6: the 4 fully connected layers
         names = sorted({k.rsplit(".", 1)[0] for k in state if k.startswith("body.")}, key=lambda n: int(n.split(".")[1]))
-        self.layers = [(np.asarray(state[f"{n}.weight"], np.float64), np.asarray(state[f"{n}.bias"], np.float64))
-                       for n in names]
+        layers = [(np.ascontiguousarray(np.asarray(state[f"{n}.weight"], np.float32).T),
+                   np.asarray(state[f"{n}.bias"], np.float32)) for n in names]
+        self.policy = _core.GaussianPolicy(layers, [], np.asarray(state["log_std"], np.float32), payload["obs_dim"])
         rms = payload["obs_rms"]
         self.mean = np.asarray(rms["mean"], np.float64)
-        self.inv_std = 1.0 / np.sqrt(np.asarray(rms["var"], np.float64) + 1e-8)
+        self.var = np.asarray(rms["var"], np.float64)
         self.norm = bool(cfg.get("norm_obs", True))
         self.clip = float(cfg.get("obs_clip", 10.0))
         self.previous = np.zeros(4, np.float32)
@@ -73,21 +75,17 @@ class PolicyController:
         return cls(load_checkpoint(target), target, safety_filter)
 
     def action(self, observation: np.ndarray) -> np.ndarray:
-        """The deterministic action in [-1, 1]^4 for one observation."""
-        x = np.asarray(observation, np.float64)
+        """The deterministic action in [-1, 1]^4 for one observation (float32, as trained)."""
+        x = np.asarray(observation, np.float32).reshape(1, -1)
         if self.norm:
-            x = np.clip((x - self.mean) * self.inv_std, -self.clip, self.clip)
-        for k, (w, b) in enumerate(self.layers):
-            x = w @ x + b
-            if k < len(self.layers) - 1:
-                x = np.maximum(x, 0.0)
-        return np.tanh(x)
+            x = _core.normalize_observations(x, self.mean, self.var, self.clip)
+        return self.policy.mean(x)[0]
 
     def reset(self, scenario) -> None:
         self.previous = np.zeros(4, np.float32)
 
     def act(self, state) -> tuple[float, float, float, float]:
         obs = _core.observation(state.simulator, self.native_config, self.previous.tolist())
-        a = self.action(obs).astype(np.float32)
+        a = self.action(obs)
         self.previous = a
         return self.native_config.map_action(a.tolist())

@@ -153,7 +153,8 @@ def saved_config(saved: dict[str, Any]) -> TrainConfig:
 
 
 class RunningMeanStd:
-    """Running mean and variance of observations (parallel algorithm), saved with checkpoints."""
+    """Running mean and variance of observations, saved with checkpoints; updated and applied by
+    the C++ code the rollouts use (rfppo/rollout.hpp), so every path normalises alike."""
 
     def __init__(self, shape: tuple[int, ...]):
         self.mean = np.zeros(shape, np.float64)
@@ -161,15 +162,15 @@ class RunningMeanStd:
         self.count = 1e-4
 
     def update(self, x: np.ndarray) -> None:
-        batch_mean, batch_var, n = x.mean(axis=0), x.var(axis=0), x.shape[0]
-        delta = batch_mean - self.mean
-        total = self.count + n
-        self.mean = self.mean + delta * n / total
-        self.var = (self.var * self.count + batch_var * n + delta**2 * self.count * n / total) / total
-        self.count = total
+        from rfppo import _core
+
+        self.mean, self.var = np.array(self.mean, np.float64), np.array(self.var, np.float64)  # own, writeable
+        self.count = _core.update_observation_statistics(np.asarray(x, np.float32), self.mean, self.var, self.count)
 
     def normalize(self, x: np.ndarray, clip: float) -> np.ndarray:
-        return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -clip, clip).astype(np.float32)
+        from rfppo import _core
+
+        return _core.normalize_observations(np.asarray(x, np.float32), self.mean, self.var, clip)
 
     def state(self) -> dict[str, Any]:
         return {"mean": self.mean.copy(), "var": self.var.copy(), "count": self.count}
@@ -178,21 +179,7 @@ class RunningMeanStd:
         mean, var = np.asarray(state["mean"], np.float64), np.asarray(state["var"], np.float64)
         if mean.shape != self.mean.shape or var.shape != self.var.shape:
             raise ValueError(f"normalisation statistics have shape {mean.shape}, the env needs {self.mean.shape}")
-        self.mean, self.var, self.count = mean, var, float(state["count"])
-
-
-def gaussian_log_prob(x, mean, log_std):
-    """log N(x; mean, exp(log_std)^2), summed over the action dimensions."""
-    return (-0.5 * ((x - mean) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-
-
-def mlp_forward(layers, x: np.ndarray) -> np.ndarray:
-    """A Linear/ReLU stack in numpy, x @ W + b per layer (no activation after the last layer)."""
-    for k, (w, b) in enumerate(layers):
-        x = x @ w + b
-        if k < len(layers) - 1:
-            np.maximum(x, 0.0, out=x)
-    return x
+        self.mean, self.var, self.count = mean.copy(), var.copy(), float(state["count"])
 
 
 def _denormals_flushed() -> bool:
@@ -263,22 +250,14 @@ class PythonRollout:
 
     def collect(self):
         tr, cfg = self.trainer, self.trainer.cfg
-        layers = tr.nets.numpy_rollout_layers()  # both networks, one block-diagonal stack
+        policy = tr.nets.gaussian_policy()  # the C++ policy the native rollout samples from too
         A = tr.act_dim
-        log_std = tr.nets.log_std.detach().numpy().astype(np.float32)
-        std = np.exp(log_std)
-        logp_const = float(-log_std.sum() - 0.5 * A * math.log(2 * math.pi))
         recent: list[dict[str, Any]] = []
         for t in range(cfg.num_steps):
             self.obs[t] = self.next_obs
-            out = mlp_forward(layers, self.next_obs)
-            mean = np.tanh(out[:, :A])
-            noise = np.random.standard_normal(mean.shape).astype(np.float32)
-            raw = mean + std * noise
-            self.log_probs[t] = logp_const - 0.5 * np.einsum("ij,ij->i", noise, noise)
-            self.values[t] = out[:, A]
-            self.actions[t] = raw
-            obs, reward, term, trunc, info = tr.envs.step(tr._env_action(raw))
+            noise = np.random.standard_normal((cfg.num_envs, A)).astype(np.float32)
+            self.actions[t], self.log_probs[t], self.values[t] = policy.sample(self.next_obs, noise)
+            obs, reward, term, trunc, info = tr.envs.step(tr._env_action(self.actions[t]))
             reward = np.asarray(reward, np.float64) * cfg.reward_scale
             done = np.logical_or(term, trunc)
             if done.any():
@@ -287,13 +266,12 @@ class PythonRollout:
                 # Bootstrap truncated (not terminated) episodes with V(final observation).
                 trunc_only = np.logical_and(trunc, ~np.asarray(term))
                 if trunc_only.any():
-                    final_norm = tr._norm(final[trunc_only], update=False)
-                    reward[trunc_only] += cfg.gamma * mlp_forward(layers, final_norm)[:, A]
+                    reward[trunc_only] += cfg.gamma * policy.value(tr._norm(final[trunc_only], update=False))
                 recent.extend(tr._episode_records(info, done))
             self.rewards[t] = reward
             self.dones[t] = done
             self.next_obs = tr._norm(obs, update=True)
-        next_value = mlp_forward(layers, self.next_obs)[:, A]
+        next_value = policy.value(self.next_obs)
         return (self.obs, self.actions, self.log_probs, self.rewards, self.dones, self.values, next_value), recent
 
 
@@ -406,7 +384,7 @@ class Trainer:
 
     # -- policy
     def _norm(self, obs: np.ndarray, update: bool) -> np.ndarray:
-        obs = obs.reshape(obs.shape[0], -1).astype(np.float64)
+        obs = np.asarray(obs).reshape(len(obs), -1).astype(np.float32)
         if not self.cfg.norm_obs:
             return obs.astype(np.float32)
         if update:
@@ -607,9 +585,9 @@ class Trainer:
         return out
 
     def deterministic_action(self, obs: np.ndarray) -> np.ndarray:
-        """The actor's mean (tanh output in [-1, 1]) for raw observations [N, ...], frozen normalisation."""
-        layers = self.nets.numpy_rollout_layers()
-        return np.tanh(mlp_forward(layers, self._norm(np.asarray(obs), update=False))[:, :self.act_dim])
+        """The actor's mean (tanh output in [-1, 1]) for raw observations [N, ...], frozen
+        normalisation: what PolicyController flies (the same C++ policy)."""
+        return self.nets.gaussian_policy(with_critic=False).mean(self._norm(np.asarray(obs), update=False))
 
     def _validation_env(self, episodes: int):
         """The validation set: env k flies the scenario of seed eval_seed + k (for the rfppo env:

@@ -68,14 +68,36 @@ def test_the_command_lines_refuse_a_hostile_checkpoint_without_running_it(tmp_pa
             assert not marker.exists(), f"{args[0]} ran the file's code"
 
 
+def _float64_reference_actions(payload, observations):
+    """The actions as rfppo computed them when the shipped policy was the pickle policy.pt: the
+    actor in float64 numpy (its x = W x + b per layer, ReLU between, tanh)."""
+    state, rms = payload["actor"], payload["obs_rms"]
+    names = sorted({k.rsplit(".", 1)[0] for k in state if k.startswith("body.")}, key=lambda n: int(n.split(".")[1]))
+    inv_std = 1.0 / np.sqrt(np.asarray(rms["var"], np.float64) + 1e-8)
+    out = []
+    for o in observations:
+        x = np.clip((np.asarray(o, np.float64) - np.asarray(rms["mean"], np.float64)) * inv_std, -10.0, 10.0)
+        for k, n in enumerate(names):
+            x = np.asarray(state[f"{n}.weight"], np.float64) @ x + np.asarray(state[f"{n}.bias"], np.float64)
+            if k < len(names) - 1:
+                x = np.maximum(x, 0.0)
+        out.append(np.tanh(x))
+    return np.stack(out)
+
+
 def test_the_shipped_policy_flies_as_before_its_conversion():
     # observations of real flights and the old policy.pt's actions on them, recorded before the
     # conversion (tests/data/README.md)
     ref = np.load(DATA / "shipped_policy_actions.npz")
+    payload = checkpoint.load_checkpoint(rfppo.policy.shipped_policy_path())
+    # the converted file holds the same weights and statistics, bit for bit: the old code path
+    # gives the recorded actions exactly
+    np.testing.assert_array_equal(_float64_reference_actions(payload, ref["observations"]), ref["actions"])
+    # and PolicyController (the C++ policy in float32, as the training rollouts ran it) agrees
     controller = rfppo.PolicyController.load()
     assert ref["observations"].shape == (1000, controller.native_config.observation_size)
     actions = np.stack([controller.action(o) for o in ref["observations"]])
-    np.testing.assert_array_equal(actions, ref["actions"])
+    np.testing.assert_allclose(actions, ref["actions"], atol=2e-5, rtol=0)
 
 
 def test_payload_round_trip_keeps_arrays_dtypes_and_non_finite_values(tmp_path):

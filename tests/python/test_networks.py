@@ -7,7 +7,6 @@ import pytest
 import torch
 
 from rfppo.networks import ActorCritic, FlatAdam
-from rfppo.train import mlp_forward
 
 
 def reference_nets(nets: ActorCritic):
@@ -39,15 +38,23 @@ def setup():
     return nets, obs, act, ret
 
 
-def test_forward_matches_linear_stacks_and_numpy_rollout(setup):
+def test_forward_matches_linear_stacks_and_the_cpp_policy(setup):
     nets, obs, *_ = setup
     actor, critic, _ = reference_nets(nets)
     mean, value = nets.forward(obs)
     torch.testing.assert_close(mean, torch.tanh(actor(obs)))
     torch.testing.assert_close(value, critic(obs)[:, 0])
-    out = mlp_forward(nets.numpy_rollout_layers(), obs.numpy())
-    np.testing.assert_allclose(np.tanh(out[:, :3]), mean.detach().numpy(), atol=1e-5)
-    np.testing.assert_allclose(out[:, 3], value.detach().numpy(), atol=1e-5)
+    # the C++ policy the rollouts sample from and PolicyController flies: the same networks
+    policy = nets.gaussian_policy()
+    np.testing.assert_allclose(policy.mean(obs.numpy()), mean.detach().numpy(), atol=1e-5)
+    np.testing.assert_allclose(policy.value(obs.numpy()), value.detach().numpy(), atol=1e-5)
+    noise = np.random.default_rng(0).standard_normal((32, 3)).astype(np.float32)
+    raw, logp, v = policy.sample(obs.numpy(), noise)
+    std = np.exp(nets.log_std.detach().numpy())
+    np.testing.assert_allclose(raw, mean.detach().numpy() + std * noise, atol=1e-5)
+    dist = torch.distributions.Normal(mean, nets.log_std.exp())
+    np.testing.assert_allclose(logp, dist.log_prob(torch.from_numpy(raw)).sum(-1).detach().numpy(), atol=1e-4)
+    np.testing.assert_allclose(v, value.detach().numpy(), atol=1e-5)
 
 
 def test_gradients_clipping_and_adam_match_torch(setup):

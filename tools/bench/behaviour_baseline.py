@@ -50,11 +50,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="store the current behaviour as the baseline")
     parser.add_argument("--seeds", type=int, default=SEEDS)
+    parser.add_argument("--note", default="", help="with --write: why the baseline was (re)written")
     args = parser.parse_args()
     t0 = time.perf_counter()
     now = behaviour(args.seeds)
     if args.write:
-        BASELINE.write_text(json.dumps({"first_seed": FIRST_SEED, "planners": now}, indent=1) + "\n")
+        notes = json.loads(BASELINE.read_text()).get("notes", []) if BASELINE.exists() else []
+        notes = notes + ([args.note] if args.note else [])
+        BASELINE.write_text(json.dumps({"first_seed": FIRST_SEED, "notes": notes, "planners": now}, indent=1) + "\n")
         print(json.dumps({"benchmark": "behaviour_baseline", "written": str(BASELINE), "seeds": args.seeds}))
         return 0
     stored = {name: flights[: args.seeds] for name, flights in json.loads(BASELINE.read_text())["planners"].items()}

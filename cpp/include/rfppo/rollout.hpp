@@ -8,6 +8,7 @@
 
 #include "rfppo/batch_env.hpp"
 #include "rfppo/dense_network.hpp"
+#include "rfppo/gaussian_policy.hpp"
 
 namespace rfppo {
 
@@ -65,14 +66,12 @@ class RolloutCollector {
   const std::vector<float>& nextValues() const { return next_values_; }
 
  private:
-  void evaluate(const float* normalized, std::size_t rows, float* means, float* values);
   BatchEnv& env_;
   RolloutSettings settings_;
-  DenseNetwork actor_, critic_;
-  std::vector<float> log_std_;
+  GaussianPolicy policy_;
   bool has_policy_ = false;
   std::vector<float> observations_, actions_, log_probs_, values_, rewards_, dones_, next_values_;
-  std::vector<float> scratch_, means_, value_rows_, env_actions_, final_rows_, final_normalized_;
+  std::vector<float> scratch_, env_actions_, final_rows_, final_normalized_;
 };
 
 }  // namespace rfppo
