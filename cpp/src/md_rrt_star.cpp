@@ -13,6 +13,7 @@
 #include <ompl/datastructures/NearestNeighborsGNATNoThreadSafety.h>
 #include <ompl/geometric/PathGeometric.h>
 
+#include "rfppo/segment.hpp"
 #include "validate.hpp"
 
 namespace ob = ompl::base;
@@ -218,9 +219,7 @@ bool MdRrtStar::stepValid(const PathPoint& a, const PathPoint& b) const {
   for (const Threat& th : threats_) {
     // At the predicted position mid-step, or where the threat was when planning began.
     const Eigen::Vector3d c = th.centerAt(config_.predict_threats ? 0.5 * (a.time_s + b.time_s) : start_time_);
-    const Eigen::Vector3d ab = b.position - a.position;
-    const double s = std::clamp((c - a.position).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
-    if ((a.position + s * ab - c).norm() < th.r_obs_m + config_.threat_margin_m) return false;
+    if (segmentPointDistance(a.position, b.position, c) < th.r_obs_m + config_.threat_margin_m) return false;
   }
   return true;
 }

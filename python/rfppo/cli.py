@@ -94,7 +94,7 @@ def fly_main(argv: list[str] | None = None) -> int:
                 fh.write(scenario.to_json())
             out["scenario_file"] = args.save_scenario
         if args.png:
-            from rfppo.plots import flight_overview_png
+            from rfppo.figures import flight_overview_png
 
             out["overview_png"] = flight_overview_png(flight, args.png)
     except (OSError, ValueError) as err:

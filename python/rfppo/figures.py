@@ -61,6 +61,12 @@ def overview_png(path, scenario, flights: dict[str, Any], title: str | None = No
     return _save(fig, path)
 
 
+def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
+    """Overhead view of one flight over the shaded relief around it, with the threats' tracks
+    during the flight, their kill zones (R_obs) at the end, start and goal."""
+    return overview_png(path, flight.scenario, {"flight": flight}, title=title or repr(flight))
+
+
 def _two_panels(plt, top_title, top_ylabel, bottom_title, bottom_ylabel, xlabel="flown distance (km)"):
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
     a.set_title(top_title, fontsize=9)

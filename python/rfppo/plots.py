@@ -49,14 +49,6 @@ def map_box(terrain: Terrain, points_xy: np.ndarray, margin_m: float = 8000.0) -
     return (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
 
 
-def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
-    """Overhead view of one flight over the shaded relief around it, with the threats' tracks
-    during the flight, their kill zones (R_obs) at the end, start and goal."""
-    from rfppo.figures import overview_png
-
-    return overview_png(path, flight.scenario, {"flight": flight}, title=title or repr(flight))
-
-
 def _save(fig, path) -> str:
     plt = _pyplot()
     path = os.fspath(path)

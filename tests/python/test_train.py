@@ -91,15 +91,14 @@ def test_a_resumed_run_keeps_its_settings_and_makes_the_uninterrupted_runs_next_
     whole = train.Trainer(cfg, tmp_path / "whole")
     whole_out = whole.train(progress=False)
     part = train.Trainer(cfg, tmp_path / "part")  # stopped after its second update, as Ctrl-C would
-    log = part._log
+    update = part._update
 
-    def log_then_stop(*args, **kwargs):
-        row = log(*args, **kwargs)
-        if part.update == 2:
-            part.interrupted = "SIGINT"
-        return row
+    def update_then_stop(*buffers):
+        if part.update == 1:  # the second update is in progress
+            part._stop("SIGINT")
+        return update(*buffers)
 
-    part._log = log_then_stop
+    part._update = update_then_stop
     assert part.train(progress=False)["updates"] == 2
     payload = train.load_checkpoint(tmp_path / "part")
     saved = train.saved_config(payload["config"])
@@ -244,7 +243,7 @@ def test_compiled_update_matches_the_eager_update(tmp_path):
     eager.train(progress=False)
     compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True)
     compiled.train(progress=False)
-    assert compiled._compiled_epoch is not None, "torch.compile fell back to eager on this machine"
+    assert compiled.ppo.compiled_epoch is not None, "torch.compile fell back to eager on this machine"
     np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), atol=1e-5)
     np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-12)
     assert compiled.optimizer.steps == eager.optimizer.steps == 2 * 4 * 4
@@ -258,14 +257,14 @@ def test_a_compiler_failure_falls_back_to_the_eager_update_once(tmp_path, capsys
     def broken(*args):
         raise RuntimeError("no C++ compiler")
 
-    trainer._compiled_epoch._compiled = broken
+    trainer.ppo.compiled_epoch._compiled = broken
     trainer.train(progress=False)
-    assert trainer._compiled_epoch is None and trainer.optimizer.steps == 16
+    assert trainer.ppo.compiled_epoch is None and trainer.optimizer.steps == 16
     assert "torch.compile is unusable here (RuntimeError: no C++ compiler)" in capsys.readouterr().err
     # after a successful compiled step, an error is an error
     trainer = _rfppo_run(tmp_path, "raises", updates=2, compile=True)
-    trainer._compile_checked = True
-    trainer._compiled_epoch._compiled = broken
+    trainer.ppo.compile_checked = True
+    trainer.ppo.compiled_epoch._compiled = broken
     with pytest.raises(RuntimeError, match="no C"):
         trainer.train(progress=False)
 
