@@ -311,20 +311,15 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("seed", [](const Scenario& s) { return s.seed; });
 
   m.def("paper_scenario",
-        [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, double route_length, int groups, int min_per_group,
-           int max_per_group, double altitude) {
-          PaperScenarioConfig c;
-          c.route_length_m = route_length;
-          c.threat_groups = groups;
-          c.min_threats_per_group = min_per_group;
-          c.max_threats_per_group = max_per_group;
-          c.start_clearance_m = altitude;
+        [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const py::dict& generator) {
+          const PaperScenarioConfig c = bindings::configFromDict(paperScenarioSettings(), generator, "paper scenario setting");
           py::gil_scoped_release release;
           return paperScenario(terrain, seed, c);
         },
-        py::arg("terrain"), py::arg("seed"), py::arg("route_length") = 100000.0, py::arg("threat_groups") = 10,
-        py::arg("min_threats_per_group") = 1, py::arg("max_threats_per_group") = 2,
-        py::arg("altitude_above_ground") = 500.0);
+        py::arg("terrain"), py::arg("seed"), py::arg("generator") = py::dict(),
+        "The paper's scenario of `seed`; generator: PaperScenarioConfig settings by name.");
+  m.def("paper_scenario_settings", [] { return bindings::settingsInfo(paperScenarioSettings()); },
+        "The schema of the paper scenario generator's settings.");
 
   // ------------------------------------------------------------------ simulator
   py::class_<FlightSimulator>(m, "FlightSimulator")

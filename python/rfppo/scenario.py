@@ -78,15 +78,16 @@ class Scenario:
         return obj
 
     @classmethod
-    def paper(cls, seed: int, terrain: Terrain | None = None, *, route_length: float = 100_000.0,
-              threat_groups: int = 10) -> Scenario:
+    def paper(cls, seed: int, terrain: Terrain | None = None, **generator: Any) -> Scenario:
         """The paper's experiment: start and goal about 100 km apart across the map's most
         mountainous stretch, 10 groups of moving threats (sine, circular, tangent, straight),
-        threats seen within 10 km with a 5 % chance per step of losing each. Deterministic."""
+        threats seen within 10 km with a 5 % chance per step of losing each. Deterministic.
+        ``generator``: any of route_length_m, threat_groups, min_threats_per_group,
+        max_threats_per_group, start_clearance_m (``_core.paper_scenario_settings()``)."""
         if int(seed) < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         terrain = terrain or Terrain.default()
-        native = _core.paper_scenario(terrain.native, int(seed), float(route_length), int(threat_groups))
+        native = _core.paper_scenario(terrain.native, int(seed), dict(generator))
         return cls._wrap(native, terrain)
 
     # ------------------------------------------------------------------ facts
