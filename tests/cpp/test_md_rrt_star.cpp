@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/util/Console.h>
@@ -137,4 +139,27 @@ TEST_F(MdRrtStarTest, ThreatsAreAvoidedAtTheirPredictedPositions) {
   p.solve(iterations(p, 3000));
   ASSERT_TRUE(p.hasSolution());
   for (const PathPoint& q : p.path()) EXPECT_GE((q.position - th.centerAt(q.time_s)).norm(), th.r_obs_m - 200.0);
+}
+
+TEST_F(MdRrtStarTest, EverySettingIsAnOmplParameterThatRefusesAValueOutOfItsRange) {
+  MdRrtStar planner(hills(), AircraftConfig{});
+  std::vector<std::string> names;
+  planner.params().getParamNames(names);
+  ASSERT_EQ(names.size(), mdRrtStarSettings().size());
+  for (const Setting<MdRrtStarConfig>& s : mdRrtStarSettings()) {
+    EXPECT_TRUE(planner.params().hasParam(s.name)) << s.name;
+    if (s.kind == SettingKind::Bool) continue;  // every string is a bool to OMPL: nothing out of range
+    std::string before, after;
+    planner.params().getParam(s.name, before);
+    const std::string bad = settings::show(s.max * 10 + 1, 17);
+    EXPECT_FALSE(planner.params().setParam(s.name, bad)) << s.name << " = " << bad;
+    planner.params().getParam(s.name, after);
+    EXPECT_EQ(after, before) << s.name << " changed on a refused value";
+  }
+  EXPECT_TRUE(planner.params().setParam("goal_bias", "0.25"));
+  EXPECT_DOUBLE_EQ(planner.config().goal_bias, 0.25);
+  EXPECT_TRUE(planner.params().setParam("informed", "0"));
+  EXPECT_FALSE(planner.config().informed);
+  EXPECT_TRUE(planner.params().setParam("steer_steps", "12"));
+  EXPECT_EQ(planner.config().steer_steps, 12);
 }
