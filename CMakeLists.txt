@@ -47,6 +47,9 @@ add_library(rfppo_core STATIC
   cpp/src/batch_env.cpp
   cpp/src/dense_network.cpp
   cpp/src/gaussian_policy.cpp
+  cpp/src/policy_file.cpp
+  cpp/src/policy_pilot.cpp
+  cpp/src/mission.cpp
   cpp/src/rollout.cpp
   cpp/src/md_rrt_star.cpp
   cpp/src/ompl_baseline.cpp
@@ -95,13 +98,21 @@ if(RFPPO_BUILD_PYTHON)
       cpp/bindings/terrain_bindings.cpp
       cpp/bindings/physics_bindings.cpp
       cpp/bindings/env_bindings.cpp
-      cpp/bindings/planner_bindings.cpp)
+      cpp/bindings/planner_bindings.cpp
+      cpp/bindings/policy_bindings.cpp)
     target_link_libraries(_core PRIVATE rfppo_core)
     target_compile_definitions(_core PRIVATE RFPPO_VERSION_INFO="${PROJECT_VERSION}")
     install(TARGETS _core DESTINATION rfppo)
   else()
     message(WARNING "rfppo: Python or pybind11 not found; the module rfppo._core is not built")
   endif()
+endif()
+
+# ---------------------------------------------------------------- the C++ API example
+option(RFPPO_BUILD_EXAMPLES "Build examples/ (the C++ API in one page)" ON)
+if(RFPPO_BUILD_EXAMPLES)
+  add_executable(rfppo-example-fly examples/fly_policy.cpp)
+  target_link_libraries(rfppo-example-fly PRIVATE rfppo::core)
 endif()
 
 # ---------------------------------------------------------------- tests
@@ -123,4 +134,9 @@ if(BUILD_TESTING)
     RFPPO_PACKAGE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python/rfppo/data")
   include(GoogleTest)
   gtest_discover_tests(rfppo_tests DISCOVERY_TIMEOUT 60)
+  if(RFPPO_BUILD_EXAMPLES)  # the example flies the shipped policy on a test seed and reaches the goal
+    add_test(NAME Example.FliesTheShippedPolicyToTheGoal
+             COMMAND rfppo-example-fly "${CMAKE_CURRENT_SOURCE_DIR}/python/rfppo/data/pyrenees_srtm3.tif"
+                     "${CMAKE_CURRENT_SOURCE_DIR}/python/rfppo/data/policy.safetensors" 1000000)
+  endif()
 endif()

@@ -13,7 +13,7 @@ start=$(date +%s)
 .venv/bin/rfppo-train --preset default --out "$out" --quiet "$@"
 wall=$(( $(date +%s) - start ))
 data=python/rfppo/data
-cp "$out/best.safetensors" "$data/policy.safetensors"
+cp "$out/best.policy.safetensors" "$data/policy.safetensors"  # the policy file (rfppo-policy/1)
 cp "$out/config.yaml" "$data/policy_config.yaml"
 cp "$out/progress.jsonl" "$data/policy_training.jsonl"
 echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"

@@ -1,23 +1,29 @@
-// rfppo-plan: the global MD-RRT* planner on any DEM, from the command line (no Python).
+// rfppo-plan: routes over any DEM from the command line, no Python: the global MD-RRT* baseline
+// (default), the learned RFPPO policy flown in closed loop (--planner rfppo), or the IFDS
+// baseline (--planner ifds); the route as CSV / GeoJSON and as missions a ground station loads.
 //   rfppo-plan DEM [DEM ...] --start LON,LAT,ALT --goal LON,LAT,ALT [options]
-// Prints a JSON summary on stdout; --out PREFIX writes PREFIX.csv and PREFIX.geojson.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/util/Console.h>
 
 #include "rfppo/dem.hpp"
 #include "rfppo/errors.hpp"
 #include "rfppo/md_rrt_star.hpp"
+#include "rfppo/mission.hpp"
+#include "rfppo/policy_pilot.hpp"
 #include "rfppo/threat_json.hpp"
 
 using json = nlohmann::json;
@@ -34,27 +40,65 @@ struct UsageError : std::runtime_error {
 const char* kHelp =
     "usage: rfppo-plan DEM [DEM ...] --start A,B,C --goal A,B,C [options]\n"
     "\n"
-    "Plans a flyable terrain-following route with MD-RRT* (the global RRT* baseline of rfppo)\n"
-    "over one or more DEM files (SRTM .hgt, GeoTIFF, netCDF, ...; several tiles are mosaicked).\n"
+    "Plans a flyable terrain-following route over one or more DEM files (SRTM .hgt, GeoTIFF,\n"
+    "netCDF, ...; several tiles are mosaicked): with MD-RRT* (the global RRT* baseline, default),\n"
+    "with the learned RFPPO policy flown step by step among the threats (--planner rfppo), or with\n"
+    "the fixed-parameter IFDS baseline (--planner ifds).\n"
     "\n"
     "positions:\n"
     "  --start LON,LAT,ALT     start, degrees and metres above sea level (see --agl, --metric)\n"
     "  --goal LON,LAT,ALT      goal\n"
     "  --metric                --start/--goal are x,y,z in the map's local frame (metres)\n"
     "  --agl                   ALT/z are heights above ground instead of altitudes\n"
-    "options:\n"
+    "planner:\n"
+    "  --planner NAME          md-rrt (default), rfppo or ifds\n"
+    "  --policy FILE           rfppo: a policy file (NAME.policy.safetensors, written by rfppo-train;\n"
+    "                          default: $RFPPO_POLICY, else the policy shipped with the rfppo package)\n"
+    "  --no-safety-filter      rfppo / ifds: fly without the look-ahead safety filter (rfppo has it on,\n"
+    "                          with the settings it was trained with; ifds has it off)\n"
+    "  --sensor-range M        rfppo / ifds: threats are perceived within M metres (default 10000)\n"
+    "  --dropout P             rfppo / ifds: probability a perceived threat is lost for a step (0.05)\n"
+    "  --max-steps N           rfppo / ifds: step limit (default: 3 x the straight-line time)\n"
+    "  --time-limit S          md-rrt: planning time in seconds (default 2)\n"
+    "  --seed N                random seed: MD-RRT*'s, or the perception dropouts' (default 1)\n"
+    "  --band LOW,HIGH         terrain-following clearance band in m (default 450,550)\n"
+    "  --min-clearance M       minimum clearance of every edge / mission leg in m (default 100)\n"
+    "  --speed V               cruise speed in m/s (default 150)\n"
+    "  --resolution M          terrain grid spacing in m (default: the DEM's)\n"
     "  --threats FILE.json     threats: a list (or an object with \"threats\") of\n"
     "                          {\"center_lonlat\": [lon, lat, alt] | \"center\": [x, y, z],\n"
     "                           \"semi_axes\": [a, b, c], \"r_obs\": m, \"r_threat\": m,\n"
     "                           \"motion\": {\"kind\": \"static|straight|circular|sine|tangent\", ...}}\n"
-    "  --time-limit S          planning time in seconds (default 2)\n"
-    "  --seed N                random seed (default 1)\n"
-    "  --band LOW,HIGH         terrain-following clearance band in m (default 450,550)\n"
-    "  --min-clearance M       minimum clearance of every edge in m (default 100)\n"
-    "  --speed V               cruise speed in m/s (default 150)\n"
-    "  --resolution M          terrain grid spacing in m (default: the DEM's)\n"
-    "  --out PREFIX            write PREFIX.csv (every step) and PREFIX.geojson (LineString)\n"
+    "output:\n"
+    "  --out PREFIX            write the route and missions as PREFIX.<ext>\n"
+    "  --format LIST           comma-separated from csv (every step), geojson (LineString), kml (route\n"
+    "                          and waypoints), qgc (QGroundControl .plan), ardupilot (.waypoints,\n"
+    "                          QGC WPL 110); default csv,geojson\n"
+    "  --tolerance M           mission waypoints: largest cross-track distance of the flown route from\n"
+    "                          a leg (default 50); every leg is re-checked against the terrain (exact\n"
+    "                          clearance >= --min-clearance) and the climb and turn limits, and densified\n"
+    "                          where it fails\n"
+    "  --vertical-tolerance M  largest vertical distance from a leg (default 30)\n"
+    "Mission altitudes are absolute (MAV_FRAME_GLOBAL: above mean sea level) in the DEM's vertical\n"
+    "datum: for SRTM and GEBCO, the EGM96 geoid.\n"
     "  -h, --help              this help\n";
+
+const std::set<std::string> kFormats = {"csv", "geojson", "kml", "qgc", "ardupilot"};
+
+/// The shipped policy: $RFPPO_POLICY, else rfppo/data/policy.safetensors of the Python package
+/// installed beside this program (bin/ -> lib/pythonX.Y/site-packages/rfppo/data/).
+std::string defaultPolicy() {
+  if (const char* env = std::getenv("RFPPO_POLICY")) return env;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path lib = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "lib";
+  if (!ec && fs::is_directory(lib, ec))
+    for (const auto& entry : fs::directory_iterator(lib, ec)) {
+      const fs::path candidate = entry.path() / "site-packages" / "rfppo" / "data" / "policy.safetensors";
+      if (fs::exists(candidate, ec)) return candidate.string();
+    }
+  throw std::invalid_argument("no policy given and none found beside rfppo-plan (give --policy FILE or set RFPPO_POLICY)");
+}
 
 std::vector<double> numbers(const std::string& text, std::size_t count, const std::string& flag) {
   std::vector<double> out;
@@ -103,120 +147,280 @@ std::vector<Threat> readThreats(const std::string& path, const Terrain& t) {
   }
 }
 
+struct Options {
+  std::vector<std::string> dems;
+  std::string start_text, goal_text, threats_path, out_prefix, planner = "md-rrt", policy_path;
+  bool metric = false, agl = false, safety_filter = true, help = false;
+  double time_limit = 2.0, speed = 150.0, resolution = 0.0, sensor_range = 10000.0, dropout = 0.05;
+  std::size_t max_steps = 0;
+  std::uint64_t seed = 1;
+  double band_low = 450.0, band_high = 550.0;
+  MdRrtStarConfig config;
+  MissionOptions mission;
+  std::set<std::string> formats = {"csv", "geojson"};
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto value = [&]() -> std::string {
+      if (k + 1 >= argc) throw UsageError(a + " needs a value");
+      return argv[++k];
+    };
+    auto number = [&](double lo, double hi) {
+      const std::string v = value();
+      const double x = numbers(v, 1, a)[0];
+      if (!(x >= lo && x <= hi))
+        throw UsageError(a + " must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + v);
+      return x;
+    };
+    if (a == "-h" || a == "--help") o.help = true;
+    else if (a == "--start") o.start_text = value();
+    else if (a == "--goal") o.goal_text = value();
+    else if (a == "--metric") o.metric = true;
+    else if (a == "--agl") o.agl = true;
+    else if (a == "--threats") o.threats_path = value();
+    else if (a == "--planner") o.planner = value();
+    else if (a == "--policy") o.policy_path = value();
+    else if (a == "--no-safety-filter") o.safety_filter = false;
+    else if (a == "--sensor-range") o.sensor_range = number(0.0, 1e7);
+    else if (a == "--dropout") o.dropout = number(0.0, 1.0);
+    else if (a == "--max-steps") o.max_steps = static_cast<std::size_t>(number(1, 1e7));
+    else if (a == "--time-limit") o.time_limit = number(1e-3, 3600.0);
+    else if (a == "--seed") o.seed = static_cast<std::uint64_t>(number(0, 4294967295.0));
+    else if (a == "--band") {
+      const auto b = numbers(value(), 2, a);
+      if (!(b[0] >= 0 && b[0] < b[1])) throw UsageError("--band needs 0 <= LOW < HIGH");
+      o.band_low = b[0], o.band_high = b[1];
+    } else if (a == "--min-clearance") o.config.min_clearance_m = number(0.0, 5000.0);
+    else if (a == "--speed") o.speed = number(10.0, 1000.0);
+    else if (a == "--resolution") o.resolution = number(1.0, 100000.0);
+    else if (a == "--out") o.out_prefix = value();
+    else if (a == "--tolerance") o.mission.cross_track_tolerance_m = number(1.0, 1e5);
+    else if (a == "--vertical-tolerance") o.mission.vertical_tolerance_m = number(1.0, 1e5);
+    else if (a == "--format") {
+      o.formats.clear();
+      std::stringstream list(value());
+      std::string f;
+      while (std::getline(list, f, ','))
+        if (!f.empty()) {
+          if (!kFormats.count(f))
+            throw UsageError("unknown format '" + f + "' (one of csv, geojson, kml, qgc, ardupilot)");
+          o.formats.insert(f);
+        }
+      if (o.formats.empty()) throw UsageError("--format needs at least one format");
+    } else if (a == "--dem") o.dems.push_back(value());
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "' (see --help)");
+    else o.dems.push_back(a);
+  }
+  if (o.help) return o;
+  if (o.planner != "md-rrt" && o.planner != "rfppo" && o.planner != "ifds")
+    throw UsageError("unknown planner '" + o.planner + "' (one of md-rrt, rfppo, ifds)");
+  if (!o.policy_path.empty() && o.planner != "rfppo") throw UsageError("--policy goes with --planner rfppo");
+  if (o.dems.empty()) throw UsageError("give at least one DEM file (see --help)");
+  if (o.start_text.empty() || o.goal_text.empty()) throw UsageError("--start and --goal are required (see --help)");
+  o.config.band_low_m = o.band_low, o.config.band_high_m = o.band_high;
+  o.config.seed = static_cast<std::uint32_t>(o.seed);
+  o.mission.min_clearance_m = o.config.min_clearance_m;
+  return o;
+}
+
+/// The route every output is written from: the flown (or planned) states, one per dt step.
+struct Route {
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<double> times, tracks, climbs;
+};
+
+json planMdRrt(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
+               const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const std::vector<Threat>& threats, Route& route) {
+  MdRrtStar planner(terrain, aircraft, o.config);
+  planner.setQuery({start, std::atan2(goal.y() - start.y(), goal.x() - start.x()), 0.0}, 0.0, goal, threats);
+  double planning_time = 0.0;
+  const auto status = planner.solveWithin(o.time_limit, 0, false, planning_time);
+  if (status == ompl::base::PlannerStatus::INVALID_START) throw std::invalid_argument("the start is under the ground");
+  if (status == ompl::base::PlannerStatus::INVALID_GOAL) throw std::invalid_argument("the goal is under the ground");
+  for (const PathPoint& p : planner.hasSolution() ? planner.path() : planner.closestPath()) {
+    route.positions.push_back(p.position);
+    route.times.push_back(p.time_s), route.tracks.push_back(p.track_rad), route.climbs.push_back(p.climb_rad);
+  }
+  return {{"planner", "md-rrt"},
+          {"found", planner.hasSolution()},
+          {"planning_time_s", planning_time},
+          {"first_solution_time_s", planner.firstSolutionTime() >= 0 ? json(planner.firstSolutionTime()) : json(nullptr)},
+          {"nodes", planner.nodeCount()},
+          {"iterations", planner.iterations()},
+          {"cost", planner.hasSolution() ? json(planner.bestCost()) : json(nullptr)}};
+}
+
+json metricsJson(const FlightMetrics& m) {
+  auto finite = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return {{"reached_goal", m.reached_goal}, {"terrain_collision", m.terrain_collision},
+          {"threat_collision", m.threat_collision}, {"left_map", m.left_map}, {"path_length_km", m.path_length_km},
+          {"max_climb_deg", m.max_climb_deg}, {"smoothness", m.smoothness_rad2},
+          {"min_threat_distance_m", finite(m.min_threat_distance_m)},
+          {"clearance_in_band_frac", m.clearance_in_band_frac}, {"min_clearance_m", finite(m.min_clearance_m)},
+          {"decision_ms_median", m.decision_ms_median}, {"decision_ms_p99", m.decision_ms_p99},
+          {"flight_time_s", m.flight_time_s}, {"steps", m.steps}, {"safety_filter_steps", m.safety_filter_steps}};
+}
+
+/// rfppo / ifds: the closed loop over the scenario (perception, field, correction, filter).
+json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
+              const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
+              std::unique_ptr<PolicyPilot>& pilot, Route& route) {
+  Scenario s;
+  s.terrain = terrain;
+  s.start = start;
+  s.goal = goal;
+  s.threats = threats;
+  s.aircraft = aircraft;
+  s.perception.sensor_range_m = o.sensor_range;
+  s.perception.dropout_probability = o.dropout;
+  s.band_low_m = o.band_low, s.band_high_m = o.band_high;
+  s.max_steps = o.max_steps;
+  s.seed = o.seed;
+  if (pilot) s.goal_radius_m = pilot->policy().env.goal_radius_m;
+  s.validate();
+  Flight flight;
+  json out = {{"planner", o.planner}};
+  if (pilot) {
+    PolicyFlightOptions options;
+    if (o.safety_filter) options.safety_filter = pilot->policy().env.safety;
+    flight = flyPolicy(s, *pilot, options);
+    out["policy"] = pilot->policy().source;
+    out["safety_filter"] = o.safety_filter;
+  } else {
+    FlightSimulator sim(s);
+    sim.run(FieldAction{}, s.stepLimit());
+    flight = sim.flight();
+    out["safety_filter"] = false;
+  }
+  route.positions = flight.positions;
+  route.times = flight.times, route.tracks = flight.track_angles, route.climbs = flight.climb_angles;
+  out["status"] = statusName(flight.status);
+  out["found"] = flight.status == FlightStatus::ReachedGoal;
+  out["metrics"] = metricsJson(computeMetrics(flight, s));
+  return out;
+}
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write '" + path + "'");
+}
+
+void writeRoute(const Options& o, const Terrain& terrain, const Route& r, json& summary) {
+  const std::size_t n = r.positions.size();
+  std::vector<double> xs, ys, lons(n), lats(n);
+  for (const auto& p : r.positions) xs.push_back(p.x()), ys.push_back(p.y());
+  if (terrain.frame()) terrain.frame()->toLonLat(xs.data(), ys.data(), lons.data(), lats.data(), n);
+  if (o.formats.count("csv")) {
+    std::ostringstream csv;
+    csv << "t_s,x_m,y_m,z_m,lon_deg,lat_deg,alt_m,track_deg,climb_deg,height_above_ground_m\n";
+    csv.precision(15);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d& p = r.positions[k];
+      csv << r.times[k] << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << lons[k] << ',' << lats[k] << ','
+          << p.z() << ',' << r.tracks[k] / kDeg << ',' << r.climbs[k] / kDeg << ','
+          << p.z() - terrain.heightClamped(p.x(), p.y()) << '\n';
+    }
+    writeFile(o.out_prefix + ".csv", csv.str());
+    summary["csv"] = o.out_prefix + ".csv";
+  }
+  if (o.formats.count("geojson")) {
+    json coords = json::array();
+    for (std::size_t k = 0; k < n; ++k) coords.push_back({lons[k], lats[k], r.positions[k].z()});
+    const json geo = {{"type", "FeatureCollection"},
+                      {"features", json::array({{{"type", "Feature"},
+                                                 {"geometry", {{"type", "LineString"}, {"coordinates", coords}}},
+                                                 {"properties", summary}}})}};
+    writeFile(o.out_prefix + ".geojson", geo.dump(1) + "\n");
+    summary["geojson"] = o.out_prefix + ".geojson";
+  }
+}
+
+void writeMission(const Options& o, const Terrain& terrain, const AircraftConfig& aircraft, const Route& r, json& summary) {
+  const bool wanted = o.formats.count("kml") || o.formats.count("qgc") || o.formats.count("ardupilot");
+  if (!wanted || r.positions.size() < 2) return;
+  const Mission m = thinRoute(r.positions, terrain, aircraft, o.mission);
+  summary["mission"] = {{"waypoints", m.waypoints.size()},
+                        {"cross_track_tolerance_m", o.mission.cross_track_tolerance_m},
+                        {"vertical_tolerance_m", o.mission.vertical_tolerance_m},
+                        {"max_cross_track_m", m.check.max_cross_track_m},
+                        {"max_vertical_m", m.check.max_vertical_m},
+                        {"min_leg_clearance_m", m.check.min_clearance_m},
+                        {"max_leg_climb_deg", m.check.max_climb_rad / kDeg},
+                        {"max_leg_dive_deg", m.check.max_dive_rad / kDeg},
+                        {"clearance_failures", m.check.clearance_failures},
+                        {"climb_failures", m.check.climb_failures},
+                        {"turn_infeasible_waypoints", m.check.turn_infeasible_waypoints},
+                        {"altitudes", "absolute (MAV_FRAME_GLOBAL, above mean sea level), the DEM's vertical datum"}};
+  if (o.formats.count("qgc")) {
+    writeFile(o.out_prefix + ".plan", qgcPlanJson(m, terrain, aircraft.cruise_speed_m_s));
+    summary["qgc"] = o.out_prefix + ".plan";
+  }
+  if (o.formats.count("ardupilot")) {
+    writeFile(o.out_prefix + ".waypoints", ardupilotWaypoints(m, terrain));
+    summary["ardupilot"] = o.out_prefix + ".waypoints";
+  }
+  if (o.formats.count("kml")) {
+    writeFile(o.out_prefix + ".kml", missionKml(m, r.positions, terrain));
+    summary["kml"] = o.out_prefix + ".kml";
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
-  std::vector<std::string> dems;
-  std::string start_text, goal_text, threats_path, out_prefix;
-  bool metric = false, agl = false;
-  double time_limit = 2.0, speed = 150.0, resolution = 0.0;
-  MdRrtStarConfig config;
+  Options o;
   try {
-    for (int k = 1; k < argc; ++k) {
-      const std::string a = argv[k];
-      auto value = [&]() -> std::string {
-        if (k + 1 >= argc) throw UsageError(a + " needs a value");
-        return argv[++k];
-      };
-      auto number = [&](double lo, double hi) {
-        const std::string v = value();
-        const double x = numbers(v, 1, a)[0];
-        if (!(x >= lo && x <= hi)) throw UsageError(a + " must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + v);
-        return x;
-      };
-      if (a == "-h" || a == "--help") {
-        std::cout << kHelp;
-        return 0;
-      } else if (a == "--start") start_text = value();
-      else if (a == "--goal") goal_text = value();
-      else if (a == "--metric") metric = true;
-      else if (a == "--agl") agl = true;
-      else if (a == "--threats") threats_path = value();
-      else if (a == "--time-limit") time_limit = number(1e-3, 3600.0);
-      else if (a == "--seed") config.seed = static_cast<std::uint32_t>(number(0, 4294967295.0));
-      else if (a == "--band") {
-        const auto b = numbers(value(), 2, a);
-        if (!(b[0] >= 0 && b[0] < b[1])) throw UsageError("--band needs 0 <= LOW < HIGH");
-        config.band_low_m = b[0], config.band_high_m = b[1];
-      } else if (a == "--min-clearance") config.min_clearance_m = number(0.0, 5000.0);
-      else if (a == "--speed") speed = number(10.0, 1000.0);
-      else if (a == "--resolution") resolution = number(1.0, 100000.0);
-      else if (a == "--out") out_prefix = value();
-      else if (a == "--dem") dems.push_back(value());
-      else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "' (see --help)");
-      else dems.push_back(a);
-    }
-    if (dems.empty()) throw UsageError("give at least one DEM file (see --help)");
-    if (start_text.empty() || goal_text.empty()) throw UsageError("--start and --goal are required (see --help)");
+    o = parse(argc, argv);
   } catch (const UsageError& e) {
     std::cerr << "rfppo-plan: error: " << e.what() << "\n";
     return 2;
   }
+  if (o.help) {
+    std::cout << kHelp;
+    return 0;
+  }
   try {
+    // everything that can be refused is read before anything is written
+    std::unique_ptr<PolicyPilot> pilot;
+    if (o.planner == "rfppo") pilot = std::make_unique<PolicyPilot>(loadPolicyFile(o.policy_path.empty() ? defaultPolicy() : o.policy_path));
     DemLoadConfig dc;
-    dc.resolution_m = resolution;
-    auto terrain = std::make_shared<Terrain>(loadDem(dems, dc));
-    if (!metric && !terrain->frame()) throw std::invalid_argument("the DEM has no geographic frame; use --metric");
-    const Eigen::Vector3d start = toMetric(*terrain, numbers(start_text, 3, "--start"), metric, agl, "start");
-    const Eigen::Vector3d goal = toMetric(*terrain, numbers(goal_text, 3, "--goal"), metric, agl, "goal");
-    const std::vector<Threat> threats = threats_path.empty() ? std::vector<Threat>{} : readThreats(threats_path, *terrain);
+    dc.resolution_m = o.resolution;
+    auto terrain = std::make_shared<Terrain>(loadDem(o.dems, dc));
+    if (!o.metric && !terrain->frame()) throw std::invalid_argument("the DEM has no geographic frame; use --metric");
+    if (!o.out_prefix.empty() && !terrain->frame() &&
+        (o.formats.count("kml") || o.formats.count("qgc") || o.formats.count("ardupilot") || o.formats.count("geojson")))
+      throw std::invalid_argument("geographic outputs need a DEM with a geographic frame");
+    const Eigen::Vector3d start = toMetric(*terrain, numbers(o.start_text, 3, "--start"), o.metric, o.agl, "start");
+    const Eigen::Vector3d goal = toMetric(*terrain, numbers(o.goal_text, 3, "--goal"), o.metric, o.agl, "goal");
+    const std::vector<Threat> threats = o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, *terrain);
     AircraftConfig aircraft;
-    aircraft.cruise_speed_m_s = speed;
-    MdRrtStar planner(terrain, aircraft, config);
-    planner.setQuery({start, std::atan2(goal.y() - start.y(), goal.x() - start.x()), 0.0}, 0.0, goal, threats);
-    planner.setup();
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto status = planner.solve(ompl::base::timedPlannerTerminationCondition(time_limit));
-    const double planning_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (status == ompl::base::PlannerStatus::INVALID_START) throw std::invalid_argument("the start is under the ground");
-    if (status == ompl::base::PlannerStatus::INVALID_GOAL) throw std::invalid_argument("the goal is under the ground");
-    const std::vector<PathPoint> path = planner.hasSolution() ? planner.path() : planner.closestPath();
+    aircraft.cruise_speed_m_s = o.speed;
+    aircraft.min_clearance_m = o.config.min_clearance_m;
+    Route route;
+    json summary = o.planner == "md-rrt" ? planMdRrt(o, terrain, aircraft, start, goal, threats, route)
+                                         : flyField(o, terrain, aircraft, start, goal, threats, pilot, route);
     double length = 0, max_climb = 0, min_clearance = INFINITY;
-    for (std::size_t k = 1; k < path.size(); ++k) {
-      const Eigen::Vector3d seg = path[k].position - path[k - 1].position;
+    for (std::size_t k = 1; k < route.positions.size(); ++k) {
+      const Eigen::Vector3d seg = route.positions[k] - route.positions[k - 1];
       length += seg.norm();
       max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
-      min_clearance = std::min(min_clearance, terrain->clearance(path[k - 1].position, path[k].position).min_clearance_m);
+      min_clearance = std::min(min_clearance, terrain->clearance(route.positions[k - 1], route.positions[k]).min_clearance_m);
     }
-    json summary = {{"found", planner.hasSolution()},
-                    {"path_length_km", length / 1000.0},
-                    {"max_climb_deg", max_climb / kDeg},
-                    {"min_clearance_m", std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr)},
-                    {"planning_time_s", planning_time},
-                    {"first_solution_time_s", planner.firstSolutionTime() >= 0 ? json(planner.firstSolutionTime()) : json(nullptr)},
-                    {"nodes", planner.nodeCount()},
-                    {"iterations", planner.iterations()},
-                    {"cost", planner.hasSolution() ? json(planner.bestCost()) : json(nullptr)},
-                    {"points", path.size()}};
-    if (!out_prefix.empty()) {
-      std::vector<double> xs, ys, lons(path.size()), lats(path.size());
-      for (const PathPoint& p : path) xs.push_back(p.position.x()), ys.push_back(p.position.y());
-      if (terrain->frame()) terrain->frame()->toLonLat(xs.data(), ys.data(), lons.data(), lats.data(), path.size());
-      std::ofstream csv(out_prefix + ".csv");
-      csv << "t_s,x_m,y_m,z_m,lon_deg,lat_deg,alt_m,track_deg,climb_deg,height_above_ground_m\n";
-      csv.precision(10);
-      json coords = json::array();
-      for (std::size_t k = 0; k < path.size(); ++k) {
-        const PathPoint& p = path[k];
-        csv << p.time_s << ',' << p.position.x() << ',' << p.position.y() << ',' << p.position.z() << ','
-            << lons[k] << ',' << lats[k] << ',' << p.position.z() << ',' << p.track_rad / kDeg << ','
-            << p.climb_rad / kDeg << ',' << p.position.z() - terrain->height(p.position.x(), p.position.y()) << '\n';
-        coords.push_back({lons[k], lats[k], p.position.z()});
-      }
-      if (!csv) throw std::runtime_error("cannot write '" + out_prefix + ".csv'");
-      json geo = {{"type", "FeatureCollection"},
-                  {"features", json::array({{{"type", "Feature"},
-                                             {"geometry", {{"type", "LineString"}, {"coordinates", coords}}},
-                                             {"properties", summary}}})}};
-      std::ofstream gj(out_prefix + ".geojson");
-      gj << geo.dump(1) << '\n';
-      if (!gj) throw std::runtime_error("cannot write '" + out_prefix + ".geojson'");
-      summary["csv"] = out_prefix + ".csv";
-      summary["geojson"] = out_prefix + ".geojson";
+    summary["path_length_km"] = length / 1000.0;
+    summary["max_climb_deg"] = max_climb / kDeg;
+    summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
+    summary["points"] = route.positions.size();
+    if (!o.out_prefix.empty()) {
+      writeMission(o, *terrain, aircraft, route, summary);
+      writeRoute(o, *terrain, route, summary);
     }
     std::cout << summary.dump(2) << std::endl;
-    return planner.hasSolution() ? 0 : 3;
+    return summary.value("found", false) ? 0 : 3;
   } catch (const FileNotFound& e) {
     std::cerr << "rfppo-plan: error: " << e.what() << "\n";
     return 1;

@@ -30,6 +30,8 @@ py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py:
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 
+}  // namespace
+
 /// A DenseNetwork from [(W [inputs, outputs], b [outputs]), ...] (numpy, float32).
 DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
   DenseNetwork net;
@@ -46,8 +48,6 @@ DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
   }
   return net;
 }
-
-}  // namespace
 
 void bindEnv(py::module_& m) {
   m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;

@@ -17,6 +17,7 @@ void bindTerrain(py::module_& m);
 void bindPhysics(py::module_& m);
 void bindEnv(py::module_& m);
 void bindPlanner(py::module_& m);
+void bindPolicy(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "rfppo compiled core (terrain, physics, planners)";
@@ -43,4 +44,5 @@ PYBIND11_MODULE(_core, m) {
   bindPhysics(m);
   bindEnv(m);
   bindPlanner(m);
+  bindPolicy(m);
 }

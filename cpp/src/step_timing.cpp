@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace rfppo {
@@ -26,6 +27,20 @@ double timeDecisionStep(const AircraftState& state, const Eigen::Vector3d& goal,
     times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats);
   }
   if (!sink.allFinite()) throw std::runtime_error("non-finite step result");
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
+}
+
+double timePolicyStep(PolicyPilot& pilot, const FlightSimulator& sim, int samples, int repeats) {
+  if (samples < 1 || repeats < 1) throw std::invalid_argument("samples and repeats must be >= 1");
+  std::vector<double> times;
+  double sink = 0.0;
+  for (int s = 0; s < samples; ++s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeats; ++r) sink += pilot.act(sim).rho;
+    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats);
+  }
+  if (!std::isfinite(sink)) throw std::runtime_error("non-finite policy action");
   std::sort(times.begin(), times.end());
   return times[times.size() / 2];
 }

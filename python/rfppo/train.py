@@ -274,7 +274,7 @@ class Trainer:
         finally:
             torch.set_flush_denormal(flushed_before)
             restore()
-        save_checkpoint(self.out / CHECKPOINT_FILE, self.payload())
+        self._save(CHECKPOINT_FILE)
         log.close()
         return {"global_step": self.global_step, "updates": self.update, "history": self.history,
                 "interrupted": self.interrupted}
@@ -304,7 +304,17 @@ class Trainer:
             if cfg.eval_every and self.update % cfg.eval_every == 0:  # validate, keep the best
                 self._validate(log)
             if cfg.checkpoint_every and self.update % cfg.checkpoint_every == 0:
-                save_checkpoint(self.out / CHECKPOINT_FILE, self.payload())
+                self._save(CHECKPOINT_FILE)
+
+    def _save(self, name: str) -> None:
+        """A checkpoint, and for the rfppo env its policy file beside it (NAME.policy.safetensors,
+        what rfppo-plan and the C++ API read)."""
+        payload = self.payload()
+        save_checkpoint(self.out / name, payload)
+        if self.cfg.env_id == "rfppo/TFTA-v0":
+            from rfppo.policy_file import policy_path_for, write_policy_file
+
+            write_policy_file(policy_path_for(self.out / name), payload)
 
     def _update(self, *buffers) -> dict[str, float]:
         return self.ppo(*buffers)
@@ -335,7 +345,7 @@ class Trainer:
         score = validation_score(result)
         if self.best_score is None or score > self.best_score:
             self.best_score = score
-            save_checkpoint(self.out / BEST_FILE, self.payload())
+            self._save(BEST_FILE)
 
 
 def write_config(cfg: TrainConfig, out: Path) -> None:

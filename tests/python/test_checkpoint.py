@@ -68,18 +68,21 @@ def test_the_command_lines_refuse_a_hostile_checkpoint_without_running_it(tmp_pa
             assert not marker.exists(), f"{args[0]} ran the file's code"
 
 
-def _float64_reference_actions(payload, observations):
+def _float64_reference_actions(path, observations):
     """The actions as rfppo computed them when the shipped policy was the pickle policy.pt: the
-    actor in float64 numpy (its x = W x + b per layer, ReLU between, tanh)."""
-    state, rms = payload["actor"], payload["obs_rms"]
-    names = sorted({k.rsplit(".", 1)[0] for k in state if k.startswith("body.")}, key=lambda n: int(n.split(".")[1]))
-    inv_std = 1.0 / np.sqrt(np.asarray(rms["var"], np.float64) + 1e-8)
+    actor in float64 numpy (x = W x + b per layer, ReLU between, tanh), here from the weights of
+    the policy file (read as plain tensors)."""
+    from safetensors.numpy import load_file
+
+    t = load_file(str(path))
+    layers = sorted({k.split("/")[1] for k in t if k.startswith("actor/layer_")}, key=lambda n: int(n.split("_")[1]))
+    inv_std = 1.0 / np.sqrt(t["observation/var"] + 1e-8)
     out = []
     for o in observations:
-        x = np.clip((np.asarray(o, np.float64) - np.asarray(rms["mean"], np.float64)) * inv_std, -10.0, 10.0)
-        for k, n in enumerate(names):
-            x = np.asarray(state[f"{n}.weight"], np.float64) @ x + np.asarray(state[f"{n}.bias"], np.float64)
-            if k < len(names) - 1:
+        x = np.clip((np.asarray(o, np.float64) - t["observation/mean"]) * inv_std, -10.0, 10.0)
+        for k, n in enumerate(layers):
+            x = np.ascontiguousarray(t[f"actor/{n}/weight"].T, np.float64) @ x + t[f"actor/{n}/bias"].astype(np.float64)
+            if k < len(layers) - 1:
                 x = np.maximum(x, 0.0)
         out.append(np.tanh(x))
     return np.stack(out)
@@ -89,10 +92,10 @@ def test_the_shipped_policy_flies_as_before_its_conversion():
     # observations of real flights and the old policy.pt's actions on them, recorded before the
     # conversion (tests/data/README.md)
     ref = np.load(DATA / "shipped_policy_actions.npz")
-    payload = checkpoint.load_checkpoint(rfppo.policy.shipped_policy_path())
-    # the converted file holds the same weights and statistics, bit for bit: the old code path
-    # gives the recorded actions exactly
-    np.testing.assert_array_equal(_float64_reference_actions(payload, ref["observations"]), ref["actions"])
+    # the shipped policy file holds the same weights and statistics, bit for bit: the old code
+    # path gives the recorded actions exactly
+    np.testing.assert_array_equal(_float64_reference_actions(rfppo.policy.shipped_policy_path(), ref["observations"]),
+                                  ref["actions"])
     # and PolicyController (the C++ policy in float32, as the training rollouts ran it) agrees
     controller = rfppo.PolicyController.load()
     assert ref["observations"].shape == (1000, controller.native_config.observation_size)

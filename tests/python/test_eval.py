@@ -99,7 +99,7 @@ def test_paper_table_set(pyrenees):
 
 @pytest.mark.parametrize("args, message", [
     (["--planners", "rfppo,astar"], "unknown planner(s) astar"),
-    (["--policy", "/nonexistent/policy.pt"], "no checkpoint"),
+    (["--policy", "/nonexistent/policy.pt"], "no policy or checkpoint"),
     (["--terrain", "/nonexistent/dem.tif"], "dem.tif"),
     (["--scenarios", "0"], "--scenarios must lie in"),
 ])

@@ -6,6 +6,7 @@
 
 #include "rfppo/aircraft.hpp"
 #include "rfppo/fluid_field.hpp"
+#include "rfppo/policy_pilot.hpp"
 
 namespace rfppo {
 
@@ -15,5 +16,9 @@ namespace rfppo {
 double timeDecisionStep(const AircraftState& state, const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
                         double t_s, const Terrain& terrain, const FieldAction& action, const AircraftConfig& aircraft,
                         const FluidFieldConfig& field, double dt_s, bool ground_safety, int samples, int repeats);
+
+/// Median over `samples` of the mean seconds of `repeats` policy decisions (observation,
+/// normalisation, actor, action map) of `pilot` on the flight `sim` (rfppo-plan's policy step).
+double timePolicyStep(PolicyPilot& pilot, const FlightSimulator& sim, int samples, int repeats);
 
 }  // namespace rfppo

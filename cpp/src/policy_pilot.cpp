@@ -1,0 +1,40 @@
+#include "rfppo/policy_pilot.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+namespace rfppo {
+
+PolicyPilot::PolicyPilot(PolicyFile policy) : policy_(std::move(policy)) {
+  const std::size_t dim = policy_.env.observationSize();
+  raw_.resize(dim);
+  normalized_.resize(dim);
+}
+
+void PolicyPilot::reset() { previous_.fill(0.0f); }
+
+FieldAction PolicyPilot::act(const FlightSimulator& sim) {
+  const Scenario& sc = sim.scenario();
+  buildObservation(sim, policy_.env, std::max(1.0, (sc.goal - sc.start).norm()), previous_.data(), raw_.data());
+  if (policy_.normalize)
+    policy_.statistics.normalize(raw_.data(), 1, policy_.obs_clip, normalized_.data());
+  else
+    normalized_ = raw_;
+  policy_.policy.mean(normalized_.data(), 1, previous_.data(), scratch_);
+  return policy_.env.action.map(previous_.data());
+}
+
+Flight flyPolicy(const Scenario& scenario, PolicyPilot& pilot, const PolicyFlightOptions& options) {
+  FlightSimulator sim(scenario);
+  sim.setSafetyFilter(options.safety_filter);
+  pilot.reset();
+  const std::size_t limit = options.max_steps > 0 ? options.max_steps : scenario.stepLimit();
+  for (std::size_t k = 0; k < limit && !sim.done(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const FieldAction action = pilot.act(sim);
+    sim.step(action, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return sim.flight();
+}
+
+}  // namespace rfppo

@@ -1,0 +1,104 @@
+"""Policy files (format rfppo-policy/1, rfppo/policy_file.hpp): a trained actor, its frozen
+observation statistics and the env settings it was trained with, in a safetensors file that
+C++ reads with no Python (rfppo-plan --planner rfppo, the C++ API) and that PolicyController
+reads through the same C++ reader. rfppo-train writes NAME.policy.safetensors next to every
+checkpoint NAME.safetensors; ``export_policy`` turns any checkpoint into one."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rfppo import _core
+
+FORMAT = _core.POLICY_FILE_FORMAT
+SUFFIX = ".policy.safetensors"
+
+
+def policy_path_for(checkpoint_path: str | os.PathLike) -> Path:
+    """checkpoint.safetensors -> checkpoint.policy.safetensors"""
+    p = Path(checkpoint_path)
+    return p.with_name(p.name[: -len(".safetensors")] + SUFFIX if p.name.endswith(".safetensors") else p.name + SUFFIX)
+
+
+def is_policy_file(path: str | os.PathLike) -> bool:
+    """True when the file is a safetensors file of the policy format (reads the header only)."""
+    try:
+        with open(path, "rb") as fh:
+            n = int.from_bytes(fh.read(8), "little")
+            if not 2 <= n <= 100_000_000:
+                return False
+            header = json.loads(fh.read(n))
+        return header.get("__metadata__", {}).get("format") == FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _actor_layers(actor_state: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(W [inputs, outputs], b) float32 per layer from the torch.nn.Linear layout of a checkpoint."""
+    names = sorted({k.rsplit(".", 1)[0] for k in actor_state if k.startswith("body.")},
+                   key=lambda n: int(n.split(".")[1]))
+    return [(np.ascontiguousarray(np.asarray(actor_state[f"{n}.weight"], np.float32).T),
+             np.asarray(actor_state[f"{n}.bias"], np.float32)) for n in names]
+
+
+def policy_from_checkpoint(payload: dict[str, Any], source: str = "<checkpoint>") -> _core.PolicyFile:
+    """The policy of a training checkpoint of the rfppo env (its actor, statistics, env settings)."""
+    from rfppo.envs import EnvConfig
+
+    cfg = payload["config"]
+    if cfg.get("env_id") != "rfppo/TFTA-v0":
+        raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r}, not rfppo/TFTA-v0")
+    env = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
+    rms = payload["obs_rms"]
+    return _core.PolicyFile(_actor_layers(payload["actor"]), np.asarray(payload["actor"]["log_std"], np.float32),
+                            np.asarray(rms["mean"], np.float64), np.asarray(rms["var"], np.float64),
+                            bool(cfg.get("norm_obs", True)), float(cfg.get("obs_clip", 10.0)), env.to_native(),
+                            str(cfg.get("aircraft", "paper")), source)
+
+
+def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
+    """Writes the policy of checkpoint `payload` (atomically) and returns the path."""
+    from safetensors.numpy import save
+
+    import rfppo
+
+    policy = policy_from_checkpoint(payload)  # checks everything first
+    tensors: dict[str, np.ndarray] = {}
+    for k, (w, b) in enumerate(_actor_layers(payload["actor"])):
+        tensors[f"actor/layer_{k}/weight"], tensors[f"actor/layer_{k}/bias"] = w, b
+    tensors["actor/log_std"] = np.asarray(payload["actor"]["log_std"], np.float32)
+    tensors["observation/mean"] = np.asarray(policy.obs_mean, np.float64)
+    tensors["observation/var"] = np.asarray(policy.obs_var, np.float64)
+    document = {"rfppo_version": rfppo.__version__, "observation_size": policy.observation_size, "action_size": 4,
+                "normalize": policy.normalize, "obs_clip": policy.obs_clip, "aircraft": policy.aircraft,
+                "env_config": policy.env_config}
+    data = save(tensors, metadata={"format": FORMAT, "policy": json.dumps(document, allow_nan=False)})
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
+    """A policy from a policy file, a training checkpoint or a run folder (its checkpoint's policy
+    file when there is one, else the checkpoint). Missing: FileNotFoundError; bad: ValueError."""
+    from rfppo.checkpoint import load_checkpoint, resolve_checkpoint_path
+
+    path = Path(path)
+    if path.is_dir():
+        candidate = policy_path_for(resolve_checkpoint_path(path))
+        path = candidate if candidate.exists() else resolve_checkpoint_path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no policy or checkpoint at '{path}'")
+    if is_policy_file(path):
+        return _core.PolicyFile.load(str(path))
+    return policy_from_checkpoint(load_checkpoint(path), str(path))
