@@ -96,7 +96,13 @@ def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any]) -> None:
 
     tensors: dict[str, np.ndarray] = {}
     document = _split(payload, "", tensors)
-    data = save(tensors, metadata={"format": CHECKPOINT_FORMAT, "payload": json.dumps(document, allow_nan=False)})
+    atomic_write_bytes(path, save(tensors, metadata={"format": CHECKPOINT_FORMAT,
+                                                     "payload": json.dumps(document, allow_nan=False)}))
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Writes to a temporary file in the same folder, syncs it, then renames it over `path`: a
+    reader sees the old file or the new one, never a torn one."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:

@@ -160,11 +160,10 @@ def simulate(scenario: Scenario, controller: Controller, max_steps: int | None =
                                        else safety_filter)
     if settings is not None and isinstance(controller, GlobalRRTController):
         raise ValueError("the safety filter acts on field actions; the global RRT* baseline flies a path")
-    from rfppo.policy import PolicyController
-
-    if isinstance(controller, PolicyController) and type(controller).act is PolicyController.act and limit > 0:
+    pilot = getattr(controller, "native_pilot", None)  # a PolicyController: the C++ pilot its act() asks
+    if isinstance(pilot, _core.PolicyPilot) and limit > 0:
         # the whole closed loop in C++: the same pilot as PolicyController.act, step for step
-        arrays, metrics = _core.fly_policy(scenario.native, controller.pilot, settings, limit)
+        arrays, metrics = _core.fly_policy(scenario.native, pilot, settings, limit)
         return Flight(scenario, arrays, metrics)
     sim = _core.FlightSimulator(scenario.native, settings)
     if isinstance(controller, IFDSController):

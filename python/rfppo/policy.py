@@ -69,3 +69,8 @@ class PolicyController:
 
     def act(self, state) -> tuple[float, float, float, float]:
         return self.pilot.act(state.simulator)
+
+    @property
+    def native_pilot(self):
+        """The C++ pilot simulate() flies the whole loop with (None when a subclass changes act)."""
+        return self.pilot if type(self).act is PolicyController.act else None

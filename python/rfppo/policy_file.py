@@ -66,6 +66,7 @@ def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
     from safetensors.numpy import save
 
     import rfppo
+    from rfppo.checkpoint import atomic_write_bytes
 
     policy = policy_from_checkpoint(payload)  # checks everything first
     tensors: dict[str, np.ndarray] = {}
@@ -77,15 +78,8 @@ def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
     document = {"rfppo_version": rfppo.__version__, "observation_size": policy.observation_size, "action_size": 4,
                 "normalize": policy.normalize, "obs_clip": policy.obs_clip, "aircraft": policy.aircraft,
                 "env_config": policy.env_config}
-    data = save(tensors, metadata={"format": FORMAT, "policy": json.dumps(document, allow_nan=False)})
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    return path
+    atomic_write_bytes(path, save(tensors, metadata={"format": FORMAT, "policy": json.dumps(document, allow_nan=False)}))
+    return Path(path)
 
 
 def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
