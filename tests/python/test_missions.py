@@ -163,3 +163,13 @@ def test_the_python_api_reads_the_same_policy_file_and_refuses_a_foreign_one(tmp
     with pytest.raises(ValueError, match="junk.safetensors"):
         rfppo._core.PolicyFile.load(str(tmp_path / "junk.safetensors"))
     assert math.isfinite(controller.action(np.zeros(54, np.float32))[0])
+
+
+def test_the_shipped_policy_is_found_beside_the_installed_program(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "RFPPO_POLICY"}
+    out = subprocess.run([PLAN, default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl",
+                          "--planner", "rfppo", "--max-steps", "20"], capture_output=True, text=True, timeout=120, env=env)
+    if "none found beside rfppo-plan" in out.stderr:
+        pytest.skip("rfppo-plan is not installed beside the package (a source-tree build)")
+    assert out.returncode in (0, 3), out.stderr
+    assert json.loads(out.stdout)["policy"].endswith(os.path.join("rfppo", "data", "policy.safetensors"))
