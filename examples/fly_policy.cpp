@@ -1,7 +1,7 @@
 // The C++ API in one page: load a DEM and a policy file (rfppo-train writes NAME.policy.safetensors
 // beside every checkpoint), fly the paper's scenario of a seed in closed loop among its moving
-// threats, and print what happened. Build: link rfppo::core (see examples/CMakeLists part of the
-// top-level CMakeLists.txt). Run: rfppo-example-fly DEM POLICY [SEED]
+// threats, and print what happened. Build: link rfppo::core (the top-level CMakeLists.txt builds
+// this file as rfppo-example-fly). Run: rfppo-example-fly DEM POLICY [SEED]
 #include <iostream>
 #include <memory>
 #include <string>

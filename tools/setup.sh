@@ -36,7 +36,12 @@ fi
 "$PYTHON" -c "import sys; sys.exit(sys.version_info < (3, 11))" || {
   echo "[setup] rfppo needs Python >= 3.11, $PYTHON is $("$PYTHON" --version)" >&2; exit 1; }
 
-# ---- virtual environment
+# ---- virtual environment (made again when an existing one comes from another interpreter)
+base_of() { "$1" -c "import sys; print(sys.base_prefix, sys.version_info[:2])" 2>/dev/null; }
+if [ -x .venv/bin/python ] && [ "$(base_of .venv/bin/python)" != "$(base_of "$PYTHON")" ]; then
+  log "the existing .venv was made from another Python than $PYTHON; making it again"
+  rm -rf .venv
+fi
 if [ ! -x .venv/bin/python ]; then
   log "creating .venv"
   "$PYTHON" -m venv .venv

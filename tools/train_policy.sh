@@ -3,8 +3,8 @@
 # the best validation checkpoint, its config and its training curve into python/rfppo/data/, and
 # evaluates it (behind the safety filter, as PolicyController flies it, and bare) against IFDS on
 # the 100 test seeds (Scenario.paper 1000000-1000099).
-#   bash tools/train_policy.sh [--no-key-points] [--seed N]      (about 6 min without key points,
-#                                                                 25 min with, on 2 cores)
+#   bash tools/train_policy.sh [--no-key-points] [--seed N]   (6 M steps with key points: 11.3 min
+#                                                              alone on the 2-core VM, docs/benchmarks.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh >/dev/null

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -56,8 +57,10 @@ const char* kHelp =
     "                          default: $RFPPO_POLICY, else the policy shipped with the rfppo package)\n"
     "  --no-safety-filter      rfppo / ifds: fly without the look-ahead safety filter (rfppo has it on,\n"
     "                          with the settings it was trained with; ifds has it off)\n"
-    "  --sensor-range M        rfppo / ifds: threats are perceived within M metres (default 10000)\n"
-    "  --dropout P             rfppo / ifds: probability a perceived threat is lost for a step (0.05)\n"
+    "  --sensor-range M        rfppo / ifds: threats are perceived within M metres (default: the\n"
+    "                          policy's training setting; ifds 10000)\n"
+    "  --dropout P             rfppo / ifds: probability a perceived threat is lost for a step (the\n"
+    "                          policy's training setting; ifds 0.05)\n"
     "  --max-steps N           rfppo / ifds: step limit (default: 3 x the straight-line time)\n"
     "  --time-limit S          md-rrt: planning time in seconds (default 2)\n"
     "  --seed N                random seed: MD-RRT*'s, or the perception dropouts' (default 1)\n"
@@ -151,10 +154,12 @@ struct Options {
   std::vector<std::string> dems;
   std::string start_text, goal_text, threats_path, out_prefix, planner = "md-rrt", policy_path;
   bool metric = false, agl = false, safety_filter = true, help = false;
-  double time_limit = 2.0, speed = 150.0, resolution = 0.0, sensor_range = 10000.0, dropout = 0.05;
+  double time_limit = 2.0, speed = AircraftConfig{}.cruise_speed_m_s, resolution = 0.0;
+  // perception: the policy's env config for --planner rfppo, else the paper's (PerceptionConfig)
+  std::optional<double> sensor_range, dropout;
   std::size_t max_steps = 0;
   std::uint64_t seed = 1;
-  double band_low = 450.0, band_high = 550.0;
+  double band_low = Scenario{}.band_low_m, band_high = Scenario{}.band_high_m;
   MdRrtStarConfig config;
   MissionOptions mission;
   std::set<std::string> formats = {"csv", "geojson"};
@@ -274,8 +279,10 @@ json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraft
   s.goal = goal;
   s.threats = threats;
   s.aircraft = aircraft;
-  s.perception.sensor_range_m = o.sensor_range;
-  s.perception.dropout_probability = o.dropout;
+  const PerceptionConfig paper;
+  s.perception.sensor_range_m = o.sensor_range.value_or(pilot ? pilot->policy().env.sensor_range_m : paper.sensor_range_m);
+  s.perception.dropout_probability =
+      o.dropout.value_or(pilot ? pilot->policy().env.dropout_probability : paper.dropout_probability);
   s.band_low_m = o.band_low, s.band_high_m = o.band_high;
   s.max_steps = o.max_steps;
   s.seed = o.seed;
@@ -387,7 +394,12 @@ int main(int argc, char** argv) {
   try {
     // everything that can be refused is read before anything is written
     std::unique_ptr<PolicyPilot> pilot;
-    if (o.planner == "rfppo") pilot = std::make_unique<PolicyPilot>(loadPolicyFile(o.policy_path.empty() ? defaultPolicy() : o.policy_path));
+    if (o.planner == "rfppo") {
+      pilot = std::make_unique<PolicyPilot>(loadPolicyFile(o.policy_path.empty() ? defaultPolicy() : o.policy_path));
+      if (pilot->policy().aircraft != "paper")
+        throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
+                                    pilot->policy().aircraft + "'; this rfppo knows: paper");
+    }
     DemLoadConfig dc;
     dc.resolution_m = o.resolution;
     auto terrain = std::make_shared<Terrain>(loadDem(o.dems, dc));

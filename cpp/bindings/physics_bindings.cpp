@@ -149,9 +149,15 @@ void bindPhysics(py::module_& m) {
              a.validate();
              return a;
            }),
-           py::arg("cruise_speed") = 150.0, py::arg("max_bank_deg") = 45.0, py::arg("max_climb_deg") = 25.0,
-           py::arg("max_dive_deg") = 25.0, py::arg("max_load_factor") = 2.5, py::arg("min_load_factor") = 0.0,
-           py::arg("min_clearance") = 100.0, py::arg("safety_horizon") = 30.0)
+           // the defaults are AircraftConfig's own (one definition)
+           py::arg("cruise_speed") = AircraftConfig{}.cruise_speed_m_s,
+           py::arg("max_bank_deg") = AircraftConfig{}.max_bank_rad / kDeg,
+           py::arg("max_climb_deg") = AircraftConfig{}.max_climb_rad / kDeg,
+           py::arg("max_dive_deg") = AircraftConfig{}.max_dive_rad / kDeg,
+           py::arg("max_load_factor") = AircraftConfig{}.max_load_factor,
+           py::arg("min_load_factor") = AircraftConfig{}.min_load_factor,
+           py::arg("min_clearance") = AircraftConfig{}.min_clearance_m,
+           py::arg("safety_horizon") = AircraftConfig{}.safety_horizon_s)
       .def_property_readonly("cruise_speed", [](const AircraftConfig& a) { return a.cruise_speed_m_s; })
       .def_property_readonly("max_bank_deg", [](const AircraftConfig& a) { return a.max_bank_rad / kDeg; })
       .def_property_readonly("max_climb_deg", [](const AircraftConfig& a) { return a.max_climb_rad / kDeg; })
@@ -172,8 +178,9 @@ void bindPhysics(py::module_& m) {
              c.validate();
              return c;
            }),
-           py::arg("influence_radius") = 20000.0, py::arg("moving_lambda") = 2.0,
-           py::arg("safe_height") = 500.0, py::arg("ground_gain") = 1.0, py::arg("min_height") = 1.0)
+           py::arg("influence_radius") = FluidFieldConfig{}.influence_radius_m,
+           py::arg("moving_lambda") = FluidFieldConfig{}.moving_lambda, py::arg("safe_height") = FluidFieldConfig{}.safe_height_m,
+           py::arg("ground_gain") = FluidFieldConfig{}.ground_gain, py::arg("min_height") = FluidFieldConfig{}.min_height_m)
       .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
       .def_readonly("moving_lambda", &FluidFieldConfig::moving_lambda)
       .def_readonly("safe_height", &FluidFieldConfig::safe_height_m)

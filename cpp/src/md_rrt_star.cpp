@@ -22,6 +22,15 @@ namespace rfppo {
 
 namespace {
 constexpr double kCeilingAboveSummit_m = 5000.0;  ///< the state space's top, above the highest summit
+
+/// States on the map at least `min_clearance_m` above the terrain.
+ob::StateValidityCheckerFn clearanceChecker(std::shared_ptr<const Terrain> terrain, double min_clearance_m) {
+  return [terrain, min_clearance_m](const ob::State* s) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    const double x = v->values[0], y = v->values[1], z = v->values[2];
+    return terrain->contains(x, y) && z - terrain->heightClamped(x, y) >= min_clearance_m;
+  };
+}
 }  // namespace
 
 
@@ -86,11 +95,7 @@ ob::SpaceInformationPtr MdRrtStar::makeSpaceInformation(std::shared_ptr<const Te
   bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->maxHeight() + kCeilingAboveSummit_m);
   space->setBounds(bounds);
   auto si = std::make_shared<ob::SpaceInformation>(space);
-  si->setStateValidityChecker([terrain, min_clearance_m](const ob::State* s) {
-    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
-    const double x = v->values[0], y = v->values[1], z = v->values[2];
-    return terrain->contains(x, y) && z - terrain->heightClamped(x, y) >= min_clearance_m;
-  });
+  si->setStateValidityChecker(clearanceChecker(terrain, min_clearance_m));
   si->setup();
   return si;
 }
@@ -179,6 +184,9 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
 
 void MdRrtStar::setup() {
   config_.validate();  // the cross-setting checks (each setting was checked when it was set)
+  // the state validity checker with the current min clearance (an OMPL parameter may have changed it)
+  si_->setStateValidityChecker(clearanceChecker(terrain_, config_.min_clearance_m));
+  si_->setup();
   ob::Planner::setup();
   if (!nn_) {
     nn_ = std::make_shared<ompl::NearestNeighborsGNATNoThreadSafety<Node*>>();

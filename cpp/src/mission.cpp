@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "rfppo/geo_frame.hpp"
+#include "rfppo/segment.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -31,11 +32,11 @@ struct Deviation {
 /// horizontally from the leg's ground track, vertically from the leg at their along-track position.
 Deviation deviation(const std::vector<Eigen::Vector3d>& p, std::size_t i, std::size_t j, const MissionOptions& o) {
   Deviation d;
-  const Eigen::Vector2d a = p[i].head<2>(), ab = p[j].head<2>() - a;
-  const double len2 = ab.squaredNorm();
+  const Eigen::Vector2d a = p[i].head<2>(), b = p[j].head<2>();
   for (std::size_t k = i + 1; k < j; ++k) {
-    const double s = len2 > 0 ? std::clamp((p[k].head<2>() - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    const double h = (a + s * ab - p[k].head<2>()).norm();
+    const Eigen::Vector2d q = p[k].head<2>();
+    const double s = segmentParameter(a, b, q);
+    const double h = (a + s * (b - a) - q).norm();
     const double v = std::abs(p[i].z() + s * (p[j].z() - p[i].z()) - p[k].z());
     d.horizontal = std::max(d.horizontal, h);
     d.vertical = std::max(d.vertical, v);

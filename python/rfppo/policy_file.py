@@ -26,14 +26,15 @@ def policy_path_for(checkpoint_path: str | os.PathLike) -> Path:
 
 
 def is_policy_file(path: str | os.PathLike) -> bool:
-    """True when the file is a safetensors file of the policy format (reads the header only)."""
+    """True when the file is a safetensors file of a policy format, this version's or another
+    (reads the header only; the C++ reader then names a version it does not read)."""
     try:
         with open(path, "rb") as fh:
             n = int.from_bytes(fh.read(8), "little")
             if not 2 <= n <= 100_000_000:
                 return False
             header = json.loads(fh.read(n))
-        return header.get("__metadata__", {}).get("format") == FORMAT
+        return str(header.get("__metadata__", {}).get("format", "")).startswith(FORMAT.split("/")[0] + "/")
     except (OSError, ValueError, AttributeError):
         return False
 

@@ -363,15 +363,16 @@ def write_config(cfg: TrainConfig, out: Path) -> None:
 def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
     """--resume: the saved settings unchanged but for --total-steps (said on stderr)."""
     given = [flag for flag, value in (("--config", args.config), ("--preset", args.preset), ("--seed", args.seed),
-                                      ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs),
-                                      ("--no-key-points", args.no_key_points), ("--set", args.set)) if value]
+                                      ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs))
+             if value is not None]
+    given += [flag for flag, on in (("--no-key-points", args.no_key_points), ("--set", bool(args.set))) if on]
     if given:
         raise ValueError(f"--resume continues a run with the settings it was started with; {', '.join(given)} "
                          "cannot change them (only --total-steps can)")
     payload = load_checkpoint(args.resume)
     cfg = saved_config(payload["config"])
     note = ""
-    if args.total_steps and args.total_steps != cfg.total_steps:
+    if args.total_steps is not None and args.total_steps != cfg.total_steps:
         note = f"; total_steps changed from {cfg.total_steps} to {args.total_steps}"
         cfg = dataclasses.replace(cfg, total_steps=args.total_steps)
         cfg.validate()

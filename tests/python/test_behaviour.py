@@ -1,6 +1,8 @@
 """Refactorings keep behaviour: the shipped policy (filtered and bare) and IFDS fly the 100 test
-seeds exactly as they did when tests/data/behaviour_baseline.json was written (before the
-one-source-of-truth clean-up; tools/bench/behaviour_baseline.py wrote it and compares)."""
+seeds exactly as tests/data/behaviour_baseline.json records them (tools/bench/behaviour_baseline.py
+wrote it and compares). Its notes say when it was written: IFDS's flights are those of main before
+the one-source-of-truth clean-up; the policy's were rewritten once, after the deliberate switch to
+the float32 C++ policy (the numbers before are in git, commit ba3e0c1)."""
 
 import importlib.util
 from pathlib import Path

@@ -72,6 +72,7 @@ def test_missions_load_in_real_parsers_and_their_legs_clear_the_terrain(tmp_path
     mission = summary["mission"]
     assert mission["max_cross_track_m"] <= 40.0 and mission["max_vertical_m"] <= 30.0
     assert mission["clearance_failures"] == 0 and mission["climb_failures"] == 0
+    assert mission["turn_infeasible_waypoints"] == 0  # every fly-by turn fits its legs at R_min
     rows = np.loadtxt(f"{prefix}.csv", delimiter=",", skiprows=1)
     assert 2 < mission["waypoints"] < rows.shape[0] / 3  # thinned, not copied
 

@@ -132,6 +132,8 @@ def test_cli_resume_changes_nothing_but_total_steps_and_says_so(tmp_path):
     refused = subprocess.run(base + ["--resume", str(out), "--seed", "3", "--set", "w_h=1"], capture_output=True,
                              text=True, timeout=300)
     assert refused.returncode == 2 and "--seed, --set cannot change them" in refused.stderr
+    refused = subprocess.run(base + ["--resume", str(out), "--seed", "0"], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "--seed cannot change them" in refused.stderr  # 0 is a value too
 
 
 def test_rfppo_env_tiny_run_with_key_points(tmp_path):
@@ -141,6 +143,14 @@ def test_rfppo_env_tiny_run_with_key_points(tmp_path):
     out = trainer.train(progress=False)
     assert out["global_step"] == 256
     assert "eval/success_rate" in out["history"][-1]
+    # a policy file beside every checkpoint, flying the trainer's own deterministic action
+    import rfppo
+
+    assert (tmp_path / "best.policy.safetensors").exists()
+    controller = rfppo.PolicyController.load(tmp_path / "checkpoint.policy.safetensors")
+    obs, _ = trainer.envs.reset(seed=3)
+    np.testing.assert_array_equal(np.stack([controller.action(o) for o in obs]), trainer.deterministic_action(obs))
+    assert controller.env_config.route_length_m == 30000.0  # the env settings travel with the policy
 
 
 def test_bad_configs():

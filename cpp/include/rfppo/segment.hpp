@@ -6,12 +6,17 @@
 
 namespace rfppo {
 
+/// Where along the segment a-b (0 at a, 1 at b) the point nearest q lies.
+template <class Vector>
+inline double segmentParameter(const Vector& a, const Vector& b, const Vector& q) {
+  const Vector ab = b - a;
+  const double len2 = ab.squaredNorm();
+  return len2 > 0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+}
+
 /// Distance from q to the segment a-b.
 inline double segmentPointDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& q) {
-  const Eigen::Vector3d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double s = len2 > 0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + s * ab - q).norm();
+  return (a + segmentParameter(a, b, q) * (b - a) - q).norm();
 }
 
 /// Closest approach between the aircraft flying from -> to and a threat centre moving
