@@ -127,7 +127,8 @@ if(BUILD_TESTING)
     tests/cpp/test_reward.cpp
     tests/cpp/test_md_rrt_star.cpp
     tests/cpp/test_rollout.cpp
-    tests/cpp/test_safety_filter.cpp)
+    tests/cpp/test_safety_filter.cpp
+    tests/cpp/test_policy_file.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

@@ -58,9 +58,10 @@ void denseLayer(const float* __restrict x, std::size_t batch, std::size_t inputs
 
 void DenseNetwork::addLayer(std::vector<float> weight, std::vector<float> bias, std::size_t inputs,
                             std::size_t outputs) {
-  if (inputs == 0 || outputs == 0)
-    throw std::invalid_argument("a dense layer needs inputs and outputs > 0 (got " + std::to_string(inputs) + " x " +
-                                std::to_string(outputs) + ")");
+  constexpr std::size_t kMaxWidth = std::size_t{1} << 20;  // so that inputs x outputs cannot overflow
+  if (inputs == 0 || outputs == 0 || inputs > kMaxWidth || outputs > kMaxWidth)
+    throw std::invalid_argument("a dense layer needs 1 to 1048576 inputs and outputs (got " + std::to_string(inputs) +
+                                " x " + std::to_string(outputs) + ")");
   if (weight.size() != inputs * outputs)
     throw std::invalid_argument("dense layer weight has " + std::to_string(weight.size()) + " values, expected " +
                                 std::to_string(inputs) + " x " + std::to_string(outputs));

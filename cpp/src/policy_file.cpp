@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -47,13 +48,16 @@ class SafetensorsFile {
   [[noreturn]] void fail(const std::string& what) const { throw std::invalid_argument("'" + path_ + "' " + what); }
 
   std::string metadata(const std::string& key) const {
-    if (!header_.contains("__metadata__") || !header_["__metadata__"].contains(key)) return "";
-    return header_["__metadata__"][key].get<std::string>();
+    if (!header_.is_object() || !header_.contains("__metadata__")) return "";
+    const json& m = header_.at("__metadata__");
+    if (!m.is_object() || !m.contains(key) || !m.at(key).is_string()) return "";
+    return m.at(key).get<std::string>();
   }
 
   TensorView tensor(const std::string& name, const char* dtype, std::size_t rank) const {
-    if (!header_.contains(name)) fail("lacks the tensor '" + name + "'");
-    const json& t = header_[name];
+    if (!has(name)) fail("lacks the tensor '" + name + "'");
+    const json& t = header_.at(name);
+    if (!t.is_object()) fail("holds '" + name + "' without a tensor description");
     TensorView v;
     v.dtype = t.at("dtype").get<std::string>();
     v.shape = t.at("shape").get<std::vector<std::size_t>>();
@@ -61,10 +65,14 @@ class SafetensorsFile {
     if (v.dtype != dtype) fail("holds '" + name + "' as " + v.dtype + ", expected " + dtype);
     if (v.shape.size() != rank) fail("holds '" + name + "' with " + std::to_string(v.shape.size()) + " dimensions");
     std::size_t count = 1;
-    for (std::size_t d : v.shape) count *= d;
+    for (std::size_t d : v.shape) {
+      if (d > (std::size_t{1} << 31) || count > (std::size_t{1} << 31) / std::max<std::size_t>(d, 1))
+        fail("holds '" + name + "' with a shape too large for a policy");
+      count *= d;
+    }
     const std::size_t item = std::string(dtype) == "F64" ? 8 : 4;
     if (offsets.size() != 2 || offsets[1] < offsets[0] || offsets[1] - offsets[0] != count * item ||
-        data_offset_ + offsets[1] > bytes_.size())
+        offsets[1] > bytes_.size() - data_offset_)  // (data_offset_ <= size: no overflow)
       fail("holds '" + name + "' with data that does not fit its shape");
     v.data = bytes_.data() + data_offset_ + offsets[0];
     v.bytes = offsets[1] - offsets[0];
@@ -80,7 +88,7 @@ class SafetensorsFile {
     return out;
   }
 
-  bool has(const std::string& name) const { return header_.contains(name); }
+  bool has(const std::string& name) const { return header_.is_object() && header_.contains(name); }
 
  private:
   std::string path_, bytes_;
@@ -178,6 +186,10 @@ PolicyFile loadPolicyFile(const std::string& path) {
     return f;
   } catch (const json::exception& e) {
     file.fail(std::string("has a bad policy document: ") + e.what());
+  } catch (const std::invalid_argument& e) {  // a bad setting or weight: say which file holds it
+    const std::string message = e.what();
+    if (message.find(path) != std::string::npos) throw;
+    file.fail("holds a bad policy: " + message);
   }
 }
 

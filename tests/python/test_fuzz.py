@@ -351,6 +351,31 @@ def test_corrupt_checkpoints(tmp_path_factory, checkpoint_bytes, kind, where, ju
         assert str(err)
 
 
+@given(kind=st.sampled_from(["truncate", "flip", "random", "empty"]), where=st.floats(0.0, 1.0),
+       junk=st.binary(min_size=0, max_size=64))
+def test_corrupt_policy_files(tmp_path_factory, kind, where, junk):
+    """The C++ policy-file reader behind PolicyController and rfppo-plan, on damaged files."""
+    from rfppo.policy import shipped_policy_path
+
+    data = bytearray(pathlib.Path(shipped_policy_path()).read_bytes())
+    if kind == "truncate":
+        data = data[: int(len(data) * where)]
+    elif kind == "flip":
+        k = min(int(where * len(data)), len(data) - len(junk) - 1)
+        data[k:k + len(junk)] = junk
+    elif kind == "random":
+        data = bytearray(junk)
+    else:
+        data = bytearray()
+    path = tmp_path_factory.mktemp("p") / "policy.safetensors"
+    path.write_bytes(bytes(data))
+    try:
+        controller = rfppo.PolicyController.load(path)
+        assert np.all(np.isfinite(controller.action(np.zeros(controller.policy.observation_size, np.float32))))
+    except DOCUMENTED as err:
+        assert str(err)
+
+
 @given(version=st.sampled_from(["rfppo-checkpoint/2", "rfppo-checkpoint/4", None, 7]),
        drop=st.sampled_from([None, "actor", "optimizer", "obs_rms", "config"]))
 def test_foreign_checkpoint_versions(tmp_path_factory, checkpoint_bytes, version, drop):
