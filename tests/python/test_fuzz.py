@@ -320,6 +320,18 @@ def test_planner_reachable_degenerate(planner, pos, goal, heading, climb, iterat
 # ---------------------------------------------------------------------- checkpoints
 
 
+def corrupted(original: bytes, kind: str, where: float, junk: bytes) -> bytearray:
+    """`original` truncated at `where`, overwritten there with `junk`, replaced by it, or emptied."""
+    data = bytearray(original)
+    if kind == "truncate":
+        return data[: int(len(data) * where)]
+    if kind == "flip":
+        k = min(int(where * len(data)), len(data) - len(junk) - 1)
+        data[k:k + len(junk)] = junk
+        return data
+    return bytearray(junk) if kind == "random" else bytearray()
+
+
 @pytest.fixture(scope="module")
 def checkpoint_bytes(tmp_path_factory):
     out = tmp_path_factory.mktemp("ckpt")
@@ -331,16 +343,7 @@ def checkpoint_bytes(tmp_path_factory):
 @given(kind=st.sampled_from(["truncate", "flip", "random", "empty"]), where=st.floats(0.0, 1.0),
        junk=st.binary(min_size=0, max_size=64))
 def test_corrupt_checkpoints(tmp_path_factory, checkpoint_bytes, kind, where, junk):
-    data = bytearray(checkpoint_bytes)
-    if kind == "truncate":
-        data = data[: int(len(data) * where)]
-    elif kind == "flip":
-        k = min(int(where * len(data)), len(data) - len(junk) - 1)
-        data[k:k + len(junk)] = junk
-    elif kind == "random":
-        data = bytearray(junk)
-    else:
-        data = bytearray()
+    data = corrupted(checkpoint_bytes, kind, where, junk)
     path = tmp_path_factory.mktemp("c") / "checkpoint.safetensors"
     path.write_bytes(bytes(data))
     try:
@@ -357,16 +360,7 @@ def test_corrupt_policy_files(tmp_path_factory, kind, where, junk):
     """The C++ policy-file reader behind PolicyController and rfppo-plan, on damaged files."""
     from rfppo.policy import shipped_policy_path
 
-    data = bytearray(pathlib.Path(shipped_policy_path()).read_bytes())
-    if kind == "truncate":
-        data = data[: int(len(data) * where)]
-    elif kind == "flip":
-        k = min(int(where * len(data)), len(data) - len(junk) - 1)
-        data[k:k + len(junk)] = junk
-    elif kind == "random":
-        data = bytearray(junk)
-    else:
-        data = bytearray()
+    data = corrupted(pathlib.Path(shipped_policy_path()).read_bytes(), kind, where, junk)
     path = tmp_path_factory.mktemp("p") / "policy.safetensors"
     path.write_bytes(bytes(data))
     try:
