@@ -30,6 +30,53 @@ def episode_summary(recent: list[dict[str, Any]]) -> dict[str, float]:
     return out
 
 
+_TENSORBOARD_WRITER = """
+import json, signal, sys
+signal.signal(signal.SIGINT, signal.SIG_IGN)  # the trainer decides when to stop; EOF on stdin ends this
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+from torch.utils.tensorboard import SummaryWriter
+folder, purge = sys.argv[1], int(sys.argv[2])
+writer = SummaryWriter(folder, purge_step=purge or None)
+for line in sys.stdin:
+    for tag, value, step in json.loads(line):
+        writer.add_scalar(tag, value, step)
+writer.close()
+"""
+
+
+class TensorBoardProcess:
+    """TensorBoard's event writer in a child process, fed one JSON line per update through a
+    pipe. In the training process itself, the writer's background thread halved the compiled
+    update's steady-state throughput on the 2-core VM (41 k against 81 k steps/s; any Python
+    thread that wakes once per update does this), so no thread runs beside the loop."""
+
+    def __init__(self, folder: Path, global_step: int):
+        import subprocess
+
+        self.process = subprocess.Popen([sys.executable, "-c", _TENSORBOARD_WRITER, str(folder), str(global_step)],
+                                        stdin=subprocess.PIPE, text=True)
+
+    def write(self, scalars: list[tuple[str, float, int]]) -> None:
+        if self.process is None or not scalars:
+            return
+        try:
+            self.process.stdin.write(json.dumps(scalars) + "\n")
+            self.process.stdin.flush()
+        except (BrokenPipeError, OSError):  # the writer died: training goes on, progress.jsonl has every row
+            print("rfppo-train: the TensorBoard writer stopped; progress.jsonl keeps the curve", file=sys.stderr)
+            self.process = None
+
+    def close(self) -> None:
+        if self.process is None:
+            return
+        try:
+            self.process.stdin.close()
+            self.process.wait(timeout=60)
+        except (OSError, Exception):  # noqa: BLE001 - closing a log must not fail a run
+            self.process.kill()
+        self.process = None
+
+
 class TrainingLog:
     def __init__(self, out: Path, update: int, global_step: int, total_updates: int, progress: bool):
         self.path = Path(out) / "progress.jsonl"
@@ -44,10 +91,10 @@ class TrainingLog:
     @staticmethod
     def _tensorboard(folder: Path, global_step: int):
         try:
-            from torch.utils.tensorboard import SummaryWriter
-        except ImportError:  # tensorboard is a dependency; stay usable without it
+            import tensorboard  # noqa: F401  (a dependency; stay usable without it)
+        except ImportError:
             return None
-        return SummaryWriter(str(folder), purge_step=global_step or None)
+        return TensorBoardProcess(folder, global_step)
 
     def _truncate(self, update: int) -> None:
         """Drops the rows after `update` (atomically): those of a killed run's lost updates."""
@@ -75,14 +122,11 @@ class TrainingLog:
         self._append(row)
         step = row["global_step"]
         if self.writer is not None:
-            for k in ("episodic_return", "episodic_length", "success_rate", "collision_rate"):
-                if k in row:
-                    self.writer.add_scalar(f"charts/{k}", row[k], step)
-            self.writer.add_scalar("charts/SPS", row["sps"], step)
-            self.writer.add_scalar("charts/learning_rate", learning_rate, step)
-            for k, v in row.items():
-                if k.startswith("loss_"):
-                    self.writer.add_scalar(f"losses/{k[5:]}", v, step)
+            scalars = [(f"charts/{k}", row[k], step) for k in ("episodic_return", "episodic_length", "success_rate",
+                                                              "collision_rate") if k in row]
+            scalars += [("charts/SPS", row["sps"], step), ("charts/learning_rate", learning_rate, step)]
+            scalars += [(f"losses/{k[5:]}", v, step) for k, v in row.items() if k.startswith("loss_")]
+            self.writer.write(scalars)
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(ret=f"{row.get('episodic_return', float('nan')):.1f}", sps=f"{row['sps']:.0f}")
@@ -90,8 +134,7 @@ class TrainingLog:
     def validation_row(self, counters: dict[str, int], result: dict[str, float]) -> None:
         self._append({**counters, **result})
         if self.writer is not None:
-            for k, v in result.items():
-                self.writer.add_scalar(k, v, counters["global_step"])
+            self.writer.write([(k, v, counters["global_step"]) for k, v in result.items()])
 
     def close(self) -> None:
         if self.bar is not None:
