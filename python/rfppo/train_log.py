@@ -31,15 +31,20 @@ def episode_summary(recent: list[dict[str, Any]]) -> dict[str, float]:
 
 
 _TENSORBOARD_WRITER = """
-import json, signal, sys
+import json, signal, sys, time
 signal.signal(signal.SIGINT, signal.SIG_IGN)  # the trainer decides when to stop; EOF on stdin ends this
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
-from torch.utils.tensorboard import SummaryWriter
+from tensorboard.compat.proto.event_pb2 import Event, SessionLog
+from tensorboard.compat.proto.summary_pb2 import Summary
+from tensorboard.summary.writer.event_file_writer import EventFileWriter
 folder, purge = sys.argv[1], int(sys.argv[2])
-writer = SummaryWriter(folder, purge_step=purge or None)
+writer = EventFileWriter(folder)
+if purge:  # a resumed run: TensorBoard drops the events a killed run wrote after this step
+    writer.add_event(Event(wall_time=time.time(), step=purge, session_log=SessionLog(status=SessionLog.START)))
 for line in sys.stdin:
     for tag, value, step in json.loads(line):
-        writer.add_scalar(tag, value, step)
+        writer.add_event(Event(wall_time=time.time(), step=step,
+                               summary=Summary(value=[Summary.Value(tag=tag, simple_value=float(value))])))
 writer.close()
 """
 

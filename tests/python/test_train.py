@@ -29,7 +29,12 @@ def test_pendulum_tiny_run_learns_and_checkpoints(tmp_path):
     # the critic learns: its loss falls from the first updates to the last
     assert np.mean([r["loss_value_loss"] for r in rows[-3:]]) < np.mean([r["loss_value_loss"] for r in rows[:3]])
     assert (tmp_path / "checkpoint.safetensors").exists() and not (tmp_path / "checkpoint.safetensors.tmp").exists()
-    assert any((tmp_path / "tensorboard").iterdir())
+    # TensorBoard (written by a child process) holds every update's scalars
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(tmp_path / "tensorboard"))
+    events.Reload()
+    assert [e.step for e in events.Scalars("losses/value_loss")] == [r["global_step"] for r in rows]
 
 
 def test_save_load_gives_identical_actions_and_resume_continues(tmp_path):
