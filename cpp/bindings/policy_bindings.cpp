@@ -48,12 +48,9 @@ void bindPolicy(py::module_& m) {
              if (x.ndim() != 2 || static_cast<std::size_t>(x.shape(1)) != dim)
                throw std::invalid_argument("observations must have shape (rows, " + std::to_string(dim) + ")");
              const std::size_t n = static_cast<std::size_t>(x.shape(0));
-             std::vector<float> normalized(n * dim);
-             if (f.normalize) f.statistics.normalize(x.data(), n, f.obs_clip, normalized.data());
-             else std::copy(x.data(), x.data() + n * dim, normalized.begin());
              py::array_t<float> out({static_cast<py::ssize_t>(n), py::ssize_t{4}});
-             std::vector<float> scratch;
-             f.policy.mean(normalized.data(), n, out.mutable_data(), scratch);
+             std::vector<float> normalized, scratch;
+             meanActions(f, x.data(), n, out.mutable_data(), normalized, scratch);
              return out;
            }, py::arg("observations"), "The deterministic actions in [-1, 1]^4 for raw observations [rows, D].");
   py::class_<PolicyPilot>(m, "PolicyPilot", "Flies a PolicyFile step by step (rfppo/policy_pilot.hpp).")

@@ -152,6 +152,17 @@ PolicyFile makePolicyFile(DenseNetwork actor, std::vector<float> log_std, std::v
   return f;
 }
 
+void meanActions(const PolicyFile& f, const float* raw, std::size_t rows, float* actions, std::vector<float>& normalized,
+                 std::vector<float>& scratch) {
+  const std::size_t n = rows * f.env.observationSize();
+  normalized.resize(n);
+  if (f.normalize)
+    f.statistics.normalize(raw, rows, f.obs_clip, normalized.data());
+  else
+    std::copy(raw, raw + n, normalized.begin());
+  f.policy.mean(normalized.data(), rows, actions, scratch);
+}
+
 PolicyFile loadPolicyFile(const std::string& path) {
   const SafetensorsFile file(path);
   const std::string format = file.metadata("format");

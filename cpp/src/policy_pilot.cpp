@@ -8,7 +8,6 @@ namespace rfppo {
 PolicyPilot::PolicyPilot(PolicyFile policy) : policy_(std::move(policy)) {
   const std::size_t dim = policy_.env.observationSize();
   raw_.resize(dim);
-  normalized_.resize(dim);
 }
 
 void PolicyPilot::reset() { previous_.fill(0.0f); }
@@ -16,11 +15,7 @@ void PolicyPilot::reset() { previous_.fill(0.0f); }
 FieldAction PolicyPilot::act(const FlightSimulator& sim) {
   const Scenario& sc = sim.scenario();
   buildObservation(sim, policy_.env, std::max(1.0, (sc.goal - sc.start).norm()), previous_.data(), raw_.data());
-  if (policy_.normalize)
-    policy_.statistics.normalize(raw_.data(), 1, policy_.obs_clip, normalized_.data());
-  else
-    normalized_ = raw_;
-  policy_.policy.mean(normalized_.data(), 1, previous_.data(), scratch_);
+  meanActions(policy_, raw_.data(), 1, previous_.data(), normalized_, scratch_);
   return policy_.env.action.map(previous_.data());
 }
 

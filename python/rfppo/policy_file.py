@@ -28,15 +28,14 @@ def policy_path_for(checkpoint_path: str | os.PathLike) -> Path:
 def is_policy_file(path: str | os.PathLike) -> bool:
     """True when the file is a safetensors file of a policy format, this version's or another
     (reads the header only; the C++ reader then names a version it does not read)."""
+    from safetensors import safe_open
+
     try:
-        with open(path, "rb") as fh:
-            n = int.from_bytes(fh.read(8), "little")
-            if not 2 <= n <= 100_000_000:
-                return False
-            header = json.loads(fh.read(n))
-        return str(header.get("__metadata__", {}).get("format", "")).startswith(FORMAT.split("/")[0] + "/")
-    except (OSError, ValueError, AttributeError):
+        with safe_open(str(path), framework="numpy") as fh:
+            fmt = (fh.metadata() or {}).get("format", "")
+    except Exception:  # noqa: BLE001 - not a safetensors file at all (an old pickle, junk)
         return False
+    return str(fmt).startswith(FORMAT.split("/")[0] + "/")
 
 
 def _actor_layers(actor_state: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:

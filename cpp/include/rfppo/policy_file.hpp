@@ -33,6 +33,11 @@ struct PolicyFile {
 /// do not fit the observation size of its env config, a non-finite value.
 PolicyFile loadPolicyFile(const std::string& path);
 
+/// The deterministic actions (in [-1, 1]^4) for `rows` raw observations: the frozen
+/// normalisation, then the actor's mean. `normalized` and `scratch` are the caller's buffers.
+void meanActions(const PolicyFile& policy, const float* raw, std::size_t rows, float* actions,
+                 std::vector<float>& normalized, std::vector<float>& scratch);
+
 /// A policy from its parts (what loadPolicyFile builds, for callers that hold the arrays).
 PolicyFile makePolicyFile(DenseNetwork actor, std::vector<float> log_std,
                           std::vector<double> obs_mean, std::vector<double> obs_var, bool normalize, double obs_clip,
