@@ -40,6 +40,8 @@ add_library(rfppo_core STATIC
   cpp/src/threat_json.cpp
   cpp/src/fluid_field.cpp
   cpp/src/aircraft.cpp
+  cpp/src/aircraft_presets.cpp
+  cpp/src/performance.cpp
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
   cpp/src/safety_filter.cpp

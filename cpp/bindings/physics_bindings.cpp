@@ -134,7 +134,9 @@ void bindPhysics(py::module_& m) {
   m.def("threat_to_json", &threatToJson, py::arg("threat"), "The threat's JSON object, read back exactly.");
 
   // ------------------------------------------------------------------ aircraft and field
-  py::class_<AircraftConfig>(m, "Aircraft", "Aircraft limits (paper defaults: climb and dive within 25 deg).")
+  py::class_<AircraftConfig>(m, "Aircraft",
+                             "Aircraft limits (paper defaults: climb and dive within 25 deg); Aircraft.preset(name) "
+                             "for the large and medium transports with their performance model.")
       .def(py::init([](double v, double bank, double climb, double dive, double nz_max, double nz_min,
                        double min_clearance, double horizon) {
              AircraftConfig a;
@@ -147,6 +149,12 @@ void bindPhysics(py::module_& m) {
              a.min_clearance_m = min_clearance;
              a.safety_horizon_s = horizon;
              a.validate();
+             const AircraftConfig paper;
+             const bool is_paper = v == paper.cruise_speed_m_s && a.max_bank_rad == paper.max_bank_rad &&
+                                   a.max_climb_rad == paper.max_climb_rad && a.max_dive_rad == paper.max_dive_rad &&
+                                   nz_max == paper.max_load_factor && nz_min == paper.min_load_factor &&
+                                   min_clearance == paper.min_clearance_m && horizon == paper.safety_horizon_s;
+             a.preset = is_paper ? "paper" : "custom";
              return a;
            }),
            // the defaults are AircraftConfig's own (one definition)
@@ -158,6 +166,34 @@ void bindPhysics(py::module_& m) {
            py::arg("min_load_factor") = AircraftConfig{}.min_load_factor,
            py::arg("min_clearance") = AircraftConfig{}.min_clearance_m,
            py::arg("safety_horizon") = AircraftConfig{}.safety_horizon_s)
+      .def_static("preset", &aircraftPreset, py::arg("name"),
+                  "The named aircraft: 'paper', 'large-transport' (Boeing 747 class) or 'medium-transport' "
+                  "(C-130 class).")
+      .def_static("presets", &aircraftPresetNames, "The preset names.")
+      .def_property_readonly("name", [](const AircraftConfig& a) { return a.preset; },
+                             "The preset it was made from, or 'custom'.")
+      .def_property_readonly("has_performance_model", [](const AircraftConfig& a) { return a.performance.enabled; })
+      .def_property_readonly("mass_kg", [](const AircraftConfig& a) {
+        return a.performance.enabled ? py::object(py::float_(a.performance.mass_kg)) : py::object(py::none());
+      })
+      .def("climb_limit_deg", [](const AircraftConfig& a, double altitude, double load_factor) {
+             return a.climbAngleLimit(altitude, load_factor) / kDeg;
+           }, py::arg("altitude_m"), py::arg("load_factor") = 1.0,
+           "Largest climb angle at this altitude (the sustained climb under the performance model).")
+      .def("dive_limit_deg", [](const AircraftConfig& a, double altitude) { return a.diveAngleLimit(altitude) / kDeg; },
+           py::arg("altitude_m"), "Steepest dive angle at this altitude (positive).")
+      .def("sustained_climb_rate", [](const AircraftConfig& a, double altitude) {
+             return a.cruise_speed_m_s * std::sin(a.climbAngleLimit(altitude));
+           }, py::arg("altitude_m"), "Climb rate (m/s) the aircraft sustains at cruise speed and this altitude.")
+      .def("turn_radius", [](const AircraftConfig& a, double speed, double bank_deg) {
+             if (!(speed > 0) || !std::isfinite(speed) || !(bank_deg > 0 && bank_deg < 90))
+               throw std::invalid_argument("turn_radius needs speed > 0 and 0 < bank < 90 deg, got " +
+                                           std::to_string(speed) + ", " + std::to_string(bank_deg));
+             return speed * speed / (kGravity * std::tan(bank_deg * kDeg));
+           }, py::arg("speed"), py::arg("bank_deg"), "Level-turn radius v^2 / (g tan bank) (m).")
+      .def("__repr__", [](const AircraftConfig& a) {
+        return "Aircraft('" + a.preset + "', cruise_speed=" + std::to_string(a.cruise_speed_m_s) + ")";
+      })
       .def_property_readonly("cruise_speed", [](const AircraftConfig& a) { return a.cruise_speed_m_s; })
       .def_property_readonly("max_bank_deg", [](const AircraftConfig& a) { return a.max_bank_rad / kDeg; })
       .def_property_readonly("max_climb_deg", [](const AircraftConfig& a) { return a.max_climb_rad / kDeg; })
@@ -170,7 +206,11 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("max_turn_rate_deg_s", [](const AircraftConfig& a) { return a.maxTurnRate() / kDeg; })
       .def("max_climb_rate_deg_s", [](const AircraftConfig& a, double gamma_deg) {
              return py::make_tuple(a.maxClimbRateDown(gamma_deg * kDeg) / kDeg, a.maxClimbRateUp(gamma_deg * kDeg) / kDeg);
-           }, py::arg("climb_deg"), "(lowest, highest) climb-angle rate at this climb angle (Eq 9).");
+           }, py::arg("climb_deg"), "(lowest, highest) climb-angle rate at this climb angle (Eq 9).")
+      .def("max_climb_rate_deg_s", [](const AircraftConfig& a, double gamma_deg, double altitude) {
+             return py::make_tuple(a.maxClimbRateDown(gamma_deg * kDeg, altitude) / kDeg,
+                                   a.maxClimbRateUp(gamma_deg * kDeg, altitude) / kDeg);
+           }, py::arg("climb_deg"), py::arg("altitude_m"), "The same at an altitude (the lift limit).");
 
   py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
       .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min) {

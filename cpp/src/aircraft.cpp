@@ -20,6 +20,17 @@ void AircraftConfig::validate() const {
                        "min load factor");
   detail::requireRange(min_clearance_m, 0.0, 10000.0, "min clearance (m)");
   detail::requireRange(safety_horizon_s, 0.0, 600.0, "safety horizon (s)");
+  performance.validate();
+}
+
+double AircraftConfig::climbAngleLimit(double altitude, double load_factor) const {
+  if (!performance.enabled) return max_climb_rad;
+  return std::min(max_climb_rad, performance.sustainedClimbAngle(cruise_speed_m_s, altitude, load_factor));
+}
+
+double AircraftConfig::diveAngleLimit(double altitude) const {
+  if (!performance.enabled) return max_dive_rad;
+  return std::min(max_dive_rad, performance.steepestDescentAngle(cruise_speed_m_s, altitude));
 }
 
 double AircraftConfig::minTurnRadius() const {
@@ -28,11 +39,13 @@ double AircraftConfig::minTurnRadius() const {
 
 double AircraftConfig::maxTurnRate() const { return cruise_speed_m_s / minTurnRadius(); }
 
-double AircraftConfig::maxClimbRateUp(double gamma) const {
-  return kGravity * (max_load_factor - std::cos(gamma)) / cruise_speed_m_s;
+double AircraftConfig::maxClimbRateUp(double gamma, double altitude) const {
+  double n = max_load_factor;
+  if (performance.enabled) n = std::min(n, performance.liftLimitedLoadFactor(cruise_speed_m_s, altitude));
+  return kGravity * (n - std::cos(gamma)) / cruise_speed_m_s;
 }
 
-double AircraftConfig::maxClimbRateDown(double gamma) const {
+double AircraftConfig::maxClimbRateDown(double gamma, double /*altitude: the push-over is not lift-limited*/) const {
   return kGravity * (min_load_factor - std::cos(gamma)) / cruise_speed_m_s;  // negative
 }
 
@@ -81,12 +94,14 @@ LimitedAngle limitTurn(const AircraftState& state, double desired_track, double 
 }
 
 // Eq 9 (climb limits)
-double climbCeiling(const AircraftState& state, double dt, const AircraftConfig& ac) {
-  return std::min(ac.max_climb_rad, state.climb_rad + ac.maxClimbRateUp(state.climb_rad) * dt);
+double climbCeiling(const AircraftState& state, double dt, const AircraftConfig& ac, double load_factor) {
+  const double z = state.position.z();
+  return std::min(ac.climbAngleLimit(z, load_factor), state.climb_rad + ac.maxClimbRateUp(state.climb_rad, z) * dt);
 }
 
 double climbFloor(const AircraftState& state, double dt, const AircraftConfig& ac) {
-  return std::max(-ac.max_dive_rad, state.climb_rad + ac.maxClimbRateDown(state.climb_rad) * dt);
+  const double z = state.position.z();
+  return std::max(-ac.diveAngleLimit(z), state.climb_rad + ac.maxClimbRateDown(state.climb_rad, z) * dt);
 }
 
 namespace {
@@ -116,15 +131,22 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
   const double c = std::cos(state.track_rad), s = std::sin(state.track_rad);
   double climb = state.climb_rad, x = state.position.x(), y = state.position.y(), z = state.position.z();
   double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
-  const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(ac.max_climb_rad);
-  const double top_rise = top_horizontal * std::tan(ac.max_climb_rad);
+  // The climb limit at the top of the escape (it only falls with altitude): the paper's constant,
+  // or the sustained climb where the escape would end.
+  double top_climb = ac.max_climb_rad, pull_altitude = z;
+  if (ac.performance.enabled) {
+    pull_altitude = z + ac.cruise_speed_m_s * ac.safety_horizon_s * std::sin(ac.climbAngleLimit(z));
+    top_climb = ac.climbAngleLimit(pull_altitude);
+  }
+  const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(top_climb);
+  const double top_rise = top_horizontal * std::tan(top_climb);
   for (int k = 0; k < n; ++k) {
     double horizontal, rise;
-    if (climb >= ac.max_climb_rad) {  // at the climb limit: the same sub-step every time
+    if (climb >= top_climb) {  // at the climb limit: the same sub-step every time
       horizontal = top_horizontal;
       rise = top_rise;
     } else {
-      const double next_climb = std::min(ac.max_climb_rad, climb + ac.maxClimbRateUp(climb) * kSubStep);
+      const double next_climb = std::min(top_climb, climb + ac.maxClimbRateUp(climb, pull_altitude) * kSubStep);
       const double mean = 0.5 * (climb + next_climb);
       horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(mean);
       rise = horizontal * std::tan(mean);
@@ -154,8 +176,13 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac);
   out.turn_rad = turn.value_rad;
   out.turn_limited = turn.limited;
-  const double climb_hi = climbCeiling(state, dt, ac);
-  const double climb = std::clamp(desired.climb_rad, climbFloor(state, dt, ac), climb_hi);
+  // A turn costs climb under the performance model: lift 1 / cos(bank), tan(bank) = V chi_dot / g.
+  const double turn_load_factor = ac.performance.enabled
+                                      ? std::hypot(1.0, ac.cruise_speed_m_s * out.turn_rad / (dt * kGravity))
+                                      : 1.0;
+  const double climb_lo = climbFloor(state, dt, ac);
+  const double climb_hi = std::max(climb_lo, climbCeiling(state, dt, ac, turn_load_factor));
+  const double climb = std::clamp(desired.climb_rad, climb_lo, climb_hi);
   out.climb_limited = climb != desired.climb_rad;
   out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
 

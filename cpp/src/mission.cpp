@@ -52,7 +52,8 @@ double legClimb(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 bool climbFeasible(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const AircraftConfig& ac) {
   const double climb = legClimb(a, b);
-  return climb <= ac.max_climb_rad + 1e-9 && climb >= -ac.max_dive_rad - 1e-9;
+  const double top = std::max(a.z(), b.z());  // the limits only shrink with altitude
+  return climb <= ac.climbAngleLimit(top) + 1e-9 && climb >= -ac.diveAngleLimit(top) - 1e-9;
 }
 
 class Thinner {

@@ -109,7 +109,8 @@ SafetyDecision filterAction(const Scenario& sc, const AircraftState& state, cons
     }
   }
   // Constant headings, the smallest turn first (left before right at equal turns).
-  const std::array<double, 3> climbs{0.0, sc.aircraft.max_climb_rad, -0.5 * sc.aircraft.max_dive_rad};
+  const double z = state.position.z();
+  const std::array<double, 3> climbs{0.0, sc.aircraft.climbAngleLimit(z), -0.5 * sc.aircraft.diveAngleLimit(z)};
   for (int turn = 0; turn <= 8; ++turn) {
     for (int side : {1, -1}) {
       if ((turn == 0 || turn == 8) && side < 0) continue;

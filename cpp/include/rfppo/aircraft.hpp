@@ -2,7 +2,10 @@
 // The aircraft: limits and the kinematic correction of Eq 8-9, which turns the field's
 // unrestricted next point into a flyable one, plus a ground-safety rule.
 #include <Eigen/Core>
+#include <string>
+#include <vector>
 
+#include "rfppo/performance.hpp"
 #include "rfppo/terrain.hpp"
 
 namespace rfppo {
@@ -10,6 +13,7 @@ namespace rfppo {
 constexpr double kGravity = 9.80665;  // m/s^2
 
 struct AircraftConfig {
+  std::string preset = "paper";  ///< the preset it was made from (aircraftPreset), or "custom"
   double cruise_speed_m_s = 150.0;
   double max_bank_rad = 0.7853981633974483;      ///< 45 deg -> R_min = v^2 / (g tan(phi))
   double max_climb_rad = 0.4363323129985824;     ///< +25 deg (paper)
@@ -18,17 +22,32 @@ struct AircraftConfig {
   double min_load_factor = 0.0;  ///< n_z lower bound (push-over)
   double min_clearance_m = 100.0;  ///< ground-safety rule keeps at least this above ground
   double safety_horizon_s = 30.0;  ///< how far ahead the ground-safety rule looks
+  /// Thrust, drag and lift (docs/model.md 2b); disabled: the paper's kinematic limits above.
+  PerformanceModel performance;
 
   /// Throws std::invalid_argument naming a non-finite or out-of-range value.
   void validate() const;
+  /// The largest climb angle at this altitude and load factor: max_climb_rad, and with the
+  /// performance model also the sustained climb at cruise speed (specific excess power).
+  double climbAngleLimit(double altitude_m, double load_factor = 1.0) const;
+  /// The steepest dive angle (positive) at this altitude: max_dive_rad, and with the
+  /// performance model also the steepest descent on idle thrust with speed brakes.
+  double diveAngleLimit(double altitude_m) const;
   /// Minimum turn radius R = v^2 / (g tan(phi_max)).
   double minTurnRadius() const;
   /// Largest heading rate, v / R_min (rad/s).
   double maxTurnRate() const;
-  /// Bounds of the climb-angle rate at climb angle gamma (Eq 9: g (n_z - cos gamma) / V).
-  double maxClimbRateUp(double gamma) const;
-  double maxClimbRateDown(double gamma) const;
+  /// Bounds of the climb-angle rate at climb angle gamma (Eq 9: g (n_z - cos gamma) / V); with
+  /// the performance model n_z,max is also held below the wing's lift limit at that altitude.
+  double maxClimbRateUp(double gamma, double altitude_m = 0.0) const;
+  double maxClimbRateDown(double gamma, double altitude_m = 0.0) const;
 };
+
+/// The named aircraft: "paper" (the paper's kinematic model, Eq 8-9), "large-transport"
+/// (Boeing 747 class) and "medium-transport" (C-130 class), numbers in docs/model.md 2b.
+/// Throws std::invalid_argument naming an unknown preset and listing the known ones.
+AircraftConfig aircraftPreset(const std::string& name);
+const std::vector<std::string>& aircraftPresetNames();
 
 /// Kinematic state: position, track angle chi (rad, from +x toward +y) and climb angle gamma.
 struct AircraftState {
@@ -63,7 +82,8 @@ LimitedAngle limitTurn(const AircraftState& state, double desired_track_rad, dou
 /// Eq 9's climb limits over one step: the largest climb angle reachable from `state`, within
 /// +max_climb and the climb-angle rate g (n_z,max - cos gamma) / V (and the smallest, with
 /// -max_dive and n_z,min).
-double climbCeiling(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
+/// `load_factor` is the turn's (1 / cos bank), which costs climb under the performance model.
+double climbCeiling(const AircraftState& state, double dt_s, const AircraftConfig& aircraft, double load_factor = 1.0);
 double climbFloor(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
 
 /// Eq 8-9 forward over one step: constant turn rate, the climb angle moving linearly from the

@@ -1,0 +1,274 @@
+"""JSBSim as the judge of flyability: fly a planned route with a real flight-dynamics model.
+
+Optional (``pip install rfppo[jsbsim]``). A route (points in the terrain's metric frame, z above
+sea level) is flown by JSBSim's model of the preset's aircraft (``B747`` for large-transport,
+``C130`` for medium-transport) under an autopilot of ours:
+
+* lateral: L1 guidance on the route's polyline (Park, Deyst & How 2004) commands a bank angle
+  within the preset's limit; the bank is held by aileron with roll-rate damping, sideslip is
+  held at zero by rudder;
+* vertical: flight-path-angle hold: the route's own climb angle plus a correction for the height
+  error, tracked through a pitch-rate loop (with the coordinated-turn pitch rate fed forward);
+* speed: throttle (and speed brakes when idle is not enough) hold the preset's speed.
+
+JSBSim flies over a flat sea-level earth at the equator; positions are mapped to the route's
+frame (x east, y north) and heights above the real terrain come from rfppo's own Terrain.
+
+JSBSim 1.3.3's ``C130`` drives its propellers from a turbine (Aero-Matic output) that gives
+them no power (36 lbf of thrust at full throttle); the judge flies a copy whose thrusters are
+JSBSim's ``direct`` thruster carrying the T56 turbine's thrust table, noted in docs/model.md.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+FOOT_M = 0.3048
+POUND_FORCE_N = 4.4482216152605
+GRAVITY = 9.80665
+EARTH_EAST_RADIUS_M = 6378137.0   # WGS-84, at the equator
+EARTH_NORTH_RADIUS_M = 6335439.0  # meridional radius of curvature at the equator
+
+JSBSIM_MODELS = {"large-transport": "B747", "medium-transport": "C130"}
+
+
+def _require_jsbsim():
+    try:
+        import jsbsim  # noqa: F401
+    except ImportError as error:  # pragma: no cover - exercised only without the extra
+        raise RuntimeError("JSBSim is not installed: pip install 'rfppo[jsbsim]'") from error
+    jsbsim.FGJSBBase().debug_lvl = 0  # no banner on stdout
+    return jsbsim
+
+
+_ROOT = None
+
+
+def jsbsim_root() -> str:
+    """JSBSim's data folder, with the C130 repaired (direct thrusters); made once per process."""
+    global _ROOT
+    if _ROOT is None:
+        jsbsim = _require_jsbsim()
+        installed = jsbsim.get_default_root_dir()
+        root = tempfile.mkdtemp(prefix="rfppo-jsbsim-")
+        for folder in ("engine", "systems"):
+            os.symlink(os.path.join(installed, folder), os.path.join(root, folder))
+        os.makedirs(os.path.join(root, "aircraft"))
+        for model in os.listdir(os.path.join(installed, "aircraft")):
+            source = os.path.join(installed, "aircraft", model)
+            target = os.path.join(root, "aircraft", model)
+            if model != "C130":
+                os.symlink(source, target)
+                continue
+            os.makedirs(target)
+            for name in os.listdir(source):
+                shutil.copy(os.path.join(source, name), target)
+            path = os.path.join(target, "C130.xml")
+            with open(path) as f:
+                text = f.read()
+            with open(path, "w") as f:
+                f.write(text.replace('thruster file="t56_prop"', 'thruster file="direct"'))
+        _ROOT = root
+    return _ROOT
+
+
+def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: float = 0.0,
+                  mass_kg: float | None = None, climb_rad: float = 0.0):
+    """A JSBSim instance in trimmed level flight (gear up, engines running), its fuel set so that
+    the aircraft weighs `mass_kg` (the model's own loading when None); raises when the model
+    cannot trim there (beyond its thrust or lift) or the mass is outside what its tanks allow."""
+    jsbsim = _require_jsbsim()
+    fdm = jsbsim.FGFDMExec(jsbsim_root())
+    fdm.set_debug_level(0)
+    if not fdm.load_model(model):
+        raise ValueError(f"JSBSim has no aircraft model {model!r}")
+    fdm["ic/h-sl-ft"] = altitude_m / FOOT_M
+    fdm["ic/vt-fps"] = speed_m_s / FOOT_M
+    fdm["ic/gamma-deg"] = math.degrees(climb_rad)
+    fdm["ic/psi-true-deg"] = heading_deg
+    fdm["ic/lat-geod-deg"] = 0.0
+    fdm["ic/long-gc-deg"] = 0.0
+    if mass_kg is not None:
+        _load_fuel_for_mass(fdm, model, mass_kg)
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1
+    fdm["gear/gear-cmd-norm"] = 0.0
+    fdm["gear/gear-pos-norm"] = 0.0
+    try:
+        fdm["simulation/do_simple_trim"] = 1
+    except Exception as error:  # JSBSim raises a bare TrimFailureException
+        raise ValueError(f"JSBSim's {model} cannot trim at {speed_m_s} m/s, {altitude_m} m, "
+                         f"climb {math.degrees(climb_rad):.2f} deg") from error
+    return fdm
+
+
+def _load_fuel_for_mass(fdm, model: str, mass_kg: float) -> None:
+    """Spread fuel over the tanks (up to their capacity) so that the aircraft weighs mass_kg."""
+    tanks = sum(1 for line in fdm.query_property_catalog("/contents-lbs").splitlines()
+                if line.startswith("propulsion/tank"))
+    fuel_now = sum(fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(tanks))
+    dry_lbs = fdm["inertia/weight-lbs"] - fuel_now
+    wanted_lbs = mass_kg / 0.45359237 - dry_lbs
+    capacity = [fdm[f"propulsion/tank[{k}]/contents-lbs"] / max(fdm[f"propulsion/tank[{k}]/pct-full"], 1e-9) * 100.0
+                for k in range(tanks)]
+    if wanted_lbs < 0 or wanted_lbs > sum(capacity):
+        raise ValueError(f"JSBSim's {model} cannot weigh {mass_kg:.0f} kg: {dry_lbs * 0.45359237:.0f} kg dry, "
+                         f"{sum(capacity) * 0.45359237:.0f} kg of fuel at most")
+    share = wanted_lbs / sum(capacity)
+    for k in range(tanks):
+        fdm[f"propulsion/tank[{k}]/contents-lbs"] = capacity[k] * share
+
+
+class Autopilot:
+    """Speed, flight-path angle and bank loops on a JSBSim instance (gains for transports)."""
+
+    def __init__(self, fdm, speed_m_s: float, max_bank_rad: float, substeps: int = 6):
+        self.fdm, self.speed, self.max_bank, self.substeps = fdm, speed_m_s, max_bank_rad, substeps
+        self.dt = fdm.get_delta_t() * substeps
+        self.engines = _engine_count(fdm)
+        self.throttle_trim = fdm["fcs/throttle-cmd-norm[0]"]
+        self._pitch_integral = 0.0
+        self._speed_integral = 0.0
+
+    # ---- measured state
+    def position(self) -> np.ndarray:
+        f = self.fdm
+        return np.array([f["position/long-gc-rad"] * EARTH_EAST_RADIUS_M,
+                         f["position/lat-geod-rad"] * EARTH_NORTH_RADIUS_M, f["position/h-sl-meters"]])
+
+    def airspeed(self) -> float:
+        return self.fdm["velocities/vt-fps"] * FOOT_M
+
+    def ground_velocity(self) -> tuple[float, float]:
+        return self.fdm["velocities/v-east-fps"] * FOOT_M, self.fdm["velocities/v-north-fps"] * FOOT_M
+
+    # ---- loops
+    def hold_bank(self, bank_rad: float) -> None:
+        f = self.fdm
+        bank = max(-self.max_bank, min(self.max_bank, bank_rad))
+        f["fcs/aileron-cmd-norm"] = _clip(2.0 * (bank - f["attitude/phi-rad"]) - 1.0 * f["velocities/p-rad_sec"])
+        f["fcs/rudder-cmd-norm"] = _clip(-3.0 * f["aero/beta-rad"])
+
+    def hold_flight_path(self, gamma_rad: float) -> None:
+        f = self.fdm
+        bank = f["attitude/phi-rad"]
+        turn_pitch_rate = GRAVITY / self.speed * math.sin(bank) * math.tan(bank)
+        pitch_rate_error = (gamma_rad - f["flight-path/gamma-rad"]) / 2.0 + turn_pitch_rate - f["velocities/q-rad_sec"]
+        self._pitch_integral = max(-0.5, min(0.5, self._pitch_integral + pitch_rate_error * self.dt))
+        f["fcs/elevator-cmd-norm"] = _clip(-(3.0 * pitch_rate_error + 1.5 * self._pitch_integral))
+
+    def hold_speed(self) -> float:
+        """Throttle (speed brakes below idle) for the commanded speed; returns the throttle."""
+        error = self.speed - self.airspeed()
+        self._speed_integral = max(-20.0, min(20.0, self._speed_integral + error * self.dt))
+        throttle = max(0.0, min(1.0, self.throttle_trim + 0.05 * error + 0.01 * self._speed_integral))
+        self.set_throttle(throttle)
+        self.fdm["fcs/speedbrake-cmd-norm"] = min(1.0, max(0.0, -0.2 * (error + 2.0))) if throttle <= 0 else 0.0
+        return throttle
+
+    def set_throttle(self, throttle: float) -> None:
+        for k in range(self.engines):
+            self.fdm[f"fcs/throttle-cmd-norm[{k}]"] = throttle
+
+    def advance(self) -> None:
+        for _ in range(self.substeps):
+            self.fdm.run()
+
+
+def _engine_count(fdm) -> int:
+    catalog = fdm.query_property_catalog("/thrust-lbs")
+    return sum(1 for line in catalog.splitlines() if line.startswith("propulsion/engine"))
+
+
+def _clip(value: float) -> float:
+    return max(-1.0, min(1.0, value))
+
+
+@dataclass(frozen=True)
+class ClimbMeasurement:
+    speed_m_s: float
+    altitude_m: float
+    climb_rate_m_s: float   #: sustained, at full throttle with the speed held
+    thrust_n: float         #: all engines, full throttle
+    level_drag_n: float     #: thrust in trimmed level flight (= drag)
+    weight_n: float
+
+
+def measure_sustained_climb(model: str, speed_m_s: float, altitude_m: float, window_m: float = 200.0,
+                            mass_kg: float | None = None) -> ClimbMeasurement:
+    """Fly JSBSim's `model` at full throttle holding `speed_m_s` by pitch, from below
+    `altitude_m`; the sustained climb rate is the rate of energy height h + V^2 / 2g (the
+    specific excess power, so that what is left of the speed loop's transient does not count)
+    while crossing altitude_m +- window_m."""
+    level = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg)
+    drag = _total_thrust(level) * POUND_FORCE_N
+    # Start in a steady climb near the limit (JSBSim's trim finds it), 30 s below the window.
+    climb = 0.9 * _steepest_trimmed_climb(model, altitude_m, speed_m_s, mass_kg)
+    fdm = start_trimmed(model, altitude_m - window_m - 30.0 * speed_m_s * math.sin(climb), speed_m_s,
+                        mass_kg=mass_kg, climb_rad=climb)
+    pilot = Autopilot(fdm, speed_m_s, max_bank_rad=0.0)
+    weight = fdm["inertia/weight-lbs"] * POUND_FORCE_N
+    pilot.set_throttle(1.0)
+    speed_integral = 0.0
+    entered = None
+    thrusts = []
+    for _ in range(int(900.0 / pilot.dt)):
+        error = pilot.airspeed() - speed_m_s  # too fast: climb steeper
+        speed_integral = max(-0.2, min(0.8, speed_integral + 0.004 * error * pilot.dt))
+        pilot.hold_bank(0.0)
+        pilot.hold_flight_path(climb + 0.02 * error + speed_integral)
+        pilot.advance()
+        t, h = fdm.get_sim_time(), fdm["position/h-sl-meters"]
+        energy_height = h + pilot.airspeed() ** 2 / (2.0 * GRAVITY)
+        if entered is None and h >= altitude_m - window_m:
+            entered = (t, energy_height)
+        if entered is not None:
+            thrusts.append(_total_thrust(fdm) * POUND_FORCE_N)
+            if h >= altitude_m + window_m:
+                rate = (energy_height - entered[1]) / (t - entered[0])
+                return ClimbMeasurement(speed_m_s, altitude_m, rate, float(np.mean(thrusts)), drag, weight)
+    raise RuntimeError(f"JSBSim's {model} did not climb through {altitude_m} m at {speed_m_s} m/s in 900 s")
+
+
+def _steepest_trimmed_climb(model: str, altitude_m: float, speed_m_s: float, mass_kg: float | None) -> float:
+    """The steepest climb angle (rad) JSBSim's trim can hold at this speed and altitude (to 0.1 deg)."""
+    low, high = 0.0, 0.6
+    for _ in range(10):
+        middle = 0.5 * (low + high)
+        try:
+            fdm = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg, climb_rad=middle)
+            ok = fdm["fcs/throttle-cmd-norm[0]"] <= 1.0
+        except ValueError:
+            ok = False
+        low, high = (middle, high) if ok else (low, middle)
+    return low
+
+
+def measure_turn_radius(model: str, speed_m_s: float, altitude_m: float, bank_rad: float, seconds: float = 60.0,
+                        mass_kg: float | None = None) -> float:
+    """Radius (m) of JSBSim's `model` in a level turn at `bank_rad`, speed held by throttle:
+    ground speed over the mean heading rate, after 20 s to settle."""
+    fdm = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg)
+    pilot = Autopilot(fdm, speed_m_s, max_bank_rad=abs(bank_rad))
+    headings, speeds = [], []
+    settle = int(20.0 / pilot.dt)
+    for step in range(settle + int(seconds / pilot.dt)):
+        pilot.hold_bank(bank_rad)
+        pilot.hold_flight_path(0.02 * (altitude_m - fdm["position/h-sl-meters"]) / speed_m_s)
+        pilot.hold_speed()
+        pilot.advance()
+        if step >= settle:
+            east, north = pilot.ground_velocity()
+            headings.append(math.atan2(east, north))
+            speeds.append(math.hypot(east, north))
+    rate = abs(np.diff(np.unwrap(headings)).mean()) / pilot.dt
+    return float(np.mean(speeds) / rate)
+
+
+def _total_thrust(fdm) -> float:
+    return sum(fdm[f"propulsion/engine[{k}]/thrust-lbs"] for k in range(_engine_count(fdm)))
