@@ -42,6 +42,7 @@ add_library(rfppo_core STATIC
   cpp/src/aircraft.cpp
   cpp/src/aircraft_presets.cpp
   cpp/src/performance.cpp
+  cpp/src/obstacle_guard.cpp
   cpp/src/scenario.cpp
   cpp/src/flight.cpp
   cpp/src/safety_filter.cpp

@@ -78,6 +78,7 @@ inline py::dict flightArrays(const Flight& f) {
   d["turn_limited_steps"] = f.turn_limited_steps;
   d["climb_limited_steps"] = f.climb_limited_steps;
   d["ground_safety_steps"] = f.ground_safety_steps;
+  d["obstacle_guard_steps"] = f.obstacle_guard_steps;
   d["safety_filter_steps"] = f.safety_filter_steps;
   return d;
 }

@@ -327,7 +327,12 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("band", [](const Scenario& s) { return py::make_tuple(s.band_low_m, s.band_high_m); })
       .def_property_readonly("max_steps", [](const Scenario& s) { return s.max_steps; })
       .def_property_readonly("step_limit", &Scenario::stepLimit)
-      .def_property_readonly("seed", [](const Scenario& s) { return s.seed; });
+      .def_property_readonly("seed", [](const Scenario& s) { return s.seed; })
+      .def("with_aircraft", [](Scenario s, const AircraftConfig& aircraft) {
+             s.aircraft = aircraft;
+             s.validate();
+             return s;
+           }, py::arg("aircraft"), "The same scenario flown by another aircraft.");
 
   m.def("paper_scenario",
         [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const py::dict& generator) {

@@ -41,6 +41,9 @@ SettingValue settingValue(const Setting<Config>& s, py::handle value, const std:
         return value.cast<double>();
       case SettingKind::RealList:
         return value.cast<std::vector<double>>();
+      case SettingKind::Text:
+        if (!py::isinstance<py::str>(value)) throw py::cast_error();
+        return value.cast<std::string>();
     }
   } catch (const py::cast_error&) {
   } catch (const py::error_already_set&) {
@@ -65,6 +68,7 @@ inline py::object toPython(const SettingValue& v) {
   if (const auto* b = std::get_if<bool>(&v)) return py::bool_(*b);
   if (const auto* i = std::get_if<std::int64_t>(&v)) return py::int_(*i);
   if (const auto* d = std::get_if<double>(&v)) return py::float_(*d);
+  if (const auto* text = std::get_if<std::string>(&v)) return py::str(*text);
   return py::cast(std::get<std::vector<double>>(v));
 }
 
@@ -83,6 +87,7 @@ py::list settingsInfo(const SettingTable<Config>& table) {
     d["max"] = s.max;
     d["max_entries"] = s.max_entries;
     d["doc"] = s.doc;
+    d["choices"] = s.choices;
     out.append(d);
   }
   return out;

@@ -98,6 +98,8 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                                [](C& c) -> bool& { return c.key_points; }));
     t.push_back(st::realList<C>("key_distances_m", "m", kTiny, 1e9, 1000, "distances to the goal of the key points",
                                 [](C& c) -> std::vector<double>& { return c.key_distances_m; }));
+    t.push_back(st::text<C>("aircraft", "aircraft preset of the generated scenarios", aircraftPresetNames(),
+                            [](C& c) -> std::string& { return c.aircraft; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
                             [](C& c) -> double& { return c.sensor_range_m; }));
     t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
@@ -151,6 +153,7 @@ BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs,
   }
   std::sort(config_.key_distances_m.begin(), config_.key_distances_m.end(), std::greater<double>());
   if (scenarios_.empty()) generator_ = std::make_unique<PaperScenarioGenerator>(terrain_, config_.generator);
+  aircraft_ = aircraftPreset(config_.aircraft);
   obs_dim_ = config_.observationSize();
   slots_.resize(num_envs);
   obs_.assign(num_envs * obs_dim_, 0.0f);
@@ -197,6 +200,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
   } else {
     scenario = generator_->sample(config_.scenario_seed_low +
                                   pick(config_.scenario_seed_high - config_.scenario_seed_low));
+    scenario.aircraft = aircraft_;
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;

@@ -1,5 +1,7 @@
 #include "rfppo/flight.hpp"
 
+#include "rfppo/obstacle_guard.hpp"
+
 #include "rfppo/angles.hpp"
 
 #include <Eigen/Geometry>
@@ -143,7 +145,18 @@ void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& c
 FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& action,
                                       std::chrono::steady_clock::time_point t0, double extra_decision_s) {
   const Terrain& terrain = *scenario_.terrain;
-  const CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain);
+  CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain);
+  // The perceived static obstacles (IFDS's promise is for those; moving threats are Eq 7's).
+  guard_obstacles_.clear();
+  for (int k : perceived_)
+    if (scenario_.threats[static_cast<std::size_t>(k)].motion.kind == MotionKind::Static)
+      guard_obstacles_.push_back(threats_now_[static_cast<std::size_t>(k)]);
+  const GuardedStep guarded =
+      keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain);
+  if (guarded.intervened) {
+    c.next = guarded.next;
+    ++flight_.obstacle_guard_steps;
+  }
   const double decision =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
 

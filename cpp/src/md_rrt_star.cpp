@@ -130,6 +130,7 @@ MdRrtStar::MdRrtStar(std::shared_ptr<const Terrain> terrain, AircraftConfig airc
                                      [this, &s] { return std::get<double>(s.get(config_)); });
         break;
       case SettingKind::RealList:
+      case SettingKind::Text:
         break;  // (none in this table)
     }
   }

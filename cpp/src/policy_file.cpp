@@ -108,6 +108,7 @@ EnvConfig envFromJson(const json& j, const std::string& where) {
     else if (value.is_number_integer() && s.kind == SettingKind::Integer) v = value.get<std::int64_t>();
     else if (value.is_number()) v = value.get<double>();
     else if (value.is_array()) v = value.get<std::vector<double>>();
+    else if (value.is_string()) v = value.get<std::string>();
     else throw std::invalid_argument(where + ": env config '" + key + "' has the wrong type");
     if (s.kind == SettingKind::Integer && std::holds_alternative<double>(v)) {
       const double d = std::get<double>(v);

@@ -107,7 +107,7 @@ class Flight:
         self.step_clearances: np.ndarray = arrays["step_clearances"]  # min clearance of each step
         self.status: str = arrays["status"]
         self.hit_threat: int = arrays["hit_threat"]
-        self.limited_steps = {k: arrays[f"{k}_steps"] for k in ("turn_limited", "climb_limited", "ground_safety")}
+        self.limited_steps = {k: arrays[f"{k}_steps"] for k in ("turn_limited", "climb_limited", "ground_safety", "obstacle_guard")}
         self._metrics = metrics
 
     def metrics(self) -> dict[str, Any]:

@@ -28,6 +28,17 @@ def _vec(v: Any, n: int, name: str) -> list[float]:
     return arr.tolist()
 
 
+def as_aircraft(aircraft: Aircraft | str | None) -> Aircraft:
+    """An Aircraft from a preset name (``Aircraft.presets()``), an Aircraft, or None (paper)."""
+    if aircraft is None:
+        return Aircraft()
+    if isinstance(aircraft, Aircraft):
+        return aircraft
+    if isinstance(aircraft, str):
+        return Aircraft.preset(aircraft)
+    raise TypeError(f"aircraft must be a preset name or an rfppo.Aircraft, got {type(aircraft).__name__}")
+
+
 class Scenario:
     """One flight task. Positions are metres in the terrain's local frame (x east, y north,
     z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
@@ -40,7 +51,7 @@ class Scenario:
         start: Sequence[float],
         goal: Sequence[float],
         threats: Sequence[Threat] = (),
-        aircraft: Aircraft | None = None,
+        aircraft: Aircraft | str | None = None,
         dt: float = 1.0,
         *,
         field: FieldConfig | None = None,
@@ -67,7 +78,7 @@ class Scenario:
         self.terrain = terrain
         self._native = _core.Scenario(
             terrain.native, _vec(start, 3, "start"), _vec(goal, 3, "goal"), threats,
-            aircraft or Aircraft(), field or FieldConfig(), float(dt), float(sensor_range),
+            as_aircraft(aircraft), field or FieldConfig(), float(dt), float(sensor_range),
             float(dropout), float(goal_radius), band[0], band[1], int(max_steps), int(seed))
 
     @classmethod
@@ -78,17 +89,25 @@ class Scenario:
         return obj
 
     @classmethod
-    def paper(cls, seed: int, terrain: Terrain | None = None, **generator: Any) -> Scenario:
+    def paper(cls, seed: int, terrain: Terrain | None = None, aircraft: Aircraft | str | None = None,
+              **generator: Any) -> Scenario:
         """The paper's experiment: start and goal about 100 km apart across the map's most
         mountainous stretch, 10 groups of moving threats (sine, circular, tangent, straight),
         threats seen within 10 km with a 5 % chance per step of losing each. Deterministic.
         ``generator``: any of route_length_m, threat_groups, min_threats_per_group,
-        max_threats_per_group, start_clearance_m (``_core.paper_scenario_settings()``)."""
+        max_threats_per_group, start_clearance_m (``_core.paper_scenario_settings()``).
+        ``aircraft``: a preset name (``Aircraft.presets()``) or an Aircraft (default: paper)."""
         if int(seed) < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         terrain = terrain or Terrain.default()
         native = _core.paper_scenario(terrain.native, int(seed), dict(generator))
+        if aircraft is not None:
+            native = native.with_aircraft(as_aircraft(aircraft))
         return cls._wrap(native, terrain)
+
+    def with_aircraft(self, aircraft: Aircraft | str) -> Scenario:
+        """The same scenario flown by another aircraft (a preset name or an Aircraft)."""
+        return self._wrap(self._native.with_aircraft(as_aircraft(aircraft)), self.terrain)
 
     # ------------------------------------------------------------------ facts
     native = property(lambda self: self._native, doc="The C++ scenario.")
@@ -127,7 +146,7 @@ class Scenario:
             "dt": self.dt, "sensor_range": self.sensor_range, "dropout": self.dropout,
             "goal_radius": self.goal_radius, "band": list(self.band), "max_steps": self.max_steps,
             "seed": self.seed,
-            "aircraft": {"cruise_speed": a.cruise_speed, "max_bank_deg": a.max_bank_deg,
+            "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed, "max_bank_deg": a.max_bank_deg,
                          "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
                          "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
                          "min_clearance": a.min_clearance, "safety_horizon": a.safety_horizon},
@@ -150,7 +169,9 @@ class Scenario:
             raise ValueError(f"unknown scenario format {fmt!r} (expected {SCENARIO_FORMAT!r})")
         terrain = terrain or Terrain.default()
         try:
-            aircraft = Aircraft(**data.get("aircraft", {}))
+            aircraft_fields = dict(data.get("aircraft", {}))
+            preset = aircraft_fields.pop("preset", "custom")
+            aircraft = Aircraft.preset(preset) if preset != "custom" else Aircraft(**aircraft_fields)
             field = FieldConfig(**data.get("field", {}))
             threats = [threat_from_dict(t, k, terrain) for k, t in enumerate(_list(data.get("threats", []), "threats"))]
             return cls(terrain, data["start"], data["goal"], threats, aircraft,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-_TYPES = {"bool": bool, "int": int, "float": float, "list": tuple}
+_TYPES = {"bool": bool, "int": int, "float": float, "list": tuple, "str": str}
 
 
 def describe(setting: dict[str, Any]) -> str:
@@ -19,6 +19,8 @@ def describe(setting: dict[str, Any]) -> str:
     bounds = ""
     if setting["kind"] in ("int", "float", "list"):
         bounds = f", in [{setting['min']:g}, {setting['max']:g}]"
+    elif setting.get("choices"):
+        bounds = f", one of {', '.join(setting['choices'])}"
     return f"{setting['name']}{unit} = {default!r}{bounds}: {setting['doc']}"
 
 

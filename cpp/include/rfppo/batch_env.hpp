@@ -39,6 +39,7 @@ struct EnvConfig {
   bool key_points = true;                ///< Alg 2 reachability checks (when a judge is set)
   std::vector<double> key_distances_m = {90e3, 75e3, 60e3, 45e3, 30e3, 15e3};
   // Applied to generated scenarios:
+  std::string aircraft = "paper";        ///< aircraft preset (aircraftPreset)
   double sensor_range_m = 10000.0;
   double dropout_probability = 0.05;
   double goal_radius_m = 1500.0;
@@ -175,6 +176,7 @@ class BatchEnv {
   std::shared_ptr<const Terrain> terrain_;
   EnvConfig config_;
   std::unique_ptr<PaperScenarioGenerator> generator_;
+  AircraftConfig aircraft_;  ///< config_.aircraft's preset, flown by generated scenarios
   std::vector<Scenario> scenarios_;
   std::vector<Slot> slots_;
   std::size_t obs_dim_;

@@ -17,8 +17,8 @@
 
 namespace rfppo {
 
-using SettingValue = std::variant<bool, std::int64_t, double, std::vector<double>>;
-enum class SettingKind { Bool, Integer, Real, RealList };
+using SettingValue = std::variant<bool, std::int64_t, double, std::vector<double>, std::string>;
+enum class SettingKind { Bool, Integer, Real, RealList, Text };
 
 template <class Config>
 struct Setting {
@@ -31,6 +31,7 @@ struct Setting {
   std::size_t max_entries = 0;  ///< lists only: at most this many entries
   std::function<SettingValue(const Config&)> get;
   std::function<void(Config&, const SettingValue&)> put;  ///< unchecked; use setSetting()
+  std::vector<std::string> choices;  ///< text settings: the allowed values
 };
 
 template <class Config>
@@ -50,6 +51,7 @@ inline std::string paramString(const SettingValue& value) {
   if (const auto* b = std::get_if<bool>(&value)) return *b ? "1" : "0";
   if (const auto* i = std::get_if<std::int64_t>(&value)) return std::to_string(*i);
   if (const auto* d = std::get_if<double>(&value)) return show(*d, 17);
+  if (const auto* text = std::get_if<std::string>(&value)) return *text;
   throw std::invalid_argument("a list is not an OMPL parameter value");
 }
 
@@ -57,6 +59,7 @@ inline std::string show(const SettingValue& value) {
   if (const auto* b = std::get_if<bool>(&value)) return *b ? "true" : "false";
   if (const auto* i = std::get_if<std::int64_t>(&value)) return std::to_string(*i);
   if (const auto* d = std::get_if<double>(&value)) return show(*d);
+  if (const auto* text = std::get_if<std::string>(&value)) return "'" + *text + "'";
   std::string out = "[";
   for (double v : std::get<std::vector<double>>(value)) out += (out.size() > 1 ? ", " : "") + show(v);
   return out + "]";
@@ -68,6 +71,7 @@ inline const char* kindName(SettingKind kind) {
     case SettingKind::Integer: return "int";
     case SettingKind::Real: return "float";
     case SettingKind::RealList: return "list";
+    case SettingKind::Text: return "str";
   }
   return "?";
 }
@@ -114,11 +118,20 @@ Setting<Config> realList(std::string name, std::string unit, double lo, double h
   return s;
 }
 
+/// A text setting, one of `choices`.
+template <class Config, class Ref>
+Setting<Config> text(std::string name, std::string doc, std::vector<std::string> choices, Ref ref) {
+  Setting<Config> s{std::move(name), SettingKind::Text, "", std::move(doc), 0, 0, 0, {}, {}, std::move(choices)};
+  s.get = [ref](const Config& c) { return SettingValue(ref(const_cast<Config&>(c))); };
+  s.put = [ref](Config& c, const SettingValue& v) { ref(c) = std::get<std::string>(v); };
+  return s;
+}
+
 /// The settings of `inner` (a part of Outer reached by `part`), named with `prefix`.
 template <class Outer, class Inner, class Part>
 void appendNested(SettingTable<Outer>& out, const SettingTable<Inner>& inner, const std::string& prefix, Part part) {
   for (const Setting<Inner>& s : inner) {
-    Setting<Outer> o{prefix + s.name, s.kind, s.unit, s.doc, s.min, s.max, s.max_entries, {}, {}};
+    Setting<Outer> o{prefix + s.name, s.kind, s.unit, s.doc, s.min, s.max, s.max_entries, {}, {}, s.choices};
     o.get = [get = s.get, part](const Outer& c) { return get(part(const_cast<Outer&>(c))); };
     o.put = [put = s.put, part](Outer& c, const SettingValue& v) { put(part(c), v); };
     out.push_back(std::move(o));
@@ -157,6 +170,16 @@ void checkSetting(const Setting<Config>& s, const SettingValue& value, const std
                                     std::to_string(s.max_entries) + " are allowed");
       for (double v : list) inRange(v);
       return;
+    }
+    case SettingKind::Text: {
+      const auto* text = std::get_if<std::string>(&value);
+      if (!text) throw std::invalid_argument(name + " must be a string");
+      std::string known;
+      for (const std::string& c : s.choices) {
+        if (c == *text) return;
+        known += (known.empty() ? "" : ", ") + c;
+      }
+      throw std::invalid_argument(name + " must be one of " + known + ", got '" + *text + "'");
     }
   }
 }

@@ -29,6 +29,7 @@ struct Flight {
   std::vector<double> min_step_clearances;  ///< one per step: exact minimum over the segment
   std::size_t threat_count = 0;
   std::size_t turn_limited_steps = 0, climb_limited_steps = 0, ground_safety_steps = 0;
+  std::size_t obstacle_guard_steps = 0;  ///< steps the obstacle guard changed (obstacle_guard.hpp)
   std::size_t safety_filter_steps = 0;  ///< steps where the safety filter replaced the action
   FlightStatus status = FlightStatus::Flying;
   int hit_threat = -1;
@@ -110,7 +111,7 @@ class FlightSimulator {
   Flight flight_;
   std::mt19937_64 rng_;
   std::vector<int> perceived_;
-  std::vector<ThreatSample> threats_now_, threats_before_, seen_;
+  std::vector<ThreatSample> threats_now_, threats_before_, seen_, guard_obstacles_;
   std::vector<std::uint8_t> active_, was_active_;
   std::vector<double> next_sample_time_, relevance_radius_, max_closing_speed_;
 };
