@@ -146,11 +146,11 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
                                       std::chrono::steady_clock::time_point t0, double extra_decision_s) {
   const Terrain& terrain = *scenario_.terrain;
   CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain);
-  // The perceived static obstacles (IFDS's promise is for those; moving threats are Eq 7's).
+  // The static obstacles, known sites from before take-off (IFDS's promise is for those;
+  // moving threats are Eq 7's and the safety filter's).
   guard_obstacles_.clear();
-  for (int k : perceived_)
-    if (scenario_.threats[static_cast<std::size_t>(k)].motion.kind == MotionKind::Static)
-      guard_obstacles_.push_back(threats_now_[static_cast<std::size_t>(k)]);
+  for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
+    if (scenario_.threats[k].motion.kind == MotionKind::Static) guard_obstacles_.push_back(threats_now_[k]);
   const GuardedStep guarded =
       keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain);
   if (guarded.intervened) {

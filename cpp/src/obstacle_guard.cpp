@@ -1,13 +1,30 @@
 #include "rfppo/obstacle_guard.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 namespace rfppo {
 
 namespace {
-constexpr double kOutside = 1.0 + 1e-6;  // F above this: outside the obstacle
+
+constexpr double kOutside = 1.01;  // F above this: outside the obstacle (0.5 % of a sphere's radius)
+constexpr double kTwoPi = 6.283185307179586;
+constexpr double kLongestEscape_s = 400.0;
+
+/// The obstacles that a flight of `reach` metres from `p` could touch.
+bool anyWithin(const Eigen::Vector3d& p, double reach, const std::vector<ThreatSample>& obstacles) {
+  for (const ThreatSample& o : obstacles)
+    if ((o.center - p).norm() - o.semi_axes.maxCoeff() < reach) return true;
+  return false;
+}
+
+}  // namespace
+
+double levelOffClimb(const AircraftState& state, double dt, const AircraftConfig& ac) {
+  const double floor = climbFloor(state, dt, ac);
+  return std::clamp(0.0, floor, std::max(floor, climbCeiling(state, dt, ac)));
 }
 
 double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
@@ -19,36 +36,66 @@ double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vecto
   return lowest;
 }
 
+bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatSample>& obstacles, double dt,
+                           const AircraftConfig& ac) {
+  const double max_turn = ac.maxTurnRate() * dt;
+  const double horizon = std::min(kLongestEscape_s, kTwoPi / ac.maxTurnRate());  // one full circle
+  const int steps = static_cast<int>(std::ceil(horizon / dt));
+  if (!anyWithin(state.position, ac.cruise_speed_m_s * horizon, obstacles)) return true;
+  for (double side : {1.0, -1.0, 0.0}) {  // hard left, hard right, straight; levelling off
+    AircraftState s = state;
+    bool clear = true;
+    for (int k = 0; k < steps && clear; ++k) {
+      const AircraftState next = integrateStep(s, side * max_turn, levelOffClimb(s, dt, ac), dt, ac.cruise_speed_m_s);
+      clear = obstacleFunctionAlongStep(s.position, next.position, obstacles) > kOutside;
+      s = next;
+    }
+    if (clear) return true;
+  }
+  return false;
+}
+
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt,
                                const AircraftConfig& ac, const Terrain* terrain) {
-  if (obstacles.empty() || obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kOutside)
+  if (obstacles.empty()) return {corrected, false};
+  if (obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kOutside &&
+      escapeAvoidsObstacles(corrected, obstacles, dt, ac))
     return {corrected, false};
   const double max_turn = ac.maxTurnRate() * dt;
   const double floor = climbFloor(from, dt, ac);
   const double ceiling = std::max(floor, climbCeiling(from, dt, ac));
+  // Candidates: a grid of turns and climbs, plus the escape manoeuvres' own first steps (turn
+  // hard or fly straight, levelling off), which keep an escape whenever `from` had one.
+  constexpr int kTurns = 9, kClimbs = 5;
+  std::array<std::pair<double, double>, kTurns * kClimbs + 3> candidates;
+  std::size_t n = 0;
+  const double level_off = levelOffClimb(from, dt, ac);
+  for (double side : {1.0, -1.0, 0.0}) candidates[n++] = {side * max_turn, level_off};
+  for (int i = 0; i < kTurns; ++i)
+    for (int j = 0; j < kClimbs; ++j)
+      candidates[n++] = {max_turn * (2.0 * i / (kTurns - 1) - 1.0), floor + (ceiling - floor) * j / (kClimbs - 1)};
   struct Best {
-    int rank = -1;  // 2: outside with a terrain escape, 1: outside, 0: inside
+    int rank = -1;  // 3: outside, an obstacle escape and terrain clearance; 2: outside with an
+                    // obstacle escape; 1: outside; 0: inside
     double score = -std::numeric_limits<double>::infinity();
     AircraftState state;
   } best;
-  constexpr int kTurns = 9, kClimbs = 5;
-  for (int i = 0; i < kTurns; ++i) {
-    const double turn = max_turn * (2.0 * i / (kTurns - 1) - 1.0);
-    for (int j = 0; j < kClimbs; ++j) {
-      const double climb = floor + (ceiling - floor) * j / (kClimbs - 1);
-      const AircraftState next = integrateStep(from, turn, climb, dt, ac.cruise_speed_m_s);
-      const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
-      int rank = 0;
-      double score = f;
-      if (f > kOutside) {
-        const bool terrain_safe = !terrain || (terrain->clears(from.position, next.position, 0.0) &&
-                                               escapeClearsTerrain(next, ac, *terrain));
-        rank = terrain_safe ? 2 : 1;
-        score = -(next.position - corrected.position).norm();
+  for (const auto& [turn, climb] : candidates) {
+    const AircraftState next = integrateStep(from, turn, climb, dt, ac.cruise_speed_m_s);
+    const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
+    int rank = 0;
+    double score = f;
+    if (f > kOutside) {
+      rank = 1;
+      score = -(next.position - corrected.position).norm();
+      if (escapeAvoidsObstacles(next, obstacles, dt, ac)) {
+        rank = 2;
+        if (!terrain || (terrain->clears(from.position, next.position, 0.0) && escapeClearsTerrain(next, ac, *terrain)))
+          rank = 3;
       }
-      if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
     }
+    if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
   }
   return {best.state, true};
 }

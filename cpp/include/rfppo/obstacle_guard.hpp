@@ -20,9 +20,19 @@ struct GuardedStep {
 double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                  const std::vector<ThreatSample>& obstacles);
 
-/// `corrected` when it keeps out of every obstacle (`obstacles`: the perceived static threats); else, of the steps within the turn and climb limits (a grid of turns and
-/// climbs), the one outside every obstacle, keeping an escape from the terrain when one exists,
-/// closest to `corrected`; when none is outside, the one farthest out (largest F).
+/// The climb angle of an escape's next step: the nearest to level flight the limits allow.
+double levelOffClimb(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
+
+/// True when one of the escape manoeuvres from `state` (turn hard left, hard right or fly
+/// straight, levelling off, for one full turning circle) keeps out of every obstacle.
+bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatSample>& obstacles, double dt_s,
+                           const AircraftConfig& aircraft);
+
+/// `corrected` when it keeps out of every obstacle (`obstacles`: the perceived static threats)
+/// and keeps an escape (escapeAvoidsObstacles); else, of the steps within the turn and climb
+/// limits (a grid, and the escapes' own first steps), the one outside every obstacle that keeps
+/// an obstacle escape and a terrain escape, closest to `corrected` (dropping the terrain, then
+/// the escape condition when no candidate meets them; when none is outside, the largest F).
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt_s,
                                const AircraftConfig& aircraft, const Terrain* terrain);
