@@ -25,12 +25,12 @@ void AircraftConfig::validate() const {
 
 double AircraftConfig::climbAngleLimit(double altitude, double load_factor) const {
   if (!performance.enabled) return max_climb_rad;
-  return std::min(max_climb_rad, performance.sustainedClimbAngle(cruise_speed_m_s, altitude, load_factor));
+  return std::min(max_climb_rad, performance.plannedClimbAngle(cruise_speed_m_s, altitude, load_factor));
 }
 
 double AircraftConfig::diveAngleLimit(double altitude) const {
   if (!performance.enabled) return max_dive_rad;
-  return std::min(max_dive_rad, performance.steepestDescentAngle(cruise_speed_m_s, altitude));
+  return std::min(max_dive_rad, performance.plannedDescentAngle(cruise_speed_m_s, altitude));
 }
 
 double AircraftConfig::minTurnRadius() const {

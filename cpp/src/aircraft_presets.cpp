@@ -15,11 +15,11 @@ AircraftConfig largeTransport() {  // Boeing 747 class; JSBSim "B747" at its own
   AircraftConfig a;
   a.preset = "large-transport";
   a.cruise_speed_m_s = 150.0;    // 290 kt: low-level transit speed, alpha 2.2 deg in JSBSim
-  a.max_bank_rad = 30.0 * kDegree;  // airline practice: 25-30 deg
-  a.max_climb_rad = 25.0 * kDegree;  // cap only: the sustained climb binds (16 deg at 1 km)
-  a.max_dive_rad = 25.0 * kDegree;   // cap only: idle + speed brakes binds (7 deg)
-  a.max_load_factor = 1.5;  // +0.5 g pull-up: a transport's manoeuvring comfort limit
-  a.min_load_factor = 0.5;  // -0.5 g push-over
+  a.max_bank_rad = 25.0 * kDegree;  // airline autopilot practice; the judge's autopilot may bank 35
+  a.max_climb_rad = 25.0 * kDegree;  // cap only: the planned climb binds (13 deg at 1 km)
+  a.max_dive_rad = 25.0 * kDegree;   // cap only: the planned descent binds (5.5 deg)
+  a.max_load_factor = 1.3;  // +0.3 g pull-up: an airliner's comfort limit (1.1 deg/s at 150 m/s)
+  a.min_load_factor = 0.7;  // -0.3 g push-over
   a.min_clearance_m = 150.0;
   a.safety_horizon_s = 40.0;
   PerformanceModel& p = a.performance;
@@ -34,6 +34,7 @@ AircraftConfig largeTransport() {  // Boeing 747 class; JSBSim "B747" at its own
   p.thrust_mach_slope_n = 243012.0;
   p.thrust_density_exponent = 0.90;
   p.idle_thrust_fraction = 0.02;
+  p.planning_margin = 0.8;  // 20 % of the excess power (descent: of the drag) kept for corrections
   return a;
 }
 
@@ -41,11 +42,11 @@ AircraftConfig mediumTransport() {  // Lockheed C-130 class; JSBSim "C130" (dire
   AircraftConfig a;
   a.preset = "medium-transport";
   a.cruise_speed_m_s = 110.0;   // 214 kt: C-130 low-level speed
-  a.max_bank_rad = 45.0 * kDegree;
+  a.max_bank_rad = 40.0 * kDegree;  // tactical airlift; the judge's autopilot may bank 50
   a.max_climb_rad = 25.0 * kDegree;
   a.max_dive_rad = 25.0 * kDegree;
-  a.max_load_factor = 1.8;
-  a.min_load_factor = 0.3;
+  a.max_load_factor = 1.5;  // +-0.5 g: tactical low-level flying
+  a.min_load_factor = 0.5;
   a.min_clearance_m = 150.0;
   a.safety_horizon_s = 40.0;
   PerformanceModel& p = a.performance;
@@ -60,6 +61,7 @@ AircraftConfig mediumTransport() {  // Lockheed C-130 class; JSBSim "C130" (dire
   p.thrust_mach_slope_n = -192080.0;
   p.thrust_density_exponent = 0.59;
   p.idle_thrust_fraction = 0.02;
+  p.planning_margin = 0.8;  // 20 % of the excess power (descent: of the drag) kept for corrections
   return a;
 }
 

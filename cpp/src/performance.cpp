@@ -41,6 +41,7 @@ void PerformanceModel::validate() const {
   detail::requireRange(thrust_mach_slope_n, -1e8, 1e8, "performance thrust Mach slope (N)");
   detail::requireRange(thrust_density_exponent, 0.0, 3.0, "performance thrust density exponent");
   detail::requireRange(idle_thrust_fraction, 0.0, 0.5, "performance idle thrust fraction");
+  detail::requireRange(planning_margin, 0.1, 1.0, "performance planning margin");
 }
 
 double PerformanceModel::weight_n() const { return mass_kg * kGravityAcceleration; }
@@ -66,6 +67,14 @@ double PerformanceModel::sustainedClimbAngle(double speed, double altitude, doub
 double PerformanceModel::steepestDescentAngle(double speed, double altitude) const {
   const double idle = idle_thrust_fraction * fullThrust(speed, altitude);
   return std::asin(std::clamp((drag(speed, altitude, 1.0, true) - idle) / weight_n(), -1.0, 1.0));
+}
+
+double PerformanceModel::plannedClimbAngle(double speed, double altitude, double load_factor) const {
+  return std::asin(planning_margin * std::sin(sustainedClimbAngle(speed, altitude, load_factor)));
+}
+
+double PerformanceModel::plannedDescentAngle(double speed, double altitude) const {
+  return std::asin(planning_margin * std::sin(steepestDescentAngle(speed, altitude)));
 }
 
 double PerformanceModel::liftLimitedLoadFactor(double speed, double altitude) const {

@@ -109,8 +109,7 @@ def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: 
 
 def _load_fuel_for_mass(fdm, model: str, mass_kg: float) -> None:
     """Spread fuel over the tanks (up to their capacity) so that the aircraft weighs mass_kg."""
-    tanks = sum(1 for line in fdm.query_property_catalog("/contents-lbs").splitlines()
-                if line.startswith("propulsion/tank"))
+    tanks = _tank_count(fdm)
     fuel_now = sum(fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(tanks))
     dry_lbs = fdm["inertia/weight-lbs"] - fuel_now
     wanted_lbs = mass_kg / 0.45359237 - dry_lbs
@@ -154,11 +153,13 @@ class Autopilot:
         f["fcs/aileron-cmd-norm"] = _clip(2.0 * (bank - f["attitude/phi-rad"]) - 1.0 * f["velocities/p-rad_sec"])
         f["fcs/rudder-cmd-norm"] = _clip(-3.0 * f["aero/beta-rad"])
 
-    def hold_flight_path(self, gamma_rad: float) -> None:
+    def hold_flight_path(self, gamma_rad: float, gamma_rate_rad_s: float = 0.0) -> None:
+        """Pitch-rate loop toward `gamma_rad`, with the commanded rate of change fed forward."""
         f = self.fdm
         bank = f["attitude/phi-rad"]
         turn_pitch_rate = GRAVITY / self.speed * math.sin(bank) * math.tan(bank)
-        pitch_rate_error = (gamma_rad - f["flight-path/gamma-rad"]) / 2.0 + turn_pitch_rate - f["velocities/q-rad_sec"]
+        pitch_rate_error = ((gamma_rad - f["flight-path/gamma-rad"]) / 2.0 + gamma_rate_rad_s + turn_pitch_rate
+                            - f["velocities/q-rad_sec"])
         self._pitch_integral = max(-0.5, min(0.5, self._pitch_integral + pitch_rate_error * self.dt))
         f["fcs/elevator-cmd-norm"] = _clip(-(3.0 * pitch_rate_error + 1.5 * self._pitch_integral))
 
@@ -272,3 +273,132 @@ def measure_turn_radius(model: str, speed_m_s: float, altitude_m: float, bank_ra
 
 def _total_thrust(fdm) -> float:
     return sum(fdm[f"propulsion/engine[{k}]/thrust-lbs"] for k in range(_engine_count(fdm)))
+
+
+class _Polyline:
+    """A route's horizontal polyline with arc length, and the projection of a point onto it
+    (searched near the last projection, so that a route crossing itself is followed in order)."""
+
+    def __init__(self, points: np.ndarray):
+        self.points = points
+        step = np.diff(points[:, :2], axis=0)
+        self.length = np.maximum(np.hypot(step[:, 0], step[:, 1]), 1e-9)
+        self.along = np.r_[0.0, np.cumsum(self.length)]
+        self.segment = 0
+
+    def project(self, x: float, y: float) -> tuple[float, int, float]:
+        lo, hi = max(0, self.segment - 2), min(len(self.length), self.segment + 40)
+        a = self.points[lo:hi, :2]
+        ab = self.points[lo + 1:hi + 1, :2] - a
+        t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / (self.length[lo:hi] ** 2), 0.0, 1.0)
+        distance = np.hypot(x - (a[:, 0] + t * ab[:, 0]), y - (a[:, 1] + t * ab[:, 1]))
+        k = int(np.argmin(distance))
+        self.segment = lo + k
+        return float(distance[k]), self.segment, float(t[k])
+
+    def climb_at(self, along: float) -> float:
+        """The climb angle of the segment at arc length `along`."""
+        along = min(max(along, 0.0), self.along[-1])
+        i = min(int(np.searchsorted(self.along, along, side="right")) - 1, len(self.length) - 1)
+        return math.atan2(self.points[i + 1, 2] - self.points[i, 2], self.length[i])
+
+    def point_at(self, along: float) -> np.ndarray:
+        along = min(max(along, 0.0), self.along[-1])
+        i = min(int(np.searchsorted(self.along, along, side="right")) - 1, len(self.length) - 1)
+        t = (along - self.along[i]) / self.length[i]
+        return self.points[i] + t * (self.points[i + 1] - self.points[i])
+
+
+@dataclass(frozen=True)
+class JudgeLimits:
+    """What counts as flown: route-following errors, stall and overspeed, terrain contact."""
+    cross_track_m: float = 200.0
+    altitude_m: float = 100.0
+    stall_alpha_deg: float = 13.0    #: angle of attack of CL_max in JSBSim's models (B747 13.2, C130 13.8)
+    overspeed_factor: float = 1.2    #: airspeed above this x the preset's speed
+    min_height_above_terrain_m: float = 0.0
+
+
+BANK_MARGIN_DEG = 10.0  #: the autopilot may bank this much beyond the limit the planner used
+
+
+def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimits(),
+              lookahead_s: float = 10.0) -> dict:
+    """Fly `route_xyz` (N x 3 points in the terrain's frame, z above sea level, about one
+    flight step apart) with JSBSim's model of `aircraft` (an rfppo.Aircraft of a transport
+    preset) at its speed and bank limit; errors against the route, the lowest height above
+    `terrain` (rfppo.Terrain) flown, stalls (angle of attack above limits.stall_alpha_deg) and
+    overspeeds. `flyable` when every limit holds."""
+    name = getattr(aircraft, "name", str(aircraft))
+    if name not in JSBSIM_MODELS:
+        raise ValueError(f"no JSBSim model for aircraft {name!r} (judged: {', '.join(JSBSIM_MODELS)})")
+    route = np.asarray(route_xyz, dtype=np.float64)
+    if route.ndim != 2 or route.shape[1] != 3 or len(route) < 2 or not np.all(np.isfinite(route)):
+        raise ValueError(f"a route is N >= 2 finite points (x, y, z), got shape {route.shape}")
+    speed, max_bank = aircraft.cruise_speed, math.radians(aircraft.max_bank_deg + BANK_MARGIN_DEG)
+    origin = route[0].copy()
+    local = route - np.array([origin[0], origin[1], 0.0])
+    path = _Polyline(local)
+    first = local[min(len(local) - 1, 3)] - local[0]
+    fdm = start_trimmed(JSBSIM_MODELS[name], origin[2], speed, math.degrees(math.atan2(first[0], first[1])))
+    pilot = Autopilot(fdm, speed, max_bank)
+    fuel = {k: fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(_tank_count(fdm))}
+    l1_distance = speed * lookahead_s
+    cross, height_error, agl = [], [], []
+    stall_s = overspeed_s = 0.0
+    max_alpha = 0.0
+    steps_allowed = int(3.0 * path.along[-1] / speed / pilot.dt) + int(60.0 / pilot.dt)
+    for step in range(steps_allowed):
+        x, y, h = pilot.position()
+        distance, segment, t = path.project(x, y)
+        along = path.along[segment] + t * path.length[segment]
+        if along >= path.along[-1] - 1.0:
+            break
+        reference = path.point_at(along)
+        cross.append(distance)
+        height_error.append(h - reference[2])
+        if terrain is not None:
+            agl.append(h - terrain.height(x + origin[0], y + origin[1]))
+        # lateral: L1 guidance toward the point lookahead_s ahead on the route
+        target = path.point_at(along + l1_distance)
+        east, north = pilot.ground_velocity()
+        ground_speed = math.hypot(east, north)
+        eta = (math.atan2(target[0] - x, target[1] - y) - math.atan2(east, north) + math.pi) % (2 * math.pi) - math.pi
+        pilot.hold_bank(math.atan(2.0 * ground_speed ** 2 * math.sin(eta) / l1_distance / GRAVITY))
+        # vertical: the route's climb angle (led by 2 s, for the lag of gamma behind pitch) and its
+        # rate of change, plus the height error closed over 8 s
+        route_climb = path.climb_at(along + 2.0 * speed)
+        climb_rate = (path.climb_at(along + 3.0 * speed) - route_climb)
+        pilot.hold_flight_path(route_climb + max(-0.1, min(0.1, (reference[2] - h) / (speed * 8.0))), climb_rate)
+        pilot.hold_speed()
+        alpha = fdm["aero/alpha-deg"]
+        max_alpha = max(max_alpha, alpha)
+        stall_s += pilot.dt * (alpha > limits.stall_alpha_deg)
+        overspeed_s += pilot.dt * (pilot.airspeed() > limits.overspeed_factor * speed)
+        if step % int(1.0 / pilot.dt) == 0:  # mass held as rfppo's model holds it
+            for k, contents in fuel.items():
+                fdm[f"propulsion/tank[{k}]/contents-lbs"] = contents
+        pilot.advance()
+    else:
+        cross.append(float("inf"))
+        height_error.append(float("inf"))
+    cross = np.asarray(cross)
+    height_error = np.abs(np.asarray(height_error))
+    result = {
+        "model": JSBSIM_MODELS[name],
+        "cross_track_p95_m": float(np.percentile(cross, 95)), "cross_track_max_m": float(cross.max()),
+        "altitude_error_p95_m": float(np.percentile(height_error, 95)), "altitude_error_max_m": float(height_error.max()),
+        "min_height_above_terrain_m": float(min(agl)) if agl else None,
+        "max_alpha_deg": float(max_alpha), "stall_s": float(stall_s), "overspeed_s": float(overspeed_s),
+        "flight_time_s": float(fdm.get_sim_time()),
+    }
+    result["flyable"] = bool(
+        result["cross_track_max_m"] <= limits.cross_track_m and result["altitude_error_max_m"] <= limits.altitude_m
+        and stall_s == 0.0 and overspeed_s == 0.0
+        and (result["min_height_above_terrain_m"] is None
+             or result["min_height_above_terrain_m"] > limits.min_height_above_terrain_m))
+    return result
+
+
+def _tank_count(fdm) -> int:
+    return sum(1 for line in fdm.query_property_catalog("/contents-lbs").splitlines() if line.startswith("propulsion/tank"))

@@ -28,10 +28,10 @@ struct AircraftConfig {
   /// Throws std::invalid_argument naming a non-finite or out-of-range value.
   void validate() const;
   /// The largest climb angle at this altitude and load factor: max_climb_rad, and with the
-  /// performance model also the sustained climb at cruise speed (specific excess power).
+  /// performance model also the planned share of the sustained climb at cruise speed.
   double climbAngleLimit(double altitude_m, double load_factor = 1.0) const;
   /// The steepest dive angle (positive) at this altitude: max_dive_rad, and with the
-  /// performance model also the steepest descent on idle thrust with speed brakes.
+  /// performance model also the planned share of the steepest descent (idle, speed brakes).
   double diveAngleLimit(double altitude_m) const;
   /// Minimum turn radius R = v^2 / (g tan(phi_max)).
   double minTurnRadius() const;

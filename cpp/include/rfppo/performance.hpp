@@ -26,6 +26,9 @@ struct PerformanceModel {
   double thrust_mach_slope_n = 0.0;   ///< T1
   double thrust_density_exponent = 1.0;  ///< m
   double idle_thrust_fraction = 0.0;     ///< idle thrust / full thrust
+  /// Planned climbs and descents use this share of the excess power (and of the descent's
+  /// deficit), so that a real aircraft has authority left to correct errors.
+  double planning_margin = 1.0;
 
   /// Throws std::invalid_argument naming a non-finite or out-of-range value (when enabled).
   void validate() const;
@@ -38,6 +41,9 @@ struct PerformanceModel {
   double sustainedClimbAngle(double speed_m_s, double altitude_m, double load_factor = 1.0) const;
   /// Steepest descent at the held speed, as a positive angle: sin = (D_brakes - T_idle) / W.
   double steepestDescentAngle(double speed_m_s, double altitude_m) const;
+  /// The planning limits: planning_margin x sin of the sustained climb (steepest descent).
+  double plannedClimbAngle(double speed_m_s, double altitude_m, double load_factor = 1.0) const;
+  double plannedDescentAngle(double speed_m_s, double altitude_m) const;
   /// The load factor the wing gives at CL_max / stall_lift_margin.
   double liftLimitedLoadFactor(double speed_m_s, double altitude_m) const;
 };
