@@ -302,6 +302,14 @@ class _Polyline:
         i = min(int(np.searchsorted(self.along, along, side="right")) - 1, len(self.length) - 1)
         return math.atan2(self.points[i + 1, 2] - self.points[i, 2], self.length[i])
 
+    def turn_rate_at(self, along: float, speed: float) -> float:
+        """The route's heading rate (rad/s, counter-clockwise) around arc length `along` at `speed`."""
+        i = min(max(int(np.searchsorted(self.along, along, side="right")) - 1, 1), len(self.length) - 2)
+        d0 = self.points[i, :2] - self.points[i - 1, :2]
+        d1 = self.points[i + 1, :2] - self.points[i, :2]
+        turn = math.atan2(d0[0] * d1[1] - d0[1] * d1[0], d0 @ d1)
+        return turn * speed / (0.5 * (self.length[i - 1] + self.length[i]))
+
     def point_at(self, along: float) -> np.ndarray:
         along = min(max(along, 0.0), self.along[-1])
         i = min(int(np.searchsorted(self.along, along, side="right")) - 1, len(self.length) - 1)
@@ -323,7 +331,7 @@ BANK_MARGIN_DEG = 10.0  #: the autopilot may bank this much beyond the limit the
 
 
 def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimits(),
-              lookahead_s: float = 10.0) -> dict:
+              lookahead_s: float = 6.0, lead_s: float = 3.0, height_time_s: float = 8.0) -> dict:
     """Fly `route_xyz` (N x 3 points in the terrain's frame, z above sea level, about one
     flight step apart) with JSBSim's model of `aircraft` (an rfppo.Aircraft of a transport
     preset) at its speed and bank limit; errors against the route, the lowest height above
@@ -364,12 +372,16 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
         east, north = pilot.ground_velocity()
         ground_speed = math.hypot(east, north)
         eta = (math.atan2(target[0] - x, target[1] - y) - math.atan2(east, north) + math.pi) % (2 * math.pi) - math.pi
-        pilot.hold_bank(math.atan(2.0 * ground_speed ** 2 * math.sin(eta) / l1_distance / GRAVITY))
+        # plus the route's own turn rate fed forward (clockwise positive, as the bank)
+        turn_rate = -path.turn_rate_at(along + lead_s * speed, speed)
+        lateral = 2.0 * ground_speed ** 2 * math.sin(eta) / l1_distance + ground_speed * turn_rate
+        pilot.hold_bank(math.atan(lateral / GRAVITY))
         # vertical: the route's climb angle (led by 2 s, for the lag of gamma behind pitch) and its
         # rate of change, plus the height error closed over 8 s
-        route_climb = path.climb_at(along + 2.0 * speed)
-        climb_rate = (path.climb_at(along + 3.0 * speed) - route_climb)
-        pilot.hold_flight_path(route_climb + max(-0.1, min(0.1, (reference[2] - h) / (speed * 8.0))), climb_rate)
+        route_climb = path.climb_at(along + lead_s * speed)
+        climb_rate = (path.climb_at(along + (lead_s + 1.0) * speed) - route_climb)
+        pilot.hold_flight_path(route_climb + max(-0.1, min(0.1, (reference[2] - h) / (speed * height_time_s))),
+                               climb_rate)
         pilot.hold_speed()
         alpha = fdm["aero/alpha-deg"]
         max_alpha = max(max_alpha, alpha)
