@@ -182,9 +182,16 @@ void bindPhysics(py::module_& m) {
            "Largest climb angle at this altitude (the sustained climb under the performance model).")
       .def("dive_limit_deg", [](const AircraftConfig& a, double altitude) { return a.diveAngleLimit(altitude) / kDeg; },
            py::arg("altitude_m"), "Steepest dive angle at this altitude (positive).")
-      .def("sustained_climb_rate", [](const AircraftConfig& a, double altitude) {
-             return a.cruise_speed_m_s * std::sin(a.climbAngleLimit(altitude));
-           }, py::arg("altitude_m"), "Climb rate (m/s) the aircraft sustains at cruise speed and this altitude.")
+      .def("sustained_climb_rate", [](const AircraftConfig& a, double altitude, std::optional<double> speed) {
+             if (!a.performance.enabled)
+               throw std::invalid_argument("aircraft '" + a.preset + "' has no performance model (a preset: " +
+                                           "large-transport, medium-transport)");
+             const double v = speed.value_or(a.cruise_speed_m_s);
+             if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument("speed must be > 0, got " + std::to_string(v));
+             return v * std::sin(a.performance.sustainedClimbAngle(v, altitude));
+           }, py::arg("altitude_m"), py::arg("speed") = py::none(),
+           "Climb rate (m/s) at full thrust with the speed held (default: cruise speed), from the "
+           "performance model; the planner uses planning_margin of it (climb_limit_deg).")
       .def("turn_radius", [](const AircraftConfig& a, double speed, double bank_deg) {
              if (!(speed > 0) || !std::isfinite(speed) || !(bank_deg > 0 && bank_deg < 90))
                throw std::invalid_argument("turn_radius needs speed > 0 and 0 < bank < 90 deg, got " +
