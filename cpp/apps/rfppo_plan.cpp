@@ -65,8 +65,12 @@ const char* kHelp =
     "  --time-limit S          md-rrt: planning time in seconds (default 2)\n"
     "  --seed N                random seed: MD-RRT*'s, or the perception dropouts' (default 1)\n"
     "  --band LOW,HIGH         terrain-following clearance band in m (default 450,550)\n"
-    "  --min-clearance M       minimum clearance of every edge / mission leg in m (default 100)\n"
-    "  --speed V               cruise speed in m/s (default 150)\n"
+    "  --min-clearance M       minimum clearance of every edge / mission leg in m (default: the aircraft's,\n"
+    "                          100 for paper, 150 for the transports)\n"
+    "  --speed V               cruise speed in m/s (default: the aircraft's)\n"
+    "  --aircraft NAME         paper (the paper's kinematics, default), large-transport (747 class) or\n"
+    "                          medium-transport (C-130 class): climb, dive and turn limits of a real\n"
+    "                          aircraft (docs/model.md 2b); --planner rfppo takes its shipped policy\n"
     "  --resolution M          terrain grid spacing in m (default: the DEM's)\n"
     "  --threats FILE.json     threats: a list (or an object with \"threats\") of\n"
     "                          {\"center_lonlat\": [lon, lat, alt] | \"center\": [x, y, z],\n"
@@ -90,17 +94,19 @@ const std::set<std::string> kFormats = {"csv", "geojson", "kml", "qgc", "ardupil
 
 /// The shipped policy: $RFPPO_POLICY, else rfppo/data/policy.safetensors of the Python package
 /// installed beside this program (bin/ -> lib/pythonX.Y/site-packages/rfppo/data/).
-std::string defaultPolicy() {
+std::string defaultPolicy(const std::string& aircraft) {
   if (const char* env = std::getenv("RFPPO_POLICY")) return env;
+  const std::string file = aircraft == "paper" ? "policy.safetensors" : "policy-" + aircraft + ".safetensors";
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path lib = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "lib";
   if (!ec && fs::is_directory(lib, ec))
     for (const auto& entry : fs::directory_iterator(lib, ec)) {
-      const fs::path candidate = entry.path() / "site-packages" / "rfppo" / "data" / "policy.safetensors";
+      const fs::path candidate = entry.path() / "site-packages" / "rfppo" / "data" / file;
       if (fs::exists(candidate, ec)) return candidate.string();
     }
-  throw std::invalid_argument("no policy given and none found beside rfppo-plan (give --policy FILE or set RFPPO_POLICY)");
+  throw std::invalid_argument("no policy given and no " + file +
+                              " found beside rfppo-plan (give --policy FILE or set RFPPO_POLICY)");
 }
 
 std::vector<double> numbers(const std::string& text, std::size_t count, const std::string& flag) {
@@ -154,7 +160,9 @@ struct Options {
   std::vector<std::string> dems;
   std::string start_text, goal_text, threats_path, out_prefix, planner = "md-rrt", policy_path;
   bool metric = false, agl = false, safety_filter = true, help = false;
-  double time_limit = 2.0, speed = AircraftConfig{}.cruise_speed_m_s, resolution = 0.0;
+  double time_limit = 2.0, resolution = 0.0;
+  std::string aircraft = "paper";
+  std::optional<double> speed, min_clearance;  ///< override the preset's
   // perception: the policy's env config for --planner rfppo, else the paper's (PerceptionConfig)
   std::optional<double> sensor_range, dropout;
   std::size_t max_steps = 0;
@@ -198,8 +206,9 @@ Options parse(int argc, char** argv) {
       const auto b = numbers(value(), 2, a);
       if (!(b[0] >= 0 && b[0] < b[1])) throw UsageError("--band needs 0 <= LOW < HIGH");
       o.band_low = b[0], o.band_high = b[1];
-    } else if (a == "--min-clearance") o.config.min_clearance_m = number(0.0, 5000.0);
+    } else if (a == "--min-clearance") o.min_clearance = number(0.0, 5000.0);
     else if (a == "--speed") o.speed = number(10.0, 1000.0);
+    else if (a == "--aircraft") o.aircraft = value();
     else if (a == "--resolution") o.resolution = number(1.0, 100000.0);
     else if (a == "--out") o.out_prefix = value();
     else if (a == "--tolerance") o.mission.cross_track_tolerance_m = number(1.0, 1e5);
@@ -225,6 +234,12 @@ Options parse(int argc, char** argv) {
   if (!o.policy_path.empty() && o.planner != "rfppo") throw UsageError("--policy goes with --planner rfppo");
   if (o.dems.empty()) throw UsageError("give at least one DEM file (see --help)");
   if (o.start_text.empty() || o.goal_text.empty()) throw UsageError("--start and --goal are required (see --help)");
+  try {
+    aircraftPreset(o.aircraft);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  o.config.min_clearance_m = o.min_clearance.value_or(aircraftPreset(o.aircraft).min_clearance_m);
   o.config.band_low_m = o.band_low, o.config.band_high_m = o.band_high;
   o.config.seed = static_cast<std::uint32_t>(o.seed);
   o.mission.min_clearance_m = o.config.min_clearance_m;
@@ -395,10 +410,11 @@ int main(int argc, char** argv) {
     // everything that can be refused is read before anything is written
     std::unique_ptr<PolicyPilot> pilot;
     if (o.planner == "rfppo") {
-      pilot = std::make_unique<PolicyPilot>(loadPolicyFile(o.policy_path.empty() ? defaultPolicy() : o.policy_path));
-      if (pilot->policy().aircraft != "paper")
+      pilot = std::make_unique<PolicyPilot>(
+          loadPolicyFile(o.policy_path.empty() ? defaultPolicy(o.aircraft) : o.policy_path));
+      if (pilot->policy().aircraft != o.aircraft)
         throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
-                                    pilot->policy().aircraft + "'; this rfppo knows: paper");
+                                    pilot->policy().aircraft + "', not --aircraft " + o.aircraft);
     }
     DemLoadConfig dc;
     dc.resolution_m = o.resolution;
@@ -410,8 +426,8 @@ int main(int argc, char** argv) {
     const Eigen::Vector3d start = toMetric(*terrain, numbers(o.start_text, 3, "--start"), o.metric, o.agl, "start");
     const Eigen::Vector3d goal = toMetric(*terrain, numbers(o.goal_text, 3, "--goal"), o.metric, o.agl, "goal");
     const std::vector<Threat> threats = o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, *terrain);
-    AircraftConfig aircraft;
-    aircraft.cruise_speed_m_s = o.speed;
+    AircraftConfig aircraft = aircraftPreset(o.aircraft);
+    if (o.speed && *o.speed != aircraft.cruise_speed_m_s) aircraft.cruise_speed_m_s = *o.speed, aircraft.preset = "custom";
     aircraft.min_clearance_m = o.config.min_clearance_m;
     Route route;
     json summary = o.planner == "md-rrt" ? planMdRrt(o, terrain, aircraft, start, goal, threats, route)
@@ -427,6 +443,7 @@ int main(int argc, char** argv) {
     summary["max_climb_deg"] = max_climb / kDeg;
     summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
     summary["points"] = route.positions.size();
+    summary["aircraft"] = aircraft.preset;
     if (!o.out_prefix.empty()) {
       writeMission(o, *terrain, aircraft, route, summary);
       writeRoute(o, *terrain, route, summary);

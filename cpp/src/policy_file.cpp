@@ -135,6 +135,9 @@ PolicyFile makePolicyFile(DenseNetwork actor, std::vector<float> log_std, std::v
     if (!std::isfinite(obs_mean[k]) || !(obs_var[k] >= 0.0) || !std::isfinite(obs_var[k]))
       throw std::invalid_argument("'" + source + "': observation statistics hold a non-finite or negative value");
   if (!(obs_clip > 0.0) || !std::isfinite(obs_clip)) throw std::invalid_argument("'" + source + "': obs_clip must be > 0");
+  if (aircraft != env.aircraft)
+    throw std::invalid_argument("'" + source + "': trained for aircraft '" + aircraft + "' but its env config flies '" +
+                                env.aircraft + "'");
   PolicyFile f;
   f.source = std::move(source);
   f.aircraft = std::move(aircraft);

@@ -73,6 +73,10 @@ def fly_main(argv: list[str] | None = None) -> int:
     parser.add_argument("--beta", type=float, default=1.0)
     parser.add_argument("--png", metavar="PATH", help="write an overhead view of the flight here")
     parser.add_argument("--save-scenario", metavar="JSON", help="write the scenario flown as JSON")
+    parser.add_argument("--aircraft", metavar="NAME",
+                        help="aircraft preset (paper, large-transport, medium-transport; default: the scenario's)")
+    parser.add_argument("--jsbsim", action="store_true",
+                        help="also fly the route in JSBSim with the preset's model and print its verdict")
     args = parser.parse_args(argv)
     import rfppo
 
@@ -85,10 +89,16 @@ def fly_main(argv: list[str] | None = None) -> int:
                 scenario = rfppo.Scenario.from_json(fh.read(), terrain)
         else:
             scenario = rfppo.Scenario.paper(args.seed, terrain)
+        if args.aircraft:
+            scenario = scenario.with_aircraft(args.aircraft)
         controller = rfppo.IFDSController(rho=args.rho, sigma=args.sigma, theta=args.theta, beta=args.beta)
         flight = rfppo.simulate(scenario, controller)
         out = {"scenario": repr(scenario), "controller": repr(controller), "status": flight.status,
-               "metrics": flight.metrics()}
+               "aircraft": scenario.aircraft.name, "metrics": flight.metrics()}
+        if args.jsbsim:
+            from rfppo import jsbsim_judge
+
+            out["jsbsim"] = jsbsim_judge.fly_route(flight.positions, scenario.aircraft, terrain)
         if args.save_scenario:
             with open(args.save_scenario, "w", encoding="utf-8") as fh:
                 fh.write(scenario.to_json())
@@ -97,7 +107,7 @@ def fly_main(argv: list[str] | None = None) -> int:
             from rfppo.figures import flight_overview_png
 
             out["overview_png"] = flight_overview_png(flight, args.png)
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, RuntimeError) as err:
         return _fail(parser.prog, err)
     print(json.dumps(out, indent=2))
     return 0

@@ -25,12 +25,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from rfppo import figures
+from rfppo import _core, figures
 from rfppo.cli import _fail
 from rfppo.flight import PAPER_IFDS
 
 PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "rrt")
 SCENARIO_SETS = ("paper-table",)
+_AIRCRAFT_PRESETS = tuple(_core.Aircraft.presets())
 
 # The paper's Table I (its own numbers, its own terrain and scenario; smoothness there is the sum
 # of squared segment angles over the number of segments of *its* path discretisation).
@@ -115,7 +116,8 @@ def load_scenario_file(path: str | os.PathLike, terrain) -> list:
 # ---------------------------------------------------------------------- flying
 
 
-def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0) -> dict:
+def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0,
+                     aircraft: str | None = None) -> dict:
     import rfppo
 
     unknown = [p for p in planners if p not in PLANNERS]
@@ -124,7 +126,7 @@ def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_tim
     out: dict[str, Any] = {}
     for name in planners:
         if name in ("rfppo", "rfppo-unfiltered"):
-            out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo")
+            out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo", aircraft=aircraft)
         elif name in ("ifds", "ifds-filtered"):
             out[name] = rfppo.IFDSController(safety_filter=name == "ifds-filtered")  # the paper's parameters
         else:
@@ -208,13 +210,61 @@ def machine() -> dict[str, Any]:
             "memory_gib": None if mem is None else round(mem, 1)}
 
 
-def build_report(config: dict[str, Any], scenarios: Sequence, flights: dict[str, list]) -> dict[str, Any]:
+def judge_all(scenarios: Sequence, flights: dict[str, list], progress: bool = True) -> dict[str, list]:
+    """{planner: [JSBSim verdict per flight]} (rfppo.jsbsim_judge.fly_route) with the scenarios'
+    aircraft model; flights shorter than two steps get None."""
+    from rfppo import jsbsim_judge
+
+    out: dict[str, list] = {name: [] for name in flights}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(scenarios) * len(flights), desc="JSBSim", unit="flight", file=sys.stderr)
+    for name, fl in flights.items():
+        for scenario, flight in zip(scenarios, fl):
+            positions = np.asarray(flight.positions)
+            out[name].append(jsbsim_judge.fly_route(positions, scenario.aircraft, scenario.terrain)
+                             if len(positions) >= 2 else None)
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    return out
+
+
+JUDGE_KEYS = ("cross_track_p95_m", "cross_track_max_m", "altitude_error_p95_m", "altitude_error_max_m",
+              "min_height_above_terrain_m", "max_alpha_deg")
+
+
+def judge_aggregate(verdicts: list) -> dict[str, Any]:
+    flown = [v for v in verdicts if v is not None]
+    out: dict[str, Any] = {k: _stats([v[k] for v in flown]) for k in JUDGE_KEYS}
+    for k in JUDGE_KEYS:
+        values = [v[k] for v in flown if v[k] is not None]
+        out[k]["max"] = max(values) if values else None
+    out["min_height_above_terrain_m"]["min"] = min((v["min_height_above_terrain_m"] for v in flown
+                                                    if v["min_height_above_terrain_m"] is not None), default=None)
+    out["flyable_frac"] = sum(v["flyable"] for v in flown) / max(len(flown), 1)
+    out["stall_flights"] = sum(v["stall_s"] > 0 for v in flown)
+    out["overspeed_flights"] = sum(v["overspeed_s"] > 0 for v in flown)
+    out["terrain_contact_flights"] = sum((v["min_height_above_terrain_m"] or 1.0) <= 0 for v in flown)
+    out["flights"] = len(flown)
+    return out
+
+
+def build_report(config: dict[str, Any], scenarios: Sequence, flights: dict[str, list],
+                 verdicts: dict[str, list] | None = None) -> dict[str, Any]:
     planners = {}
     for name, fl in flights.items():
         rows = []
         for k, (scenario, flight) in enumerate(zip(scenarios, fl)):
             rows.append({"index": k, "seed": scenario.seed, "status": flight.status, **flight.metrics()})
+            if verdicts is not None:
+                rows[-1]["jsbsim"] = verdicts[name][k]
         planners[name] = {"scenarios": rows, "aggregate": aggregate(rows)}
+        if verdicts is not None:
+            planners[name]["jsbsim"] = judge_aggregate(verdicts[name])
     return {"config": config, "versions": versions(), "machine": machine(), "planners": planners,
             "paper_table_i": PAPER_TABLE_I}
 
@@ -253,6 +303,23 @@ def report_markdown(report: dict[str, Any]) -> str:
                      f"{_fmt(a['clearance_in_band_frac']['mean'], 3)} | {_fmt(a['decision_ms_median']['median'], 4)} | "
                      f"{_fmt(a['decision_ms_p99']['median'], 4)} | "
                      f"{int(round(a['safety_filter_steps']['mean'] * a['scenarios']))} |")
+    if any("jsbsim" in p for p in planners.values()):
+        model = next(v["model"] for p in planners.values() for v in (r.get("jsbsim") for r in p["scenarios"]) if v)
+        lines += ["", f"## Flown by JSBSim ({model}, {cfg.get('aircraft')})", "",
+                  "Each flight's route flown by JSBSim's model under rfppo's autopilot (rfppo/jsbsim_judge.py); "
+                  "flyable: cross-track within 200 m, altitude within 100 m, no stall, no overspeed, no terrain "
+                  "contact.", "",
+                  "| planner | flyable | cross-track p95 / max (m, median) | worst cross-track (m) | "
+                  "altitude error p95 / max (m, median) | worst altitude error (m) | lowest height above terrain (m) | "
+                  "stalls | overspeeds |", "|---|---|---|---|---|---|---|---|---|"]
+        for name, p in planners.items():
+            j = p["jsbsim"]
+            lines.append(f"| {PLANNER_LABELS[name]} | {100 * j['flyable_frac']:.0f} % of {j['flights']} | "
+                         f"{_fmt(j['cross_track_p95_m']['median'], 0)} / {_fmt(j['cross_track_max_m']['median'], 0)} | "
+                         f"{_fmt(j['cross_track_max_m']['max'], 0)} | "
+                         f"{_fmt(j['altitude_error_p95_m']['median'], 0)} / {_fmt(j['altitude_error_max_m']['median'], 0)} | "
+                         f"{_fmt(j['altitude_error_max_m']['max'], 0)} | {_fmt(j['min_height_above_terrain_m']['min'], 0)} | "
+                         f"{j['stall_flights']} | {j['overspeed_flights']} |")
     lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
     if "rfppo" in planners and "ifds" in planners:
         r, i = planners["rfppo"]["aggregate"], planners["ifds"]["aggregate"]
@@ -296,6 +363,11 @@ def _parse(argv):
                         help="progress.jsonl or run folder(s) for the training-curve figure (Fig 8)")
     parser.add_argument("--figure-scenario", type=int, default=0, metavar="K", help="scenario index drawn in the figures")
     parser.add_argument("--rrt-time-limit", type=float, default=1.0, metavar="S", help="RRT* planning time (s)")
+    parser.add_argument("--aircraft", choices=_AIRCRAFT_PRESETS, default=None,
+                        help="aircraft preset flown by every scenario (default: the paper's; the policy must be "
+                             "trained for it, the shipped one of that preset by default)")
+    parser.add_argument("--fly", action="store_true",
+                        help="also fly every flight in JSBSim with the preset's aircraft model (rfppo[jsbsim])")
     parser.add_argument("--no-html", action="store_true", help="skip flight.html")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no table on stdout")
     return parser, parser.parse_args(argv)
@@ -321,7 +393,14 @@ def main(argv: list[str] | None = None) -> int:
         import rfppo
 
         planners = [p.strip() for p in args.planners.split(",") if p.strip()]
-        controllers = make_controllers(planners, args.policy, args.rrt_time_limit)
+        controllers = make_controllers(planners, args.policy, args.rrt_time_limit, args.aircraft)
+        if args.fly:
+            from rfppo import jsbsim_judge
+
+            if (args.aircraft or "paper") not in jsbsim_judge.JSBSIM_MODELS:
+                raise ValueError(f"--fly needs a transport --aircraft ({', '.join(jsbsim_judge.JSBSIM_MODELS)}): "
+                                 "JSBSim has no model of the paper's kinematic aircraft")
+            jsbsim_judge.jsbsim_root()  # a clear error now when JSBSim is missing
         if not (math.isfinite(args.rrt_time_limit) and args.rrt_time_limit > 0):
             raise ValueError(f"--rrt-time-limit must be > 0 seconds, got {args.rrt_time_limit}")
         if args.seed < 0:
@@ -330,23 +409,27 @@ def main(argv: list[str] | None = None) -> int:
         terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
         if args.scenario_file:
             scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
+            if args.aircraft:
+                scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
         elif args.scenario_set:
             scenarios, source = paper_table_scenarios(terrain), "the paper-table set"
+            if args.aircraft:
+                scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
         else:
             n = 10 if args.scenarios is None else args.scenarios
             if not 1 <= n <= 100_000:
                 raise ValueError(f"--scenarios must lie in [1, 100000], got {n}")
-            scenarios = [rfppo.Scenario.paper(args.seed + k, terrain) for k in range(n)]
+            scenarios = [rfppo.Scenario.paper(args.seed + k, terrain, aircraft=args.aircraft) for k in range(n)]
             source = f"Scenario.paper seeds {args.seed}..{args.seed + n - 1}"
         if not 0 <= args.figure_scenario < len(scenarios):
             raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out '{out}' exists and is not a folder")
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, RuntimeError) as err:
         return _fail(prog, err)
 
-    config = {"planners": planners, "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
+    config = {"planners": planners, "aircraft": args.aircraft or "paper", "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
               "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
               "scenario_source": source, "scenario_count": len(scenarios),
               "seeds": [s.seed for s in scenarios], "ifds": dict(zip(("beta", "rho", "sigma", "theta"), PAPER_IFDS)),
@@ -355,12 +438,17 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     flights = fly_all(scenarios, controllers, progress=not args.quiet)
     config["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    verdicts = None
+    if args.fly:
+        t0 = time.perf_counter()
+        verdicts = judge_all(scenarios, flights, progress=not args.quiet)
+        config["jsbsim_wall_time_s"] = round(time.perf_counter() - t0, 3)
     # Everything is written into a temporary folder beside --out and moved in at the end:
     # an error or an interruption leaves no half-written report.
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        report = build_report(config, scenarios, flights)
+        report = build_report(config, scenarios, flights, verdicts)
         (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         table = report_markdown(report)
         written = figures.write_all(tmp, scenarios[args.figure_scenario],

@@ -17,8 +17,13 @@ SHIPPED_POLICY = "policy.safetensors"
 SHIPPED_TRAINING_LOG = "policy_training.jsonl"
 
 
-def shipped_policy_path() -> str:
-    return str(resources.files("rfppo") / "data" / SHIPPED_POLICY)
+def shipped_policy_path(aircraft: str = "paper") -> str:
+    """The policy shipped for an aircraft preset: data/policy.safetensors for the paper's
+    aircraft, data/policy-NAME.safetensors for the others."""
+    if aircraft not in _core.Aircraft.presets():
+        raise ValueError(f"unknown aircraft preset {aircraft!r} (known: {', '.join(_core.Aircraft.presets())})")
+    name = SHIPPED_POLICY if aircraft == "paper" else f"policy-{aircraft}.safetensors"
+    return str(resources.files("rfppo") / "data" / name)
 
 
 def shipped_training_log() -> str:
@@ -51,14 +56,26 @@ class PolicyController:
         self.pilot = _core.PolicyPilot(self.policy)
 
     @classmethod
-    def load(cls, path: str | os.PathLike | None = None, safety_filter: bool | dict = True) -> PolicyController:
-        """From a policy file, a checkpoint or a run folder; None loads the policy shipped in rfppo/data."""
+    def load(cls, path: str | os.PathLike | None = None, safety_filter: bool | dict = True,
+             aircraft: str | None = None) -> PolicyController:
+        """From a policy file, a checkpoint or a run folder; None loads the policy shipped in
+        rfppo/data for `aircraft` (a preset name; default paper). With both, the policy must
+        have been trained for that aircraft."""
         from rfppo.policy_file import load_policy
 
-        target = shipped_policy_path() if path is None else os.fspath(path)
+        target = shipped_policy_path(aircraft or "paper") if path is None else os.fspath(path)
         if path is None and not os.path.exists(target):
-            raise FileNotFoundError(f"no shipped policy in this rfppo build ({target}); train one with rfppo-train")
-        return cls(load_policy(target), target, safety_filter)
+            raise FileNotFoundError(f"no shipped policy for aircraft '{aircraft or 'paper'}' in this rfppo build "
+                                    f"({target}); train one with rfppo-train --aircraft {aircraft or 'paper'}")
+        policy = load_policy(target)
+        if aircraft is not None and policy.aircraft != aircraft:
+            raise ValueError(f"'{target}' was trained for aircraft '{policy.aircraft}', not '{aircraft}'")
+        return cls(policy, target, safety_filter)
+
+    @property
+    def aircraft(self) -> str:
+        """The aircraft preset the policy was trained for."""
+        return self.policy.aircraft
 
     def action(self, observation: np.ndarray) -> np.ndarray:
         """The deterministic action in [-1, 1]^4 for one observation (float32, as trained)."""

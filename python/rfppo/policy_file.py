@@ -58,7 +58,7 @@ def policy_from_checkpoint(payload: dict[str, Any], source: str = "<checkpoint>"
     return _core.PolicyFile(_actor_layers(payload["actor"]), np.asarray(payload["actor"]["log_std"], np.float32),
                             np.asarray(rms["mean"], np.float64), np.asarray(rms["var"], np.float64),
                             bool(cfg.get("norm_obs", True)), float(cfg.get("obs_clip", 10.0)), env.to_native(),
-                            str(cfg.get("aircraft", "paper")), source)
+                            env.aircraft, source)
 
 
 def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:

@@ -393,6 +393,8 @@ def main(argv: list[str] | None = None) -> int:
                              "(only --total-steps may change)")
     parser.add_argument("--env", metavar="ID", help="gymnasium env id with a Box action space")
     parser.add_argument("--no-key-points", action="store_true", help="disable Alg 2's key points (ablation)")
+    parser.add_argument("--aircraft", metavar="NAME",
+                        help="aircraft preset the env's scenarios fly (env_config aircraft; default paper)")
     parser.add_argument("--num-envs", type=int)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="any other TrainConfig setting (YAML value), repeatable")
@@ -423,6 +425,8 @@ def main(argv: list[str] | None = None) -> int:
                     values[key] = value
             if args.no_key_points:
                 values["key_points"] = False
+            if args.aircraft:
+                values["env_config"] = {**values.get("env_config", {}), "aircraft": args.aircraft}
             cfg = make_config(args.preset or "default", **values)
             payload = None
             out = Path(args.out or "runs/train")

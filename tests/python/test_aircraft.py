@@ -105,3 +105,17 @@ def test_the_judge_flies_a_planned_large_transport_route_and_catches_an_unflyabl
     assert not verdict["flyable"], verdict
     with pytest.raises(ValueError, match="no JSBSim model for aircraft 'paper'"):
         jsbsim_judge.fly_route(np.asarray(paper.positions), Aircraft(), scenario.terrain)
+
+
+def test_the_paper_presets_ifds_flights_on_seeds_0_to_19_are_unchanged():
+    """tests/data/paper_ifds_seeds_0_19.json was written by main at b80f101, before the performance
+    model, the presets and the obstacle guard (every metric but the decision times)."""
+    import json
+    from pathlib import Path
+
+    stored = json.loads((Path(__file__).parents[1] / "data" / "paper_ifds_seeds_0_19.json").read_text())
+    for seed in range(20):
+        flight = simulate(Scenario.paper(seed), IFDSController())
+        metrics = {k: v for k, v in flight.metrics().items() if not k.startswith("decision")}
+        metrics["status"] = flight.status
+        assert metrics == stored[str(seed)], seed
