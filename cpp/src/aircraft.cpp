@@ -23,15 +23,36 @@ void AircraftConfig::validate() const {
   performance.validate();
 }
 
-double AircraftConfig::climbAngleLimit(double altitude, double load_factor) const {
-  if (!performance.enabled) return max_climb_rad;
-  return std::min(max_climb_rad, performance.plannedClimbAngle(cruise_speed_m_s, altitude, load_factor));
+AltitudeLimits AircraftConfig::limitsAt(double altitude) const {
+  AltitudeLimits l{max_dive_rad, max_load_factor, min_load_factor, max_climb_rad};
+  if (!performance.enabled) return l;
+  const PerformancePoint p = performance.at(cruise_speed_m_s, altitude);
+  l.performance = true;
+  l.excess_sin = p.excess_sin, l.induced_sin = p.induced_sin, l.margin = performance.planning_margin;
+  l.dive_rad = std::min(max_dive_rad, std::asin(std::clamp(performance.planning_margin * p.descent_sin, -1.0, 1.0)));
+  l.pull_up_load_factor = std::min(max_load_factor, p.lift_load_factor);
+  return l;
 }
 
-double AircraftConfig::diveAngleLimit(double altitude) const {
-  if (!performance.enabled) return max_dive_rad;
-  return std::min(max_dive_rad, performance.plannedDescentAngle(cruise_speed_m_s, altitude));
+double AltitudeLimits::climbRad(double load_factor) const {
+  if (!performance) return max_climb_rad;
+  const double excess = excess_sin - induced_sin * (load_factor * load_factor - 1.0);
+  return std::min(max_climb_rad, std::asin(std::clamp(margin * excess, -1.0, 1.0)));
 }
+
+double AltitudeLimits::climbRateUp(double gamma, double speed) const {
+  return kGravity * (pull_up_load_factor - std::cos(gamma)) / speed;
+}
+
+double AltitudeLimits::climbRateDown(double gamma, double speed) const {
+  return kGravity * (push_over_load_factor - std::cos(gamma)) / speed;  // negative
+}
+
+double AircraftConfig::climbAngleLimit(double altitude, double load_factor) const {
+  return limitsAt(altitude).climbRad(load_factor);
+}
+
+double AircraftConfig::diveAngleLimit(double altitude) const { return limitsAt(altitude).dive_rad; }
 
 double AircraftConfig::minTurnRadius() const {
   return cruise_speed_m_s * cruise_speed_m_s / (kGravity * std::tan(max_bank_rad));
@@ -40,13 +61,11 @@ double AircraftConfig::minTurnRadius() const {
 double AircraftConfig::maxTurnRate() const { return cruise_speed_m_s / minTurnRadius(); }
 
 double AircraftConfig::maxClimbRateUp(double gamma, double altitude) const {
-  double n = max_load_factor;
-  if (performance.enabled) n = std::min(n, performance.liftLimitedLoadFactor(cruise_speed_m_s, altitude));
-  return kGravity * (n - std::cos(gamma)) / cruise_speed_m_s;
+  return limitsAt(altitude).climbRateUp(gamma, cruise_speed_m_s);
 }
 
-double AircraftConfig::maxClimbRateDown(double gamma, double /*altitude: the push-over is not lift-limited*/) const {
-  return kGravity * (min_load_factor - std::cos(gamma)) / cruise_speed_m_s;  // negative
+double AircraftConfig::maxClimbRateDown(double gamma, double altitude) const {
+  return limitsAt(altitude).climbRateDown(gamma, cruise_speed_m_s);
 }
 
 // Eq 8 (forward, horizontal)
@@ -94,14 +113,24 @@ LimitedAngle limitTurn(const AircraftState& state, double desired_track, double 
 }
 
 // Eq 9 (climb limits)
+namespace {
+
+double ceilingWithin(const AircraftState& state, double dt, double speed, const AltitudeLimits& l, double load_factor) {
+  return std::min(l.climbRad(load_factor), state.climb_rad + l.climbRateUp(state.climb_rad, speed) * dt);
+}
+
+double floorWithin(const AircraftState& state, double dt, double speed, const AltitudeLimits& l) {
+  return std::max(-l.dive_rad, state.climb_rad + l.climbRateDown(state.climb_rad, speed) * dt);
+}
+
+}  // namespace
+
 double climbCeiling(const AircraftState& state, double dt, const AircraftConfig& ac, double load_factor) {
-  const double z = state.position.z();
-  return std::min(ac.climbAngleLimit(z, load_factor), state.climb_rad + ac.maxClimbRateUp(state.climb_rad, z) * dt);
+  return ceilingWithin(state, dt, ac.cruise_speed_m_s, ac.limitsAt(state.position.z()), load_factor);
 }
 
 double climbFloor(const AircraftState& state, double dt, const AircraftConfig& ac) {
-  const double z = state.position.z();
-  return std::max(-ac.diveAngleLimit(z), state.climb_rad + ac.maxClimbRateDown(state.climb_rad, z) * dt);
+  return floorWithin(state, dt, ac.cruise_speed_m_s, ac.limitsAt(state.position.z()));
 }
 
 namespace {
@@ -133,11 +162,10 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
   double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
   // The climb limit at the top of the escape (it only falls with altitude): the paper's constant,
   // or the sustained climb where the escape would end.
-  double top_climb = ac.max_climb_rad, pull_altitude = z;
-  if (ac.performance.enabled) {
-    pull_altitude = z + ac.cruise_speed_m_s * ac.safety_horizon_s * std::sin(ac.climbAngleLimit(z));
-    top_climb = ac.climbAngleLimit(pull_altitude);
-  }
+  AltitudeLimits top = ac.limitsAt(z);
+  if (top.performance)
+    top = ac.limitsAt(z + ac.cruise_speed_m_s * ac.safety_horizon_s * std::sin(top.climbRad()));
+  const double top_climb = top.climbRad();
   const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(top_climb);
   const double top_rise = top_horizontal * std::tan(top_climb);
   for (int k = 0; k < n; ++k) {
@@ -146,7 +174,7 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
       horizontal = top_horizontal;
       rise = top_rise;
     } else {
-      const double next_climb = std::min(top_climb, climb + ac.maxClimbRateUp(climb, pull_altitude) * kSubStep);
+      const double next_climb = std::min(top_climb, climb + top.climbRateUp(climb, ac.cruise_speed_m_s) * kSubStep);
       const double mean = 0.5 * (climb + next_climb);
       horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(mean);
       rise = horizontal * std::tan(mean);
@@ -180,8 +208,9 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   const double turn_load_factor = ac.performance.enabled
                                       ? std::hypot(1.0, ac.cruise_speed_m_s * out.turn_rad / (dt * kGravity))
                                       : 1.0;
-  const double climb_lo = climbFloor(state, dt, ac);
-  const double climb_hi = std::max(climb_lo, climbCeiling(state, dt, ac, turn_load_factor));
+  const AltitudeLimits limits = ac.limitsAt(state.position.z());
+  const double climb_lo = floorWithin(state, dt, ac.cruise_speed_m_s, limits);
+  const double climb_hi = std::max(climb_lo, ceilingWithin(state, dt, ac.cruise_speed_m_s, limits, turn_load_factor));
   const double climb = std::clamp(desired.climb_rad, climb_lo, climb_hi);
   out.climb_limited = climb != desired.climb_rad;
   out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);

@@ -46,6 +46,22 @@ void PerformanceModel::validate() const {
 
 double PerformanceModel::weight_n() const { return mass_kg * kGravityAcceleration; }
 
+PerformancePoint PerformanceModel::at(double speed, double altitude) const {
+  const Atmosphere air = isaAtmosphere(altitude);
+  const double sigma = air.density_kg_m3 / kSeaLevelDensity;
+  const double thrust = std::max(0.0, std::pow(sigma, thrust_density_exponent) *
+                                          (thrust_sea_level_n + thrust_mach_slope_n * speed / air.speed_of_sound_m_s));
+  const double weight = weight_n();
+  const double q_s = 0.5 * air.density_kg_m3 * speed * speed * wing_area_m2;
+  const double induced = induced_drag_factor * weight / q_s;  // induced drag / W at n = 1
+  PerformancePoint p;
+  p.excess_sin = (thrust - q_s * zero_lift_drag) / weight - induced;
+  p.induced_sin = induced;
+  p.descent_sin = (q_s * (zero_lift_drag + speedbrake_drag) - idle_thrust_fraction * thrust) / weight + induced;
+  p.lift_load_factor = max_lift_coefficient / stall_lift_margin * q_s / weight;
+  return p;
+}
+
 double PerformanceModel::fullThrust(double speed, double altitude) const {
   const Atmosphere air = isaAtmosphere(altitude);
   const double sigma = air.density_kg_m3 / kSeaLevelDensity;

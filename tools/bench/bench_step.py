@@ -59,6 +59,11 @@ def main() -> None:
     cpp_full_s = _core.time_field_step(p, track, climb, goal, threats, t, terrain.native, *action, ac, field, dt,
                                        ground_safety=True)
 
+    # The same full step under the performance presets (ISA, thrust, drag, lift limits).
+    preset_s = {name: _core.time_field_step(p, track, climb, goal, threats, t, terrain.native, *action,
+                                            rfppo.Aircraft.preset(name), field, dt, ground_safety=True)
+                for name in ("large-transport", "medium-transport")}
+
     def python_step():
         u = _core.field_velocity(p, goal, threats, t, terrain.native, *action, ac.cruise_speed, field)
         return _core.kinematic_correction(p, track, climb, p + np.asarray(u) * dt, dt, ac, None)
@@ -87,12 +92,14 @@ def main() -> None:
         "threats_in_range": len(threats),
         "cpp_step_us_median": cpp_s * 1e6,
         "cpp_step_with_ground_safety_us_median": cpp_full_s * 1e6,
+        "cpp_step_with_ground_safety_us_median_by_preset": {"paper": cpp_full_s * 1e6,
+                                                             **{k: v * 1e6 for k, v in preset_s.items()}},
         "python_api_step_us_median": python_s * 1e6,
         "numpy_step_us_median": numpy_s * 1e6,
         "ratio_numpy_vs_cpp": numpy_s / cpp_s,
         "ratio_numpy_vs_python_api": numpy_s / python_s,
         "targets": {"cpp_step_us_max": 2.0, "min_ratio_numpy_vs_cpp": 300.0},
-        "meets_targets": bool(cpp_full_s * 1e6 <= 2.0 and numpy_s / cpp_s >= 300.0),
+        "meets_targets": bool(max(cpp_full_s, *preset_s.values()) * 1e6 <= 2.0 and numpy_s / cpp_s >= 300.0),
         "note": "ratios compare equal work (no ground-safety look-ahead, which the numpy peer lacks); "
                 "the 2 us target is checked on the full step with it",
         "machine": {"cpu_count": os.cpu_count(), "processor": platform.processor() or platform.machine(),

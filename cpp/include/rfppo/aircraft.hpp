@@ -12,6 +12,22 @@ namespace rfppo {
 
 constexpr double kGravity = 9.80665;  // m/s^2
 
+/// The climb-angle limits at one altitude (one evaluation of the forces under the performance
+/// model; the paper's constants otherwise).
+struct AltitudeLimits {
+  double dive_rad;             ///< steepest dive (positive)
+  double pull_up_load_factor;  ///< n_z,max of Eq 9 (with the wing's lift limit)
+  double push_over_load_factor;  ///< n_z,min of Eq 9
+  double max_climb_rad;        ///< the cap (max_climb_rad)
+  bool performance = false;
+  double excess_sin = 0.0, induced_sin = 0.0, margin = 1.0;  ///< performance model only
+  /// The largest climb angle at this load factor (1 / cos bank in a turn).
+  double climbRad(double load_factor = 1.0) const;
+  /// Eq 9's climb-angle rate bounds at climb angle gamma.
+  double climbRateUp(double gamma, double speed_m_s) const;
+  double climbRateDown(double gamma, double speed_m_s) const;
+};
+
 struct AircraftConfig {
   std::string preset = "paper";  ///< the preset it was made from (aircraftPreset), or "custom"
   double cruise_speed_m_s = 150.0;
@@ -27,6 +43,8 @@ struct AircraftConfig {
 
   /// Throws std::invalid_argument naming a non-finite or out-of-range value.
   void validate() const;
+  /// The climb limits at this altitude, computed once.
+  AltitudeLimits limitsAt(double altitude_m) const;
   /// The largest climb angle at this altitude and load factor: max_climb_rad, and with the
   /// performance model also the planned share of the sustained climb at cruise speed.
   double climbAngleLimit(double altitude_m, double load_factor = 1.0) const;

@@ -13,6 +13,14 @@ struct Atmosphere {
 };
 Atmosphere isaAtmosphere(double altitude_m);
 
+/// What the forces give at one speed and altitude (one ISA evaluation), per unit weight.
+struct PerformancePoint {
+  double excess_sin;     ///< (T_full - D(n = 1)) / W: the sine of the sustained climb
+  double induced_sin;    ///< extra drag / W per unit of n^2 - 1 (a turn's or a pull's cost)
+  double descent_sin;    ///< (D_brakes(n = 1) - T_idle) / W: the sine of the steepest descent
+  double lift_load_factor;  ///< CL_max / stall_lift_margin x q S / W
+};
+
 struct PerformanceModel {
   bool enabled = false;               ///< false: the paper's kinematic limits only (Eq 8-9)
   double mass_kg = 1.0;
@@ -33,6 +41,8 @@ struct PerformanceModel {
   /// Throws std::invalid_argument naming a non-finite or out-of-range value (when enabled).
   void validate() const;
   double weight_n() const;
+  /// The forces at this speed and altitude, once (the limits below all come from it).
+  PerformancePoint at(double speed_m_s, double altitude_m) const;
   /// Full thrust (N) at this speed and altitude.
   double fullThrust(double speed_m_s, double altitude_m) const;
   /// Drag (N) at this speed, altitude and load factor (lift / weight), speed brakes in or out.
