@@ -119,3 +119,27 @@ def test_unreadable_dem_file(tmp_path, capsys):
     code = evaluation.main(["--terrain", str(bad), "--planners", "ifds", "--out", str(tmp_path / "out"), "--quiet"])
     assert code == 2 and "broken.tif" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_fly_judges_every_flight_with_jsbsim(tmp_path):
+    pytest.importorskip("jsbsim", reason="JSBSim is not installed (pip install 'rfppo[jsbsim]')")
+    out = tmp_path / "fly"
+    code = evaluation.main(["--planners", "ifds", "--aircraft", "large-transport", "--fly", "--scenarios", "2",
+                            "--seed", "1000002", "--out", str(out), "--quiet", "--no-html"])
+    assert code == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["config"]["aircraft"] == "large-transport"
+    judged = report["planners"]["ifds"]
+    assert judged["jsbsim"]["flights"] == 2
+    for row in judged["scenarios"]:
+        verdict = row["jsbsim"]
+        assert verdict["model"] == "B747" and verdict["cross_track_max_m"] >= verdict["cross_track_p95_m"] >= 0
+        assert verdict["flyable"] == (verdict["cross_track_max_m"] <= 200 and verdict["altitude_error_max_m"] <= 100
+                                      and verdict["stall_s"] == 0 and verdict["overspeed_s"] == 0
+                                      and verdict["min_height_above_terrain_m"] > 0)
+    assert "## Flown by JSBSim (B747, large-transport)" in (out / "report.md").read_text()
+
+
+def test_fly_needs_a_transport(tmp_path, capsys):
+    code = evaluation.main(["--planners", "ifds", "--fly", "--out", str(tmp_path / "x"), "--quiet"])
+    assert code == 2 and "--fly needs a transport --aircraft" in capsys.readouterr().err
