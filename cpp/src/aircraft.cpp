@@ -20,6 +20,7 @@ void AircraftConfig::validate() const {
                        "min load factor");
   detail::requireRange(min_clearance_m, 0.0, 10000.0, "min clearance (m)");
   detail::requireRange(safety_horizon_s, 0.0, 600.0, "safety horizon (s)");
+  detail::requireRange(max_roll_rate_rad_s, 0.0, 10.0, "max roll rate (rad/s)");
   performance.validate();
 }
 
@@ -106,10 +107,19 @@ DesiredAngles desiredAngles(const AircraftState& state, const Eigen::Vector3d& u
 }
 
 // Eq 8 (turn limit)
-LimitedAngle limitTurn(const AircraftState& state, double desired_track, double dt, const AircraftConfig& ac) {
+LimitedAngle limitTurn(const AircraftState& state, double desired_track, double dt, const AircraftConfig& ac,
+                       double previous_turn_rate) {
   const double max_turn = ac.maxTurnRate() * dt;
   const double wanted_turn = wrapAngle(desired_track - state.track_rad);
-  return {std::clamp(wanted_turn, -max_turn, max_turn), std::abs(wanted_turn) > max_turn};
+  if (!(ac.max_roll_rate_rad_s > 0.0) || !std::isfinite(previous_turn_rate))
+    return {std::clamp(wanted_turn, -max_turn, max_turn), std::abs(wanted_turn) > max_turn};
+  // the bank may move by max_roll_rate x dt from the last step's
+  const double v = ac.cruise_speed_m_s;
+  const double bank = std::atan(v * previous_turn_rate / kGravity);
+  const double roll = ac.max_roll_rate_rad_s * dt;
+  auto turnAt = [&](double b) { return kGravity * std::tan(std::clamp(b, -ac.max_bank_rad, ac.max_bank_rad)) / v * dt; };
+  const double lo = std::max(-max_turn, turnAt(bank - roll)), hi = std::min(max_turn, turnAt(bank + roll));
+  return {std::clamp(wanted_turn, lo, hi), wanted_turn < lo || wanted_turn > hi};
 }
 
 // Eq 9 (climb limits)
@@ -198,10 +208,10 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
 
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt,
-                                     const AircraftConfig& ac, const Terrain* terrain) {
+                                     const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
   CorrectionResult out;
   const DesiredAngles desired = desiredAngles(state, unrestricted_next);
-  const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac);
+  const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac, previous_turn_rate);
   out.turn_rad = turn.value_rad;
   out.turn_limited = turn.limited;
   // A turn costs climb under the performance model: lift 1 / cos(bank), tan(bank) = V chi_dot / g.

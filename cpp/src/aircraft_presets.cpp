@@ -20,6 +20,7 @@ AircraftConfig largeTransport() {  // Boeing 747 class; JSBSim "B747" at its own
   a.max_dive_rad = 25.0 * kDegree;   // cap only: the planned descent binds (5.5 deg)
   a.max_load_factor = 1.3;  // +0.3 g pull-up: an airliner's comfort limit (1.1 deg/s at 150 m/s)
   a.min_load_factor = 0.7;  // -0.3 g push-over
+  a.max_roll_rate_rad_s = 5.0 * kDegree;  // autopilot roll rate (the 747's full-aileron rate is ~15 deg/s)
   a.min_clearance_m = 150.0;
   a.safety_horizon_s = 40.0;
   PerformanceModel& p = a.performance;
@@ -47,6 +48,7 @@ AircraftConfig mediumTransport() {  // Lockheed C-130 class; JSBSim "C130" (dire
   a.max_dive_rad = 25.0 * kDegree;
   a.max_load_factor = 1.5;  // +-0.5 g: tactical low-level flying
   a.min_load_factor = 0.5;
+  a.max_roll_rate_rad_s = 10.0 * kDegree;
   a.min_clearance_m = 150.0;
   a.safety_horizon_s = 40.0;
   PerformanceModel& p = a.performance;

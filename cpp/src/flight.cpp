@@ -145,7 +145,8 @@ void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& c
 FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& action,
                                       std::chrono::steady_clock::time_point t0, double extra_decision_s) {
   const Terrain& terrain = *scenario_.terrain;
-  CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain);
+  CorrectionResult c =
+      kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain, turn_rate_);
   // The static obstacles, known sites from before take-off (IFDS's promise is for those;
   // moving threats are Eq 7's and the safety filter's).
   guard_obstacles_.clear();
@@ -161,6 +162,7 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
 
   const Eigen::Vector3d from = state_.position;
+  turn_rate_ = wrapAngle(c.next.track_rad - state_.track_rad) / scenario_.dt_s;
   state_ = c.next;
   time_ += scenario_.dt_s;
   threats_before_.swap(threats_now_);

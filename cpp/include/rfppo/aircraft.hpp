@@ -2,6 +2,7 @@
 // The aircraft: limits and the kinematic correction of Eq 8-9, which turns the field's
 // unrestricted next point into a flyable one, plus a ground-safety rule.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,8 @@ struct AircraftConfig {
   double min_load_factor = 0.0;  ///< n_z lower bound (push-over)
   double min_clearance_m = 100.0;  ///< ground-safety rule keeps at least this above ground
   double safety_horizon_s = 30.0;  ///< how far ahead the ground-safety rule looks
+  /// Bank-angle rate limit (rad/s) between consecutive steps of a flight; 0: none (the paper).
+  double max_roll_rate_rad_s = 0.0;
   /// Thrust, drag and lift (docs/model.md 2b); disabled: the paper's kinematic limits above.
   PerformanceModel performance;
 
@@ -95,7 +98,10 @@ struct LimitedAngle {
   double value_rad;
   bool limited;
 };
-LimitedAngle limitTurn(const AircraftState& state, double desired_track_rad, double dt_s, const AircraftConfig& aircraft);
+/// With `previous_turn_rate_rad_s` (the last step's) and a max_roll_rate, the bank of the turn
+/// moves at most max_roll_rate x dt from the last step's bank (tan(bank) = V chi_dot / g).
+LimitedAngle limitTurn(const AircraftState& state, double desired_track_rad, double dt_s, const AircraftConfig& aircraft,
+                       double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// Eq 9's climb limits over one step: the largest climb angle reachable from `state`, within
 /// +max_climb and the climb-angle rate g (n_z,max - cos gamma) / V (and the smallest, with
@@ -117,7 +123,8 @@ AircraftState integrateStep(const AircraftState& state, double turn_rad, double 
 /// would not clear the terrain ahead.
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt_s,
-                                     const AircraftConfig& aircraft, const Terrain* terrain);
+                                     const AircraftConfig& aircraft, const Terrain* terrain,
+                                     double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// Eq 8 forward: the horizontal arc flown at horizontal speed v_h with heading change dchi.
 Eigen::Vector2d horizontalArcStep(double track_rad, double turn_rad, double horizontal_distance_m);

@@ -112,6 +112,7 @@ class FlightSimulator {
   std::mt19937_64 rng_;
   std::vector<int> perceived_;
   std::vector<ThreatSample> threats_now_, threats_before_, seen_, guard_obstacles_;
+  double turn_rate_ = 0.0;  ///< the last step's (rad/s): the roll-rate limit starts from its bank
   std::vector<std::uint8_t> active_, was_active_;
   std::vector<double> next_sample_time_, relevance_radius_, max_closing_speed_;
 };
