@@ -20,9 +20,11 @@ JSBSim's ``direct`` thruster carrying the T56 turbine's thrust table, noted in d
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass
 
@@ -100,11 +102,26 @@ def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: 
     fdm["gear/gear-cmd-norm"] = 0.0
     fdm["gear/gear-pos-norm"] = 0.0
     try:
-        fdm["simulation/do_simple_trim"] = 1
+        with _quiet_stdout():  # JSBSim's trim reports its failures on stdout
+            fdm["simulation/do_simple_trim"] = 1
     except Exception as error:  # JSBSim raises a bare TrimFailureException
         raise ValueError(f"JSBSim's {model} cannot trim at {speed_m_s} m/s, {altitude_m} m, "
                          f"climb {math.degrees(climb_rad):.2f} deg") from error
     return fdm
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """File descriptor 1 to /dev/null for the duration (JSBSim's C++ writes there directly)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _load_fuel_for_mass(fdm, model: str, mass_kg: float) -> None:
