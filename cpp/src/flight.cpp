@@ -150,8 +150,11 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
   // The static obstacles, known sites from before take-off (IFDS's promise is for those;
   // moving threats are Eq 7's and the safety filter's).
   guard_obstacles_.clear();
+  // An obstacle the aircraft is already in (a scenario may start there) is not guarded: the
+  // promise is never to enter one.
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
-    if (scenario_.threats[k].motion.kind == MotionKind::Static) guard_obstacles_.push_back(threats_now_[k]);
+    if (scenario_.threats[k].motion.kind == MotionKind::Static && threatFunction(threats_now_[k], state_.position) > 1.01)
+      guard_obstacles_.push_back(threats_now_[k]);
   const GuardedStep guarded =
       keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain);
   if (guarded.intervened) {

@@ -386,6 +386,25 @@ def _training_logs(items: Sequence[str] | None) -> dict[str, Path]:
     return out
 
 
+def _scenarios(args, terrain) -> tuple[list, str]:
+    """The scenarios the command line names, flown by --aircraft when given, and their source."""
+    import rfppo
+
+    if args.scenario_file:
+        scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
+    elif args.scenario_set:
+        scenarios, source = paper_table_scenarios(terrain), "the paper-table set"
+    else:
+        n = 10 if args.scenarios is None else args.scenarios
+        if not 1 <= n <= 100_000:
+            raise ValueError(f"--scenarios must lie in [1, 100000], got {n}")
+        scenarios = [rfppo.Scenario.paper(args.seed + k, terrain) for k in range(n)]
+        source = f"Scenario.paper seeds {args.seed}..{args.seed + n - 1}"
+    if args.aircraft:
+        scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
+    return scenarios, source
+
+
 def main(argv: list[str] | None = None) -> int:
     parser, args = _parse(argv)
     prog = parser.prog
@@ -407,20 +426,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seed must be >= 0, got {args.seed}")
         logs = _training_logs(args.training_log)
         terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
-        if args.scenario_file:
-            scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
-            if args.aircraft:
-                scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
-        elif args.scenario_set:
-            scenarios, source = paper_table_scenarios(terrain), "the paper-table set"
-            if args.aircraft:
-                scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
-        else:
-            n = 10 if args.scenarios is None else args.scenarios
-            if not 1 <= n <= 100_000:
-                raise ValueError(f"--scenarios must lie in [1, 100000], got {n}")
-            scenarios = [rfppo.Scenario.paper(args.seed + k, terrain, aircraft=args.aircraft) for k in range(n)]
-            source = f"Scenario.paper seeds {args.seed}..{args.seed + n - 1}"
+        scenarios, source = _scenarios(args, terrain)
         if not 0 <= args.figure_scenario < len(scenarios):
             raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
         out = Path(args.out)

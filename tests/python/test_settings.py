@@ -19,7 +19,7 @@ def test_python_env_config_defaults_are_the_cpp_defaults_field_by_field():
     cpp = _core.NativeEnvConfig({}).settings()  # a default-constructed C++ EnvConfig, read back
     assert list(python) == list(cpp)  # the same names, in the table's order
     for name, value in cpp.items():
-        assert python[name] == pytest.approx(value, rel=1e-15, abs=0), name
+        assert python[name] == (value if isinstance(value, str) else pytest.approx(value, rel=1e-15, abs=0)), name
     # and a config set from Python reads back the same through C++
     custom = dataclasses.replace(EnvConfig(), w_h=0.25, good_climb_deg=12.5, profile_ahead_m=(100.0, 300.0),
                                  threat_groups=3, safety_margin_m=50.0, dropout=0.0)
