@@ -306,3 +306,27 @@ def test_rollout_collector_refuses_bad_shapes():
         collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d - 1), np.ones(d - 1), 1.0)
     count, episodes = collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
     assert count == 1.0 + 4 * 2 and episodes.shape[1] == 3
+
+
+def test_a_policy_trained_for_an_aircraft_says_so_and_flies_only_it(tmp_path, pyrenees):
+    import yaml
+
+    import rfppo
+
+    out = tmp_path / "run"
+    run = subprocess.run([sys.executable, "-m", "rfppo.train", "--quiet", "--preset", "paper", "--out", str(out),
+                          "--aircraft", "medium-transport", "--total-steps", "64", "--no-key-points",
+                          "--set", "num_envs=2", "--set", "num_steps=32", "--set", "num_minibatches=2",
+                          "--set", "eval_every=0"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert yaml.safe_load((out / "config.yaml").read_text())["env_config"] == {"aircraft": "medium-transport"}
+    policy = out / "checkpoint.policy.safetensors"
+    controller = rfppo.PolicyController.load(policy, aircraft="medium-transport")
+    assert controller.aircraft == "medium-transport"
+    with pytest.raises(ValueError, match="trained for aircraft 'medium-transport', not 'paper'"):
+        rfppo.PolicyController.load(policy, aircraft="paper")
+    flight = rfppo.simulate(rfppo.Scenario.paper(1, pyrenees, aircraft="medium-transport"), controller)
+    assert len(flight.positions) > 1
+    refused = subprocess.run([sys.executable, "-m", "rfppo.train", "--quiet", "--aircraft", "b52", "--out",
+                              str(tmp_path / "x"), "--total-steps", "10"], capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "one of paper, large-transport, medium-transport, got 'b52'" in refused.stderr
