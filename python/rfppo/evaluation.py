@@ -273,6 +273,30 @@ def _fmt(v: float | None, digits: int) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
 
+def _jsbsim_table(planners: dict[str, Any], cfg: dict[str, Any]) -> list[str]:
+    """report.md's table of the JSBSim verdicts (rfppo-eval --fly); nothing without them."""
+    if not any("jsbsim" in p for p in planners.values()):
+        return []
+    lines: list[str] = []
+    model = next(v["model"] for p in planners.values() for v in (r.get("jsbsim") for r in p["scenarios"]) if v)
+    lines += ["", f"## Flown by JSBSim ({model}, {cfg.get('aircraft')})", "",
+              "Each flight's route flown by JSBSim's model under rfppo's autopilot (rfppo/jsbsim_judge.py); "
+              "flyable: cross-track within 200 m, altitude within 100 m, no stall, no overspeed, no terrain "
+              "contact.", "",
+              "| planner | flyable | cross-track p95 / max (m, median) | worst cross-track (m) | "
+              "altitude error p95 / max (m, median) | worst altitude error (m) | lowest height above terrain (m) | "
+              "stalls | overspeeds |", "|---|---|---|---|---|---|---|---|---|"]
+    for name, p in planners.items():
+        j = p["jsbsim"]
+        lines.append(f"| {PLANNER_LABELS[name]} | {100 * j['flyable_frac']:.0f} % of {j['flights']} | "
+                     f"{_fmt(j['cross_track_p95_m']['median'], 0)} / {_fmt(j['cross_track_max_m']['median'], 0)} | "
+                     f"{_fmt(j['cross_track_max_m']['max'], 0)} | "
+                     f"{_fmt(j['altitude_error_p95_m']['median'], 0)} / {_fmt(j['altitude_error_max_m']['median'], 0)} | "
+                     f"{_fmt(j['altitude_error_max_m']['max'], 0)} | {_fmt(j['min_height_above_terrain_m']['min'], 0)} | "
+                     f"{j['stall_flights']} | {j['overspeed_flights']} |")
+    return lines
+
+
 def report_markdown(report: dict[str, Any]) -> str:
     cfg, planners = report["config"], report["planners"]
     lines = [f"# rfppo evaluation: {cfg['scenario_source']}", ""]
@@ -303,23 +327,7 @@ def report_markdown(report: dict[str, Any]) -> str:
                      f"{_fmt(a['clearance_in_band_frac']['mean'], 3)} | {_fmt(a['decision_ms_median']['median'], 4)} | "
                      f"{_fmt(a['decision_ms_p99']['median'], 4)} | "
                      f"{int(round(a['safety_filter_steps']['mean'] * a['scenarios']))} |")
-    if any("jsbsim" in p for p in planners.values()):
-        model = next(v["model"] for p in planners.values() for v in (r.get("jsbsim") for r in p["scenarios"]) if v)
-        lines += ["", f"## Flown by JSBSim ({model}, {cfg.get('aircraft')})", "",
-                  "Each flight's route flown by JSBSim's model under rfppo's autopilot (rfppo/jsbsim_judge.py); "
-                  "flyable: cross-track within 200 m, altitude within 100 m, no stall, no overspeed, no terrain "
-                  "contact.", "",
-                  "| planner | flyable | cross-track p95 / max (m, median) | worst cross-track (m) | "
-                  "altitude error p95 / max (m, median) | worst altitude error (m) | lowest height above terrain (m) | "
-                  "stalls | overspeeds |", "|---|---|---|---|---|---|---|---|---|"]
-        for name, p in planners.items():
-            j = p["jsbsim"]
-            lines.append(f"| {PLANNER_LABELS[name]} | {100 * j['flyable_frac']:.0f} % of {j['flights']} | "
-                         f"{_fmt(j['cross_track_p95_m']['median'], 0)} / {_fmt(j['cross_track_max_m']['median'], 0)} | "
-                         f"{_fmt(j['cross_track_max_m']['max'], 0)} | "
-                         f"{_fmt(j['altitude_error_p95_m']['median'], 0)} / {_fmt(j['altitude_error_max_m']['median'], 0)} | "
-                         f"{_fmt(j['altitude_error_max_m']['max'], 0)} | {_fmt(j['min_height_above_terrain_m']['min'], 0)} | "
-                         f"{j['stall_flights']} | {j['overspeed_flights']} |")
+    lines += _jsbsim_table(planners, cfg)
     lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
     if "rfppo" in planners and "ifds" in planners:
         r, i = planners["rfppo"]["aggregate"], planners["ifds"]["aggregate"]
