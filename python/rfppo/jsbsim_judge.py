@@ -143,8 +143,9 @@ def _load_fuel_for_mass(fdm, model: str, mass_kg: float) -> None:
 class Autopilot:
     """Speed, flight-path angle and bank loops on a JSBSim instance (gains for transports)."""
 
-    def __init__(self, fdm, speed_m_s: float, max_bank_rad: float, substeps: int = 6):
+    def __init__(self, fdm, speed_m_s: float, max_bank_rad: float, substeps: int = 6, gamma_time_s: float = 2.0):
         self.fdm, self.speed, self.max_bank, self.substeps = fdm, speed_m_s, max_bank_rad, substeps
+        self.gamma_time_s = gamma_time_s
         self.dt = fdm.get_delta_t() * substeps
         self.engines = _engine_count(fdm)
         self.throttle_trim = fdm["fcs/throttle-cmd-norm[0]"]
@@ -175,7 +176,7 @@ class Autopilot:
         f = self.fdm
         bank = f["attitude/phi-rad"]
         turn_pitch_rate = GRAVITY / self.speed * math.sin(bank) * math.tan(bank)
-        pitch_rate_error = ((gamma_rad - f["flight-path/gamma-rad"]) / 2.0 + gamma_rate_rad_s + turn_pitch_rate
+        pitch_rate_error = ((gamma_rad - f["flight-path/gamma-rad"]) / self.gamma_time_s + gamma_rate_rad_s + turn_pitch_rate
                             - f["velocities/q-rad_sec"])
         self._pitch_integral = max(-0.5, min(0.5, self._pitch_integral + pitch_rate_error * self.dt))
         f["fcs/elevator-cmd-norm"] = _clip(-(3.0 * pitch_rate_error + 1.5 * self._pitch_integral))
@@ -348,7 +349,8 @@ BANK_MARGIN_DEG = 10.0  #: the autopilot may bank this much beyond the limit the
 
 
 def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimits(),
-              lookahead_s: float = 6.0, lead_s: float = 3.0, height_time_s: float = 8.0) -> dict:
+              lookahead_s: float = 6.0, lead_s: float = 3.0, height_time_s: float = 8.0,
+              gamma_time_s: float = 1.0) -> dict:
     """Fly `route_xyz` (N x 3 points in the terrain's frame, z above sea level, about one
     flight step apart) with JSBSim's model of `aircraft` (an rfppo.Aircraft of a transport
     preset) at its speed and bank limit; errors against the route, the lowest height above
@@ -366,9 +368,10 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
     path = _Polyline(local)
     first = local[min(len(local) - 1, 3)] - local[0]
     fdm = start_trimmed(JSBSIM_MODELS[name], origin[2], speed, math.degrees(math.atan2(first[0], first[1])))
-    pilot = Autopilot(fdm, speed, max_bank)
+    pilot = Autopilot(fdm, speed, max_bank, gamma_time_s=gamma_time_s)
     fuel = {k: fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(_tank_count(fdm))}
     l1_distance = speed * lookahead_s
+    bounds = terrain.bounds if terrain is not None else None
     cross, height_error, agl = [], [], []
     stall_s = overspeed_s = 0.0
     max_alpha = 0.0
@@ -382,8 +385,8 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
         reference = path.point_at(along)
         cross.append(distance)
         height_error.append(h - reference[2])
-        if terrain is not None:
-            agl.append(h - terrain.height(x + origin[0], y + origin[1]))
+        if terrain is not None and bounds[0] <= x + origin[0] <= bounds[1] and bounds[2] <= y + origin[1] <= bounds[3]:
+            agl.append(h - terrain.height(x + origin[0], y + origin[1]))  # (off the map: nothing below to hit)
         # lateral: L1 guidance toward the point lookahead_s ahead on the route
         target = path.point_at(along + l1_distance)
         east, north = pilot.ground_velocity()
