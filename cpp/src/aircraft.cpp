@@ -154,8 +154,19 @@ bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen
 
 }  // namespace
 
-bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
-                         const Terrain& terrain) {
+AltitudeLimits escapeLimits(double altitude, const AircraftConfig& ac) {
+  AltitudeLimits top = ac.limitsAt(altitude);
+  if (top.performance)  // where the escape would end: the limits only fall with altitude
+    top = ac.limitsAt(altitude + ac.cruise_speed_m_s * ac.safety_horizon_s * std::sin(top.climbRad()));
+  return top;
+}
+
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, const Terrain& terrain) {
+  return escapeClearsTerrain(state, ac, terrain, escapeLimits(state.position.z(), ac));
+}
+
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, const Terrain& terrain,
+                         const AltitudeLimits& top) {
   if (!terrain.contains(state.position.x(), state.position.y())) return true;
   constexpr double kSubStep = 2.5;  // s
   constexpr int kMaxPoints = 256;   // horizon <= 600 s at 2.5 s sub-steps
@@ -170,12 +181,7 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac,
   const double c = std::cos(state.track_rad), s = std::sin(state.track_rad);
   double climb = state.climb_rad, x = state.position.x(), y = state.position.y(), z = state.position.z();
   double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
-  // The climb limit at the top of the escape (it only falls with altitude): the paper's constant,
-  // or the sustained climb where the escape would end.
-  AltitudeLimits top = ac.limitsAt(z);
-  if (top.performance)
-    top = ac.limitsAt(z + ac.cruise_speed_m_s * ac.safety_horizon_s * std::sin(top.climbRad()));
-  const double top_climb = top.climbRad();
+  const double top_climb = top.climbRad();  // the paper's constant, or the climb where the escape ends
   const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(top_climb);
   const double top_rise = top_horizontal * std::tan(top_climb);
   for (int k = 0; k < n; ++k) {
@@ -227,16 +233,20 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
 
   // Ground-safety rule: keep an escape manoeuvre available; otherwise climb harder (the least
   // extra climb that restores it, or the most the limits allow).
-  if (terrain && !escapeClearsTerrain(out.next, ac, *terrain) && climb < climb_hi) {
+  // The escape's limits from this step's altitude, for every check of the step (the next
+  // state is within one step's climb of it).
+  const AltitudeLimits escape_top = terrain ? escapeLimits(state.position.z(), ac) : limits;
+  if (terrain && !escapeClearsTerrain(out.next, ac, *terrain, escape_top) && climb < climb_hi) {
     out.ground_safety = true;
     const AircraftState steepest = integrateStep(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
-    if (!escapeClearsTerrain(steepest, ac, *terrain)) {
+    if (!escapeClearsTerrain(steepest, ac, *terrain, escape_top)) {
       out.next = steepest;
     } else {
       double lo = climb, hi = climb_hi;
       for (int it = 0; it < 8; ++it) {  // climb to within 1/256 of the allowed range
         const double mid = 0.5 * (lo + hi);
-        if (escapeClearsTerrain(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain))
+        if (escapeClearsTerrain(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain,
+                                escape_top))
           hi = mid;
         else
           lo = mid;

@@ -47,12 +47,25 @@ void PerformanceModel::validate() const {
 double PerformanceModel::weight_n() const { return mass_kg * kGravityAcceleration; }
 
 PerformancePoint PerformanceModel::at(double speed, double altitude) const {
-  const Atmosphere air = isaAtmosphere(altitude);
-  const double sigma = air.density_kg_m3 / kSeaLevelDensity;
-  const double thrust = std::max(0.0, std::pow(sigma, thrust_density_exponent) *
-                                          (thrust_sea_level_n + thrust_mach_slope_n * speed / air.speed_of_sound_m_s));
+  // ISA and the thrust lapse from one logarithm of the temperature ratio (the troposphere; the
+  // general path above it): rho / rho_0 = theta^4.2559, sigma^m = theta^(4.2559 m).
+  double sigma, sigma_m, speed_of_sound;
+  const double h = std::clamp(altitude, -2000.0, 20000.0);
+  if (h <= kTropopause) {
+    const double temperature = kSeaLevelTemperature - kLapseRate * h;
+    const double log_theta = std::log(temperature / kSeaLevelTemperature);
+    sigma = std::exp(kDensityExponent * log_theta);
+    sigma_m = std::exp(kDensityExponent * thrust_density_exponent * log_theta);
+    speed_of_sound = std::sqrt(kHeatRatio * kGasConstant * temperature);
+  } else {
+    const Atmosphere air = isaAtmosphere(h);
+    sigma = air.density_kg_m3 / kSeaLevelDensity;
+    sigma_m = std::pow(sigma, thrust_density_exponent);
+    speed_of_sound = air.speed_of_sound_m_s;
+  }
+  const double thrust = std::max(0.0, sigma_m * (thrust_sea_level_n + thrust_mach_slope_n * speed / speed_of_sound));
   const double weight = weight_n();
-  const double q_s = 0.5 * air.density_kg_m3 * speed * speed * wing_area_m2;
+  const double q_s = 0.5 * kSeaLevelDensity * sigma * speed * speed * wing_area_m2;
   const double induced = induced_drag_factor * weight / q_s;  // induced drag / W at n = 1
   PerformancePoint p;
   p.excess_sin = (thrust - q_s * zero_lift_drag) / weight - induced;

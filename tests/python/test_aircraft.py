@@ -72,6 +72,25 @@ def test_generated_scenarios_fly_the_env_configs_aircraft():
     assert back.aircraft.name == "large-transport" and back.aircraft.cruise_speed == scenario.aircraft.cruise_speed
 
 
+def test_the_shipped_policies_are_picked_by_aircraft():
+    from rfppo import PolicyController
+
+    assert PolicyController.load().aircraft == "paper"
+    large = PolicyController.load(aircraft="large-transport")
+    assert large.aircraft == "large-transport" and large.source.endswith("policy-large-transport.safetensors")
+    assert large.env_config.aircraft == "large-transport"
+    with pytest.raises(FileNotFoundError, match="no shipped policy for aircraft 'medium-transport'"):
+        PolicyController.load(aircraft="medium-transport")
+    with pytest.raises(ValueError, match="unknown aircraft preset 'b52'"):
+        PolicyController.load(aircraft="b52")
+    flight = simulate(Scenario.paper(1000001, aircraft="large-transport"), large)
+    assert flight.status == "reached_goal"
+    climbs = np.degrees(np.asarray(flight.climb_angles))
+    limit = Aircraft.preset("large-transport")
+    heights = np.asarray(flight.positions)[:, 2]
+    assert np.all(climbs <= np.array([limit.climb_limit_deg(h) for h in heights]) + 1.0)  # the step's start altitude
+
+
 # ---------------------------------------------------------------------------- against JSBSim
 jsbsim = pytest.importorskip("jsbsim", reason="JSBSim is not installed (pip install 'rfppo[jsbsim]')")
 from rfppo import jsbsim_judge  # noqa: E402

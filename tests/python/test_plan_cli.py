@@ -87,3 +87,14 @@ def test_a_large_transport_route_keeps_its_limits(tmp_path, pyrenees):
     assert summary["min_clearance_m"] >= aircraft.min_clearance - 1e-6
     bad = run(default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--aircraft", "b52")
     assert bad.returncode == 2 and "unknown aircraft preset 'b52'" in bad.stderr
+
+
+def test_the_747_policy_flies_in_rfppo_plan_and_a_mismatch_is_refused(tmp_path):
+    out = run(default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl", "--planner",
+              "rfppo", "--aircraft", "large-transport", "--out", tmp_path / "r")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["aircraft"] == "large-transport"
+    paper_policy = os.path.join(os.path.dirname(rfppo.__file__), "data", "policy.safetensors")
+    bad = run(default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl", "--planner",
+              "rfppo", "--aircraft", "large-transport", "--policy", paper_policy)
+    assert bad.returncode != 0 and "trained for the aircraft preset 'paper', not --aircraft large-transport" in bad.stderr

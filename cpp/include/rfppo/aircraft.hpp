@@ -133,5 +133,10 @@ Eigen::Vector2d horizontalArcStep(double track_rad, double turn_rad, double hori
 /// largest climb-angle rate to the climb limit) keeps `min_clearance_m` over the horizon.
 bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& aircraft,
                          const Terrain& terrain);
+/// The same with the escape's climb limits given (escapeLimits of an altitude near the state's).
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& aircraft, const Terrain& terrain,
+                         const AltitudeLimits& escape_limits);
+/// The limits an escape from `altitude_m` climbs with: those at the top of its horizon.
+AltitudeLimits escapeLimits(double altitude_m, const AircraftConfig& aircraft);
 
 }  // namespace rfppo

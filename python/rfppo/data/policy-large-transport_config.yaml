@@ -1,0 +1,40 @@
+env_id: rfppo/TFTA-v0
+num_envs: 32
+num_steps: 64
+total_steps: 8000000
+seed: 0
+hidden: 64
+lr_actor: 0.0003
+lr_critic: 0.001
+anneal_lr: true
+gamma: 0.99
+gae_lambda: 0.95
+update_epochs: 4
+num_minibatches: 4
+clip_coef: 0.2
+ent_coef: 0.0
+max_grad_norm: 0.5
+init_log_std: -1.5
+norm_obs: true
+obs_clip: 10.0
+reward_scale: 1.0
+key_points: true
+key_point_iterations: 2000
+terrain: null
+env_config:
+  progress_weight: 0.0
+  progress_gain: 100.0
+  step_cost: 0.1
+  turn_weight: 40.0
+  w_h: 0.1
+  w_p: 0.1
+  w_o: 4.0
+  goal_reward: 100.0
+  crash_reward: -300.0
+  aircraft: large-transport
+eval_every: 40
+eval_episodes: 128
+eval_seed: 900000
+checkpoint_every: 10
+torch_threads: 1
+compile: true
