@@ -355,81 +355,111 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
     flight step apart) with JSBSim's model of `aircraft` (an rfppo.Aircraft of a transport
     preset) at its speed and bank limit; errors against the route, the lowest height above
     `terrain` (rfppo.Terrain) flown, stalls (angle of attack above limits.stall_alpha_deg) and
-    overspeeds. `flyable` when every limit holds."""
+    overspeeds. `flyable` when every limit holds and the aircraft reached the route's end."""
     name = getattr(aircraft, "name", str(aircraft))
     if name not in JSBSIM_MODELS:
         raise ValueError(f"no JSBSim model for aircraft {name!r} (judged: {', '.join(JSBSIM_MODELS)})")
     route = np.asarray(route_xyz, dtype=np.float64)
     if route.ndim != 2 or route.shape[1] != 3 or len(route) < 2 or not np.all(np.isfinite(route)):
         raise ValueError(f"a route is N >= 2 finite points (x, y, z), got shape {route.shape}")
-    speed, max_bank = aircraft.cruise_speed, math.radians(aircraft.max_bank_deg + BANK_MARGIN_DEG)
+    speed = aircraft.cruise_speed
     origin = route[0].copy()
-    local = route - np.array([origin[0], origin[1], 0.0])
-    path = _Polyline(local)
-    first = local[min(len(local) - 1, 3)] - local[0]
+    follower = _RouteFollower(route - np.array([origin[0], origin[1], 0.0]), speed, lookahead_s, lead_s,
+                              height_time_s)
+    first = follower.path.points[min(len(route) - 1, 3)] - follower.path.points[0]
     fdm = start_trimmed(JSBSIM_MODELS[name], origin[2], speed, math.degrees(math.atan2(first[0], first[1])))
-    pilot = Autopilot(fdm, speed, max_bank, gamma_time_s=gamma_time_s)
+    pilot = Autopilot(fdm, speed, math.radians(aircraft.max_bank_deg + BANK_MARGIN_DEG), gamma_time_s=gamma_time_s)
     fuel = {k: fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(_tank_count(fdm))}
-    l1_distance = speed * lookahead_s
-    bounds = terrain.bounds if terrain is not None else None
-    cross, height_error, agl = [], [], []
-    stall_s = overspeed_s = 0.0
-    max_alpha = 0.0
-    steps_allowed = int(3.0 * path.along[-1] / speed / pilot.dt) + int(60.0 / pilot.dt)
-    for step in range(steps_allowed):
+    record = _FlightRecord(terrain, origin)
+    reached_end = False
+    for step in range(int(3.0 * follower.path.along[-1] / speed / pilot.dt) + int(60.0 / pilot.dt)):
         x, y, h = pilot.position()
-        distance, segment, t = path.project(x, y)
-        along = path.along[segment] + t * path.length[segment]
-        if along >= path.along[-1] - 1.0:
+        reference = follower.steer(pilot, x, y, h)
+        if reference is None:
+            reached_end = True
             break
-        reference = path.point_at(along)
-        cross.append(distance)
-        height_error.append(h - reference[2])
-        if terrain is not None and bounds[0] <= x + origin[0] <= bounds[1] and bounds[2] <= y + origin[1] <= bounds[3]:
-            agl.append(h - terrain.height(x + origin[0], y + origin[1]))  # (off the map: nothing below to hit)
-        # lateral: L1 guidance toward the point lookahead_s ahead on the route
-        target = path.point_at(along + l1_distance)
-        east, north = pilot.ground_velocity()
-        ground_speed = math.hypot(east, north)
-        eta = (math.atan2(target[0] - x, target[1] - y) - math.atan2(east, north) + math.pi) % (2 * math.pi) - math.pi
-        # plus the route's own turn rate fed forward (clockwise positive, as the bank)
-        turn_rate = -path.turn_rate_at(along + lead_s * speed, speed)
-        lateral = 2.0 * ground_speed ** 2 * math.sin(eta) / l1_distance + ground_speed * turn_rate
-        pilot.hold_bank(math.atan(lateral / GRAVITY))
-        # vertical: the route's climb angle (led by 2 s, for the lag of gamma behind pitch) and its
-        # rate of change, plus the height error closed over 8 s
-        route_climb = path.climb_at(along + lead_s * speed)
-        climb_rate = (path.climb_at(along + (lead_s + 1.0) * speed) - route_climb)
-        pilot.hold_flight_path(route_climb + max(-0.1, min(0.1, (reference[2] - h) / (speed * height_time_s))),
-                               climb_rate)
-        pilot.hold_speed()
-        alpha = fdm["aero/alpha-deg"]
-        max_alpha = max(max_alpha, alpha)
-        stall_s += pilot.dt * (alpha > limits.stall_alpha_deg)
-        overspeed_s += pilot.dt * (pilot.airspeed() > limits.overspeed_factor * speed)
+        record.add(pilot, x, y, h, reference, limits)
         if step % int(1.0 / pilot.dt) == 0:  # mass held as rfppo's model holds it
             for k, contents in fuel.items():
                 fdm[f"propulsion/tank[{k}]/contents-lbs"] = contents
         pilot.advance()
-    else:
-        cross.append(float("inf"))
-        height_error.append(float("inf"))
-    cross = np.asarray(cross)
-    height_error = np.abs(np.asarray(height_error))
-    result = {
-        "model": JSBSIM_MODELS[name],
-        "cross_track_p95_m": float(np.percentile(cross, 95)), "cross_track_max_m": float(cross.max()),
-        "altitude_error_p95_m": float(np.percentile(height_error, 95)), "altitude_error_max_m": float(height_error.max()),
-        "min_height_above_terrain_m": float(min(agl)) if agl else None,
-        "max_alpha_deg": float(max_alpha), "stall_s": float(stall_s), "overspeed_s": float(overspeed_s),
-        "flight_time_s": float(fdm.get_sim_time()),
-    }
-    result["flyable"] = bool(
-        result["cross_track_max_m"] <= limits.cross_track_m and result["altitude_error_max_m"] <= limits.altitude_m
-        and stall_s == 0.0 and overspeed_s == 0.0
-        and (result["min_height_above_terrain_m"] is None
-             or result["min_height_above_terrain_m"] > limits.min_height_above_terrain_m))
-    return result
+    return record.verdict(JSBSIM_MODELS[name], fdm.get_sim_time(), reached_end, limits)
+
+
+class _RouteFollower:
+    """The autopilot's commands along a route (docs/model.md 9.1)."""
+
+    def __init__(self, local_route: np.ndarray, speed: float, lookahead_s: float, lead_s: float,
+                 height_time_s: float):
+        self.path, self.speed = _Polyline(local_route), speed
+        self.l1_distance, self.lead, self.height_time_s = speed * lookahead_s, speed * lead_s, height_time_s
+
+    def steer(self, pilot: Autopilot, x: float, y: float, h: float):
+        """Sets bank, flight path and throttle; returns the route's point abeam (cross-track
+        distance first), or None past the route's end."""
+        path, speed = self.path, self.speed
+        distance, segment, t = path.project(x, y)
+        along = path.along[segment] + t * path.length[segment]
+        if along >= path.along[-1] - 1.0:
+            return None
+        reference = path.point_at(along)
+        # lateral: L1 guidance toward the point lookahead_s ahead, plus the route's own turn
+        # rate fed forward (clockwise positive, as the bank)
+        target = path.point_at(along + self.l1_distance)
+        east, north = pilot.ground_velocity()
+        ground_speed = math.hypot(east, north)
+        eta = (math.atan2(target[0] - x, target[1] - y) - math.atan2(east, north) + math.pi) % (2 * math.pi) - math.pi
+        turn_rate = -path.turn_rate_at(along + self.lead, speed)
+        lateral = 2.0 * ground_speed ** 2 * math.sin(eta) / self.l1_distance + ground_speed * turn_rate
+        pilot.hold_bank(math.atan(lateral / GRAVITY))
+        # vertical: the route's climb angle lead_s ahead (gamma lags pitch) and its rate of
+        # change, plus the height error closed over height_time_s
+        route_climb = path.climb_at(along + self.lead)
+        climb_rate = path.climb_at(along + self.lead + speed) - route_climb
+        correction = max(-0.1, min(0.1, (reference[2] - h) / (speed * self.height_time_s)))
+        pilot.hold_flight_path(route_climb + correction, climb_rate)
+        pilot.hold_speed()
+        return distance, reference
+
+
+class _FlightRecord:
+    """What a judged flight measures, step by step, and its verdict."""
+
+    def __init__(self, terrain, origin: np.ndarray):
+        self.terrain, self.origin = terrain, origin
+        self.bounds = terrain.bounds if terrain is not None else None
+        self.cross, self.height_error, self.agl = [], [], []
+        self.stall_s = self.overspeed_s = self.max_alpha = 0.0
+
+    def add(self, pilot: Autopilot, x: float, y: float, h: float, reference, limits: JudgeLimits) -> None:
+        distance, point = reference
+        self.cross.append(distance)
+        self.height_error.append(abs(h - point[2]))
+        wx, wy = x + self.origin[0], y + self.origin[1]
+        b = self.bounds
+        if b is not None and b[0] <= wx <= b[1] and b[2] <= wy <= b[3]:  # off the map: nothing below to hit
+            self.agl.append(h - self.terrain.height(wx, wy))
+        alpha = pilot.fdm["aero/alpha-deg"]
+        self.max_alpha = max(self.max_alpha, alpha)
+        self.stall_s += pilot.dt * (alpha > limits.stall_alpha_deg)
+        self.overspeed_s += pilot.dt * (pilot.airspeed() > limits.overspeed_factor * pilot.speed)
+
+    def verdict(self, model: str, flight_time_s: float, reached_end: bool, limits: JudgeLimits) -> dict:
+        cross, height = np.asarray(self.cross or [0.0]), np.asarray(self.height_error or [0.0])
+        result = {
+            "model": model, "reached_end": reached_end,
+            "cross_track_p95_m": float(np.percentile(cross, 95)), "cross_track_max_m": float(cross.max()),
+            "altitude_error_p95_m": float(np.percentile(height, 95)), "altitude_error_max_m": float(height.max()),
+            "min_height_above_terrain_m": float(min(self.agl)) if self.agl else None,
+            "max_alpha_deg": float(self.max_alpha), "stall_s": float(self.stall_s),
+            "overspeed_s": float(self.overspeed_s), "flight_time_s": float(flight_time_s),
+        }
+        lowest = result["min_height_above_terrain_m"]
+        result["flyable"] = bool(
+            reached_end and result["cross_track_max_m"] <= limits.cross_track_m
+            and result["altitude_error_max_m"] <= limits.altitude_m and self.stall_s == 0.0 and self.overspeed_s == 0.0
+            and (lowest is None or lowest > limits.min_height_above_terrain_m))
+        return result
 
 
 def _tank_count(fdm) -> int:

@@ -134,7 +134,7 @@ def test_fly_judges_every_flight_with_jsbsim(tmp_path):
     for row in judged["scenarios"]:
         verdict = row["jsbsim"]
         assert verdict["model"] == "B747" and verdict["cross_track_max_m"] >= verdict["cross_track_p95_m"] >= 0
-        assert verdict["flyable"] == (verdict["cross_track_max_m"] <= 200 and verdict["altitude_error_max_m"] <= 100
+        assert verdict["flyable"] == (verdict["reached_end"] and verdict["cross_track_max_m"] <= 200 and verdict["altitude_error_max_m"] <= 100
                                       and verdict["stall_s"] == 0 and verdict["overspeed_s"] == 0
                                       and verdict["min_height_above_terrain_m"] > 0)
     assert "## Flown by JSBSim (B747, large-transport)" in (out / "report.md").read_text()
