@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace rfppo {
 
@@ -55,6 +56,25 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
   return false;
 }
 
+namespace {
+
+/// A candidate step's rank — 3: outside, with an obstacle escape and terrain clearance; 2: outside
+/// with an obstacle escape; 1: outside; 0: inside — and its score within the rank (closeness to
+/// the corrected step; inside: the largest F).
+std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, const AircraftState& corrected,
+                                     const std::vector<ThreatSample>& obstacles, double dt, const AircraftConfig& ac,
+                                     const Terrain* terrain) {
+  const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
+  if (f <= kOutside) return {0, f};
+  const double closeness = -(next.position - corrected.position).norm();
+  if (!escapeAvoidsObstacles(next, obstacles, dt, ac)) return {1, closeness};
+  const bool terrain_safe = !terrain || (terrain->clears(from.position, next.position, 0.0) &&
+                                         escapeClearsTerrain(next, ac, *terrain));
+  return {terrain_safe ? 3 : 2, closeness};
+}
+
+}  // namespace
+
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt,
                                const AircraftConfig& ac, const Terrain* terrain) {
@@ -76,25 +96,13 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
     for (int j = 0; j < kClimbs; ++j)
       candidates[n++] = {max_turn * (2.0 * i / (kTurns - 1) - 1.0), floor + (ceiling - floor) * j / (kClimbs - 1)};
   struct Best {
-    int rank = -1;  // 3: outside, an obstacle escape and terrain clearance; 2: outside with an
-                    // obstacle escape; 1: outside; 0: inside
+    int rank = -1;
     double score = -std::numeric_limits<double>::infinity();
     AircraftState state;
   } best;
   for (const auto& [turn, climb] : candidates) {
     const AircraftState next = integrateStep(from, turn, climb, dt, ac.cruise_speed_m_s);
-    const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
-    int rank = 0;
-    double score = f;
-    if (f > kOutside) {
-      rank = 1;
-      score = -(next.position - corrected.position).norm();
-      if (escapeAvoidsObstacles(next, obstacles, dt, ac)) {
-        rank = 2;
-        if (!terrain || (terrain->clears(from.position, next.position, 0.0) && escapeClearsTerrain(next, ac, *terrain)))
-          rank = 3;
-      }
-    }
+    const auto [rank, score] = rankCandidate(from, next, corrected, obstacles, dt, ac, terrain);
     if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
   }
   return {best.state, true};
