@@ -138,3 +138,15 @@ def test_the_paper_presets_ifds_flights_on_seeds_0_to_19_are_unchanged():
         metrics = {k: v for k, v in flight.metrics().items() if not k.startswith("decision")}
         metrics["status"] = flight.status
         assert metrics == stored[str(seed)], seed
+
+
+def test_bad_routes_and_turns_are_refused_by_name():
+    a = Aircraft.preset("large-transport")
+    with pytest.raises(ValueError, match="a route is N >= 2 finite points"):
+        jsbsim_judge.fly_route([[0.0, 0.0, 500.0]], a)
+    with pytest.raises(ValueError, match="a route is N >= 2 finite points"):
+        jsbsim_judge.fly_route([[0.0, 0.0, 500.0], [150.0, 0.0, float("nan")]], a)
+    with pytest.raises(ValueError, match="turn_radius needs speed > 0 and 0 < bank < 90"):
+        a.turn_radius(150.0, 95.0)
+    with pytest.raises(ValueError, match="cannot trim"):
+        jsbsim_judge.start_trimmed("C130", 500.0, 200.0)  # beyond the C-130's thrust
