@@ -98,14 +98,6 @@ double PerformanceModel::steepestDescentAngle(double speed, double altitude) con
   return std::asin(std::clamp((drag(speed, altitude, 1.0, true) - idle) / weight_n(), -1.0, 1.0));
 }
 
-double PerformanceModel::plannedClimbAngle(double speed, double altitude, double load_factor) const {
-  return std::asin(planning_margin * std::sin(sustainedClimbAngle(speed, altitude, load_factor)));
-}
-
-double PerformanceModel::plannedDescentAngle(double speed, double altitude) const {
-  return std::asin(planning_margin * std::sin(steepestDescentAngle(speed, altitude)));
-}
-
 double PerformanceModel::liftLimitedLoadFactor(double speed, double altitude) const {
   const double q_s = 0.5 * isaAtmosphere(altitude).density_kg_m3 * speed * speed * wing_area_m2;
   return max_lift_coefficient / stall_lift_margin * q_s / weight_n();

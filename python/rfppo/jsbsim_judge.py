@@ -80,10 +80,10 @@ def jsbsim_root() -> str:
 
 
 def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: float = 0.0,
-                  mass_kg: float | None = None, climb_rad: float = 0.0):
-    """A JSBSim instance in trimmed level flight (gear up, engines running), its fuel set so that
-    the aircraft weighs `mass_kg` (the model's own loading when None); raises when the model
-    cannot trim there (beyond its thrust or lift) or the mass is outside what its tanks allow."""
+                  climb_rad: float = 0.0):
+    """A JSBSim instance trimmed at this speed, altitude and climb angle (gear up, engines
+    running, the model's own loading); raises ValueError when the model cannot trim there
+    (beyond its thrust or lift)."""
     jsbsim = _require_jsbsim()
     fdm = jsbsim.FGFDMExec(jsbsim_root())
     fdm.set_debug_level(0)
@@ -95,8 +95,6 @@ def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: 
     fdm["ic/psi-true-deg"] = heading_deg
     fdm["ic/lat-geod-deg"] = 0.0
     fdm["ic/long-gc-deg"] = 0.0
-    if mass_kg is not None:
-        _load_fuel_for_mass(fdm, model, mass_kg)
     fdm.run_ic()
     fdm["propulsion/set-running"] = -1
     fdm["gear/gear-cmd-norm"] = 0.0
@@ -122,22 +120,6 @@ def _quiet_stdout():
     finally:
         os.dup2(saved, 1)
         os.close(saved)
-
-
-def _load_fuel_for_mass(fdm, model: str, mass_kg: float) -> None:
-    """Spread fuel over the tanks (up to their capacity) so that the aircraft weighs mass_kg."""
-    tanks = _tank_count(fdm)
-    fuel_now = sum(fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(tanks))
-    dry_lbs = fdm["inertia/weight-lbs"] - fuel_now
-    wanted_lbs = mass_kg / 0.45359237 - dry_lbs
-    capacity = [fdm[f"propulsion/tank[{k}]/contents-lbs"] / max(fdm[f"propulsion/tank[{k}]/pct-full"], 1e-9) * 100.0
-                for k in range(tanks)]
-    if wanted_lbs < 0 or wanted_lbs > sum(capacity):
-        raise ValueError(f"JSBSim's {model} cannot weigh {mass_kg:.0f} kg: {dry_lbs * 0.45359237:.0f} kg dry, "
-                         f"{sum(capacity) * 0.45359237:.0f} kg of fuel at most")
-    share = wanted_lbs / sum(capacity)
-    for k in range(tanks):
-        fdm[f"propulsion/tank[{k}]/contents-lbs"] = capacity[k] * share
 
 
 class Autopilot:
@@ -199,9 +181,13 @@ class Autopilot:
             self.fdm.run()
 
 
+def _indexed_count(fdm, prefix: str, leaf: str) -> int:
+    """How many `prefix[k]/leaf` properties the model has (engines, tanks)."""
+    return sum(1 for line in fdm.query_property_catalog(leaf).splitlines() if line.startswith(prefix))
+
+
 def _engine_count(fdm) -> int:
-    catalog = fdm.query_property_catalog("/thrust-lbs")
-    return sum(1 for line in catalog.splitlines() if line.startswith("propulsion/engine"))
+    return _indexed_count(fdm, "propulsion/engine", "/thrust-lbs")
 
 
 def _clip(value: float) -> float:
@@ -218,18 +204,18 @@ class ClimbMeasurement:
     weight_n: float
 
 
-def measure_sustained_climb(model: str, speed_m_s: float, altitude_m: float, window_m: float = 200.0,
-                            mass_kg: float | None = None) -> ClimbMeasurement:
+def measure_sustained_climb(model: str, speed_m_s: float, altitude_m: float,
+                            window_m: float = 200.0) -> ClimbMeasurement:
     """Fly JSBSim's `model` at full throttle holding `speed_m_s` by pitch, from below
     `altitude_m`; the sustained climb rate is the rate of energy height h + V^2 / 2g (the
     specific excess power, so that what is left of the speed loop's transient does not count)
     while crossing altitude_m +- window_m."""
-    level = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg)
+    level = start_trimmed(model, altitude_m, speed_m_s)
     drag = _total_thrust(level) * POUND_FORCE_N
     # Start in a steady climb near the limit (JSBSim's trim finds it), 30 s below the window.
-    climb = 0.9 * _steepest_trimmed_climb(model, altitude_m, speed_m_s, mass_kg)
+    climb = 0.9 * _steepest_trimmed_climb(model, altitude_m, speed_m_s)
     fdm = start_trimmed(model, altitude_m - window_m - 30.0 * speed_m_s * math.sin(climb), speed_m_s,
-                        mass_kg=mass_kg, climb_rad=climb)
+                        climb_rad=climb)
     pilot = Autopilot(fdm, speed_m_s, max_bank_rad=0.0)
     weight = fdm["inertia/weight-lbs"] * POUND_FORCE_N
     pilot.set_throttle(1.0)
@@ -247,20 +233,20 @@ def measure_sustained_climb(model: str, speed_m_s: float, altitude_m: float, win
         if entered is None and h >= altitude_m - window_m:
             entered = (t, energy_height)
         if entered is not None:
-            thrusts.append(_total_thrust(fdm) * POUND_FORCE_N)
+            thrusts.append(_total_thrust(fdm, pilot.engines) * POUND_FORCE_N)
             if h >= altitude_m + window_m:
                 rate = (energy_height - entered[1]) / (t - entered[0])
                 return ClimbMeasurement(speed_m_s, altitude_m, rate, float(np.mean(thrusts)), drag, weight)
     raise RuntimeError(f"JSBSim's {model} did not climb through {altitude_m} m at {speed_m_s} m/s in 900 s")
 
 
-def _steepest_trimmed_climb(model: str, altitude_m: float, speed_m_s: float, mass_kg: float | None) -> float:
+def _steepest_trimmed_climb(model: str, altitude_m: float, speed_m_s: float) -> float:
     """The steepest climb angle (rad) JSBSim's trim can hold at this speed and altitude (to 0.1 deg)."""
     low, high = 0.0, 0.6
     for _ in range(10):
         middle = 0.5 * (low + high)
         try:
-            fdm = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg, climb_rad=middle)
+            fdm = start_trimmed(model, altitude_m, speed_m_s, climb_rad=middle)
             ok = fdm["fcs/throttle-cmd-norm[0]"] <= 1.0
         except ValueError:
             ok = False
@@ -268,11 +254,11 @@ def _steepest_trimmed_climb(model: str, altitude_m: float, speed_m_s: float, mas
     return low
 
 
-def measure_turn_radius(model: str, speed_m_s: float, altitude_m: float, bank_rad: float, seconds: float = 60.0,
-                        mass_kg: float | None = None) -> float:
+def measure_turn_radius(model: str, speed_m_s: float, altitude_m: float, bank_rad: float,
+                        seconds: float = 60.0) -> float:
     """Radius (m) of JSBSim's `model` in a level turn at `bank_rad`, speed held by throttle:
     ground speed over the mean heading rate, after 20 s to settle."""
-    fdm = start_trimmed(model, altitude_m, speed_m_s, mass_kg=mass_kg)
+    fdm = start_trimmed(model, altitude_m, speed_m_s)
     pilot = Autopilot(fdm, speed_m_s, max_bank_rad=abs(bank_rad))
     headings, speeds = [], []
     settle = int(20.0 / pilot.dt)
@@ -289,8 +275,9 @@ def measure_turn_radius(model: str, speed_m_s: float, altitude_m: float, bank_ra
     return float(np.mean(speeds) / rate)
 
 
-def _total_thrust(fdm) -> float:
-    return sum(fdm[f"propulsion/engine[{k}]/thrust-lbs"] for k in range(_engine_count(fdm)))
+def _total_thrust(fdm, engines: int | None = None) -> float:
+    count = _engine_count(fdm) if engines is None else engines
+    return sum(fdm[f"propulsion/engine[{k}]/thrust-lbs"] for k in range(count))
 
 
 class _Polyline:
@@ -463,4 +450,4 @@ class _FlightRecord:
 
 
 def _tank_count(fdm) -> int:
-    return sum(1 for line in fdm.query_property_catalog("/contents-lbs").splitlines() if line.startswith("propulsion/tank"))
+    return _indexed_count(fdm, "propulsion/tank", "/contents-lbs")

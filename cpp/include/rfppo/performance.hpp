@@ -51,9 +51,6 @@ struct PerformanceModel {
   double sustainedClimbAngle(double speed_m_s, double altitude_m, double load_factor = 1.0) const;
   /// Steepest descent at the held speed, as a positive angle: sin = (D_brakes - T_idle) / W.
   double steepestDescentAngle(double speed_m_s, double altitude_m) const;
-  /// The planning limits: planning_margin x sin of the sustained climb (steepest descent).
-  double plannedClimbAngle(double speed_m_s, double altitude_m, double load_factor = 1.0) const;
-  double plannedDescentAngle(double speed_m_s, double altitude_m) const;
   /// The load factor the wing gives at CL_max / stall_lift_margin.
   double liftLimitedLoadFactor(double speed_m_s, double altitude_m) const;
 };
