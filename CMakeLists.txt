@@ -38,6 +38,7 @@ add_library(rfppo_core STATIC
   cpp/src/dem.cpp
   cpp/src/threat.cpp
   cpp/src/threat_json.cpp
+  cpp/src/radar.cpp
   cpp/src/fluid_field.cpp
   cpp/src/aircraft.cpp
   cpp/src/aircraft_presets.cpp

@@ -281,7 +281,10 @@ json metricsJson(const FlightMetrics& m) {
           {"min_threat_distance_m", finite(m.min_threat_distance_m)},
           {"clearance_in_band_frac", m.clearance_in_band_frac}, {"min_clearance_m", finite(m.min_clearance_m)},
           {"decision_ms_median", m.decision_ms_median}, {"decision_ms_p99", m.decision_ms_p99},
-          {"flight_time_s", m.flight_time_s}, {"steps", m.steps}, {"safety_filter_steps", m.safety_filter_steps}};
+          {"flight_time_s", m.flight_time_s}, {"steps", m.steps}, {"safety_filter_steps", m.safety_filter_steps},
+          {"agl_median_m", m.agl_median_m}, {"agl_p90_m", m.agl_p90_m}, {"exposure_frac", m.exposure_frac},
+          {"exposure_s", m.exposure_s}, {"max_dive_deg", m.max_dive_deg}, {"climb_p99_deg", m.climb_p99_deg},
+          {"dive_p99_deg", m.dive_p99_deg}};
 }
 
 /// rfppo / ifds: the closed loop over the scenario (perception, field, correction, filter).

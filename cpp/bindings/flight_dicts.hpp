@@ -42,6 +42,13 @@ inline py::dict metricsDict(const FlightMetrics& m) {
   d["max_turn_rate_deg_s"] = m.max_turn_rate_deg_s;
   d["max_climb_rate_deg_s"] = m.max_climb_rate_deg_s;
   d["safety_filter_steps"] = m.safety_filter_steps;
+  d["agl_median_m"] = m.agl_median_m;
+  d["agl_p90_m"] = m.agl_p90_m;
+  d["exposure_frac"] = m.exposure_frac;
+  d["exposure_s"] = m.exposure_s;
+  d["max_dive_deg"] = m.max_dive_deg;
+  d["climb_p99_deg"] = m.climb_p99_deg;
+  d["dive_p99_deg"] = m.dive_p99_deg;
   return d;
 }
 
@@ -73,6 +80,7 @@ inline py::dict flightArrays(const Flight& f) {
   d["threat_distances"] = dist;
   d["decision_times"] = toArray(f.decision_times_s);
   d["step_clearances"] = toArray(f.min_step_clearances);
+  d["detections"] = toArray(f.detections);
   d["status"] = statusName(f.status);
   d["hit_threat"] = f.hit_threat;
   d["turn_limited_steps"] = f.turn_limited_steps;

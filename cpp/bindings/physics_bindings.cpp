@@ -95,20 +95,23 @@ void bindPhysics(py::module_& m) {
   py::class_<Threat>(m, "Threat", "A super-ellipsoid threat (Eq 1) with radii and motion.")
       .def(py::init([](const std::vector<double>& center, const std::vector<double>& semi_axes,
                        const std::vector<double>& exponents, std::optional<double> r_obs,
-                       std::optional<double> r_threat, std::optional<Motion> mo) {
+                       std::optional<double> r_threat, std::optional<Motion> mo, double radar_range) {
              return Threat::make(vec3(center, "center"), vec3(semi_axes, "semi_axes"), vec3(exponents, "exponents"),
-                                 r_obs, r_threat, mo.value_or(Motion{}));
+                                 r_obs, r_threat, mo.value_or(Motion{}), radar_range);
            }),
            py::arg("center"), py::arg("semi_axes"), py::arg("exponents") = std::vector<double>{1, 1, 1},
            py::arg("r_obs") = py::none(), py::arg("r_threat") = py::none(), py::arg("motion") = py::none(),
+           py::arg("radar_range") = 0.0,
            "center (m), semi_axes a, b, c (m), exponents d, e, f (>= 1; 1 = ellipsoid), r_obs: "
            "fire-control radius (default: the largest semi-axis), r_threat: warning band beyond it "
-           "(default r_obs), motion (default static).")
+           "(default r_obs), motion (default static), radar_range: detection range (m) of the radar "
+           "at the centre, seeing the aircraft when the terrain does not mask it (0: no radar).")
       .def_property_readonly("center", [](const Threat& t) { return t.center_m; })
       .def_property_readonly("semi_axes", [](const Threat& t) { return t.semi_axes_m; })
       .def_property_readonly("exponents", [](const Threat& t) { return t.exponents; })
       .def_property_readonly("r_obs", [](const Threat& t) { return t.r_obs_m; })
       .def_property_readonly("r_threat", [](const Threat& t) { return t.r_threaten_m; })
+      .def_property_readonly("radar_range", [](const Threat& t) { return t.radar_range_m; })
       .def_property_readonly("motion", [](const Threat& t) { return t.motion; })
       .def("center_at", &Threat::centerAt, py::arg("t"))
       .def("velocity_at", &Threat::velocityAt, py::arg("t"))
@@ -219,34 +222,72 @@ void bindPhysics(py::module_& m) {
                                    a.maxClimbRateUp(gamma_deg * kDeg, altitude) / kDeg);
            }, py::arg("climb_deg"), py::arg("altitude_m"), "The same at an altitude (the lift limit).");
 
+  const FluidFieldConfig field_defaults;
   py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
-      .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min) {
+      .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min,
+                       const std::string& ground_field, double lookahead, double lookahead_step,
+                       double lookahead_climb_share) {
              FluidFieldConfig c{r_conf, lambda, h_safe, gain, h_min};
+             c.ground_field = parseGroundField(ground_field);
+             c.lookahead_m = lookahead;
+             c.lookahead_step_m = lookahead_step;
+             c.lookahead_climb_share = lookahead_climb_share;
              c.validate();
              return c;
            }),
-           py::arg("influence_radius") = FluidFieldConfig{}.influence_radius_m,
-           py::arg("moving_lambda") = FluidFieldConfig{}.moving_lambda, py::arg("safe_height") = FluidFieldConfig{}.safe_height_m,
-           py::arg("ground_gain") = FluidFieldConfig{}.ground_gain, py::arg("min_height") = FluidFieldConfig{}.min_height_m)
+           py::arg("influence_radius") = field_defaults.influence_radius_m,
+           py::arg("moving_lambda") = field_defaults.moving_lambda, py::arg("safe_height") = field_defaults.safe_height_m,
+           py::arg("ground_gain") = field_defaults.ground_gain, py::arg("min_height") = field_defaults.min_height_m,
+           py::arg("ground_field") = groundFieldName(field_defaults.ground_field),
+           py::arg("lookahead") = field_defaults.lookahead_m, py::arg("lookahead_step") = field_defaults.lookahead_step_m,
+           py::arg("lookahead_climb_share") = field_defaults.lookahead_climb_share,
+           "ground_field: 'paper' (Eq 3 on the height above the terrain below) or 'look-ahead' (Eq 3 on the "
+           "height above the climb-limited floor of the terrain `lookahead` m ahead, docs/model.md 3.2).")
       .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
       .def_readonly("moving_lambda", &FluidFieldConfig::moving_lambda)
       .def_readonly("safe_height", &FluidFieldConfig::safe_height_m)
       .def_readonly("ground_gain", &FluidFieldConfig::ground_gain)
-      .def_readonly("min_height", &FluidFieldConfig::min_height_m);
+      .def_readonly("min_height", &FluidFieldConfig::min_height_m)
+      .def_property_readonly("ground_field", [](const FluidFieldConfig& c) { return groundFieldName(c.ground_field); })
+      .def_readonly("lookahead", &FluidFieldConfig::lookahead_m)
+      .def_readonly("lookahead_step", &FluidFieldConfig::lookahead_step_m)
+      .def_readonly("lookahead_climb_share", &FluidFieldConfig::lookahead_climb_share);
+  m.def("look_ahead_floor",
+        [](const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction, double range,
+           double step, double climb_gradient, double slope_baseline) {
+          if (!p.allFinite() || !direction.allFinite() || !(direction.norm() > 0))
+            throw std::invalid_argument("look_ahead_floor needs a finite point and a non-zero direction");
+          if (!(step > 0) || !(range >= 0) || !std::isfinite(range) || !(climb_gradient >= 0) || !std::isfinite(climb_gradient))
+            throw std::invalid_argument("look_ahead_floor needs range >= 0, step > 0 and climb_gradient >= 0");
+          if (!(slope_baseline >= 1.0) || !std::isfinite(slope_baseline))
+            throw std::invalid_argument("look_ahead_floor needs slope_baseline >= 1 m, got " + std::to_string(slope_baseline));
+          const LookAheadFloor f = lookAheadFloor(terrain, p, direction.normalized(), range, step, climb_gradient,
+                                                  slope_baseline);
+          return py::make_tuple(f.floor_m, f.slope);
+        },
+        py::arg("terrain"), py::arg("p"), py::arg("direction"), py::arg("range"), py::arg("step"),
+        py::arg("climb_gradient"), py::arg("slope_baseline") = FluidFieldConfig{}.lookahead_slope_baseline_m,
+        "(floor, slope): the look-ahead ground field's floor at p and its slope along direction "
+        "(docs/model.md 3.2).");
 
   m.def("field_velocity",
         [](const Eigen::Vector3d& p, const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double t,
            const Terrain& terrain, double beta, double rho, double sigma, double theta, double speed,
-           const FluidFieldConfig& config) {
+           const FluidFieldConfig& config, std::optional<AircraftConfig> aircraft) {
           if (!p.allFinite() || !goal.allFinite()) throw std::invalid_argument("position and goal must be finite");
           const FieldAction a = makeAction(beta, rho, sigma, theta);
           std::vector<ThreatSample> samples;
           for (const Threat& th : threats) samples.push_back(sampleThreat(th, t));
-          return fieldVelocity(p, goal, samples, terrain, a, speed, config);
+          AircraftConfig flying = aircraft.value_or(AircraftConfig{});
+          flying.cruise_speed_m_s = speed;
+          flying.validate();
+          return fieldVelocity(p, goal, samples, terrain, a, flying, config);
         },
         py::arg("p"), py::arg("goal"), py::arg("threats"), py::arg("t"), py::arg("terrain"), py::arg("beta"),
         py::arg("rho"), py::arg("sigma"), py::arg("theta"), py::arg("cruise_speed"), py::arg("config"),
-        "Eq 7: the field velocity at p (all given threats perceived).");
+        py::arg("aircraft") = py::none(),
+        "Eq 7: the field velocity at p (all given threats perceived); `aircraft` (default: the paper's) "
+        "gives the look-ahead ground field its climb limit.");
   m.def("threat_weights", py::overload_cast<const std::vector<double>&>(&threatWeights), py::arg("F"),
         "Eq 6, normalised.");
   m.def("ground_velocity",
@@ -339,7 +380,12 @@ void bindPhysics(py::module_& m) {
              s.aircraft = aircraft;
              s.validate();
              return s;
-           }, py::arg("aircraft"), "The same scenario flown by another aircraft.");
+           }, py::arg("aircraft"), "The same scenario flown by another aircraft.")
+      .def("with_field", [](Scenario s, const FluidFieldConfig& field) {
+             s.field = field;
+             s.validate();
+             return s;
+           }, py::arg("field"), "The same scenario with another field configuration.");
 
   m.def("paper_scenario",
         [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const py::dict& generator) {

@@ -71,6 +71,16 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     weight("step_cost", "shaping (ours): subtracted every step", [](C& c) -> double& { return c.reward.step_cost; });
     weight("turn_weight", "shaping (ours): times the squared angle between consecutive flown directions (rad^2)",
            [](C& c) -> double& { return c.reward.turn_weight; });
+    weight("band_weight", "terrain following (ours): times minus the distance outside the band, in band widths",
+           [](C& c) -> double& { return c.reward.band_weight; });
+    weight("exposure_weight", "terrain masking (ours): subtracted every step some radar sees the aircraft",
+           [](C& c) -> double& { return c.reward.exposure_weight; });
+    weight("track_turn_weight", "shaping (ours): times the squared track-angle change (rad^2)",
+           [](C& c) -> double& { return c.reward.track_turn_weight; });
+    weight("climb_turn_weight", "shaping (ours): times the squared climb-angle change (rad^2)",
+           [](C& c) -> double& { return c.reward.climb_turn_weight; });
+    t.push_back(st::boolean<C>("threat_on_volume", "Eq 12 on the distance scaled from Eq 1's F (ours) instead of the "
+                               "distance to the centre", [](C& c) -> bool& { return c.reward.threat_on_volume; }));
     t.push_back(st::real<C>("action_beta", "", kTiny, kBig, "beta at a = 0 (the IFDS baseline's)",
                             [](C& c) -> double& { return c.action.beta; }));
     t.push_back(st::real<C>("action_rho", "", kTiny, kBig, "rho at a = 0", [](C& c) -> double& { return c.action.rho; }));
@@ -100,6 +110,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                                 [](C& c) -> std::vector<double>& { return c.key_distances_m; }));
     t.push_back(st::text<C>("aircraft", "aircraft preset of the generated scenarios", aircraftPresetNames(),
                             [](C& c) -> std::string& { return c.aircraft; }));
+    t.push_back(st::text<C>("ground_field", "generated scenarios' ground field: paper (Eq 3) or look-ahead "
+                            "(docs/model.md 3.2)", {"paper", "look-ahead"},
+                            [](C& c) -> std::string& { return c.ground_field; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
                             [](C& c) -> double& { return c.sensor_range_m; }));
     t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
@@ -201,6 +214,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
     scenario = generator_->sample(config_.scenario_seed_low +
                                   pick(config_.scenario_seed_high - config_.scenario_seed_low));
     scenario.aircraft = aircraft_;
+    scenario.field.ground_field = parseGroundField(config_.ground_field);
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;
@@ -213,6 +227,8 @@ void BatchEnv::beginEpisode(std::size_t i) {
   s.initial_distance = std::max(1.0, (sc.goal - sc.start).norm());
   s.previous_distance = s.initial_distance;
   s.previous_direction = flightDirection(s.sim->state());
+  s.previous_track = s.sim->state().track_rad;
+  s.previous_climb = s.sim->state().climb_rad;
   s.next_key = 0;
   while (s.next_key < config_.key_distances_m.size() && config_.key_distances_m[s.next_key] >= s.initial_distance)
     ++s.next_key;
@@ -339,7 +355,9 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   for (std::size_t j = 0; j < sc.threats.size(); ++j) {
     if (!sim.threatActive(j)) continue;  // provably outside its warning zone
     const Threat& th = sc.threats[j];
-    obs_penalty = std::max(obs_penalty, threatPenalty((now[j].center - p).norm(), th.r_obs_m, th.r_threaten_m, rw));
+    const double d = rw.threat_on_volume ? threatVolumeDistance(threatFunction(now[j], p), th.r_obs_m, th.r_threaten_m)
+                                         : (now[j].center - p).norm();
+    obs_penalty = std::max(obs_penalty, threatPenalty(d, th.r_obs_m, th.r_threaten_m, rw));
   }
   t.r_obs = -obs_penalty;
   const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
@@ -353,6 +371,11 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     t.r_shaping -= turnPenalty(s.previous_direction, direction, rw);
     s.previous_direction = direction;
   }
+  t.r_shaping -= splitTurnPenalty(s.previous_track, st.track_rad, s.previous_climb, st.climb_rad, rw);
+  s.previous_track = st.track_rad;
+  s.previous_climb = st.climb_rad;
+  t.r_band = bandDeviationPenalty(h, sc.band_low_m, sc.band_high_m);
+  t.r_exposure = exposurePenalty(sim.detections());
   s.previous_distance = d_now;
   t.r_terminal = terminalReward(status, rw);
   const double reward = totalReward(t, rw);  // Eq 10
@@ -364,6 +387,8 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   terms[3] = static_cast<float>(t.r_rrt);
   terms[4] = static_cast<float>(t.r_terminal);
   terms[5] = static_cast<float>(t.r_shaping);
+  terms[6] = static_cast<float>(t.r_band);
+  terms[7] = static_cast<float>(t.r_exposure);
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;

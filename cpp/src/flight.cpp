@@ -11,6 +11,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rfppo/radar.hpp"
 #include "rfppo/segment.hpp"
 #include "validate.hpp"
 
@@ -52,15 +53,26 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   max_closing_speed_.resize(K);
   for (std::size_t k = 0; k < K; ++k) {
     const Threat& th = scenario_.threats[k];
-    // Beyond this distance a threat is neither perceived, nor hit, nor inside its warning zone.
-    relevance_radius_[k] = std::max(scenario_.perception.sensor_range_m, th.r_obs_m + th.r_threaten_m) + 1.0;
+    // Beyond this distance a threat is neither perceived, nor hit, nor inside its warning zone,
+    // nor seen by its radar.
+    relevance_radius_[k] =
+        std::max({scenario_.perception.sensor_range_m, th.r_obs_m + th.r_threaten_m, th.radar_range_m}) + 1.0;
     max_closing_speed_[k] = scenario_.aircraft.cruise_speed_m_s + th.motion.maxSpeed() + 1e-9;
   }
   threats_now_.resize(K);
   threats_before_.resize(K);  // swapped with threats_now_ every step: both hold K entries
   sampleThreats();
+  detect();
   record(0.0, nullptr, INFINITY);
   perceive();
+}
+
+void FlightSimulator::detect() {
+  detections_ = 0;
+  const Terrain& terrain = *scenario_.terrain;
+  for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
+    if (active_[k] && radarSees(terrain, threats_now_[k].center, scenario_.threats[k].radar_range_m, state_.position))
+      ++detections_;
 }
 
 void FlightSimulator::sampleThreats() {
@@ -102,6 +114,7 @@ void FlightSimulator::record(double decision_s, const FieldAction* action, doubl
   flight_.climb_angles.push_back(state_.climb_rad);
   flight_.track_angles.push_back(state_.track_rad);
   for (const ThreatSample& th : threats_now_) flight_.threat_distances.push_back((th.center - p).norm());
+  flight_.detections.push_back(static_cast<std::uint16_t>(std::min(detections_, 65535)));
   if (action) {
     flight_.actions.push_back(*action);
     flight_.decision_times_s.push_back(decision_s);
@@ -132,8 +145,8 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
     }
     flown = d.manoeuvre.action;
   }
-  const Eigen::Vector3d u = fieldVelocity(state_.position, scenario_.goal, seen_, terrain, flown, speed,
-                                          scenario_.field);
+  const Eigen::Vector3d u =
+      fieldVelocity(state_.position, scenario_.goal, seen_, terrain, flown, scenario_.aircraft, scenario_.field);
   return advance(state_.position + u * scenario_.dt_s, flown, t0, extra_decision_s);
 }
 
@@ -170,6 +183,7 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
   time_ += scenario_.dt_s;
   threats_before_.swap(threats_now_);
   sampleThreats();
+  detect();
   flight_.turn_limited_steps += c.turn_limited;
   flight_.climb_limited_steps += c.climb_limited;
   flight_.ground_safety_steps += c.ground_safety;
@@ -271,10 +285,13 @@ FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
   m.safety_filter_steps = f.safety_filter_steps;
   double length = 0.0, max_climb = 0.0, smooth = 0.0;
   std::size_t corners = 0;
+  std::vector<double> climbs, dives;  // the steps' flight-path angles (rad), by sign
   for (std::size_t k = 1; k < f.positions.size(); ++k) {
     const Eigen::Vector3d seg = f.positions[k] - f.positions[k - 1];
     length += seg.norm();
-    max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
+    const double angle = std::atan2(seg.z(), seg.head<2>().norm());
+    max_climb = std::max(max_climb, std::abs(angle));
+    (angle >= 0.0 ? climbs : dives).push_back(std::abs(angle));
     if (k >= 2) {
       const double a = angleBetween(f.positions[k - 1] - f.positions[k - 2], seg);
       smooth += a * a;
@@ -290,6 +307,18 @@ FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
   for (std::size_t k = 1; k < f.heights_above_ground.size(); ++k)
     in_band += f.heights_above_ground[k] > s.band_low_m && f.heights_above_ground[k] < s.band_high_m;
   m.clearance_in_band_frac = m.steps ? static_cast<double>(in_band) / static_cast<double>(m.steps) : 0.0;
+  const std::vector<double> flown_heights(f.heights_above_ground.begin() + (f.heights_above_ground.empty() ? 0 : 1),
+                                          f.heights_above_ground.end());
+  m.agl_median_m = quantile(flown_heights, 0.5);
+  m.agl_p90_m = quantile(flown_heights, 0.9);
+  std::size_t detected_steps = 0;
+  for (std::size_t k = 1; k < f.detections.size(); ++k) detected_steps += f.detections[k] > 0;
+  m.exposure_frac = m.steps ? static_cast<double>(detected_steps) / static_cast<double>(m.steps) : 0.0;
+  m.exposure_s = static_cast<double>(detected_steps) * s.dt_s;
+  constexpr double kDegPerRad = 180.0 / M_PI;
+  m.max_dive_deg = dives.empty() ? 0.0 : kDegPerRad * *std::max_element(dives.begin(), dives.end());
+  m.climb_p99_deg = kDegPerRad * quantile(climbs, 0.99);
+  m.dive_p99_deg = kDegPerRad * quantile(dives, 0.99);
   m.min_clearance_m = INFINITY;
   for (double c : f.min_step_clearances) m.min_clearance_m = std::min(m.min_clearance_m, c);
   m.decision_ms_median = 1e3 * quantile(f.decision_times_s, 0.5);

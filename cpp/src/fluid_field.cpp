@@ -17,12 +17,24 @@ void FieldAction::validate() const {
   detail::requireFinite(theta, "theta");
 }
 
+const char* groundFieldName(GroundField field) { return field == GroundField::Paper ? "paper" : "look-ahead"; }
+
+GroundField parseGroundField(const std::string& name) {
+  if (name == "paper") return GroundField::Paper;
+  if (name == "look-ahead") return GroundField::LookAhead;
+  throw std::invalid_argument("unknown ground field '" + name + "' (one of look-ahead, paper)");
+}
+
 void FluidFieldConfig::validate() const {
   detail::requirePositive(influence_radius_m, "influence_radius_m");
   detail::requirePositive(moving_lambda, "moving_lambda");
   detail::requirePositive(safe_height_m, "safe_height_m");
   detail::requireNonNegative(ground_gain, "ground_gain");
   detail::requirePositive(min_height_m, "min_height_m");
+  detail::requireRange(lookahead_m, 0.0, 1e6, "lookahead_m");
+  detail::requireRange(lookahead_step_m, 1.0, 1e5, "lookahead_step_m");
+  detail::requireRange(lookahead_climb_share, 1e-3, 1.0, "lookahead_climb_share");
+  detail::requireRange(lookahead_slope_baseline_m, 1.0, 1e5, "lookahead_slope_baseline_m");
 }
 
 ThreatSample sampleThreat(const Threat& threat, double t_s) {
@@ -132,6 +144,29 @@ Eigen::Vector3d groundDisturbanceVelocity(double h, const Eigen::Vector3d& groun
   return config.ground_gain * cruise_speed * strength * ground_normal;
 }
 
+// Look-ahead ground field (ours)
+LookAheadFloor lookAheadFloor(const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction,
+                              double range_m, double step_m, double climb_gradient, double slope_baseline_m) {
+  const auto baseline_steps = std::max<long>(1, std::lround(slope_baseline_m / step_m));
+  const double baseline = static_cast<double>(baseline_steps) * step_m;
+  const auto range_steps = static_cast<long>(std::floor(range_m / step_m));
+  const Bounds b = terrain.bounds();
+  // No sample can raise either floor once the map's highest point, that far ahead, cannot.
+  const double highest = terrain.maxHeightInBox(b.xmin, b.xmax, b.ymin, b.ymax);
+  // here = max over d in [0, range] of ground(d) - d g; ahead (from p + baseline) = max over
+  // d in [baseline, range + baseline] of ground(d) - (d - baseline) g.
+  double here = -INFINITY, ahead = -INFINITY;
+  for (long i = 0; i <= range_steps + baseline_steps; ++i) {
+    const double d = static_cast<double>(i) * step_m;
+    if (i > baseline_steps && highest - d * climb_gradient <= std::min(here, ahead - baseline * climb_gradient)) break;
+    const Eigen::Vector2d q = p + d * direction;
+    const double lowered = terrain.heightClamped(q.x(), q.y()) - d * climb_gradient;
+    if (i <= range_steps) here = std::max(here, lowered);
+    if (i >= baseline_steps) ahead = std::max(ahead, lowered + baseline * climb_gradient);
+  }
+  return {here, (ahead - here) / baseline};
+}
+
 Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                             double cruise_speed) {
   const Eigen::Vector3d d = goal - p;
@@ -140,33 +175,61 @@ Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goa
   return d * (cruise_speed / len);
 }
 
+namespace {
+
+/// One threat within R_conf, with what Eq 2, 4 and 5 give at the point.
+struct NearThreat {
+  double F, log_F;
+  Eigen::Vector3d n, velocity;
+};
+
+/// The ground disturbance of the look-ahead field along the horizontal direction of `flow`.
+Eigen::Vector3d lookAheadGroundVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& flow, const Terrain& terrain,
+                                        double beta, const AircraftConfig& aircraft, const FluidFieldConfig& config) {
+  Eigen::Vector2d direction = flow.head<2>();
+  const double len = direction.norm();
+  const double ground = terrain.heightClamped(p.x(), p.y());
+  double floor = ground, slope = 0.0;
+  if (len > 1e-9) {
+    direction /= len;
+    const double gradient = std::tan(config.lookahead_climb_share * aircraft.climbAngleLimit(p.z()));
+    const LookAheadFloor f = lookAheadFloor(terrain, p.head<2>(), direction, config.lookahead_m,
+                                            config.lookahead_step_m, gradient, config.lookahead_slope_baseline_m);
+    floor = f.floor_m;
+    slope = f.slope;
+  }
+  return groundDisturbanceVelocity(p.z() - floor, terrain.normal(p.x(), p.y()), beta, aircraft.cruise_speed_m_s,
+                                   config) +
+         Eigen::Vector3d(0.0, 0.0, aircraft.cruise_speed_m_s * slope);
+}
+
+}  // namespace
+
 // Eq 7 (with Eq 1-6)
 Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                               const std::vector<ThreatSample>& threats, const Terrain& terrain,
-                              const FieldAction& action, double cruise_speed,
+                              const FieldAction& action, const AircraftConfig& aircraft,
                               const FluidFieldConfig& config) {
+  const double cruise_speed = aircraft.cruise_speed_m_s;
+  const bool look_ahead = config.ground_field == GroundField::LookAhead;
+  const bool on_map = terrain.contains(p.x(), p.y());
   Eigen::Vector3d flow = nominalFlow(p, goal, cruise_speed);
-  if (terrain.contains(p.x(), p.y())) {
+  if (on_map && !look_ahead) {
     const double h = p.z() - terrain.heightClamped(p.x(), p.y());
-    flow += groundDisturbanceVelocity(h, terrain.normal(p.x(), p.y()), action.beta, cruise_speed,
-                                      config);
+    flow += groundDisturbanceVelocity(h, terrain.normal(p.x(), p.y()), action.beta, cruise_speed, config);  // Eq 3
   }
   // Threats within R_conf (a stack buffer for the usual few, the heap beyond 32).
-  struct Near {
-    double F, log_F;
-    Eigen::Vector3d n, velocity;
-  };
   constexpr std::size_t kStack = 32;
-  std::array<Near, kStack> near_stack;
+  std::array<NearThreat, kStack> near_stack;
   std::array<double, kStack> F_stack, w_stack;
-  std::vector<Near> near_heap;
+  std::vector<NearThreat> near_heap;
   std::vector<double> F_heap, w_heap;
   if (threats.size() > kStack) {
     near_heap.resize(threats.size());
     F_heap.resize(threats.size());
     w_heap.resize(threats.size());
   }
-  Near* near = threats.size() > kStack ? near_heap.data() : near_stack.data();
+  NearThreat* near = threats.size() > kStack ? near_heap.data() : near_stack.data();
   double* F = threats.size() > kStack ? F_heap.data() : F_stack.data();
   double* w = threats.size() > kStack ? w_heap.data() : w_stack.data();
   std::size_t K = 0;
@@ -178,27 +241,36 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
     F[K] = f;
     ++K;
   }
-  if (K == 0) return flow;
+  auto withGround = [&](const Eigen::Vector3d& without_ground) {
+    return on_map ? lookAheadGroundVelocity(p, without_ground, terrain, action.beta, aircraft, config)
+                  : Eigen::Vector3d::Zero().eval();
+  };
+  if (K == 0) return look_ahead ? Eigen::Vector3d(flow + withGround(flow)) : flow;
   threatWeights(F, K, w);  // Eq 6
   std::array<const Eigen::Vector3d*, kStack> v_stack;
   std::vector<const Eigen::Vector3d*> v_heap(K > kStack ? K : 0);
   const Eigen::Vector3d** velocities = K > kStack ? v_heap.data() : v_stack.data();
   for (std::size_t k = 0; k < K; ++k) velocities[k] = &near[k].velocity;
   const Eigen::Vector3d v_bar = movingThreatVelocity(F, velocities, w, K, config.moving_lambda);
-  const Eigen::Vector3d x = flow - v_bar;
   const double cos_theta = std::cos(action.theta), sin_theta = std::sin(action.theta);
   const double inv_rho = 1.0 / action.rho, inv_sigma = 1.0 / action.sigma;
-  Eigen::Vector3d out = x + v_bar;  // the identity part (weights sum to 1)
-  for (std::size_t k = 0; k < K; ++k) {
-    const Eigen::Vector3d& n = near[k].n;
-    const double nn = n.squaredNorm();
-    if (nn == 0.0) continue;
-    const double nx = n.dot(x);
-    const double repulse = repulsiveCoefficient(near[k].log_F, inv_rho, nn);     // Eq 2
-    const double tangent = tangentialCoefficient(near[k].log_F, inv_sigma, nn);  // Eq 4
-    out += w[k] * nx * (tangent * tangentialDirection(n, cos_theta, sin_theta) - repulse * n);  // Eq 7
-  }
-  return out;
+  // M_bar x + offset (the identity part first: the weights sum to 1).
+  auto modulate = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& offset) {
+    Eigen::Vector3d out = x + offset;
+    for (std::size_t k = 0; k < K; ++k) {
+      const Eigen::Vector3d& n = near[k].n;
+      const double nn = n.squaredNorm();
+      if (nn == 0.0) continue;
+      const double nx = n.dot(x);
+      const double repulse = repulsiveCoefficient(near[k].log_F, inv_rho, nn);     // Eq 2
+      const double tangent = tangentialCoefficient(near[k].log_F, inv_sigma, nn);  // Eq 4
+      out += w[k] * nx * (tangent * tangentialDirection(n, cos_theta, sin_theta) - repulse * n);  // Eq 7
+    }
+    return out;
+  };
+  if (!look_ahead) return modulate(flow - v_bar, v_bar);  // Eq 7
+  const Eigen::Vector3d without_ground = modulate(flow - v_bar, v_bar);
+  return modulate(withGround(without_ground), without_ground);
 }
 
 }  // namespace rfppo

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rfppo/angles.hpp"
+
 namespace rfppo {
 
 // Eq 11
@@ -35,6 +37,23 @@ double turnPenalty(const Eigen::Vector3d& previous, const Eigen::Vector3d& direc
   return rw.turn_weight * turn * turn;
 }
 
+double bandDeviationPenalty(double h, double band_low, double band_high) {
+  const double width = band_high - band_low;
+  return -std::max(0.0, band_low - h) / width - std::max(0.0, h - band_high) / width;
+}
+
+double exposurePenalty(int detections) { return detections > 0 ? -1.0 : 0.0; }
+
+double splitTurnPenalty(double previous_track, double track, double previous_climb, double climb,
+                        const RewardConfig& rw) {
+  const double turn = wrapAngle(track - previous_track), pitch = climb - previous_climb;
+  return rw.track_turn_weight * turn * turn + rw.climb_turn_weight * pitch * pitch;
+}
+
+double threatVolumeDistance(double F, double r_obs, double r_threaten) {
+  return (r_obs + r_threaten) * std::sqrt(std::max(F, 0.0));
+}
+
 double terminalReward(FlightStatus status, const RewardConfig& rw) {
   switch (status) {
     case FlightStatus::ReachedGoal: return rw.goal_reward;
@@ -47,7 +66,8 @@ double terminalReward(FlightStatus status, const RewardConfig& rw) {
 
 // Eq 10
 double totalReward(const RewardTerms& t, const RewardConfig& rw) {
-  return rw.w_h * t.r_h + rw.w_o * t.r_obs + rw.w_p * t.r_p + rw.w_r * t.r_rrt + t.r_shaping + t.r_terminal;
+  return rw.w_h * t.r_h + rw.w_o * t.r_obs + rw.w_p * t.r_p + rw.w_r * t.r_rrt + t.r_shaping + t.r_terminal +
+         rw.band_weight * t.r_band + rw.exposure_weight * t.r_exposure;
 }
 
 }  // namespace rfppo

@@ -64,7 +64,7 @@ double predictedThreatMargin(const Scenario& sc, const AircraftState& start, con
   double margin = INFINITY;
   for (std::size_t step = 0; step < config.horizon_steps; ++step) {
     const Eigen::Vector3d u = manoeuvre.kind == Manoeuvre::Kind::Field
-                                  ? fieldVelocity(state.position, sc.goal, predicted, terrain, manoeuvre.action, speed, sc.field)
+                                  ? fieldVelocity(state.position, sc.goal, predicted, terrain, manoeuvre.action, sc.aircraft, sc.field)
                                   : Eigen::Vector3d(manoeuvre.heading * speed);
     const AircraftState next = kinematicCorrection(state, state.position + u * dt, dt, sc.aircraft, &terrain).next;
     const Eigen::Vector3d& p = next.position;

@@ -94,6 +94,14 @@ const SettingTable<PaperScenarioConfig>& paperScenarioSettings() {
                      [](C& c) -> int& { return c.max_threats_per_group; }),
       st::real<C>("start_clearance_m", "m", 1e-3, 1e5, "height of start and goal above the terrain",
                   [](C& c) -> double& { return c.start_clearance_m; }),
+      st::real<C>("radar_range_min_m", "m", 0, 1e6, "each threat's radar range, at least (0, 0: no radars)",
+                  [](C& c) -> double& { return c.radar_range_min_m; }),
+      st::real<C>("radar_range_max_m", "m", 0, 1e6, "each threat's radar range, at most",
+                  [](C& c) -> double& { return c.radar_range_max_m; }),
+      st::text<C>("threat_volume", "sphere (the paper's) or column (rising from the ground, vertical semi-axis "
+                  "column_height_m)", {"sphere", "column"}, [](C& c) -> std::string& { return c.threat_volume; }),
+      st::real<C>("column_height_m", "m", 1.0, 1e5, "column threats: vertical semi-axis of Eq 1",
+                  [](C& c) -> double& { return c.column_height_m; }),
   };
   return table;
 }
@@ -103,6 +111,9 @@ void PaperScenarioConfig::validate() const {
   if (max_threats_per_group < min_threats_per_group)
     throw std::invalid_argument("paper scenario: max_threats_per_group (" + std::to_string(max_threats_per_group) +
                                 ") is below min_threats_per_group (" + std::to_string(min_threats_per_group) + ")");
+  if (radar_range_max_m < radar_range_min_m)
+    throw std::invalid_argument("paper scenario: radar_range_max_m (" + detail::str(radar_range_max_m) +
+                                ") is below radar_range_min_m (" + detail::str(radar_range_min_m) + ")");
 }
 
 PaperScenarioGenerator::PaperScenarioGenerator(std::shared_ptr<const Terrain> terrain,
@@ -153,6 +164,8 @@ Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t see
 Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
   const PaperScenarioConfig& config = config_;
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
+  std::mt19937_64 radar_rng(seed * 0xBF58476D1CE4E5B9ULL + 0x94D049BB133111EBULL);  // radars: a stream of their own
+  const bool columns = config.threat_volume == "column";
   const std::shared_ptr<const Terrain>& terrain = terrain_;
   const Terrain& t = *terrain;
   const Bounds b = t.bounds();
@@ -219,6 +232,11 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
       th.r_threaten_m = r_obs;
       th.semi_axes_m = Eigen::Vector3d::Constant(th.r_obs_m + th.r_threaten_m);
       th.exponents = Eigen::Vector3d::Ones();
+      if (columns) {
+        th.semi_axes_m.z() = config.column_height_m;
+        th.exponents.z() = 2.0;
+      }
+      th.radar_range_m = uniform(radar_rng, config.radar_range_min_m, config.radar_range_max_m);
       switch (kind) {
         case MotionKind::Straight:
           th.motion = Motion::straight(Eigen::Vector3d(dir.x(), dir.y(), 0.0) * uniform(rng, 10.0, 30.0));

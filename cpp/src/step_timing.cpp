@@ -21,7 +21,7 @@ double timeDecisionStep(const AircraftState& state, const Eigen::Vector3d& goal,
     for (int r = 0; r < repeats; ++r) {
       seen.clear();
       for (const Threat& th : threats) seen.push_back(sampleThreat(th, t_s));
-      const Eigen::Vector3d u = fieldVelocity(p, goal, seen, terrain, action, aircraft.cruise_speed_m_s, field);
+      const Eigen::Vector3d u = fieldVelocity(p, goal, seen, terrain, action, aircraft, field);
       sink += kinematicCorrection(state, p + u * dt, dt, aircraft, ground_safety ? &terrain : nullptr).next.position;
     }
     times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats);

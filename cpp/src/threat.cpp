@@ -118,7 +118,7 @@ void Motion::validate() const {
 }
 
 Threat Threat::make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m, const Eigen::Vector3d& exponents,
-                    std::optional<double> r_obs_m, std::optional<double> r_threaten_m, const Motion& motion) {
+                    std::optional<double> r_obs_m, std::optional<double> r_threaten_m, const Motion& motion, double radar_range_m) {
   Threat t;
   t.center_m = center_m;
   t.semi_axes_m = semi_axes_m;
@@ -126,6 +126,7 @@ Threat Threat::make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi
   t.r_obs_m = r_obs_m.value_or(semi_axes_m.maxCoeff());
   t.r_threaten_m = r_threaten_m.value_or(t.r_obs_m);
   t.motion = motion;
+  t.radar_range_m = radar_range_m;
   t.validate();
   return t;
 }
@@ -140,6 +141,8 @@ void Threat::validate() const {
   }
   requirePositive(r_obs_m, "threat r_obs");
   requireNonNegative(r_threaten_m, "threat r_threat");
+  requireNonNegative(radar_range_m, "threat radar_range");
+  if (radar_range_m > 1e6) throw std::invalid_argument("threat radar_range " + detail::str(radar_range_m) + " m exceeds 1000 km");
   motion.validate();
 }
 

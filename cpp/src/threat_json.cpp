@@ -78,7 +78,8 @@ Threat fromJson(const json& j, const Terrain* terrain, std::size_t index) {
       return j.contains(key) && !j.at(key).is_null() ? std::optional<double>(j.at(key).get<double>()) : std::nullopt;
     };
     const Motion motion = j.contains("motion") ? motionFromJson(j.at("motion"), terrain, where) : Motion{};
-    return Threat::make(center, axes, exponents, optional("r_obs"), optional("r_threat"), motion);
+    return Threat::make(center, axes, exponents, optional("r_obs"), optional("r_threat"), motion,
+                        optional("radar_range").value_or(0.0));
   } catch (const json::exception& e) {
     throw std::invalid_argument(where + " has a bad value: " + e.what());
   } catch (const std::invalid_argument& e) {
@@ -138,7 +139,7 @@ std::string threatToJson(const Threat& t) {
   }
   const json j = {{"center", toArray(t.center_m)}, {"semi_axes", toArray(t.semi_axes_m)},
                   {"exponents", toArray(t.exponents)}, {"r_obs", t.r_obs_m}, {"r_threat", t.r_threaten_m},
-                  {"motion", motion}};
+                  {"radar_range", t.radar_range_m}, {"motion", motion}};
   return j.dump();
 }
 

@@ -39,6 +39,18 @@ def as_aircraft(aircraft: Aircraft | str | None) -> Aircraft:
     raise TypeError(f"aircraft must be a preset name or an rfppo.Aircraft, got {type(aircraft).__name__}")
 
 
+def as_field(field: FieldConfig | str | None) -> FieldConfig:
+    """A FieldConfig from a ground-field name (``"paper"``, ``"look-ahead"``), a FieldConfig, or
+    None (the paper's)."""
+    if field is None:
+        return FieldConfig()
+    if isinstance(field, FieldConfig):
+        return field
+    if isinstance(field, str):
+        return FieldConfig(ground_field=field)
+    raise TypeError(f"field must be a ground-field name or an rfppo.FieldConfig, got {type(field).__name__}")
+
+
 class Scenario:
     """One flight task. Positions are metres in the terrain's local frame (x east, y north,
     z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
@@ -90,20 +102,29 @@ class Scenario:
 
     @classmethod
     def paper(cls, seed: int, terrain: Terrain | None = None, aircraft: Aircraft | str | None = None,
-              **generator: Any) -> Scenario:
+              field: FieldConfig | str | None = None, **generator: Any) -> Scenario:
         """The paper's experiment: start and goal about 100 km apart across the map's most
         mountainous stretch, 10 groups of moving threats (sine, circular, tangent, straight),
         threats seen within 10 km with a 5 % chance per step of losing each. Deterministic.
         ``generator``: any of route_length_m, threat_groups, min_threats_per_group,
         max_threats_per_group, start_clearance_m (``_core.paper_scenario_settings()``).
-        ``aircraft``: a preset name (``Aircraft.presets()``) or an Aircraft (default: paper)."""
+        ``aircraft``: a preset name (``Aircraft.presets()``) or an Aircraft (default: paper).
+        ``field``: a FieldConfig or a ground-field name, ``"paper"`` (Eq 3, the default) or
+        ``"look-ahead"`` (docs/model.md 3.2). Generator settings include the radars' range
+        (``radar_range_min_m``, ``radar_range_max_m``) and ``threat_volume`` (sphere, column)."""
         if int(seed) < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         terrain = terrain or Terrain.default()
         native = _core.paper_scenario(terrain.native, int(seed), dict(generator))
         if aircraft is not None:
             native = native.with_aircraft(as_aircraft(aircraft))
+        if field is not None:
+            native = native.with_field(as_field(field))
         return cls._wrap(native, terrain)
+
+    def with_field(self, field: FieldConfig | str) -> Scenario:
+        """The same scenario with another field (a FieldConfig or a ground-field name)."""
+        return self._wrap(self._native.with_field(as_field(field)), self.terrain)
 
     def with_aircraft(self, aircraft: Aircraft | str) -> Scenario:
         """The same scenario flown by another aircraft (a preset name or an Aircraft)."""
@@ -151,7 +172,9 @@ class Scenario:
                          "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
                          "min_clearance": a.min_clearance, "safety_horizon": a.safety_horizon},
             "field": {"influence_radius": f.influence_radius, "moving_lambda": f.moving_lambda,
-                      "safe_height": f.safe_height, "ground_gain": f.ground_gain, "min_height": f.min_height},
+                      "safe_height": f.safe_height, "ground_gain": f.ground_gain, "min_height": f.min_height,
+                      "ground_field": f.ground_field, "lookahead": f.lookahead, "lookahead_step": f.lookahead_step,
+                      "lookahead_climb_share": f.lookahead_climb_share},
             "threats": [threat_to_dict(t) for t in self.threats],
         }
 

@@ -104,6 +104,16 @@ PRESETS: dict[str, dict[str, Any]] = {
     "default": {
         "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
         "compile": True,
+        "env_config": {"ground_field": "look-ahead", "progress_weight": 0.0, "progress_gain": 100.0,
+                       "step_cost": 0.1, "track_turn_weight": 40.0, "climb_turn_weight": 5.0, "w_h": 0.0,
+                       "band_weight": 0.05, "exposure_weight": 0.1, "threat_on_volume": True, "w_p": 0.1,
+                       "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0},
+    },
+    # The recipe of the policy shipped before terrain following (Eq 11's band term, Eq 3's ground
+    # field, one turn weight): kept to reproduce it.
+    "eq11": {
+        "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "compile": True,
         "env_config": {"progress_weight": 0.0, "progress_gain": 100.0, "step_cost": 0.1, "turn_weight": 40.0,
                        "w_h": 0.1, "w_p": 0.1, "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0},
     },

@@ -127,13 +127,13 @@ TEST(Field, FarFromEveryThreatTheFlowIsNominal) {
     const FieldAction a{u(rng), u(rng), u(rng), u(rng) - 2.5};
     const Eigen::Vector3d expected = nominalFlow(p, goal, 150) +
                                      groundDisturbanceVelocity(500, Eigen::Vector3d::UnitZ(), a.beta, 150, cfg);
-    EXPECT_LT((fieldVelocity(p, goal, far, *terrain, a, 150, cfg) - expected).norm(), 1e-12);
-    EXPECT_LT((fieldVelocity(p, goal, {}, *terrain, a, 150, cfg) - expected).norm(), 1e-12);
+    EXPECT_LT((fieldVelocity(p, goal, far, *terrain, a, AircraftConfig{}, cfg) - expected).norm(), 1e-12);
+    EXPECT_LT((fieldVelocity(p, goal, {}, *terrain, a, AircraftConfig{}, cfg) - expected).norm(), 1e-12);
   }
   // At the equilibrium height beta * h_safe the ground term vanishes: pure nominal flow.
   const FieldAction a{1.0, 0.6, 0.8, 1.1};
   const Eigen::Vector3d at_eq(0, 0, cfg.safe_height_m);
-  EXPECT_LT((fieldVelocity(at_eq, goal, {}, *terrain, a, 150, cfg) - nominalFlow(at_eq, goal, 150)).norm(), 1e-9);
+  EXPECT_LT((fieldVelocity(at_eq, goal, {}, *terrain, a, AircraftConfig{}, cfg) - nominalFlow(at_eq, goal, 150)).norm(), 1e-9);
   EXPECT_NEAR(nominalFlow(p, goal, 150).norm(), 150.0, 1e-9);
 }
 
@@ -183,7 +183,7 @@ TEST(Field, NoFlowThroughTheSurfaceOfAStaticThreat) {
     const double az = ang(rng), el = 0.5 * ang(rng);
     const Eigen::Vector3d n(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
     const Eigen::Vector3d p = t.center_m + 2500.0 * n;
-    const Eigen::Vector3d v = fieldVelocity(p, goal, ks, *terrain, a, 150, cfg);
+    const Eigen::Vector3d v = fieldVelocity(p, goal, ks, *terrain, a, AircraftConfig{}, cfg);
     EXPECT_NEAR(v.dot(n), 0.0, 1e-9 * (1 + v.norm())) << "trial " << trial;
   }
 }
@@ -203,7 +203,7 @@ TEST(Field, StreamlinesNeverEnterAStaticThreat) {
     for (int step = 0; step < 4000 && (p - goal).norm() > 500; ++step) {
       // RK4 on dp/ds = v / |v| with 5 m arc steps.
       auto dir = [&](const Eigen::Vector3d& q) {
-        const Eigen::Vector3d v = fieldVelocity(q, goal, {k}, *terrain, a, 150, cfg);
+        const Eigen::Vector3d v = fieldVelocity(q, goal, {k}, *terrain, a, AircraftConfig{}, cfg);
         return Eigen::Vector3d(v / std::max(v.norm(), 1e-9));
       };
       const double h = 5.0;
@@ -228,8 +228,8 @@ TEST(Field, MovingObstacleTermVanishesAsFGrows) {
   double previous = INFINITY;
   for (double d : {1100.0, 1500.0, 2500.0, 5000.0, 10000.0}) {
     const Eigen::Vector3d p(-d, 300, 2000);
-    const double diff = (fieldVelocity(p, goal, {sampleThreat(moving, 0)}, *terrain, a, 150, cfg) -
-                         fieldVelocity(p, goal, {sampleThreat(still, 0)}, *terrain, a, 150, cfg)).norm();
+    const double diff = (fieldVelocity(p, goal, {sampleThreat(moving, 0)}, *terrain, a, AircraftConfig{}, cfg) -
+                         fieldVelocity(p, goal, {sampleThreat(still, 0)}, *terrain, a, AircraftConfig{}, cfg)).norm();
     EXPECT_LT(diff, previous);
     previous = diff;
   }

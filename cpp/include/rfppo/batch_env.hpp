@@ -40,6 +40,7 @@ struct EnvConfig {
   std::vector<double> key_distances_m = {90e3, 75e3, 60e3, 45e3, 30e3, 15e3};
   // Applied to generated scenarios:
   std::string aircraft = "paper";        ///< aircraft preset (aircraftPreset)
+  std::string ground_field = "paper";    ///< the scenarios' ground field (parseGroundField)
   double sensor_range_m = 10000.0;
   double dropout_probability = 0.05;
   double goal_radius_m = 1500.0;
@@ -99,7 +100,7 @@ constexpr int kStatusUnreachable = 100;
 
 class BatchEnv {
  public:
-  static constexpr int kRewardTerms = 6;  ///< r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping
+  static constexpr int kRewardTerms = 8;  ///< r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping, r_band, r_exposure
   /// N environments on one terrain. Episodes come from the paper generator, or, when
   /// `scenarios` is not empty, from that list (drawn at random per episode).
   BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
@@ -137,7 +138,7 @@ class BatchEnv {
   const std::vector<float>& rewards() const { return rewards_; }
   const std::vector<std::uint8_t>& terminated() const { return terminated_; }
   const std::vector<std::uint8_t>& truncated() const { return truncated_; }
-  /// Unweighted terms per environment: r_h, r_obs, r_p, r_rrt, r_terminal.
+  /// Unweighted terms per environment: r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping, r_band, r_exposure.
   const std::vector<float>& rewardTerms() const { return terms_; }
   /// Status of the episode that ended this step (FlightStatus / kStatusUnreachable; 0 if none).
   const std::vector<int>& endStatus() const { return end_status_; }
@@ -156,6 +157,7 @@ class BatchEnv {
     double initial_distance = 1.0;
     double previous_distance = 0.0;
     Eigen::Vector3d previous_direction = Eigen::Vector3d::UnitX();
+    double previous_track = 0.0, previous_climb = 0.0;
     std::size_t next_key = 0;
     std::size_t episodes = 0;  ///< episodes begun since the last reset
     float previous_action[4] = {0, 0, 0, 0};

@@ -27,6 +27,8 @@ struct Flight {
   std::vector<double> decision_times_s;  ///< one per step (controller + field + correction)
   std::vector<double> threat_distances;  ///< points x threats, distance to each centre (m)
   std::vector<double> min_step_clearances;  ///< one per step: exact minimum over the segment
+  /// One per point: how many threats' radars see the aircraft there (radar.hpp).
+  std::vector<std::uint16_t> detections;
   std::size_t threat_count = 0;
   std::size_t turn_limited_steps = 0, climb_limited_steps = 0, ground_safety_steps = 0;
   std::size_t obstacle_guard_steps = 0;  ///< steps the obstacle guard changed (obstacle_guard.hpp)
@@ -41,6 +43,13 @@ struct FlightMetrics {
   double path_length_km, max_climb_deg, smoothness_rad2, min_threat_distance_m,
       clearance_in_band_frac, min_clearance_m, decision_ms_median, decision_ms_p99,
       flight_time_s, max_turn_rate_deg_s, max_climb_rate_deg_s;
+  /// Height above ground over the flown points (after the start): median and 90th percentile.
+  double agl_median_m, agl_p90_m;
+  /// Fraction of steps ending where some radar sees the aircraft, and that time in seconds.
+  double exposure_frac, exposure_s;
+  /// Steepest descent (positive, like max_climb_deg) and the 99th percentiles of the steps'
+  /// climb and descent angles (0 when the flight never climbs / descends).
+  double max_dive_deg, climb_p99_deg, dive_p99_deg;
   std::size_t steps;
   std::size_t safety_filter_steps;  ///< steps where the safety filter replaced the action
 };
@@ -70,6 +79,9 @@ class FlightSimulator {
   /// re-evaluated every step: their entry is stale and threatActive() is false.
   const std::vector<ThreatSample>& threatStates() const { return threats_now_; }
   bool threatActive(std::size_t k) const { return active_[k] != 0; }
+  /// How many threats' radars see the aircraft now (range and line of sight, radar.hpp): the
+  /// simulator's truth, for the record and the reward, never the observation.
+  int detections() const { return detections_; }
 
   /// Turns the look-ahead safety filter on (every later step filters its action) or off.
   void setSafetyFilter(const std::optional<SafetyFilterConfig>& config);
@@ -94,6 +106,7 @@ class FlightSimulator {
  private:
   void perceive();
   void sampleThreats();
+  void detect();
   /// The common end of a step: correction toward `unrestricted_next`, collisions, records.
   FlightStatus advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& recorded_action,
                        std::chrono::steady_clock::time_point started, double extra_decision_s);
@@ -112,6 +125,7 @@ class FlightSimulator {
   std::mt19937_64 rng_;
   std::vector<int> perceived_;
   std::vector<ThreatSample> threats_now_, threats_before_, seen_, guard_obstacles_;
+  int detections_ = 0;
   double turn_rate_ = 0.0;  ///< the last step's (rad/s): the roll-rate limit starts from its bank
   std::vector<std::uint8_t> active_, was_active_;
   std::vector<double> next_sample_time_, relevance_radius_, max_closing_speed_;

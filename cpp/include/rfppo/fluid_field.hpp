@@ -2,8 +2,10 @@
 // The interfered fluid field (IFDS) with a ground disturbance field: Eq 1-7 of the paper,
 // one named function per equation. Pure functions of explicit inputs.
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
+#include "rfppo/aircraft.hpp"
 #include "rfppo/terrain.hpp"
 #include "rfppo/threat.hpp"
 
@@ -20,12 +22,27 @@ struct FieldAction {
   void validate() const;
 };
 
+/// Which height the ground disturbance (Eq 3) acts on.
+enum class GroundField {
+  Paper,      ///< Eq 3 as printed: the height above the terrain below the aircraft
+  LookAhead,  ///< ours (docs/model.md 3.2): the height above the terrain ahead's climb-limited floor
+};
+/// "paper" / "look-ahead"; parseGroundField throws std::invalid_argument naming an unknown name.
+const char* groundFieldName(GroundField field);
+GroundField parseGroundField(const std::string& name);
+
 struct FluidFieldConfig {
   double influence_radius_m = 20000.0;  ///< R_conf: threats farther than this are ignored
   double moving_lambda = 2.0;           ///< lambda_k of Eq 7 (same for every threat)
   double safe_height_m = 500.0;         ///< height_safe of Eq 3: equilibrium clearance at beta = 1
   double ground_gain = 1.0;             ///< scale of the ground disturbance velocity
   double min_height_m = 1.0;            ///< heights below this count as this in Eq 3
+  GroundField ground_field = GroundField::Paper;
+  double lookahead_m = 15000.0;       ///< look-ahead: how far ahead the terrain is read
+  double lookahead_step_m = 250.0;    ///< look-ahead: spacing of the terrain samples
+  /// look-ahead: the floor assumes this share of the aircraft's climb-angle limit at its altitude
+  double lookahead_climb_share = 0.6;
+  double lookahead_slope_baseline_m = 500.0;  ///< look-ahead: the floor's slope is taken over this
   void validate() const;
 };
 
@@ -60,6 +77,18 @@ void threatWeights(const double* F, std::size_t K, double* w);
 Eigen::Vector3d groundDisturbanceVelocity(double height_above_ground_m,
                                           const Eigen::Vector3d& ground_normal, double beta,
                                           double cruise_speed_m_s, const FluidFieldConfig& config);
+/// The look-ahead ground field's floor (ours, docs/model.md 3.2) at `p`: the lowest altitude
+/// from which a climb at `climb_gradient` (tan of the angle) along the horizontal unit
+/// `direction` stays above every terrain sample within `range_m` ahead,
+/// floor(p) = max(ground(p), max_d ground(p + d direction) - d climb_gradient), samples every
+/// `step_m` (the terrain ahead clamped to the map); and its slope along `direction`,
+/// (floor(p + baseline direction) - floor(p)) / baseline with baseline = `slope_baseline_m`
+/// (rounded to whole steps, at least one), both from one pass over the samples.
+struct LookAheadFloor {
+  double floor_m, slope;
+};
+LookAheadFloor lookAheadFloor(const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction,
+                              double range_m, double step_m, double climb_gradient, double slope_baseline_m);
 /// Eq 7's moving-threat velocity v_bar = sum_k w_k exp(-(F_k - 1)/lambda) v_k (F below 1 counts as 1).
 Eigen::Vector3d movingThreatVelocity(const double* F, const Eigen::Vector3d* const* velocities, const double* w,
                                      std::size_t K, double lambda);
@@ -73,9 +102,14 @@ Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goa
 /// ignored. The ground term enters before the modulation so that no static threat is entered.
 /// Computed in vector form (M_bar is never built): with sum w_k = 1,
 /// M_bar x = x + sum_k w_k (n_k^T x) (-n_k / (F_k^(1/rho) |n_k|^2) + t_k / (F_k^(1/sigma) |n_k|)).
+/// With GroundField::LookAhead, u_g = Eq 3 on the height above lookAheadFloor plus V times the
+/// floor's slope upward (it follows the floor's profile and corrects toward beta h_safe above it),
+/// the floor taken along the horizontal direction of M_bar (u - v_bar) + v_bar (where the flow
+/// goes without the ground) at the share lookahead_climb_share of the aircraft's climb-angle
+/// limit; M_bar is linear, so u_bar = [M_bar (u - v_bar) + v_bar] + M_bar u_g.
 Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                               const std::vector<ThreatSample>& threats, const Terrain& terrain,
-                              const FieldAction& action, double cruise_speed_m_s,
+                              const FieldAction& action, const AircraftConfig& aircraft,
                               const FluidFieldConfig& config);
 
 }  // namespace rfppo

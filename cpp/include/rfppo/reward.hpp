@@ -22,6 +22,13 @@ struct RewardConfig {
   double progress_gain = 0.0;  ///< potential-based progress: gain * (d_prev - d_now) / d_all
   double step_cost = 0.0;      ///< subtracted every step (prefers shorter flights)
   double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
+  // Terrain following (ours, docs/model.md 6.2; all off by default, so Eq 10-13 stay the paper's):
+  double band_weight = 0.0;        ///< weight of r_band (bandDeviationPenalty)
+  double exposure_weight = 0.0;    ///< weight of r_exposure (exposurePenalty)
+  double track_turn_weight = 0.0;  ///< times the squared track-angle change (rad^2)
+  double climb_turn_weight = 0.0;  ///< times the squared climb-angle change (rad^2)
+  /// Eq 12 on the Eq 1 volume (threatVolumeDistance) instead of the distance to the centre.
+  bool threat_on_volume = false;
 };
 
 /// Eq 11: r_h = -chi (h_low - h)+ / h - delta (h - h_high)+ / h - progress_weight d_now / d_all,
@@ -47,16 +54,36 @@ double progressShaping(double previous_distance_m, double distance_m, double ini
 double turnPenalty(const Eigen::Vector3d& previous_direction, const Eigen::Vector3d& direction,
                    const RewardConfig& config);
 
+/// Ours: minus the distance outside the band (low, high), in band widths: -(low - h)+ / (high - low)
+/// - (h - high)+ / (high - low). Zero inside the band, growing linearly on both sides (unlike
+/// Eq 11's band part, which never exceeds delta above the band).
+double bandDeviationPenalty(double height_m, double band_low_m, double band_high_m);
+
+/// Ours: -1 when some radar sees the aircraft (radar.hpp), else 0.
+double exposurePenalty(int detections);
+
+/// Ours: track_turn_weight x (track change)^2 + climb_turn_weight x (climb-angle change)^2 (rad^2),
+/// a penalty >= 0: turning and pitching are charged separately, so that terrain following's
+/// pitch changes can cost less than weaving.
+double splitTurnPenalty(double previous_track_rad, double track_rad, double previous_climb_rad, double climb_rad,
+                        const RewardConfig& config);
+
+/// Ours: the distance Eq 12 is given for a threat of Eq 1 value F: W sqrt(F) with W = R_obs +
+/// R_threat (for the paper's spheres of radius W, the distance to the centre), so that above a
+/// column (a large vertical semi-axis) the penalty does not fall by climbing.
+double threatVolumeDistance(double F, double r_obs_m, double r_threaten_m);
+
 /// The terminal reward of an episode that ended with `status`: goal_reward, crash_reward for a
 /// collision or leaving the map, else 0.
 double terminalReward(FlightStatus status, const RewardConfig& config);
 
 /// The unweighted terms of one step.
 struct RewardTerms {
-  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0;
+  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0;
 };
 
-/// Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt, plus our shaping and terminal terms.
+/// Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt, plus our shaping, terminal, band
+/// (band_weight r_band) and exposure (exposure_weight r_exposure) terms.
 double totalReward(const RewardTerms& terms, const RewardConfig& config);
 
 }  // namespace rfppo

@@ -44,6 +44,9 @@ struct Threat {
   Eigen::Vector3d exponents = Eigen::Vector3d::Ones();    ///< d, e, f of Eq 1 (>= 1)
   double r_obs_m = 1.0;       ///< fire-control radius: closer than this is a hit
   double r_threaten_m = 0.0;  ///< warning band beyond R_obs (Eq 12)
+  /// Detection range of the radar at the centre (ours, docs/model.md 3.1): it sees the aircraft
+  /// within this distance when the line of sight clears the terrain; 0: no radar.
+  double radar_range_m = 0.0;
   Motion motion;
 
   /// Throws std::invalid_argument naming a non-finite value, non-positive semi-axis or radius.
@@ -51,7 +54,8 @@ struct Threat {
   /// A validated threat; R_obs defaults to the largest semi-axis and R_threat to R_obs.
   static Threat make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m,
                      const Eigen::Vector3d& exponents, std::optional<double> r_obs_m = std::nullopt,
-                     std::optional<double> r_threaten_m = std::nullopt, const Motion& motion = Motion{});
+                     std::optional<double> r_threaten_m = std::nullopt, const Motion& motion = Motion{},
+                     double radar_range_m = 0.0);
 
   Eigen::Vector3d centerAt(double t_s) const;
   Eigen::Vector3d velocityAt(double t_s) const;

@@ -1,0 +1,16 @@
+#pragma once
+// Terrain masking (not in the paper; docs/model.md 3.1): a threat's radar sees the aircraft when
+// it is within the radar's range and the straight line of sight clears the terrain.
+#include <Eigen/Core>
+
+#include "rfppo/terrain.hpp"
+
+namespace rfppo {
+
+/// True when the radar at `radar` (range `range_m`, 0 = no radar) sees `target`: the distance is
+/// at most the range and the segment between them stays above the terrain everywhere (the exact
+/// clearance test of Terrain::clears). A radar under the ground, or either end off the map (no
+/// terrain known there), sees nothing.
+bool radarSees(const Terrain& terrain, const Eigen::Vector3d& radar, double range_m, const Eigen::Vector3d& target);
+
+}  // namespace rfppo

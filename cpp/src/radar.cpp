@@ -1,0 +1,12 @@
+#include "rfppo/radar.hpp"
+
+namespace rfppo {
+
+bool radarSees(const Terrain& terrain, const Eigen::Vector3d& radar, double range_m, const Eigen::Vector3d& target) {
+  if (!(range_m > 0.0) || (target - radar).squaredNorm() > range_m * range_m) return false;
+  // Off the map nothing is known of the terrain between: such a radar counts as blind.
+  if (!terrain.contains(radar.x(), radar.y()) || !terrain.contains(target.x(), target.y())) return false;
+  return terrain.clears(radar, target, 0.0);
+}
+
+}  // namespace rfppo
