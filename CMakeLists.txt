@@ -130,6 +130,7 @@ if(BUILD_TESTING)
     tests/cpp/test_batch_env.cpp
     tests/cpp/test_reward.cpp
     tests/cpp/test_performance.cpp
+    tests/cpp/test_terrain_following.cpp
     tests/cpp/test_md_rrt_star.cpp
     tests/cpp/test_rollout.cpp
     tests/cpp/test_safety_filter.cpp

@@ -71,10 +71,12 @@ const char* kHelp =
     "  --aircraft NAME         paper (the paper's kinematics, default), large-transport (747 class) or\n"
     "                          medium-transport (C-130 class): climb, dive and turn limits of a real\n"
     "                          aircraft (docs/model.md 2b); --planner rfppo takes its shipped policy\n"
+    "  --ground-field NAME     rfppo / ifds: paper (Eq 3) or look-ahead (docs/model.md 3.2); default:\n"
+    "                          the policy's training setting, paper for ifds\n"
     "  --resolution M          terrain grid spacing in m (default: the DEM's)\n"
     "  --threats FILE.json     threats: a list (or an object with \"threats\") of\n"
     "                          {\"center_lonlat\": [lon, lat, alt] | \"center\": [x, y, z],\n"
-    "                           \"semi_axes\": [a, b, c], \"r_obs\": m, \"r_threat\": m,\n"
+    "                           \"semi_axes\": [a, b, c], \"r_obs\": m, \"r_threat\": m, \"radar_range\": m,\n"
     "                           \"motion\": {\"kind\": \"static|straight|circular|sine|tangent\", ...}}\n"
     "output:\n"
     "  --out PREFIX            write the route and missions as PREFIX.<ext>\n"
@@ -162,6 +164,7 @@ struct Options {
   bool metric = false, agl = false, safety_filter = true, help = false;
   double time_limit = 2.0, resolution = 0.0;
   std::string aircraft = "paper";
+  std::string ground_field;  ///< "" : the policy's (rfppo) or the paper's Eq 3 (ifds)
   std::optional<double> speed, min_clearance;  ///< override the preset's
   // perception: the policy's env config for --planner rfppo, else the paper's (PerceptionConfig)
   std::optional<double> sensor_range, dropout;
@@ -209,6 +212,7 @@ Options parse(int argc, char** argv) {
     } else if (a == "--min-clearance") o.min_clearance = number(0.0, 5000.0);
     else if (a == "--speed") o.speed = number(10.0, 1000.0);
     else if (a == "--aircraft") o.aircraft = value();
+    else if (a == "--ground-field") o.ground_field = value();
     else if (a == "--resolution") o.resolution = number(1.0, 100000.0);
     else if (a == "--out") o.out_prefix = value();
     else if (a == "--tolerance") o.mission.cross_track_tolerance_m = number(1.0, 1e5);
@@ -236,6 +240,7 @@ Options parse(int argc, char** argv) {
   if (o.start_text.empty() || o.goal_text.empty()) throw UsageError("--start and --goal are required (see --help)");
   try {
     aircraftPreset(o.aircraft);
+    if (!o.ground_field.empty()) parseGroundField(o.ground_field);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -305,6 +310,9 @@ json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraft
   s.max_steps = o.max_steps;
   s.seed = o.seed;
   if (pilot) s.goal_radius_m = pilot->policy().env.goal_radius_m;
+  // A policy flies the ground field it was trained with; IFDS the paper's Eq 3 unless told.
+  s.field.ground_field = parseGroundField(o.ground_field.empty() ? (pilot ? pilot->policy().env.ground_field : "paper")
+                                                                 : o.ground_field);
   s.validate();
   Flight flight;
   json out = {{"planner", o.planner}};

@@ -95,23 +95,29 @@ void bindPhysics(py::module_& m) {
   py::class_<Threat>(m, "Threat", "A super-ellipsoid threat (Eq 1) with radii and motion.")
       .def(py::init([](const std::vector<double>& center, const std::vector<double>& semi_axes,
                        const std::vector<double>& exponents, std::optional<double> r_obs,
-                       std::optional<double> r_threat, std::optional<Motion> mo, double radar_range) {
+                       std::optional<double> r_threat, std::optional<Motion> mo, double radar_range,
+                       std::optional<double> radar_height) {
              return Threat::make(vec3(center, "center"), vec3(semi_axes, "semi_axes"), vec3(exponents, "exponents"),
-                                 r_obs, r_threat, mo.value_or(Motion{}), radar_range);
+                                 r_obs, r_threat, mo.value_or(Motion{}), radar_range,
+                                 radar_height.value_or(std::numeric_limits<double>::quiet_NaN()));
            }),
            py::arg("center"), py::arg("semi_axes"), py::arg("exponents") = std::vector<double>{1, 1, 1},
            py::arg("r_obs") = py::none(), py::arg("r_threat") = py::none(), py::arg("motion") = py::none(),
-           py::arg("radar_range") = 0.0,
+           py::arg("radar_range") = 0.0, py::arg("radar_height") = py::none(),
            "center (m), semi_axes a, b, c (m), exponents d, e, f (>= 1; 1 = ellipsoid), r_obs: "
            "fire-control radius (default: the largest semi-axis), r_threat: warning band beyond it "
            "(default r_obs), motion (default static), radar_range: detection range (m) of the radar "
-           "at the centre, seeing the aircraft when the terrain does not mask it (0: no radar).")
+           "at the centre, seeing the aircraft when the terrain does not mask it (0: no radar), radar_height: "
+           "the radar's antenna this high above the ground under the centre (default: at the centre).")
       .def_property_readonly("center", [](const Threat& t) { return t.center_m; })
       .def_property_readonly("semi_axes", [](const Threat& t) { return t.semi_axes_m; })
       .def_property_readonly("exponents", [](const Threat& t) { return t.exponents; })
       .def_property_readonly("r_obs", [](const Threat& t) { return t.r_obs_m; })
       .def_property_readonly("r_threat", [](const Threat& t) { return t.r_threaten_m; })
       .def_property_readonly("radar_range", [](const Threat& t) { return t.radar_range_m; })
+      .def_property_readonly("radar_height", [](const Threat& t) -> std::optional<double> {
+        return std::isnan(t.radar_height_m) ? std::nullopt : std::optional<double>(t.radar_height_m);
+      })
       .def_property_readonly("motion", [](const Threat& t) { return t.motion; })
       .def("center_at", &Threat::centerAt, py::arg("t"))
       .def("velocity_at", &Threat::velocityAt, py::arg("t"))

@@ -71,7 +71,9 @@ void FlightSimulator::detect() {
   detections_ = 0;
   const Terrain& terrain = *scenario_.terrain;
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
-    if (active_[k] && radarSees(terrain, threats_now_[k].center, scenario_.threats[k].radar_range_m, state_.position))
+    if (active_[k] && scenario_.threats[k].radar_range_m > 0.0 &&
+        radarSees(terrain, radarPosition(terrain, threats_now_[k].center, scenario_.threats[k].radar_height_m),
+                  scenario_.threats[k].radar_range_m, state_.position))
       ++detections_;
 }
 

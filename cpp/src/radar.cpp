@@ -1,5 +1,7 @@
 #include "rfppo/radar.hpp"
 
+#include <cmath>
+
 namespace rfppo {
 
 bool radarSees(const Terrain& terrain, const Eigen::Vector3d& radar, double range_m, const Eigen::Vector3d& target) {
@@ -7,6 +9,11 @@ bool radarSees(const Terrain& terrain, const Eigen::Vector3d& radar, double rang
   // Off the map nothing is known of the terrain between: such a radar counts as blind.
   if (!terrain.contains(radar.x(), radar.y()) || !terrain.contains(target.x(), target.y())) return false;
   return terrain.clears(radar, target, 0.0);
+}
+
+Eigen::Vector3d radarPosition(const Terrain& terrain, const Eigen::Vector3d& center, double radar_height_m) {
+  if (std::isnan(radar_height_m)) return center;
+  return {center.x(), center.y(), terrain.heightClamped(center.x(), center.y()) + radar_height_m};
 }
 
 }  // namespace rfppo

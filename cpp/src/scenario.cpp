@@ -98,6 +98,8 @@ const SettingTable<PaperScenarioConfig>& paperScenarioSettings() {
                   [](C& c) -> double& { return c.radar_range_min_m; }),
       st::real<C>("radar_range_max_m", "m", 0, 1e6, "each threat's radar range, at most",
                   [](C& c) -> double& { return c.radar_range_max_m; }),
+      st::real<C>("radar_height_m", "m", -1.0, 1e5, "the radars' antenna above the ground under each threat's "
+                  "centre (-1: at the centre)", [](C& c) -> double& { return c.radar_height_m; }),
       st::text<C>("threat_volume", "sphere (the paper's) or column (rising from the ground, vertical semi-axis "
                   "column_height_m)", {"sphere", "column"}, [](C& c) -> std::string& { return c.threat_volume; }),
       st::real<C>("column_height_m", "m", 1.0, 1e5, "column threats: vertical semi-axis of Eq 1",
@@ -237,6 +239,7 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
         th.exponents.z() = 2.0;
       }
       th.radar_range_m = uniform(radar_rng, config.radar_range_min_m, config.radar_range_max_m);
+      th.radar_height_m = config.radar_height_m >= 0.0 ? config.radar_height_m : std::numeric_limits<double>::quiet_NaN();
       switch (kind) {
         case MotionKind::Straight:
           th.motion = Motion::straight(Eigen::Vector3d(dir.x(), dir.y(), 0.0) * uniform(rng, 10.0, 30.0));

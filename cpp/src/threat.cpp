@@ -118,7 +118,8 @@ void Motion::validate() const {
 }
 
 Threat Threat::make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m, const Eigen::Vector3d& exponents,
-                    std::optional<double> r_obs_m, std::optional<double> r_threaten_m, const Motion& motion, double radar_range_m) {
+                    std::optional<double> r_obs_m, std::optional<double> r_threaten_m, const Motion& motion, double radar_range_m,
+                    double radar_height_m) {
   Threat t;
   t.center_m = center_m;
   t.semi_axes_m = semi_axes_m;
@@ -127,6 +128,7 @@ Threat Threat::make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi
   t.r_threaten_m = r_threaten_m.value_or(t.r_obs_m);
   t.motion = motion;
   t.radar_range_m = radar_range_m;
+  t.radar_height_m = radar_height_m;
   t.validate();
   return t;
 }
@@ -143,6 +145,9 @@ void Threat::validate() const {
   requireNonNegative(r_threaten_m, "threat r_threat");
   requireNonNegative(radar_range_m, "threat radar_range");
   if (radar_range_m > 1e6) throw std::invalid_argument("threat radar_range " + detail::str(radar_range_m) + " m exceeds 1000 km");
+  if (!std::isnan(radar_height_m) && !(radar_height_m >= 0.0 && radar_height_m <= 1e5))
+    throw std::invalid_argument("threat radar_height must be NaN (at the centre) or lie in [0, 100000] m, got " +
+                                detail::str(radar_height_m));
   motion.validate();
 }
 

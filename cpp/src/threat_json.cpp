@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "rfppo/geo_frame.hpp"
@@ -79,7 +81,8 @@ Threat fromJson(const json& j, const Terrain* terrain, std::size_t index) {
     };
     const Motion motion = j.contains("motion") ? motionFromJson(j.at("motion"), terrain, where) : Motion{};
     return Threat::make(center, axes, exponents, optional("r_obs"), optional("r_threat"), motion,
-                        optional("radar_range").value_or(0.0));
+                        optional("radar_range").value_or(0.0),
+                        optional("radar_height").value_or(std::numeric_limits<double>::quiet_NaN()));
   } catch (const json::exception& e) {
     throw std::invalid_argument(where + " has a bad value: " + e.what());
   } catch (const std::invalid_argument& e) {
@@ -137,9 +140,10 @@ std::string threatToJson(const Threat& t) {
       motion["speed"] = m.speed_m_s;
       break;
   }
-  const json j = {{"center", toArray(t.center_m)}, {"semi_axes", toArray(t.semi_axes_m)},
+  json j = {{"center", toArray(t.center_m)}, {"semi_axes", toArray(t.semi_axes_m)},
                   {"exponents", toArray(t.exponents)}, {"r_obs", t.r_obs_m}, {"r_threat", t.r_threaten_m},
                   {"radar_range", t.radar_range_m}, {"motion", motion}};
+  if (!std::isnan(t.radar_height_m)) j["radar_height"] = t.radar_height_m;
   return j.dump();
 }
 

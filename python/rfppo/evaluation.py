@@ -3,8 +3,9 @@ and more), its figures (Fig 3-6, 8) and an interactive 3-D view.
 
 Planners: ``rfppo`` (a trained policy, by default the shipped one, behind the look-ahead safety
 filter as ``PolicyController`` flies it), ``rfppo-unfiltered`` (the same policy without the
-filter), ``ifds`` (the fixed parameters rho = 0.6, sigma = 0.8, theta = 1.1, the paper's
-baseline), ``ifds-filtered`` (IFDS behind the same filter) and ``rrt`` (MD-RRT* planned once at
+filter), ``ifds`` (the fixed parameters rho = 0.6, sigma = 0.8, theta = 1.1 and Eq 3's ground
+field, the paper's baseline), ``ifds-filtered`` (IFDS behind the same filter), ``ifds-lookahead``
+(the same parameters over the look-ahead ground field) and ``rrt`` (MD-RRT* planned once at
 take-off, blind to the threats' motion, then flown). Every flight goes through
 ``rfppo.simulate``: the same physics, the same metrics.
 """
@@ -29,7 +30,7 @@ from rfppo import _core, figures
 from rfppo.cli import _fail
 from rfppo.flight import PAPER_IFDS
 
-PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "rrt")
+PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "ifds-lookahead", "rrt")
 SCENARIO_SETS = ("paper-table",)
 _AIRCRAFT_PRESETS = tuple(_core.Aircraft.presets())
 
@@ -44,7 +45,8 @@ PLANNER_LABELS = figures.LABELS  # one set of names for the tables and the figur
 
 METRIC_KEYS = ("path_length_km", "max_climb_deg", "smoothness", "min_threat_distance_m", "clearance_in_band_frac",
                "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s",
-               "safety_filter_steps")
+               "safety_filter_steps", "agl_median_m", "agl_p90_m", "exposure_frac", "exposure_s", "max_dive_deg",
+               "climb_p99_deg", "dive_p99_deg")
 
 PAPER_TABLE_SEED = 2_000_000  # start/goal pairs of the paper-table set: Scenario.paper seeds from here
 
@@ -128,7 +130,10 @@ def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_tim
         if name in ("rfppo", "rfppo-unfiltered"):
             out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo", aircraft=aircraft)
         elif name in ("ifds", "ifds-filtered"):
-            out[name] = rfppo.IFDSController(safety_filter=name == "ifds-filtered")  # the paper's parameters
+            out[name] = rfppo.IFDSController(safety_filter=name == "ifds-filtered",
+                                             ground_field="paper")  # the paper's parameters and Eq 3
+        elif name == "ifds-lookahead":
+            out[name] = rfppo.IFDSController(ground_field="look-ahead")
         else:
             out[name] = rfppo.GlobalRRTController(time_limit=rrt_time_limit)
     return out
@@ -327,6 +332,21 @@ def report_markdown(report: dict[str, Any]) -> str:
                      f"{_fmt(a['clearance_in_band_frac']['mean'], 3)} | {_fmt(a['decision_ms_median']['median'], 4)} | "
                      f"{_fmt(a['decision_ms_p99']['median'], 4)} | "
                      f"{int(round(a['safety_filter_steps']['mean'] * a['scenarios']))} |")
+    lines += ["", "## Terrain following and masking", "",
+              "In band: fraction of steps in the clearance band; height above ground: medians over flights of "
+              "each flight's median and 90th percentile; exposure: fraction of steps some radar sees the aircraft "
+              "(range and line of sight, docs/model.md 3.1); climb and descent angles: means over flights of "
+              "each flight's maximum and 99th percentile.", "",
+              "| planner | in band | AGL median (m) | AGL p90 (m) | exposure | exposure (s) | max climb (°) | "
+              "climb p99 (°) | max descent (°) | descent p99 (°) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, p in planners.items():
+        a = p["aggregate"]
+        lines.append(f"| {PLANNER_LABELS[name]} | {_fmt(a['clearance_in_band_frac']['mean'], 3)} | "
+                     f"{_fmt(a['agl_median_m']['median'], 0)} | {_fmt(a['agl_p90_m']['median'], 0)} | "
+                     f"{_fmt(a['exposure_frac']['mean'], 3)} | {_fmt(a['exposure_s']['mean'], 0)} | "
+                     f"{_fmt(a['max_climb_deg']['mean'], 1)} | {_fmt(a['climb_p99_deg']['mean'], 1)} | "
+                     f"{_fmt(a['max_dive_deg']['mean'], 1)} | {_fmt(a['dive_p99_deg']['mean'], 1)} |")
     lines += _jsbsim_table(planners, cfg)
     lines += ["", "## RFPPO against IFDS", ""] if "rfppo" in planners and "ifds" in planners else []
     if "rfppo" in planners and "ifds" in planners:
@@ -365,7 +385,8 @@ def _parse(argv):
     parser.add_argument("--seed", type=int, default=1_000_000, help="first paper scenario seed (default 1000000, "
                         "the test seeds)")
     parser.add_argument("--planners", default="rfppo,ifds,rrt",
-                        help="comma-separated from rfppo, rfppo-unfiltered, ifds, ifds-filtered, rrt")
+                        help="comma-separated from rfppo, rfppo-unfiltered, ifds, ifds-filtered, ifds-lookahead "
+                        "(IFDS with the look-ahead ground field), rrt")
     parser.add_argument("--out", default="runs/eval", metavar="DIR")
     parser.add_argument("--training-log", nargs="+", metavar="[LABEL=]PATH",
                         help="progress.jsonl or run folder(s) for the training-curve figure (Fig 8)")

@@ -18,9 +18,10 @@ import numpy as np
 from rfppo.plots import _pyplot, _save, _shaded_relief, map_box
 
 COLOURS = {"rfppo": "#d62728", "rfppo-unfiltered": "#ff9896", "ifds": "#1f77b4", "ifds-filtered": "#9edae5",
-           "rrt": "#2ca02c"}
+           "ifds-lookahead": "#9467bd", "rrt": "#2ca02c"}
 LABELS = {"rfppo": "RFPPO", "rfppo-unfiltered": "RFPPO (no safety filter)", "ifds": "IFDS",
-          "ifds-filtered": "IFDS + safety filter", "rrt": "RRT* (global)"}
+          "ifds-filtered": "IFDS + safety filter", "ifds-lookahead": "IFDS, look-ahead ground field",
+          "rrt": "RRT* (global)"}
 
 
 def _distance_km(flight) -> np.ndarray:

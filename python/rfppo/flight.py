@@ -34,13 +34,20 @@ class Controller(Protocol):
         """The field parameters (beta, rho, sigma, theta) for this step."""
 
 
+GROUND_FIELDS = ("paper", "look-ahead")
+
+
 class IFDSController:
     """The paper's fixed-parameter IFDS baseline: the same (beta, rho, sigma, theta) every step.
-    ``simulate`` runs it entirely in C++ (one call for the whole flight)."""
+    ``simulate`` runs it entirely in C++ (one call for the whole flight). ``ground_field``:
+    ``"paper"`` (Eq 3) or ``"look-ahead"`` (docs/model.md 3.2) overrides the scenario's."""
 
     def __init__(self, rho: float = PAPER_IFDS[1], sigma: float = PAPER_IFDS[2], theta: float = PAPER_IFDS[3],
-                 beta: float = PAPER_IFDS[0], safety_filter: bool | dict = False):
+                 beta: float = PAPER_IFDS[0], safety_filter: bool | dict = False, ground_field: str | None = None):
         values = (float(beta), float(rho), float(sigma), float(theta))
+        if ground_field is not None and ground_field not in GROUND_FIELDS:
+            raise ValueError(f"unknown ground field {ground_field!r} (one of {', '.join(GROUND_FIELDS)})")
+        self.ground_field = ground_field  # None: the scenario's (simulate reads it)
         if not all(math.isfinite(v) for v in values) or min(values[:3]) <= 0:
             raise ValueError(f"IFDS needs finite beta, rho, sigma > 0 and a finite theta, got "
                              f"beta={beta}, rho={rho}, sigma={sigma}, theta={theta}")
@@ -54,6 +61,7 @@ class IFDSController:
     def __repr__(self) -> str:
         b, r, s, t = self.action
         extra = f", safety_filter={self.safety_filter!r}" if self.safety_filter else ""
+        extra += f", ground_field={self.ground_field!r}" if self.ground_field else ""
         return f"IFDSController(rho={r}, sigma={s}, theta={t}, beta={b}{extra})"
 
 
@@ -160,6 +168,10 @@ def simulate(scenario: Scenario, controller: Controller, max_steps: int | None =
                                        else safety_filter)
     if settings is not None and isinstance(controller, GlobalRRTController):
         raise ValueError("the safety filter acts on field actions; the global RRT* baseline flies a path")
+    # A controller that names a ground field (a policy: the one it was trained with) flies it.
+    ground_field = getattr(controller, "ground_field", None)
+    if ground_field is not None and ground_field != scenario.field.ground_field:
+        scenario = scenario.with_ground_field(ground_field)
     pilot = getattr(controller, "native_pilot", None)  # a PolicyController: the C++ pilot its act() asks
     if isinstance(pilot, _core.PolicyPilot) and limit > 0:
         # the whole closed loop in C++: the same pilot as PolicyController.act, step for step

@@ -77,6 +77,11 @@ class PolicyController:
         """The aircraft preset the policy was trained for."""
         return self.policy.aircraft
 
+    @property
+    def ground_field(self) -> str:
+        """The ground field the policy was trained with (``simulate`` flies it)."""
+        return self.policy.env_config["ground_field"]
+
     def action(self, observation: np.ndarray) -> np.ndarray:
         """The deterministic action in [-1, 1]^4 for one observation (float32, as trained)."""
         return self.policy.mean_action(np.asarray(observation, np.float32).reshape(1, -1))[0]

@@ -122,6 +122,13 @@ class Scenario:
             native = native.with_field(as_field(field))
         return cls._wrap(native, terrain)
 
+    def with_ground_field(self, name: str) -> Scenario:
+        """The same scenario and field constants with another ground field (paper, look-ahead)."""
+        f = self.field
+        return self.with_field(FieldConfig(f.influence_radius, f.moving_lambda, f.safe_height, f.ground_gain,
+                                           f.min_height, name, f.lookahead, f.lookahead_step,
+                                           f.lookahead_climb_share))
+
     def with_field(self, field: FieldConfig | str) -> Scenario:
         """The same scenario with another field (a FieldConfig or a ground-field name)."""
         return self._wrap(self._native.with_field(as_field(field)), self.terrain)

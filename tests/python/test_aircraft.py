@@ -137,7 +137,8 @@ def test_the_paper_presets_ifds_flights_on_seeds_0_to_19_are_unchanged():
         flight = simulate(Scenario.paper(seed), IFDSController())
         metrics = {k: v for k, v in flight.metrics().items() if not k.startswith("decision")}
         metrics["status"] = flight.status
-        assert metrics == stored[str(seed)], seed
+        # metrics added since (height above ground, exposure, climb percentiles) are not compared
+        assert {k: metrics[k] for k in stored[str(seed)]} == stored[str(seed)], seed
 
 
 def test_bad_routes_and_turns_are_refused_by_name():

@@ -38,7 +38,7 @@ def differences(now: dict[str, list[dict]], stored: dict[str, list[dict]]) -> li
     out = []
     for name in PLANNERS:
         for k, (a, b) in enumerate(zip(now[name], stored[name])):
-            for key in sorted(set(a) | set(b)):
+            for key in sorted(b):  # metrics added after the baseline was written are not compared
                 x, y = a.get(key), b.get(key)
                 same = x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
                 if not same:

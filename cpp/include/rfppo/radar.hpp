@@ -13,4 +13,8 @@ namespace rfppo {
 /// terrain known there), sees nothing.
 bool radarSees(const Terrain& terrain, const Eigen::Vector3d& radar, double range_m, const Eigen::Vector3d& target);
 
+/// Where a threat's radar is when its centre is at `center`: the centre itself (radar height
+/// NaN), or `radar_height_m` above the terrain under it (clamped to the map).
+Eigen::Vector3d radarPosition(const Terrain& terrain, const Eigen::Vector3d& center, double radar_height_m);
+
 }  // namespace rfppo

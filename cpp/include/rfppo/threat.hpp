@@ -2,6 +2,7 @@
 // Threats: super-ellipsoids (Eq 1) with a fire-control radius R_obs, a warning radius
 // R_threaten and an analytic motion model (static, straight, circular, sine, tangent).
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -47,6 +48,9 @@ struct Threat {
   /// Detection range of the radar at the centre (ours, docs/model.md 3.1): it sees the aircraft
   /// within this distance when the line of sight clears the terrain; 0: no radar.
   double radar_range_m = 0.0;
+  /// Where the radar's antenna is: NaN at the centre; else this high (m) above the ground
+  /// under the centre (a ground radar's mast), following the terrain as the threat moves.
+  double radar_height_m = std::numeric_limits<double>::quiet_NaN();
   Motion motion;
 
   /// Throws std::invalid_argument naming a non-finite value, non-positive semi-axis or radius.
@@ -55,7 +59,8 @@ struct Threat {
   static Threat make(const Eigen::Vector3d& center_m, const Eigen::Vector3d& semi_axes_m,
                      const Eigen::Vector3d& exponents, std::optional<double> r_obs_m = std::nullopt,
                      std::optional<double> r_threaten_m = std::nullopt, const Motion& motion = Motion{},
-                     double radar_range_m = 0.0);
+                     double radar_range_m = 0.0,
+                     double radar_height_m = std::numeric_limits<double>::quiet_NaN());
 
   Eigen::Vector3d centerAt(double t_s) const;
   Eigen::Vector3d velocityAt(double t_s) const;

@@ -1,0 +1,153 @@
+"""Terrain following and masking: the policy (with and without the safety filter), the paper's
+IFDS (Eq 3 as printed) and IFDS over the look-ahead ground field on the same Scenario.paper
+seeds, each flight's in-band fraction against the achievable bound along its own track, height
+above ground, radar exposure, path length and smoothness; and the must-shows of issue 14 as
+booleans. Prints one JSON object.
+
+The bound: the slope-limited lowest profile along a horizontal track — the lowest altitude
+profile that keeps at least the band's centre above the ground everywhere, climbing no steeper
+than the aircraft's climb limit and descending no steeper than its dive limit (at the median
+altitude of the profile) — and the fraction of its points inside the band. No planner flying
+that track can hold the band longer (it may hold it as long by other tracks).
+
+    python tools/bench/bench_terrain_following.py [--terrain DEM ...] [--seeds 100]
+        [--first-seed 1000000] [--policy PATH]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import rfppo
+from rfppo import evaluation
+
+PLANNERS = ("rfppo-unfiltered", "rfppo", "ifds", "ifds-lookahead")
+UNSEEN = Path(__file__).resolve().parents[2] / "tests" / "data" / "srtm3_n43e007_maritime_alps.tif"
+
+
+def lowest_profile(ground: np.ndarray, distance: np.ndarray, clearance: float, climb_gradient: float,
+                   descent_gradient: float) -> np.ndarray:
+    """The lowest altitudes z >= ground + clearance along a track (ground heights at horizontal
+    distances `distance`, increasing) with climbs <= climb_gradient and descents <=
+    descent_gradient per metre: a backward pass for the climbs, then a forward one for the
+    descents (which only raises points, so the climbs stay within their limit)."""
+    target = ground + clearance
+    # climbs: z_i >= max_{j >= i} (target_j - (s_j - s_i) g_c)
+    z = np.maximum.accumulate((target - distance * climb_gradient)[::-1])[::-1] + distance * climb_gradient
+    # descents: z_i >= max_{j <= i} (z_j - (s_i - s_j) g_d)
+    return np.maximum.accumulate(z + distance * descent_gradient) - distance * descent_gradient
+
+
+def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
+    """Fraction of the track's points (after the first) where the lowest profile is in the band."""
+    low, high = band
+    ground = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=np.float64)
+    distance = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    altitude = float(np.median(ground)) + 0.5 * (low + high)
+    climb = np.tan(np.radians(aircraft.climb_limit_deg(altitude)))
+    dive = np.tan(np.radians(aircraft.dive_limit_deg(altitude)))
+    z = lowest_profile(ground, distance, 0.5 * (low + high), climb, dive)
+    agl = (z - ground)[1:]
+    return float(np.mean((agl > low) & (agl < high))) if agl.size else 0.0
+
+
+def summary(flights: list, bounds: list[float]) -> dict:
+    metrics = [f.metrics() for f in flights]
+    agg = evaluation.aggregate(metrics)
+    heights = np.concatenate([np.asarray(f.heights_above_ground)[1:] for f in flights])
+    n = len(flights)
+    band = agg["clearance_in_band_frac"]["mean"]
+    return {
+        "flights": n, "success_rate": agg["success_rate"], "terrain_collisions": agg["terrain_collisions"],
+        "threat_collisions": agg["threat_collisions"], "left_map": agg["left_map"],
+        "in_band_frac": band, "bound_in_band_frac": float(np.mean(bounds)),
+        "in_band_vs_bound": band / max(float(np.mean(bounds)), 1e-9),
+        "agl_median_m": float(np.median(heights)), "agl_p90_m": float(np.quantile(heights, 0.9)),
+        "agl_median_of_flights_m": agg["agl_median_m"]["median"],
+        "exposure_frac": agg["exposure_frac"]["mean"], "exposure_s": agg["exposure_s"]["mean"],
+        "path_length_km_median": agg["path_length_km"]["median"], "smoothness_mean": agg["smoothness"]["mean"],
+        "max_climb_deg_mean": agg["max_climb_deg"]["mean"], "climb_p99_deg_mean": agg["climb_p99_deg"]["mean"],
+        "max_dive_deg_mean": agg["max_dive_deg"]["mean"], "dive_p99_deg_mean": agg["dive_p99_deg"]["mean"],
+        "filtered_steps": int(sum(m["safety_filter_steps"] for m in metrics)),
+    }
+
+
+def must_shows(r: dict) -> dict:
+    """Issue 14's criteria on one terrain (None where a planner was not flown)."""
+    bare, filt, ifds = r.get("rfppo-unfiltered"), r.get("rfppo"), r.get("ifds")
+    out = {}
+    if bare:
+        out["bare_goal_ge_95pct"] = bare["success_rate"] >= 0.95
+        out["bare_no_terrain_collision"] = bare["terrain_collisions"] == 0
+        out["bare_threat_collisions_le_1pct"] = bare["threat_collisions"] <= 0.01 * bare["flights"]
+        out["bare_in_band_ge_50pct"] = bare["in_band_frac"] >= 0.5
+        out["bare_agl_median_le_650m"] = bare["agl_median_m"] <= 650.0
+        out["bare_agl_p90_le_1200m"] = bare["agl_p90_m"] <= 1200.0
+        if ifds:
+            out["bare_exposure_le_half_ifds"] = bare["exposure_frac"] <= 0.5 * ifds["exposure_frac"]
+            out["bare_path_le_1.05_ifds"] = bare["path_length_km_median"] <= 1.05 * ifds["path_length_km_median"]
+            out["bare_smoothness_le_ifds"] = bare["smoothness_mean"] <= ifds["smoothness_mean"]
+    if filt:
+        out["filtered_no_collision"] = filt["terrain_collisions"] + filt["threat_collisions"] == 0
+    if "ifds-lookahead-no-threats" in r:
+        out["ifds_lookahead_no_threats_in_band_ge_40pct"] = r["ifds-lookahead-no-threats"]["in_band_frac"] >= 0.4
+    return out
+
+
+def run_terrain(terrain, seeds, policy, planners) -> dict:
+    controllers = evaluation.make_controllers(list(planners), policy)
+    scenarios = [rfppo.Scenario.paper(s, terrain) for s in seeds]
+    t0 = time.perf_counter()
+    flights = evaluation.fly_all(scenarios, controllers, progress=False)
+    out: dict = {}
+    for name, fl in flights.items():
+        bounds = [band_bound(terrain, np.asarray(f.positions)[:, :2], f.scenario.aircraft, f.scenario.band) for f in fl]
+        out[name] = summary(fl, bounds)
+    bare = [rfppo.Scenario.paper(s, terrain, threat_groups=0) for s in seeds]
+    no_threats = evaluation.fly_all(bare, {"ifds": rfppo.IFDSController(ground_field="paper"),
+                                           "ifds-lookahead": rfppo.IFDSController(ground_field="look-ahead")},
+                                    progress=False)
+    for name, fl in no_threats.items():
+        bounds = [band_bound(terrain, np.asarray(f.positions)[:, :2], f.scenario.aircraft, f.scenario.band) for f in fl]
+        out[f"{name}-no-threats"] = summary(fl, bounds)
+    straight = [band_bound(terrain, np.linspace(s.start[:2], s.goal[:2], 700), s.aircraft, s.band) for s in scenarios]
+    out["straight_line_bound_in_band_frac"] = float(np.mean(straight))
+    out["must_show"] = must_shows(out)
+    out["wall_time_s"] = round(time.perf_counter() - t0, 1)
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--terrain", nargs="+", action="append", metavar="DEM",
+                        help="DEM file(s) of one terrain; repeat for more (default: the bundled map and "
+                             "tests/data/srtm3_n43e007_maritime_alps.tif, never trained on)")
+    parser.add_argument("--seeds", type=int, default=100)
+    parser.add_argument("--first-seed", type=int, default=1_000_000)
+    parser.add_argument("--policy", help="policy file (default: the shipped one)")
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    args = parser.parse_args()
+    terrains = args.terrain or [None, [str(UNSEEN)]]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    planners = [p for p in args.planners.split(",") if p]
+    result = {"benchmark": "terrain_following", "seeds": [seeds.start, seeds.stop - 1],
+              "policy": args.policy or "shipped", "terrains": {},
+              "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+                          "python": sys.version.split()[0]}, "rfppo": rfppo.__version__}
+    for files in terrains:
+        terrain = rfppo.Terrain.default() if files is None else rfppo.Terrain.load(files)
+        name = "bundled map (Pyrenees)" if files is None else ", ".join(os.path.basename(f) for f in files)
+        result["terrains"][name] = run_terrain(terrain, seeds, args.policy, planners)
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
