@@ -335,7 +335,7 @@ def report_markdown(report: dict[str, Any]) -> str:
     lines += ["", "## Terrain following and masking", "",
               "In band: fraction of steps in the clearance band; height above ground: medians over flights of "
               "each flight's median and 90th percentile; exposure: fraction of steps some radar sees the aircraft "
-              "(range and line of sight, docs/model.md 3.1); climb and descent angles: means over flights of "
+              "(range and line of sight, docs/model.md 2.1); climb and descent angles: means over flights of "
               "each flight's maximum and 99th percentile.", "",
               "| planner | in band | AGL median (m) | AGL p90 (m) | exposure | exposure (s) | max climb (°) | "
               "climb p99 (°) | max descent (°) | descent p99 (°) |",

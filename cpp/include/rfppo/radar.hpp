@@ -1,5 +1,5 @@
 #pragma once
-// Terrain masking (not in the paper; docs/model.md 3.1): a threat's radar sees the aircraft when
+// Terrain masking (not in the paper; docs/model.md 2.1): a threat's radar sees the aircraft when
 // it is within the radar's range and the straight line of sight clears the terrain.
 #include <Eigen/Core>
 

@@ -52,15 +52,15 @@ struct PaperScenarioConfig {
   int max_threats_per_group = 2;
   double start_clearance_m = 500.0;  ///< start and goal clearance
   /// Each threat's radar range is drawn uniformly from [min, max] (short-range air-defence
-  /// radars, docs/model.md 3.1), from a stream of its own: the threats are the same with or
+  /// radars, docs/model.md 2.1), from a stream of its own: the threats are the same with or
   /// without radars. 0, 0: no radars.
   double radar_range_min_m = 15000.0, radar_range_max_m = 30000.0;
   /// The radars' antenna height above the ground under the threat's centre; negative: at the
-  /// centre (0 - 800 m above the ground). docs/model.md 3.1 on the choice.
+  /// centre (0 - 800 m above the ground). docs/model.md 2.1 on the choice.
   double radar_height_m = 15.0;
   /// "sphere": the paper's spheres of radius R_obs + R_threat; "column": super-ellipsoids rising
   /// from the ground, the same horizontal radius, vertical semi-axis column_height_m and
-  /// vertical exponent 2 (Eq 1), so that the field cannot climb over them (docs/model.md 3.1).
+  /// vertical exponent 2 (Eq 1), so that the field cannot climb over them (docs/model.md 2.1).
   std::string threat_volume = "sphere";
   double column_height_m = 8000.0;
   /// Throws std::invalid_argument naming a setting outside its range or min > max threats.

@@ -45,7 +45,7 @@ struct Threat {
   Eigen::Vector3d exponents = Eigen::Vector3d::Ones();    ///< d, e, f of Eq 1 (>= 1)
   double r_obs_m = 1.0;       ///< fire-control radius: closer than this is a hit
   double r_threaten_m = 0.0;  ///< warning band beyond R_obs (Eq 12)
-  /// Detection range of the radar at the centre (ours, docs/model.md 3.1): it sees the aircraft
+  /// Detection range of the radar at the centre (ours, docs/model.md 2.1): it sees the aircraft
   /// within this distance when the line of sight clears the terrain; 0: no radar.
   double radar_range_m = 0.0;
   /// Where the radar's antenna is: NaN at the centre; else this high (m) above the ground

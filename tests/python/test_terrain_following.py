@@ -1,0 +1,160 @@
+"""Terrain masking (radars, exposure), the look-ahead ground field, the new metrics, the
+terrain-following benchmark's bound, and what the policy may see."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rfppo
+from rfppo import FieldConfig, IFDSController, Scenario, Threat, simulate
+from rfppo.envs import TFTAEnv
+
+ROOT = Path(__file__).resolve().parents[2]
+UNSEEN = ROOT / "tests" / "data" / "srtm3_n43e007_maritime_alps.tif"
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("bench_tf", ROOT / "tools" / "bench" / "bench_terrain_following.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def ridge():
+    """0 m ground with a 1000 m ridge along x = 0 (|x| < 1 km), 40 km square, 100 m cells."""
+    x = np.arange(-20000.0, 20000.0 + 1.0, 100.0)
+    heights = np.where(np.abs(x)[None, :] < 1000.0, 1000.0, 0.0) * np.ones((x.size, 1))
+    return rfppo.Terrain.from_array(heights, resolution=100.0, origin=(-20000.0, -20000.0))
+
+
+def test_a_ridge_masks_a_ground_radar_and_the_exposure_metrics_come_from_the_record(ridge):
+    radar = Threat([-12000.0, 15000.0, 15.0], [100.0] * 3, r_obs=50.0, r_threat=0.0, radar_range=20000.0)
+    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range=0.0)
+    flight = simulate(scenario, IFDSController())
+    seen = np.asarray(flight.detections)
+    pos = np.asarray(flight.positions)
+    assert seen.shape == (len(pos),)
+    assert seen[1:].sum() > 10  # seen on the radar's side of the ridge
+    assert not np.any(seen[(pos[:, 0] > 2000.0) & (pos[:, 2] < 1500.0)])  # masked behind it, low
+    m = flight.metrics()
+    assert m["exposure_frac"] == pytest.approx(np.mean(seen[1:] > 0))
+    assert m["exposure_s"] == pytest.approx(np.sum(seen[1:] > 0) * scenario.dt)
+
+
+def test_height_and_angle_metrics_are_recomputed_from_the_record(pyrenees):
+    flight = simulate(Scenario.paper(1_000_003, pyrenees), IFDSController())
+    m = flight.metrics()
+    agl = np.asarray(flight.heights_above_ground)[1:]
+    assert m["agl_median_m"] == pytest.approx(np.median(agl))
+    assert m["agl_p90_m"] == pytest.approx(np.quantile(agl, 0.9))
+    seg = np.diff(np.asarray(flight.positions), axis=0)
+    angle = np.degrees(np.arctan2(seg[:, 2], np.linalg.norm(seg[:, :2], axis=1)))
+    assert m["max_dive_deg"] == pytest.approx(-angle.min())
+    assert m["climb_p99_deg"] == pytest.approx(np.quantile(angle[angle >= 0], 0.99))
+    assert m["dive_p99_deg"] == pytest.approx(np.quantile(-angle[angle < 0], 0.99))
+    assert 0.0 < m["exposure_frac"] <= 1.0  # the paper-style threats carry radars
+
+
+def test_radars_change_no_flight_and_paper_scenarios_keep_their_threats(pyrenees):
+    with_radars = Scenario.paper(1_000_001, pyrenees)
+    without = Scenario.paper(1_000_001, pyrenees, radar_range_min_m=0.0, radar_range_max_m=0.0)
+    assert [t.center.tolist() for t in with_radars.threats] == [t.center.tolist() for t in without.threats]
+    assert all(15_000.0 <= t.radar_range <= 30_000.0 and t.radar_height == 15.0 for t in with_radars.threats)
+    a, b = simulate(with_radars, IFDSController()), simulate(without, IFDSController())
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert b.metrics()["exposure_frac"] == 0.0 < a.metrics()["exposure_frac"]
+
+
+def test_the_observation_never_carries_what_the_aircraft_has_not_perceived(pyrenees):
+    """Radars (the simulator's truth) and threats beyond the sensor range leave the observation
+    unchanged; the reward may use them."""
+    def rollout(**generator):
+        env = TFTAEnv(pyrenees, key_points=False, scenario_seed_low=1_000_000, scenario_seed_high=1_000_001,
+                      exposure_weight=1.0, **generator)
+        obs, _ = env.reset(seed=0)
+        observations, exposures = [obs], []
+        for _ in range(300):
+            obs, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+            observations.append(obs)
+            exposures.append(info["r_exposure"])
+            if term or trunc:
+                break
+        return np.asarray(observations), np.asarray(exposures)
+
+    seen, exposed = rollout()
+    blind, unexposed = rollout(radar_range_min_m=0.0, radar_range_max_m=0.0)
+    np.testing.assert_array_equal(seen, blind)
+    assert exposed.min() == -1.0 and unexposed.min() == 0.0
+    # a threat far beyond the sensor range fills no slot
+    far = Threat([0.0, 60_000.0, 1000.0], [3000.0] * 3, radar_range=100_000.0)
+    s = Scenario.paper(1_000_000, pyrenees)
+    lonely = Scenario(pyrenees, s.start, s.goal, [far], sensor_range=10_000.0)
+    obs, _ = TFTAEnv(pyrenees, scenarios=[lonely], key_points=False).reset(seed=0)
+    assert not np.any(obs[18:50])
+
+
+def test_the_look_ahead_ground_field_follows_the_terrain_better_than_eq3(pyrenees):
+    seeds = range(1_000_000, 1_000_006)
+    band = {}
+    for field in ("paper", "look-ahead"):
+        flights = [simulate(Scenario.paper(s, pyrenees, threat_groups=0), IFDSController(ground_field=field))
+                   for s in seeds]
+        assert all(f.status == "reached_goal" for f in flights)
+        band[field] = np.mean([f.metrics()["clearance_in_band_frac"] for f in flights])
+    assert band["look-ahead"] >= 0.4 and band["look-ahead"] > 1.5 * band["paper"], band
+
+
+def test_ground_field_settings_round_trip_and_bad_names(pyrenees):
+    s = Scenario.paper(1_000_002, pyrenees, field="look-ahead")
+    assert s.field.ground_field == "look-ahead"
+    back = Scenario.from_json(s.to_json(), pyrenees)
+    assert back.field.ground_field == "look-ahead"
+    assert [t.radar_range for t in back.threats] == [t.radar_range for t in s.threats]
+    assert [t.radar_height for t in back.threats] == [t.radar_height for t in s.threats]
+    assert s.with_ground_field("paper").field.lookahead == s.field.lookahead
+    with pytest.raises(ValueError, match="unknown ground field 'ahead'"):
+        FieldConfig(ground_field="ahead")
+    with pytest.raises(ValueError, match="unknown ground field"):
+        IFDSController(ground_field="ahead")
+    with pytest.raises(ValueError, match="lookahead_step_m"):
+        FieldConfig(lookahead_step=0.0)
+    with pytest.raises(ValueError, match="radar_range_max_m"):
+        Scenario.paper(1, pyrenees, radar_range_min_m=30_000.0, radar_range_max_m=15_000.0)
+    with pytest.raises(ValueError, match="threat_volume"):
+        Scenario.paper(1, pyrenees, threat_volume="cube")
+    with pytest.raises(ValueError, match="radar_range"):
+        Threat([0.0, 0.0, 0.0], [1.0] * 3, radar_range=-1.0)
+    with pytest.raises(ValueError, match="radar_height"):
+        Threat([0.0, 0.0, 0.0], [1.0] * 3, radar_height=-5.0)
+    column = Scenario.paper(1, pyrenees, threat_volume="column")
+    assert all(t.semi_axes[2] == 8000.0 and t.exponents[2] == 2.0 for t in column.threats)
+
+
+def test_the_lowest_profile_bound():
+    bench = _bench()
+    distance = np.arange(0.0, 20_001.0, 100.0)
+    ground = np.where((distance > 8000) & (distance < 10_000), 1000.0, 0.0)  # a 1 km plateau, 2 km long
+    z = bench.lowest_profile(ground, distance, 500.0, np.tan(np.radians(10.0)), np.tan(np.radians(20.0)))
+    assert np.all(z >= ground + 500.0 - 1e-9)
+    slopes = np.diff(z) / np.diff(distance)
+    assert slopes.max() <= np.tan(np.radians(10.0)) + 1e-9 and slopes.min() >= -np.tan(np.radians(20.0)) - 1e-9
+    assert z[0] == pytest.approx(500.0) and z[20] == pytest.approx(500.0) and z[-1] == pytest.approx(500.0)
+    assert z[90] == pytest.approx(1500.0)  # on the plateau
+    # the climb starts 1000 / tan(10 deg) = 5.67 km before it: above the band 4 km before
+    assert z[40] == pytest.approx(1500.0 - 4100.0 * np.tan(np.radians(10.0)))
+
+
+@pytest.mark.slow
+def test_the_terrain_following_benchmark_runs_on_the_unseen_raster():
+    bench = _bench()
+    terrain = rfppo.Terrain.load([str(UNSEEN)])
+    r = bench.run_terrain(terrain, range(1_000_000, 1_000_002), None, ("rfppo-unfiltered", "ifds"))
+    assert 0.0 < r["straight_line_bound_in_band_frac"] <= 1.0
+    assert set(r["must_show"]) >= {"bare_goal_ge_95pct", "bare_exposure_le_half_ifds",
+                                   "ifds_lookahead_no_threats_in_band_ge_40pct"}
+    json.dumps(r)
