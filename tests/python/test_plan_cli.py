@@ -98,3 +98,15 @@ def test_the_747_policy_flies_in_rfppo_plan_and_a_mismatch_is_refused(tmp_path):
     bad = run(default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl", "--planner",
               "rfppo", "--aircraft", "large-transport", "--policy", paper_policy)
     assert bad.returncode != 0 and "trained for the aircraft preset 'paper', not --aircraft large-transport" in bad.stderr
+
+
+def test_ifds_flies_either_ground_field_and_reports_exposure():
+    args = (default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl", "--planner", "ifds")
+    paper, ahead = run(*args), run(*args, "--ground-field", "look-ahead")
+    assert paper.returncode == 0 and ahead.returncode == 0, paper.stderr + ahead.stderr
+    m_paper, m_ahead = json.loads(paper.stdout)["metrics"], json.loads(ahead.stdout)["metrics"]
+    assert m_paper["path_length_km"] != m_ahead["path_length_km"]  # another ground field, another flight
+    for key in ("agl_median_m", "agl_p90_m", "exposure_frac", "max_dive_deg", "climb_p99_deg"):
+        assert key in m_ahead
+    bad = run(*args, "--ground-field", "ahead")
+    assert bad.returncode == 2 and "unknown ground field 'ahead'" in bad.stderr
