@@ -111,7 +111,7 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::text<C>("aircraft", "aircraft preset of the generated scenarios", aircraftPresetNames(),
                             [](C& c) -> std::string& { return c.aircraft; }));
     t.push_back(st::text<C>("ground_field", "generated scenarios' ground field: paper (Eq 3) or look-ahead "
-                            "(docs/model.md 3.2)", {"paper", "look-ahead"},
+                            "(docs/model.md 3.2)", {groundFieldName(GroundField::Paper), groundFieldName(GroundField::LookAhead)},
                             [](C& c) -> std::string& { return c.ground_field; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
                             [](C& c) -> double& { return c.sensor_range_m; }));

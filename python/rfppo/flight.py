@@ -34,7 +34,8 @@ class Controller(Protocol):
         """The field parameters (beta, rho, sigma, theta) for this step."""
 
 
-GROUND_FIELDS = ("paper", "look-ahead")
+# the ground fields the C++ env table allows (one list: parseGroundField's)
+GROUND_FIELDS = tuple(next(s["choices"] for s in _core.env_config_settings() if s["name"] == "ground_field"))
 
 
 class IFDSController:
