@@ -15,6 +15,7 @@
 #include "settings_dict.hpp"
 #include "rfppo/aircraft.hpp"
 #include "rfppo/flight.hpp"
+#include "rfppo/radar.hpp"
 #include "rfppo/safety_filter.hpp"
 #include "rfppo/step_timing.hpp"
 #include "rfppo/threat_json.hpp"
@@ -275,6 +276,29 @@ void bindPhysics(py::module_& m) {
         py::arg("climb_gradient"), py::arg("slope_baseline") = FluidFieldConfig{}.lookahead_slope_baseline_m,
         "(floor, slope): the look-ahead ground field's floor at p and its slope along direction "
         "(docs/model.md 3.2).");
+
+  m.def("radar_coverage",
+        [](const Terrain& terrain, const std::vector<Threat>& threats, double t,
+           const py::array_t<double, py::array::c_style | py::array::forcecast>& points) {
+          if (points.ndim() != 2 || points.shape(1) != 3)
+            throw std::invalid_argument("radar_coverage needs points of shape (N, 3), got ndim " +
+                                        std::to_string(points.ndim()));
+          if (!std::isfinite(t)) throw std::invalid_argument("radar_coverage needs a finite time, got " + std::to_string(t));
+          const auto n = points.shape(0);
+          const double* xyz = points.data();
+          for (py::ssize_t i = 0; i < 3 * n; ++i)
+            if (!std::isfinite(xyz[i])) throw std::invalid_argument("radar_coverage: point " + std::to_string(i / 3) + " is not finite");
+          py::array_t<std::int32_t> out(n);
+          std::int32_t* seen = out.mutable_data();
+          {
+            py::gil_scoped_release release;
+            for (py::ssize_t i = 0; i < n; ++i)
+              seen[i] = radarsSeeing(terrain, threats, t, Eigen::Vector3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
+          }
+          return out;
+        },
+        py::arg("terrain"), py::arg("threats"), py::arg("t"), py::arg("points"),
+        "How many of the threats' radars see each point (N, 3) at time t (terrain masking, docs/model.md 2.1).");
 
   m.def("field_velocity",
         [](const Eigen::Vector3d& p, const Eigen::Vector3d& goal, const std::vector<Threat>& threats, double t,

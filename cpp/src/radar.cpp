@@ -16,4 +16,14 @@ Eigen::Vector3d radarPosition(const Terrain& terrain, const Eigen::Vector3d& cen
   return {center.x(), center.y(), terrain.heightClamped(center.x(), center.y()) + radar_height_m};
 }
 
+int radarsSeeing(const Terrain& terrain, const std::vector<Threat>& threats, double t_s, const Eigen::Vector3d& target) {
+  int seen = 0;
+  for (const Threat& threat : threats)
+    if (threat.radar_range_m > 0.0 &&
+        radarSees(terrain, radarPosition(terrain, threat.centerAt(t_s), threat.radar_height_m), threat.radar_range_m,
+                  target))
+      ++seen;
+  return seen;
+}
+
 }  // namespace rfppo

@@ -157,6 +157,13 @@ class Scenario:
     def distance_km(self) -> float:
         return float(np.linalg.norm(self.goal - self.start) / 1e3)
 
+    def radars_seeing(self, points: Any, t: float = 0.0) -> np.ndarray:
+        """How many of the threats' radars see each point at time t (s): points (N, 3) in the
+        terrain frame (m), the line of sight masked by the terrain (docs/model.md 2.1); what a
+        flight's ``detections`` record per step."""
+        pts = np.asarray(points, dtype=np.float64)
+        return _core.radar_coverage(self.terrain.native, list(self.threats), float(t), pts.reshape(-1, 3) if pts.ndim == 1 else pts)
+
     def __repr__(self) -> str:
         return (f"Scenario({self.distance_km:.1f} km, {len(self.threats)} threats, dt={self.dt} s, "
                 f"seed={self.seed})")

@@ -62,6 +62,12 @@ TEST(Radar, TheFlightRecordsDetectionsAndTheMetricsCountThem) {
   }
   EXPECT_GT(seen, 10u);
   EXPECT_EQ(seen_beyond_ridge, 0u);
+  // radarsSeeing, asked afterwards at each recorded time, gives what the flight recorded
+  for (std::size_t k = 0; k < f.positions.size(); k += 13)
+    EXPECT_EQ(radarsSeeing(*t, s.threats, f.times[k], f.positions[k]), f.detections[k]) << "step " << k;
+  Threat second = radar;
+  second.radar_range_m = 0.0;  // no radar: never counted
+  EXPECT_EQ(radarsSeeing(*t, {radar, radar, second}, 0.0, {-12000.0, 10000.0, 500.0}), 2);
   const FlightMetrics m = computeMetrics(f, s);
   EXPECT_NEAR(m.exposure_frac, static_cast<double>(seen) / static_cast<double>(m.steps), 1e-12);
   EXPECT_NEAR(m.exposure_s, static_cast<double>(seen) * s.dt_s, 1e-12);

@@ -46,6 +46,40 @@ def test_a_ridge_masks_a_ground_radar_and_the_exposure_metrics_come_from_the_rec
     assert m["exposure_s"] == pytest.approx(np.sum(seen[1:] > 0) * scenario.dt)
 
 
+def test_radar_coverage_is_what_the_flight_records_and_refuses_bad_points(ridge, pyrenees):
+    radar = Threat([-12000.0, 15000.0, 15.0], [100.0] * 3, r_obs=50.0, r_threat=0.0, radar_range=20000.0)
+    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range=0.0)
+    # open ground on the radar's side, masked low behind the ridge, seen high above it, out of range
+    np.testing.assert_array_equal(scenario.radars_seeing([[-8000.0, 0.0, 500.0], [8000.0, 0.0, 500.0],
+                                                          [2000.0, 10000.0, 9000.0], [-12000.0, -15000.0, 500.0]]),
+                                  [1, 0, 1, 0])
+    paper = Scenario.paper(1_000_004, pyrenees)
+    flight = simulate(paper, IFDSController())
+    pos, times = np.asarray(flight.positions), np.asarray(flight.times)
+    for i in range(0, len(pos), 97):
+        assert paper.radars_seeing(pos[i], times[i])[0] == flight.detections[i]
+    with pytest.raises(ValueError, match="shape"):
+        paper.radars_seeing(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="not finite"):
+        paper.radars_seeing([[0.0, 0.0, np.nan]])
+
+
+def test_the_least_exposed_track_hides_where_the_grid_allows():
+    bench = _bench()
+    inf = np.inf
+    # 5 stations x 5 offsets; the centre column is seen except at the ends, the left one hidden
+    seen = np.array([[1, 0, 0, 1, 1],
+                     [1, 0, 1, 1, 1],
+                     [1, 0, 1, 1, 1],
+                     [1, 0, 1, 1, 1],
+                     [1, 1, 0, 1, inf]], dtype=float)
+    exposed, track = bench.least_exposed_track(seen, 2, 1)
+    assert exposed == 0.0
+    np.testing.assert_array_equal(track, [2, 1, 1, 1, 2])
+    assert bench.least_exposed_track(seen, 2, 0)[0] == 3.0  # no turning: the straight column
+    assert bench.least_exposed_track(np.full((3, 3), inf), 1, 1)[0] == inf
+
+
 def test_height_and_angle_metrics_are_recomputed_from_the_record(pyrenees):
     flight = simulate(Scenario.paper(1_000_003, pyrenees), IFDSController())
     m = flight.metrics()

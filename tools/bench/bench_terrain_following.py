@@ -10,6 +10,13 @@ than the aircraft's climb limit and descending no steeper than its dive limit (a
 altitude of the profile) — and the fraction of its points inside the band. No planner flying
 that track can hold the band longer (it may hold it as long by other tracks).
 
+The exposure bound (an oracle that knows every radar, which the aircraft does not): the least
+exposed track at the band's lower edge through a corridor of stations across the start-goal line
+(1 km apart, offsets 500 m apart, within the ellipse of paths no longer than 1.05 x the paper
+IFDS's flight, turning at most 45 degrees off the line), each station at the time the cruise speed
+reaches it; found by dynamic programming over the stations. It says how much exposure the terrain
+lets a planner with perfect knowledge avoid.
+
     python tools/bench/bench_terrain_following.py [--terrain DEM ...] [--seeds 100]
         [--first-seed 1000000] [--policy PATH]
 """
@@ -56,6 +63,94 @@ def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> 
     z = lowest_profile(ground, distance, 0.5 * (low + high), climb, dive)
     agl = (z - ground)[1:]
     return float(np.mean((agl > low) & (agl < high))) if agl.size else 0.0
+
+
+def _shifted(cost: np.ndarray, k: int) -> np.ndarray:
+    out = np.full_like(cost, np.inf)
+    if k > 0:
+        out[k:] = cost[:-k]
+    elif k < 0:
+        out[:k] = cost[-k:]
+    else:
+        out[:] = cost
+    return out
+
+
+def least_exposed_track(seen: np.ndarray, centre: int, max_shift: int,
+                        shift_cost: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """Over a (stations, offsets) grid of 0 (hidden), 1 (seen), inf (not allowed): the track from
+    offset `centre` at the first station to `centre` at the last, moving at most `max_shift`
+    offsets per station, seen at the fewest stations plus shift_cost[|k|] per move of k offsets
+    (default none). Returns (seen stations, offset per station)."""
+    shift_cost = np.zeros(max_shift + 1) if shift_cost is None else np.asarray(shift_cost, float)
+    stations, offsets = seen.shape
+    cost = np.full(offsets, np.inf)
+    cost[centre] = seen[0, centre]
+    came_from = np.zeros((stations, offsets), dtype=np.int64)
+    for i in range(1, stations):
+        best, arg = np.full(offsets, np.inf), np.zeros(offsets, dtype=np.int64)
+        for k in range(-max_shift, max_shift + 1):
+            c = _shifted(cost, k) + shift_cost[abs(k)]
+            better = c < best
+            best[better], arg[better] = c[better], k
+        came_from[i] = np.arange(offsets) - arg
+        cost = best + seen[i]
+    track = np.empty(stations, dtype=np.int64)
+    track[-1] = centre
+    for i in range(stations - 1, 0, -1):
+        track[i - 1] = came_from[i, track[i]]
+    exposed = float(np.sum(seen[np.arange(stations), track])) if np.isfinite(cost[centre]) else float("inf")
+    return exposed, track
+
+
+def exposure_bound(scenario, max_length_m: float, clearance_m: float, station_m: float = 1000.0,
+                   offset_m: float = 500.0) -> dict:
+    """The oracle's least exposed corridor track (module docstring): its exposed share of the
+    stations, its length, and the same share along the straight line."""
+    terrain = scenario.terrain
+    a, b = np.asarray(scenario.start[:2], float), np.asarray(scenario.goal[:2], float)
+    d = float(np.linalg.norm(b - a))
+    along = (b - a) / d
+    across = np.array([-along[1], along[0]])
+    s = np.linspace(0.0, d, int(np.ceil(d / station_m)) + 1)
+    semi_major = 0.5 * max(max_length_m, d)
+    semi_minor = np.sqrt(semi_major ** 2 - (0.5 * d) ** 2)
+    m = int(semi_minor // offset_m)
+    o = np.arange(-m, m + 1) * offset_m
+    speed = scenario.aircraft.cruise_speed
+    seen = np.empty((s.size, o.size))
+    for i, si in enumerate(s):
+        xy = a + si * along + o[:, None] * across
+        # inside the ellipse of short enough paths, and on the map
+        width = semi_minor * np.sqrt(max(1.0 - ((si - 0.5 * d) / semi_major) ** 2, 0.0))
+        ok = (np.abs(o) <= width + 1e-6) & np.array([terrain.contains(x, y) for x, y in xy])
+        xy[~ok] = a
+        z = np.asarray(terrain.height(xy[:, 0], xy[:, 1])) + clearance_m
+        count = scenario.radars_seeing(np.column_stack([xy, z]), si / speed)
+        seen[i] = np.where(ok, (count > 0).astype(float), np.inf)
+    max_shift = int(round(station_m / offset_m))
+    extra = np.hypot(station_m, np.arange(max_shift + 1) * offset_m) - station_m  # metres a move adds
+
+    def track_for(weight: float) -> tuple[float, float]:
+        exposed, track = least_exposed_track(seen, m, max_shift, weight * extra / 1e3)
+        path = a + s[:, None] * along + o[track][:, None] * across
+        return exposed, float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+
+    # the least exposed track within the length budget: the lightest length weight (per km added)
+    # whose track fits, by bisection (the straight line, weight large, always fits)
+    best = track_for(0.0)
+    if best[1] > max_length_m:
+        low, high = 0.0, 64.0
+        best = track_for(high)
+        for _ in range(12):
+            mid = 0.5 * (low + high)
+            trial = track_for(mid)
+            if trial[1] <= max_length_m:
+                high, best = mid, trial
+            else:
+                low = mid
+    return {"exposure_frac": best[0] / s.size, "length_km": best[1] / 1e3,
+            "straight_line_exposure_frac": float(np.mean(seen[:, m]))}
 
 
 def summary(flights: list, bounds: list[float]) -> dict:
@@ -119,6 +214,10 @@ def run_terrain(terrain, seeds, policy, planners) -> dict:
         out[f"{name}-no-threats"] = summary(fl, bounds)
     straight = [band_bound(terrain, np.linspace(s.start[:2], s.goal[:2], 700), s.aircraft, s.band) for s in scenarios]
     out["straight_line_bound_in_band_frac"] = float(np.mean(straight))
+    if "ifds" in flights:
+        oracle = [exposure_bound(s, 1050.0 * f.metrics()["path_length_km"], s.band[0])
+                  for s, f in zip(scenarios, flights["ifds"])]
+        out["exposure_bound"] = {key: float(np.mean([x[key] for x in oracle])) for key in oracle[0]}
     out["must_show"] = must_shows(out)
     out["wall_time_s"] = round(time.perf_counter() - t0, 1)
     return out
