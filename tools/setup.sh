@@ -65,9 +65,11 @@ if ! "$VPY" -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '
 fi
 "${PIP[@]}" install "scikit-build-core>=0.10" "pybind11>=2.12" "cmake>=3.20" ninja
 
-# ---- rfppo itself, with its test extras; the C++ unit tests are built in the same tree
-log "building and installing rfppo"
+# ---- rfppo itself, with its test extras (RFPPO_EXTRAS, default test; tools/test.sh adds ray);
+# the C++ unit tests are built in the same tree
+EXTRAS=${RFPPO_EXTRAS:-test}
+log "building and installing rfppo[$EXTRAS]"
 # --config-settings, not its short form -C: Debian 12's pip 23.0 knows only the long one.
 "${PIP[@]}" install --no-build-isolation \
-  --config-settings=build-dir=build/py --config-settings=cmake.define.BUILD_TESTING=ON ".[test]"
+  --config-settings=build-dir=build/py --config-settings=cmake.define.BUILD_TESTING=ON ".[$EXTRAS]"
 log "done: activate with 'source .venv/bin/activate'"

@@ -11,7 +11,7 @@ if [ "${1:-}" = "--sanitize" ]; then
   sanitize=1
   shift
 fi
-bash tools/setup.sh
+RFPPO_EXTRAS=test,ray bash tools/setup.sh  # the Ray engine's tests need rfppo[ray]
 export PATH="$PWD/.venv/bin:$PATH"  # the installed console scripts and rfppo-plan
 status=0
 echo "== C++ tests (ctest)"

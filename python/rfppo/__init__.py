@@ -12,6 +12,7 @@ from rfppo.scenario import Scenario
 from rfppo.envs import EnvConfig
 from rfppo.terrain import Terrain
 from rfppo import envs as _envs
+from rfppo import suites  # named scenario suites (rfppo-eval --suite)
 
 _envs.register()
 
@@ -34,4 +35,5 @@ __all__ = [
     "get_num_threads",
     "set_num_threads",
     "simulate",
+    "suites",
 ]

@@ -26,7 +26,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from rfppo import _core, figures
+from rfppo import _core, figures, suites
 from rfppo.cli import _fail
 from rfppo.flight import PAPER_IFDS
 
@@ -258,16 +258,22 @@ def judge_aggregate(verdicts: list) -> dict[str, Any]:
     return out
 
 
-def build_report(config: dict[str, Any], scenarios: Sequence, flights: dict[str, list],
+def flight_rows(scenarios: Sequence, flights: dict[str, list]) -> dict[str, list[dict[str, Any]]]:
+    """{planner: one row per flight}: index, seed, status and Flight.metrics() (what the Ray
+    engine's workers return for the same flights)."""
+    return {name: [{"index": k, "seed": s.seed, "status": f.status, **f.metrics()}
+                   for k, (s, f) in enumerate(zip(scenarios, fl))] for name, fl in flights.items()}
+
+
+def build_report(config: dict[str, Any], rows: dict[str, list[dict[str, Any]]],
                  verdicts: dict[str, list] | None = None) -> dict[str, Any]:
     planners = {}
-    for name, fl in flights.items():
-        rows = []
-        for k, (scenario, flight) in enumerate(zip(scenarios, fl)):
-            rows.append({"index": k, "seed": scenario.seed, "status": flight.status, **flight.metrics()})
-            if verdicts is not None:
-                rows[-1]["jsbsim"] = verdicts[name][k]
-        planners[name] = {"scenarios": rows, "aggregate": aggregate(rows)}
+    for name, planner_rows in rows.items():
+        planner_rows = [dict(r) for r in planner_rows]
+        if verdicts is not None:
+            for r in planner_rows:
+                r["jsbsim"] = verdicts[name][r["index"]]
+        planners[name] = {"scenarios": planner_rows, "aggregate": aggregate(planner_rows)}
         if verdicts is not None:
             planners[name]["jsbsim"] = judge_aggregate(verdicts[name])
     return {"config": config, "versions": versions(), "machine": machine(), "planners": planners,
@@ -307,6 +313,11 @@ def report_markdown(report: dict[str, Any]) -> str:
     lines = [f"# rfppo evaluation: {cfg['scenario_source']}", ""]
     lines.append(f"{cfg['scenario_count']} scenarios on {cfg['terrain']}; policy `{cfg.get('policy') or '-'}`. "
                  "Means over all flights (failed ones included).")
+    if "ray" in cfg:
+        r = cfg["ray"]
+        lines.append(f"Flown on {cfg['engine']}: {r['batches']} batches of up to {r['batch_size']} scenarios over "
+                     f"{r['cpus']} CPUs; {r['retried_batches']} batch(es) retried after a worker died "
+                     "(each scenario counted once).")
     lines += ["", "## Table I (ours)", "",
               "| planner | path length (km) | max climb angle (°) | smoothness (rad²/step) |",
               "|---|---|---|---|"]
@@ -382,6 +393,11 @@ def _parse(argv):
     src.add_argument("--scenarios", type=int, metavar="N", help="Scenario.paper seeds --seed .. --seed+N-1 (default 10)")
     src.add_argument("--scenario-file", metavar="JSON", help="a JSON list of scenarios (Scenario.to_dict)")
     src.add_argument("--scenario-set", choices=SCENARIO_SETS, help="a named set (paper-table: the paper's Table I)")
+    src.add_argument("--suite", metavar="NAME", help="a named benchmark suite (" + ", ".join(suites.suite_names()) +
+                     ") or a suite file: its own terrain and scenarios; writes OUT/NAME.PLANNER.json per planner "
+                     "(docs/suites.md)")
+    src.add_argument("--compare", nargs="+", metavar="RESULT.json",
+                     help="print suite result files side by side and exit (nothing is flown)")
     parser.add_argument("--seed", type=int, default=1_000_000, help="first paper scenario seed (default 1000000, "
                         "the test seeds)")
     parser.add_argument("--planners", default="rfppo,ifds,rrt",
@@ -397,6 +413,11 @@ def _parse(argv):
                              "trained for it, the shipped one of that preset by default)")
     parser.add_argument("--fly", action="store_true",
                         help="also fly every flight in JSBSim with the preset's aircraft model (rfppo[jsbsim])")
+    parser.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                        help="fly the scenarios as Ray tasks: on a local Ray instance, or on the cluster at ADDRESS "
+                             "(HOST:PORT, or auto); pip install 'rfppo[ray]' (docs/distributed.md)")
+    parser.add_argument("--batch-size", type=int, metavar="N", help="scenarios per Ray task (default: about four "
+                        "tasks per CPU, at most 25)")
     parser.add_argument("--no-html", action="store_true", help="skip flight.html")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no table on stdout")
     return parser, parser.parse_args(argv)
@@ -419,7 +440,10 @@ def _scenarios(args, terrain) -> tuple[list, str]:
     """The scenarios the command line names, flown by --aircraft when given, and their source."""
     import rfppo
 
-    if args.scenario_file:
+    if args.suite:
+        suite = suites.load_suite(args.suite)
+        scenarios, source = suite.scenarios(terrain), f"suite {suite.name}"
+    elif args.scenario_file:
         scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
     elif args.scenario_set:
         scenarios, source = paper_table_scenarios(terrain), "the paper-table set"
@@ -434,9 +458,29 @@ def _scenarios(args, terrain) -> tuple[list, str]:
     return scenarios, source
 
 
+def _compare(prog: str, paths: Sequence[str]) -> int:
+    try:
+        results = [suites.load_result(p) for p in paths]
+    except (OSError, ValueError, KeyError) as err:
+        return _fail(prog, err)
+    print(suites.compare_table(results))
+    first: dict[tuple[str, str], int] = {}
+    for k, r in enumerate(results):  # each later result against the first of its suite and planner
+        key = (r["suite_sha256"], r["planner"])
+        if key not in first:
+            first[key] = k
+            continue
+        diff = suites.same_flights(results[first[key]]["runs"], r["runs"])
+        print(f"\n{paths[first[key]]} and {paths[k]}: " + ("the same flights, run by run (timings aside)" if not diff
+              else f"{len(diff)} differences, first: {diff[0]}"))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser, args = _parse(argv)
     prog = parser.prog
+    if args.compare:
+        return _compare(prog, args.compare)
     try:
         import rfppo
 
@@ -454,7 +498,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.seed < 0:
             raise ValueError(f"--seed must be >= 0, got {args.seed}")
         logs = _training_logs(args.training_log)
-        terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
+        if args.suite and args.terrain:
+            raise ValueError("--suite brings its own terrain: leave out --terrain")
+        if args.ray is not None and args.fly:
+            raise ValueError("--fly (JSBSim) runs in this process: leave out --ray")
+        if args.batch_size is not None and args.batch_size < 1:
+            raise ValueError(f"--batch-size must be >= 1, got {args.batch_size}")
+        if args.suite:
+            terrain = suites.load_suite(args.suite).terrain()
+        else:
+            terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
         scenarios, source = _scenarios(args, terrain)
         if not 0 <= args.figure_scenario < len(scenarios):
             raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
@@ -471,8 +524,32 @@ def main(argv: list[str] | None = None) -> int:
               "rrt_time_limit_s": args.rrt_time_limit, "figure_scenario": args.figure_scenario,
               "training_logs": {k: str(v) for k, v in logs.items()}}
     t0 = time.perf_counter()
-    flights = fly_all(scenarios, controllers, progress=not args.quiet)
+    config["engine"] = "local"
+    if args.ray is not None:
+        from rfppo import distributed
+
+        try:
+            joined = distributed.connect(args.ray)
+            if not args.quiet:
+                print(f"{prog}: flying on {joined}", file=sys.stderr)
+            rows, info = distributed.fly_rows(scenarios, planners, args.policy, args.rrt_time_limit, args.aircraft,
+                                              args.batch_size, progress=not args.quiet)
+        except (OSError, ValueError, RuntimeError) as err:  # ConnectionError is an OSError
+            return _fail(prog, err)
+        finally:
+            if distributed.ray_available():
+                distributed.shutdown()
+        config.update({"engine": f"ray ({args.ray})", "ray": info, "retried_batches": info["retried_batches"]})
+        # the figures' flights, flown here (the same physics: the same flights)
+        flights = {name: [None] * len(scenarios) for name in planners}
+        figure_flights = fly_all([scenarios[args.figure_scenario]], controllers, progress=False)
+        for name in planners:
+            flights[name][args.figure_scenario] = figure_flights[name][0]
+    else:
+        flights = fly_all(scenarios, controllers, progress=not args.quiet)
+        rows = flight_rows(scenarios, flights)
     config["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    config["created_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     verdicts = None
     if args.fly:
         t0 = time.perf_counter()
@@ -483,8 +560,15 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        report = build_report(config, scenarios, flights, verdicts)
+        report = build_report(config, rows, verdicts)
         (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        if args.suite:
+            suite = suites.load_suite(args.suite)
+            for name, p in report["planners"].items():
+                doc = suites.result_document(suite, name, p["scenarios"], p["aggregate"], config,
+                                             report["versions"], report["machine"])
+                (tmp / f"{suite.name}.{name}.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n",
+                                                               encoding="utf-8")
         table = report_markdown(report)
         written = figures.write_all(tmp, scenarios[args.figure_scenario],
                                     {name: fl[args.figure_scenario] for name, fl in flights.items()}, logs)

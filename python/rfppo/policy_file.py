@@ -82,10 +82,10 @@ def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
     return Path(path)
 
 
-def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
-    """A policy from a policy file, a training checkpoint or a run folder (its checkpoint's policy
-    file when there is one, else the checkpoint). Missing: FileNotFoundError; bad: ValueError."""
-    from rfppo.checkpoint import load_checkpoint, resolve_checkpoint_path
+def resolve_policy_file(path: str | os.PathLike) -> Path:
+    """The one file load_policy reads for `path`: the path itself, or for a run folder its
+    checkpoint's policy file when there is one, else the checkpoint. Missing: FileNotFoundError."""
+    from rfppo.checkpoint import resolve_checkpoint_path
 
     path = Path(path)
     if path.is_dir():
@@ -93,6 +93,15 @@ def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
         path = candidate if candidate.exists() else resolve_checkpoint_path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy or checkpoint at '{path}'")
+    return path
+
+
+def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
+    """A policy from a policy file, a training checkpoint or a run folder (its checkpoint's policy
+    file when there is one, else the checkpoint). Missing: FileNotFoundError; bad: ValueError."""
+    from rfppo.checkpoint import load_checkpoint
+
+    path = resolve_policy_file(path)
     if is_policy_file(path):
         return _core.PolicyFile.load(str(path))
     return policy_from_checkpoint(load_checkpoint(path), str(path))

@@ -372,13 +372,117 @@ def write_config(cfg: TrainConfig, out: Path) -> None:
     os.replace(tmp, out / "config.yaml")
 
 
+# ---------------------------------------------------------------------- seed sweeps
+
+
+def train_one_seed(seed: int, out_dir: str | os.PathLike, preset: str, values: dict[str, Any]) -> dict[str, Any]:
+    """One run of a sweep into out_dir: a fresh run, or (when out_dir holds its checkpoint, as after
+    a worker died) that run continued from the checkpoint. Returns where and how far it got."""
+    out = Path(out_dir)
+    t0 = time.perf_counter()
+    resumed = (out / "checkpoint.safetensors").exists()
+    if resumed:
+        payload = load_checkpoint(out)
+        cfg = saved_config(payload["config"])
+    else:
+        cfg, payload = make_config(preset, **{**values, "seed": int(seed)}), None
+        write_config(cfg, out)
+    result = Trainer(cfg, out, resume=payload).train(progress=False)
+    return {"seed": int(seed), "out_dir": str(out), "global_step": result["global_step"], "resumed": resumed,
+            "interrupted": result["interrupted"], "wall_time_s": round(time.perf_counter() - t0, 1)}
+
+
+def _validation_rows(progress: Path) -> list[dict[str, float]]:
+    rows = []
+    with open(progress, encoding="utf-8") as fh:
+        for line in fh:
+            row = json.loads(line)
+            if "eval/return_mean" in row:
+                rows.append(row)
+    return rows
+
+
+def seeds_summary(runs: list[dict[str, Any]], out_root: str | os.PathLike) -> dict[str, Any]:
+    """The seeds' validation curves side by side: per validation step (the steps every run
+    reached), mean, std, min and max of each eval/ metric over the seeds; written as
+    seeds_summary.json and the figure seeds_validation.png in out_root."""
+    root = Path(out_root)
+    curves = {r["seed"]: _validation_rows(Path(r["out_dir"]) / "progress.jsonl") for r in runs}
+    steps = sorted(set.intersection(*[{row["global_step"] for row in c} for c in curves.values()])) if curves else []
+    keys = sorted({k for c in curves.values() for row in c for k in row if k.startswith("eval/")})
+    table: dict[str, dict[str, list[float]]] = {k: {"mean": [], "std": [], "min": [], "max": []} for k in keys}
+    for step in steps:
+        for k in keys:
+            v = np.array([next(row[k] for row in c if row["global_step"] == step) for c in curves.values()
+                          if any(row["global_step"] == step and k in row for row in c)], dtype=np.float64)
+            for stat, fn in (("mean", np.mean), ("std", np.std), ("min", np.min), ("max", np.max)):
+                table[k][stat].append(float(fn(v)) if v.size else float("nan"))
+    final = {k: {str(seed): (c[-1][k] if c and k in c[-1] else None) for seed, c in curves.items()} for k in keys}
+    summary = {"seeds": [r["seed"] for r in runs], "runs": runs, "steps": steps, "curves": table, "final": final}
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = root / "seeds_summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, root / "seeds_summary.json")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [k for k in ("eval/success_rate", "eval/return_mean") if k in table] or keys[:1]
+    fig, axes = plt.subplots(1, max(len(shown), 1), figsize=(5.5 * max(len(shown), 1), 3.8), squeeze=False)
+    for ax, k in zip(axes[0], shown):
+        for seed, c in curves.items():
+            ax.plot([row["global_step"] for row in c if k in row], [row[k] for row in c if k in row],
+                    lw=0.8, alpha=0.5, label=f"seed {seed}")
+        mean, std = np.array(table[k]["mean"]), np.array(table[k]["std"])
+        ax.plot(steps, mean, color="black", lw=2, label="mean")
+        ax.fill_between(steps, mean - std, mean + std, color="black", alpha=0.15, label="± std")
+        ax.set_xlabel("environment steps")
+        ax.set_title(k)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(root / "seeds_validation.png", dpi=120)
+    plt.close(fig)
+    return summary
+
+
+def _seed_range(text: str) -> list[int]:
+    a, sep, b = text.partition(":")
+    if not sep or not a.strip().isdigit() or not b.strip().isdigit() or int(b) <= int(a):
+        raise ValueError(f"--seeds takes A:B with integers 0 <= A < B (seeds A..B-1), got {text!r}")
+    return list(range(int(a), int(b)))
+
+
+def _sweep(args, values: dict[str, Any]) -> int:
+    seeds = _seed_range(args.seeds)
+    root = Path(args.out or "runs/seeds")
+    make_config(args.preset or "default", **{**values, "seed": seeds[0]})  # bad settings fail here, once
+    if args.ray is not None:
+        from rfppo import distributed
+
+        joined = distributed.connect(args.ray)
+        print(f"rfppo-train: {len(seeds)} seeds on {joined}", file=sys.stderr)
+        try:
+            runs, info = distributed.train_seeds(seeds, root, args.preset or "default", values, progress=not args.quiet)
+        finally:
+            distributed.shutdown()
+    else:
+        runs = [train_one_seed(s, root / f"seed-{s}", args.preset or "default", values) for s in seeds]
+        info = {"retried_runs": 0}
+    summary = seeds_summary(runs, root)
+    summary_short = {k: {"mean": v["mean"][-1], "std": v["std"][-1]} for k, v in summary["curves"].items() if v["mean"]}
+    print(json.dumps({"out": str(root), "seeds": seeds, **info, "final_validation": summary_short}, indent=2))
+    return 0
+
+
 # ---------------------------------------------------------------------- command line
 
 
 def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
     """--resume: the saved settings unchanged but for --total-steps (said on stderr)."""
     given = [flag for flag, value in (("--config", args.config), ("--preset", args.preset), ("--seed", args.seed),
-                                      ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs))
+                                      ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs),
+                                      ("--seeds", args.seeds), ("--ray", args.ray))
              if value is not None]
     given += [flag for flag, on in (("--no-key-points", args.no_key_points), ("--set", bool(args.set))) if on]
     if given:
@@ -414,6 +518,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="any other TrainConfig setting (YAML value), repeatable")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--seeds", metavar="A:B", help="train seeds A..B-1 apart, each into OUT/seed-N, then "
+                        "write OUT/seeds_summary.json and OUT/seeds_validation.png (mean and spread)")
+    parser.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                        help="with --seeds: run the seeds as Ray tasks on a local Ray instance, or on the cluster "
+                             "at ADDRESS (HOST:PORT, or auto); pip install 'rfppo[ray]'")
     args = parser.parse_args(argv)
     try:
         import yaml
@@ -442,13 +551,19 @@ def main(argv: list[str] | None = None) -> int:
                 values["key_points"] = False
             if args.aircraft:
                 values["env_config"] = {**values.get("env_config", {}), "aircraft": args.aircraft}
+            if args.seeds is not None:
+                if args.seed is not None:
+                    raise ValueError("--seeds and --seed exclude each other")
+                return _sweep(args, values)
+            if args.ray is not None:
+                raise ValueError("--ray runs a seed sweep: give --seeds A:B")
             cfg = make_config(args.preset or "default", **values)
             payload = None
             out = Path(args.out or "runs/train")
         write_config(cfg, out)
         trainer = Trainer(cfg, out, resume=payload)
         result = trainer.train(progress=not args.quiet)
-    except (OSError, ValueError, TypeError) as err:
+    except (OSError, ValueError, TypeError, RuntimeError) as err:  # ConnectionError is an OSError
         print(f"rfppo-train: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

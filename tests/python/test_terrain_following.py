@@ -14,7 +14,7 @@ from rfppo import FieldConfig, IFDSController, Scenario, Threat, simulate
 from rfppo.envs import TFTAEnv
 
 ROOT = Path(__file__).resolve().parents[2]
-UNSEEN = ROOT / "tests" / "data" / "srtm3_n43e007_maritime_alps.tif"
+UNSEEN = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"
 
 
 def _bench():

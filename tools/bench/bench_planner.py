@@ -100,7 +100,7 @@ def main() -> None:
                                  "ms_p90": 1e3 * float(np.percentile(times, 90)), "reachable_fraction": float(np.mean(answers))}
 
     # 500 km across the Tian Shan.
-    tianshan = rfppo.Terrain.load(HERE / "data" / "tianshan_gebco2023_15s.tif")
+    tianshan = rfppo.Terrain.load(rfppo.suites.DATA_DIR / "tianshan_gebco2023_15s.tif")
     rng = np.random.default_rng(0)
     long_pairs = []
     for _ in range(max(3, args.seeds // 2)):

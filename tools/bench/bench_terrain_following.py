@@ -36,7 +36,7 @@ import rfppo
 from rfppo import evaluation
 
 PLANNERS = ("rfppo-unfiltered", "rfppo", "ifds", "ifds-lookahead")
-UNSEEN = Path(__file__).resolve().parents[2] / "tests" / "data" / "srtm3_n43e007_maritime_alps.tif"
+UNSEEN = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"  # never trained or tuned on
 
 
 def lowest_profile(ground: np.ndarray, distance: np.ndarray, clearance: float, climb_gradient: float,
@@ -227,7 +227,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--terrain", nargs="+", action="append", metavar="DEM",
                         help="DEM file(s) of one terrain; repeat for more (default: the bundled map and "
-                             "tests/data/srtm3_n43e007_maritime_alps.tif, never trained on)")
+                             "rfppo/data/suites/srtm3_n43e007_maritime_alps.tif, never trained on)")
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument("--first-seed", type=int, default=1_000_000)
     parser.add_argument("--policy", help="policy file (default: the shipped one)")
