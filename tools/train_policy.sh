@@ -1,22 +1,26 @@
 #!/usr/bin/env bash
-# Maintainer script: trains the shipped policy with the default preset on the bundled map, copies
-# the best validation checkpoint, its config and its training curve into python/rfppo/data/, and
-# evaluates it (behind the safety filter, as PolicyController flies it, and bare) against IFDS on
-# the 100 test seeds (Scenario.paper 1000000-1000099).
-#   bash tools/train_policy.sh [--no-key-points] [--seed N]   (6 M steps with key points: 11.3 min
-#                                                              alone on the 2-core VM, docs/benchmarks.md)
+# Maintainer script: trains the shipped policy with the terrain-following preset on the bundled
+# map, copies the best validation checkpoint's policy file, its config and its training curve into
+# python/rfppo/data/, and evaluates it (behind the safety filter, as PolicyController flies it,
+# and bare) against IFDS on the 100 test seeds (Scenario.paper 1000000-1000099).
+#   bash tools/train_policy.sh [--seed N] [--total-steps N]   (16 M steps: ~55 min on the 2-core VM)
+#   bash tools/train_policy.sh --from DIR                     ship the run already in DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh >/dev/null
 out=runs/policy
-start=$(date +%s)
-.venv/bin/rfppo-train --preset default --out "$out" --quiet "$@"
-wall=$(( $(date +%s) - start ))
+if [ "${1:-}" = "--from" ]; then
+  out=$2
+else
+  start=$(date +%s)
+  .venv/bin/rfppo-train --preset terrain-following --out "$out" --quiet "$@"
+  wall=$(( $(date +%s) - start ))
+  echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"
+fi
 data=python/rfppo/data
 cp "$out/best.policy.safetensors" "$data/policy.safetensors"  # the policy file (rfppo-policy/1)
 cp "$out/config.yaml" "$data/policy_config.yaml"
 cp "$out/progress.jsonl" "$data/policy_training.jsonl"
-echo "training wall time: ${wall} s" | tee "$out/wall_time.txt"
 .venv/bin/pip install -q --no-build-isolation --config-settings=build-dir=build/py . >/dev/null  # ship the new files
 .venv/bin/rfppo-eval --policy "$data/policy.safetensors" --planners rfppo,rfppo-unfiltered,ifds --scenarios 100 --seed 1000000 \
   --no-html --quiet --out "$out/test_eval"

@@ -191,6 +191,9 @@ def must_shows(r: dict) -> dict:
             out["bare_smoothness_le_ifds"] = bare["smoothness_mean"] <= ifds["smoothness_mean"]
     if filt:
         out["filtered_no_collision"] = filt["terrain_collisions"] + filt["threat_collisions"] == 0
+    if ifds and "exposure_bound" in r:
+        # can any planner, even one knowing every radar, halve IFDS's exposure on these seeds?
+        out["exposure_half_ifds_possible_for_an_oracle"] = r["exposure_bound"]["exposure_frac"] <= 0.5 * ifds["exposure_frac"]
     if "ifds-lookahead-no-threats" in r:
         out["ifds_lookahead_no_threats_in_band_ge_40pct"] = r["ifds-lookahead-no-threats"]["in_band_frac"] >= 0.4
     return out
