@@ -64,6 +64,8 @@ const char* kHelp =
     "  --max-steps N           rfppo / ifds: step limit (default: 3 x the straight-line time)\n"
     "  --time-limit S          md-rrt: planning time in seconds (default 2)\n"
     "  --seed N                random seed: MD-RRT*'s, or the perception dropouts' (default 1)\n"
+    "  --exposure-weight W     md-rrt: cost += W x length of the steps a threat's radar sees (line of\n"
+    "                          sight over the terrain; default 0: threats only as obstacles)\n"
     "  --band LOW,HIGH         terrain-following clearance band in m (default 450,550)\n"
     "  --min-clearance M       minimum clearance of every edge / mission leg in m (default: the aircraft's,\n"
     "                          100 for paper, 150 for the transports)\n"
@@ -204,6 +206,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--dropout") o.dropout = number(0.0, 1.0);
     else if (a == "--max-steps") o.max_steps = static_cast<std::size_t>(number(1, 1e7));
     else if (a == "--time-limit") o.time_limit = number(1e-3, 3600.0);
+    else if (a == "--exposure-weight") o.config.exposure_weight = number(0.0, 1e6);
     else if (a == "--seed") o.seed = static_cast<std::uint64_t>(number(0, 4294967295.0));
     else if (a == "--band") {
       const auto b = numbers(value(), 2, a);

@@ -120,6 +120,7 @@ void bindPlanner(py::module_& m) {
              out["cost"] = p.hasSolution() ? py::object(py::float_(p.bestCost())) : py::object(py::none());
              out["iterations"] = p.iterations();
              out["nodes"] = p.nodeCount();
+             out["pruned_nodes"] = p.prunedCount();
              out["planning_time_s"] = elapsed;
              out["first_solution_time_s"] = p.firstSolutionTime() >= 0 ? py::object(py::float_(p.firstSolutionTime())) : py::object(py::none());
              out["first_solution_iterations"] = p.firstSolutionIterations();

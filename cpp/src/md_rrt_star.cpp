@@ -1,9 +1,12 @@
 #include "rfppo/md_rrt_star.hpp"
 
+#include "rfppo/radar.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <unordered_map>
 
 #include <ompl/base/PlannerData.h>
 #include <ompl/base/ProblemDefinition.h>
@@ -70,6 +73,11 @@ const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
                      [](C& c) -> bool& { return c.predict_threats; }),
       st::real<C>("threat_margin_m", "m", 0, kBig, "extra distance kept from R_obs",
                   [](C& c) -> double& { return c.threat_margin_m; }),
+      st::real<C>("exposure_weight", "", 0, kBig, "cost += this x horizontal length of the steps a radar sees "
+                  "(Alg 1's threat term, with line of sight; 0: threats only as obstacles)",
+                  [](C& c) -> double& { return c.exposure_weight; }),
+      st::boolean<C>("prune", "drop nodes that cannot improve the solution (cost + distance left > best cost)",
+                     [](C& c) -> bool& { return c.prune; }),
       st::integer<C>("seed", "", 0, 4294967295.0, "seed of the planner's random generator (ompl::RNG)",
                      [](C& c) -> std::uint32_t& { return c.seed; }),
       st::integer<C>("max_nodes", "", 1, 5e7, "tree size limit", [](C& c) -> std::size_t& { return c.max_nodes; }),
@@ -201,6 +209,9 @@ void MdRrtStar::clear() {
   ob::Planner::clear();
   if (nn_) nn_->clear();
   nodes_.clear();
+  free_.clear();
+  live_ = pruned_ = 0;
+  pruned_at_cost_ = INFINITY;
   best_goal_ = closest_ = nullptr;
   smoothed_.clear();
   smoothed_for_ = nullptr;
@@ -218,7 +229,59 @@ double MdRrtStar::segmentCost(const PathPoint& a, const PathPoint& b) const {
   const Eigen::Vector3d mid = 0.5 * (a.position + b.position);
   const double h = mid.z() - terrain_->heightClamped(mid.x(), mid.y());
   const double deviation = std::max(0.0, config_.band_low_m - h) + std::max(0.0, h - config_.band_high_m);
-  return (b.position - a.position).head<2>().norm() * (1.0 + config_.tf_weight * deviation / config_.tf_scale_m);
+  double weight = 1.0 + config_.tf_weight * deviation / config_.tf_scale_m;
+  if (config_.exposure_weight > 0.0 && radarsSeeing(*terrain_, threats_, 0.5 * (a.time_s + b.time_s), mid) > 0)
+    weight += config_.exposure_weight;
+  return (b.position - a.position).head<2>().norm() * weight;
+}
+
+MdRrtStar::Node* MdRrtStar::newNode() {
+  Node* n;
+  if (!free_.empty()) {
+    n = free_.back();
+    free_.pop_back();
+    *n = Node{};
+  } else {
+    nodes_.push_back(Node{});
+    n = &nodes_.back();
+  }
+  ++live_;
+  return n;
+}
+
+void MdRrtStar::prune() {
+  const double c_best = best_goal_->cost;
+  pruned_at_cost_ = c_best;
+  std::vector<Node*> doomed;
+  for (Node& n : nodes_) {
+    if (!n.alive || !n.parent) continue;
+    const double left = std::max(0.0, (n.state.position - goal_).head<2>().norm() - config_.goal_radius_m);
+    if (n.cost + left > c_best * (1.0 + 1e-12)) doomed.push_back(&n);
+  }
+  std::vector<Node*> stack;
+  for (Node* top : doomed) {
+    if (!top->alive) continue;  // already gone with an ancestor
+    auto& siblings = top->parent->children;
+    siblings.erase(std::remove(siblings.begin(), siblings.end(), top), siblings.end());
+    stack.assign(1, top);
+    while (!stack.empty()) {
+      Node* n = stack.back();
+      stack.pop_back();
+      stack.insert(stack.end(), n->children.begin(), n->children.end());
+      nn_->remove(n);
+      n->alive = false;
+      n->children.clear();
+      n->edge.clear();
+      n->edge.shrink_to_fit();
+      free_.push_back(n);
+      --live_;
+      ++pruned_;
+    }
+  }
+  if (closest_ && !closest_->alive) {
+    closest_ = best_goal_;
+    closest_distance_ = (best_goal_->state.position - goal_).norm();
+  }
 }
 
 bool MdRrtStar::stepValid(const PathPoint& a, const PathPoint& b) const {
@@ -322,9 +385,8 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   if (!t.contains(goal_.x(), goal_.y()) || goal_.z() < t.heightClamped(goal_.x(), goal_.y()))
     return ob::PlannerStatus::INVALID_GOAL;
   const auto t0 = std::chrono::steady_clock::now();
-  if (nodes_.empty()) {
-    nodes_.push_back(Node{});
-    Node* root = &nodes_.back();
+  if (live_ == 0) {
+    Node* root = newNode();
     root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_};
     nn_->add(root);
     updateSolution(root);
@@ -334,7 +396,11 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   const double near_radius = config_.rewire_radius_factor * range;
   Node query;
   std::vector<Node*> near;
-  while (!ptc && nodes_.size() < config_.max_nodes) {
+  while (!ptc) {
+    if (live_ >= config_.max_nodes) {  // full: make room by pruning, else stop
+      if (config_.prune && best_goal_) prune();
+      if (live_ >= config_.max_nodes) break;
+    }
     ++iterations_;
     query.state.position = sample();
     Node* nearest = nn_->nearest(&query);
@@ -366,8 +432,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
         edge = std::move(alt);
       }
     }
-    nodes_.push_back(Node{});
-    Node* node = &nodes_.back();
+    Node* node = newNode();
     node->state = edge.states.back();
     node->cost = best;
     node->parent = parent;
@@ -400,6 +465,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       updateSolution(x);
     }
     updateSolution(node);
+    if (config_.prune && best_goal_ && best_goal_->cost < 0.99 * pruned_at_cost_) prune();
     if (best_goal_ && first_solution_s_ < 0) {
       first_solution_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       first_solution_iterations_ = iterations_;
@@ -477,16 +543,25 @@ std::vector<PathPoint> MdRrtStar::closestPath() const { return closest_ ? pathTo
 
 void MdRrtStar::getPlannerData(ob::PlannerData& data) const {
   ob::Planner::getPlannerData(data);
-  ob::ScopedState<ob::RealVectorStateSpace> a(si_->getStateSpace()), b(si_->getStateSpace());
+  // PlannerData tells vertices apart by their state's address: one state per node, held until
+  // decoupleFromPlanner() has copied them into the PlannerData.
+  std::unordered_map<const Node*, ob::State*> states;
   for (const Node& n : nodes_) {
-    for (int i = 0; i < 3; ++i) b[i] = n.state.position[i];
-    if (!n.parent) {
-      data.addStartVertex(ob::PlannerDataVertex(b.get()));
-      continue;
-    }
-    for (int i = 0; i < 3; ++i) a[i] = n.parent->state.position[i];
-    data.addEdge(ob::PlannerDataVertex(a.get()), ob::PlannerDataVertex(b.get()));
+    if (!n.alive) continue;
+    ob::State* s = si_->allocState();
+    auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    for (int i = 0; i < 3; ++i) v->values[i] = n.state.position[i];
+    states[&n] = s;
   }
+  for (const Node& n : nodes_) {
+    if (!n.alive) continue;
+    if (!n.parent)
+      data.addStartVertex(ob::PlannerDataVertex(states[&n]));
+    else
+      data.addEdge(ob::PlannerDataVertex(states[n.parent]), ob::PlannerDataVertex(states[&n]));
+  }
+  data.decoupleFromPlanner();
+  for (auto& [node, s] : states) si_->freeState(s);
 }
 
 Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,

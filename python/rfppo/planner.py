@@ -80,7 +80,7 @@ class MdRrtStar:
             raise ValueError(f"max_iterations must be >= 0, got {max_iterations}")
         out = self._native.plan(s, float(heading), float(climb), float(start_time), g, list(threats),
                                 float(time_limit), int(max_iterations), bool(stop_at_first))
-        stats = {k: out[k] for k in ("cost", "iterations", "nodes", "planning_time_s", "first_solution_time_s",
+        stats = {k: out[k] for k in ("cost", "iterations", "nodes", "pruned_nodes", "planning_time_s", "first_solution_time_s",
                                      "first_solution_iterations", "closest_distance_m", "status")}
         return Plan(bool(out["found"]), out["positions"], out["tracks"], out["climbs"], out["times"], stats)
 

@@ -5,10 +5,13 @@
 #include <string>
 #include <vector>
 
+#include <ompl/base/PlannerData.h>
 #include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/util/Console.h>
 
 #include "rfppo/md_rrt_star.hpp"
+#include "rfppo/radar.hpp"
 
 using namespace rfppo;
 namespace ob = ompl::base;
@@ -109,6 +112,79 @@ TEST_F(MdRrtStarTest, CostNeverIncreasesWithMoreIterations) {
     previous = p.bestCost();
   }
   EXPECT_TRUE(std::isfinite(previous));
+}
+
+TEST_F(MdRrtStarTest, PruningDropsOnlyNodesThatCannotHelpAndTheTreeStaysWithinItsLimit) {
+  const auto t = hills();
+  const Eigen::Vector3d goal(22000, 20000, t->height(22000, 20000) + 500);
+  MdRrtStarConfig cfg;
+  cfg.max_nodes = 4000;
+  MdRrtStar p(t, AircraftConfig{}, cfg);
+  p.setQuery(above(*t, -22000, -20000, 0.7), 0.0, goal);
+  p.setup();
+  double previous = INFINITY;
+  std::size_t done = 0;
+  for (int round = 0; round < 8; ++round) {  // a long run in rounds: the same query continued
+    done += 1500;
+    p.solve(iterations(p, done));
+    EXPECT_LE(p.nodeCount(), cfg.max_nodes);
+    if (p.hasSolution()) {
+      EXPECT_LE(p.bestCost(), previous + 1e-9) << round;
+      previous = p.bestCost();
+    }
+  }
+  ASSERT_TRUE(std::isfinite(previous));
+  EXPECT_GT(p.prunedCount(), 0u);
+  // the tree OMPL sees: exactly the live nodes, each a lower bound within the best cost
+  ob::PlannerData data(p.getSpaceInformation());
+  p.getPlannerData(data);
+  EXPECT_EQ(data.numVertices(), p.nodeCount());
+  EXPECT_EQ(data.numEdges() + 1, p.nodeCount());
+  for (unsigned i = 0; i < data.numVertices(); ++i) {
+    const auto* v = data.getVertex(i).getState()->as<ob::RealVectorStateSpace::StateType>();
+    const double left = std::hypot(v->values[0] - goal.x(), v->values[1] - goal.y()) - 1500.0;
+    const double from_start = std::hypot(v->values[0] + 22000, v->values[1] + 20000);
+    EXPECT_LE(from_start + std::max(left, 0.0), p.bestCost() * (1 + 1e-9)) << i;  // inside the informed set
+  }
+  // without pruning the same run stops when the tree is full; with it, it went on searching
+  cfg.prune = false;
+  MdRrtStar q(t, AircraftConfig{}, cfg);
+  q.setQuery(above(*t, -22000, -20000, 0.7), 0.0, goal);
+  q.setup();
+  q.solve(iterations(q, done));
+  EXPECT_EQ(q.prunedCount(), 0u);
+  EXPECT_EQ(q.nodeCount(), cfg.max_nodes);
+  EXPECT_GT(p.iterations(), q.iterations());
+}
+
+TEST_F(MdRrtStarTest, TheExposureTermChargesExactlyTheStepsARadarSees) {
+  const auto t = hills();
+  Threat radar = Threat::make({0.0, 0.0, t->height(0, 0) + 15.0}, {100, 100, 100}, {1, 1, 1}, 50.0, 0.0, Motion{},
+                              40000.0);
+  MdRrtStarConfig cfg;
+  cfg.tf_weight = 0.0;
+  MdRrtStar plain(t, AircraftConfig{}, cfg);
+  cfg.exposure_weight = 3.0;
+  MdRrtStar charged(t, AircraftConfig{}, cfg);
+  const Eigen::Vector3d goal(20000, 0, t->height(20000, 0) + 3000);
+  for (MdRrtStar* p : {&plain, &charged}) p->setQuery(above(*t, -20000, 0, 0.0, 3000.0), 0.0, goal, {radar});
+  std::vector<PathPoint> path;
+  for (int k = 0; k <= 40; ++k) {
+    const double x = -20000.0 + 1000.0 * k;
+    path.push_back({{x, 0.0, t->height(x, 0.0) + (k % 2 ? 50.0 : 3000.0)}, 0.0, 0.0, 10.0 * k});
+  }
+  double expected = 0.0, seen_length = 0.0;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const double len = (path[k].position - path[k - 1].position).head<2>().norm();
+    expected += len;
+    if (radarsSeeing(*t, {radar}, 0.5 * (path[k].time_s + path[k - 1].time_s),
+                     0.5 * (path[k].position + path[k - 1].position)) > 0)
+      seen_length += len;
+  }
+  EXPECT_GT(seen_length, 0.0);
+  EXPECT_LT(seen_length, expected);  // some steps are masked
+  EXPECT_NEAR(plain.pathCost(path), expected, 1e-6);
+  EXPECT_NEAR(charged.pathCost(path), expected + 3.0 * seen_length, 1e-6);
 }
 
 TEST_F(MdRrtStarTest, AWallOfTerrainMakesTheGoalUnreachable) {

@@ -54,6 +54,8 @@ def test_plans_and_writes_csv_and_geojson(tmp_path, pyrenees):
     (["missing.tif", "--start", "1.1,42.1,500", "--goal", "1.1,42.9,500"], "missing.tif"),
     (["{map}", "--start", "1.1,42.1,10", "--goal", "1.1,42.9,500"], "under the ground"),
     (["{map}", "--start", "1.1,42.1,500", "--goal", "1.1,42.9,500", "--agl", "--threats", "nothere.json"], "nothere.json"),
+    (["{map}", "--start", "1.1,42.1,500", "--goal", "1.1,42.9,500", "--agl", "--exposure-weight", "-1"],
+     "--exposure-weight"),
 ])
 def test_bad_arguments_exit_non_zero_with_a_message(args, word):
     out = run(*[a.format(map=default_map_path()) for a in args])

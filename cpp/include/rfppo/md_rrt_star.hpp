@@ -41,8 +41,15 @@ struct MdRrtStarConfig {
   bool informed = true;            ///< sample the ellipse of the best solution (Alg 1)
   bool predict_threats = true;     ///< check threats at their predicted positions along the edge
   double threat_margin_m = 0.0;    ///< extra distance kept from R_obs
+  /// Alg 1's threat term: cost += exposure_weight * horizontal length of the steps some radar
+  /// sees (range and line of sight, radar.hpp) at their predicted time; 0: threats only as
+  /// obstacles
+  double exposure_weight = 0.0;
+  /// drop the nodes that cannot improve the solution (cost so far + horizontal distance left
+  /// > best cost) whenever the best cost has fallen by 1 %, and reuse their slots
+  bool prune = true;
   std::uint32_t seed = 1;
-  std::size_t max_nodes = 500000;
+  std::size_t max_nodes = 500000;  ///< tree size limit (with prune: pruned to make room, then stop)
   /// Throws std::invalid_argument naming a setting outside its range (mdRrtStarSettings()) or
   /// a band with low >= high.
   void validate() const;
@@ -97,7 +104,8 @@ class MdRrtStar : public ompl::base::Planner {
   /// The flown path to the node closest to the goal (a partial path when there is no solution).
   std::vector<PathPoint> closestPath() const;
   double closestDistanceToGoal() const { return closest_distance_; }
-  std::size_t nodeCount() const { return nodes_.size(); }
+  std::size_t nodeCount() const { return live_; }  ///< nodes in the tree (pruned ones not)
+  std::size_t prunedCount() const { return pruned_; }  ///< nodes pruned in this query so far
   std::size_t iterations() const { return iterations_; }
   double firstSolutionTime() const { return first_solution_s_; }
   std::size_t firstSolutionIterations() const { return first_solution_iterations_; }
@@ -109,6 +117,7 @@ class MdRrtStar : public ompl::base::Planner {
     Node* parent = nullptr;
     std::vector<Node*> children;
     std::vector<PathPoint> edge;  ///< the flown states from the parent (excluding its state)
+    bool alive = true;            ///< false: pruned, its slot free for reuse
   };
   struct Edge {
     std::vector<PathPoint> states;
@@ -124,6 +133,11 @@ class MdRrtStar : public ompl::base::Planner {
   double sampleAltitude(double x, double y);
   std::vector<PathPoint> pathTo(const Node* node) const;
   void updateSolution(Node* node);
+  Node* newNode();
+  /// Removes every node (and its subtree) whose cost + horizontal distance to the goal radius
+  /// exceeds the best cost: none of them can lie on a better path (the cost is at least the
+  /// horizontal length).
+  void prune();
 
   std::shared_ptr<const Terrain> terrain_;
   AircraftConfig aircraft_;
@@ -132,7 +146,10 @@ class MdRrtStar : public ompl::base::Planner {
   double start_time_ = 0.0;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   std::vector<Threat> threats_;
-  std::deque<Node> nodes_;
+  std::deque<Node> nodes_;      ///< every slot (alive or pruned); pointers into it stay valid
+  std::vector<Node*> free_;     ///< pruned slots for reuse
+  std::size_t live_ = 0, pruned_ = 0;
+  double pruned_at_cost_ = INFINITY;  ///< best cost at the last pruning
   std::shared_ptr<ompl::NearestNeighbors<Node*>> nn_;
   ompl::RNG rng_;
   std::shared_ptr<ompl::ProlateHyperspheroid> phs_;
