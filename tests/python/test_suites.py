@@ -115,3 +115,22 @@ def test_training_seeds_on_ray_each_get_a_run_folder_and_a_summary(tmp_path, cap
     assert (out / "seeds_validation.png").stat().st_size > 1000
     assert train.main(["--seeds", "5:5", "--out", str(out)]) == 2
     assert "--seeds takes A:B" in capsys.readouterr().err
+
+
+def test_a_seed_sweep_without_ray_and_a_rerun_continues_from_the_checkpoints(tmp_path, capsys):
+    from rfppo import train
+
+    out = tmp_path / "seeds"
+    settings = ["--set", "num_envs=2", "--set", "num_steps=64", "--set", "num_minibatches=2", "--set",
+                "eval_every=1", "--set", "eval_episodes=2", "--set", "compile=false"]
+    args = ["--seeds", "0:1", "--total-steps", "128", "--no-key-points", "--out", str(out), "--quiet"] + settings
+    assert train.main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["seeds"] == [0] and (out / "seeds_summary.json").is_file()
+    # as after a worker died: the run folder holds a checkpoint, so the seed continues from it
+    assert train.main(args) == 0
+    capsys.readouterr()
+    summary = json.loads((out / "seeds_summary.json").read_text())
+    assert summary["runs"][0]["resumed"] is True and summary["runs"][0]["global_step"] == 128
+    assert train.main(["--ray", "--out", str(out)]) == 2
+    assert "--ray runs a seed sweep" in capsys.readouterr().err
