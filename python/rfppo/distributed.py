@@ -132,7 +132,7 @@ def _worker_controllers(key: str, planners: list[str], policy_box: list, options
     if ("controllers:" + key) not in _WORKER_CACHE:
         import ray
 
-        from rfppo.evaluation import make_controllers
+        from rfppo.controllers import make_controllers
 
         policy = None
         if policy_box:
@@ -263,26 +263,26 @@ def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = 
 # ---------------------------------------------------------------------- training seeds
 
 
-def _train_seed(seed: int, out_dir: str, preset: str, overrides: dict, tracker) -> dict:
+def _train_seed(run_seed, seed: int, out_dir: str, preset: str, overrides: dict, tracker) -> dict:
     import ray
 
     ray.get(tracker.started.remote(seed, os.getpid()))
-    from rfppo.train import train_one_seed
-
-    return train_one_seed(seed, out_dir, preset, {**overrides, "torch_threads": 1})
+    return run_seed(seed, out_dir, preset, {**overrides, "torch_threads": 1})
 
 
-def train_seeds(seeds: Sequence[int], out_root: str | os.PathLike, preset: str, overrides: dict,
+def train_seeds(run_seed, seeds: Sequence[int], out_root: str | os.PathLike, preset: str, overrides: dict,
                 progress: bool = True) -> tuple[list[dict], dict]:
     """One training run per seed as a Ray task (1 CPU each, torch on one thread), each into
-    out_root/seed-N. Returns the finished runs and {"retried_runs", ...}."""
+    out_root/seed-N by run_seed(seed, out_dir, preset, settings) (rfppo.train.train_one_seed,
+    which continues from the folder's checkpoint when a retried task finds one). Returns the
+    finished runs and {"retried_runs"}."""
     ray = _ray()
     if not ray.is_initialized():
         raise RuntimeError("connect() to Ray first")
     tracker = ray.remote(num_cpus=0)(_AttemptTracker).remote()
     task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(_train_seed)
     root = Path(out_root)
-    pending = [task.remote(int(s), str(root / f"seed-{int(s)}"), preset, overrides, tracker) for s in seeds]
+    pending = [task.remote(run_seed, int(s), str(root / f"seed-{int(s)}"), preset, overrides, tracker) for s in seeds]
     bar = None
     if progress:
         from tqdm import tqdm

@@ -28,9 +28,9 @@ import numpy as np
 
 from rfppo import _core, figures, suites
 from rfppo.cli import _fail
+from rfppo.controllers import PLANNERS, make_controllers  # noqa: F401 (re-exported: the named planners)
 from rfppo.flight import PAPER_IFDS
 
-PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered", "ifds-lookahead", "rrt")
 SCENARIO_SETS = ("paper-table",)
 _AIRCRAFT_PRESETS = tuple(_core.Aircraft.presets())
 
@@ -116,27 +116,6 @@ def load_scenario_file(path: str | os.PathLike, terrain) -> list:
 
 
 # ---------------------------------------------------------------------- flying
-
-
-def make_controllers(planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0,
-                     aircraft: str | None = None) -> dict:
-    import rfppo
-
-    unknown = [p for p in planners if p not in PLANNERS]
-    if unknown or not planners:
-        raise ValueError(f"unknown planner(s) {', '.join(unknown) or '(none given)'}; choose from {', '.join(PLANNERS)}")
-    out: dict[str, Any] = {}
-    for name in planners:
-        if name in ("rfppo", "rfppo-unfiltered"):
-            out[name] = rfppo.PolicyController.load(policy, safety_filter=name == "rfppo", aircraft=aircraft)
-        elif name in ("ifds", "ifds-filtered"):
-            out[name] = rfppo.IFDSController(safety_filter=name == "ifds-filtered",
-                                             ground_field="paper")  # the paper's parameters and Eq 3
-        elif name == "ifds-lookahead":
-            out[name] = rfppo.IFDSController(ground_field="look-ahead")
-        else:
-            out[name] = rfppo.GlobalRRTController(time_limit=rrt_time_limit)
-    return out
 
 
 def fly_all(scenarios: Sequence, controllers: dict, progress: bool = True) -> dict[str, list]:
@@ -476,89 +455,37 @@ def _compare(prog: str, paths: Sequence[str]) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser, args = _parse(argv)
-    prog = parser.prog
-    if args.compare:
-        return _compare(prog, args.compare)
+def _fly_on_ray(prog: str, args, scenarios: list, planners: list[str], controllers: dict,
+                config: dict) -> tuple[dict, dict]:
+    """--ray: the rows from Ray tasks; the figures' flights flown here (the same physics, the same
+    flights). ConnectionError, ValueError or RuntimeError when Ray cannot do it."""
+    from rfppo import distributed
+
     try:
-        import rfppo
+        joined = distributed.connect(args.ray)
+        if not args.quiet:
+            print(f"{prog}: flying on {joined}", file=sys.stderr)
+        rows, info = distributed.fly_rows(scenarios, planners, args.policy, args.rrt_time_limit, args.aircraft,
+                                          args.batch_size, progress=not args.quiet)
+    finally:
+        if distributed.ray_available():
+            distributed.shutdown()
+    config.update({"engine": f"ray ({args.ray})", "ray": info, "retried_batches": info["retried_batches"]})
+    flights: dict[str, list] = {name: [None] * len(scenarios) for name in planners}
+    figure_flights = fly_all([scenarios[args.figure_scenario]], controllers, progress=False)
+    for name in planners:
+        flights[name][args.figure_scenario] = figure_flights[name][0]
+    return rows, flights
 
-        planners = [p.strip() for p in args.planners.split(",") if p.strip()]
-        controllers = make_controllers(planners, args.policy, args.rrt_time_limit, args.aircraft)
-        if args.fly:
-            from rfppo import jsbsim_judge
 
-            if (args.aircraft or "paper") not in jsbsim_judge.JSBSIM_MODELS:
-                raise ValueError(f"--fly needs a transport --aircraft ({', '.join(jsbsim_judge.JSBSIM_MODELS)}): "
-                                 "JSBSim has no model of the paper's kinematic aircraft")
-            jsbsim_judge.jsbsim_root()  # a clear error now when JSBSim is missing
-        if not (math.isfinite(args.rrt_time_limit) and args.rrt_time_limit > 0):
-            raise ValueError(f"--rrt-time-limit must be > 0 seconds, got {args.rrt_time_limit}")
-        if args.seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {args.seed}")
-        logs = _training_logs(args.training_log)
-        if args.suite and args.terrain:
-            raise ValueError("--suite brings its own terrain: leave out --terrain")
-        if args.ray is not None and args.fly:
-            raise ValueError("--fly (JSBSim) runs in this process: leave out --ray")
-        if args.batch_size is not None and args.batch_size < 1:
-            raise ValueError(f"--batch-size must be >= 1, got {args.batch_size}")
-        if args.suite:
-            terrain = suites.load_suite(args.suite).terrain()
-        else:
-            terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
-        scenarios, source = _scenarios(args, terrain)
-        if not 0 <= args.figure_scenario < len(scenarios):
-            raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
-        out = Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise ValueError(f"--out '{out}' exists and is not a folder")
-    except (OSError, ValueError, RuntimeError) as err:
-        return _fail(prog, err)
-
-    config = {"planners": planners, "aircraft": args.aircraft or "paper", "policy": controllers["rfppo"].source if "rfppo" in controllers else None,
-              "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
-              "scenario_source": source, "scenario_count": len(scenarios),
-              "seeds": [s.seed for s in scenarios], "ifds": dict(zip(("beta", "rho", "sigma", "theta"), PAPER_IFDS)),
-              "rrt_time_limit_s": args.rrt_time_limit, "figure_scenario": args.figure_scenario,
-              "training_logs": {k: str(v) for k, v in logs.items()}}
-    t0 = time.perf_counter()
-    config["engine"] = "local"
-    if args.ray is not None:
-        from rfppo import distributed
-
-        try:
-            joined = distributed.connect(args.ray)
-            if not args.quiet:
-                print(f"{prog}: flying on {joined}", file=sys.stderr)
-            rows, info = distributed.fly_rows(scenarios, planners, args.policy, args.rrt_time_limit, args.aircraft,
-                                              args.batch_size, progress=not args.quiet)
-        except (OSError, ValueError, RuntimeError) as err:  # ConnectionError is an OSError
-            return _fail(prog, err)
-        finally:
-            if distributed.ray_available():
-                distributed.shutdown()
-        config.update({"engine": f"ray ({args.ray})", "ray": info, "retried_batches": info["retried_batches"]})
-        # the figures' flights, flown here (the same physics: the same flights)
-        flights = {name: [None] * len(scenarios) for name in planners}
-        figure_flights = fly_all([scenarios[args.figure_scenario]], controllers, progress=False)
-        for name in planners:
-            flights[name][args.figure_scenario] = figure_flights[name][0]
-    else:
-        flights = fly_all(scenarios, controllers, progress=not args.quiet)
-        rows = flight_rows(scenarios, flights)
-    config["wall_time_s"] = round(time.perf_counter() - t0, 3)
-    config["created_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    verdicts = None
-    if args.fly:
-        t0 = time.perf_counter()
-        verdicts = judge_all(scenarios, flights, progress=not args.quiet)
-        config["jsbsim_wall_time_s"] = round(time.perf_counter() - t0, 3)
-    # Everything is written into a temporary folder beside --out and moved in at the end:
-    # an error or an interruption leaves no half-written report.
+def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, flights: dict, verdicts,
+                   logs: dict) -> str:
+    """report.json, the suite result files, report.md, the figures and flight.html, written into a
+    temporary folder beside `out` and moved in at the end: an error or an interruption leaves no
+    half-written report. Returns the markdown table."""
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    k = args.figure_scenario
     try:
         report = build_report(config, rows, verdicts)
         (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
@@ -570,24 +497,95 @@ def main(argv: list[str] | None = None) -> int:
                 (tmp / f"{suite.name}.{name}.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n",
                                                                encoding="utf-8")
         table = report_markdown(report)
-        written = figures.write_all(tmp, scenarios[args.figure_scenario],
-                                    {name: fl[args.figure_scenario] for name, fl in flights.items()}, logs)
+        shown = {name: fl[k] for name, fl in flights.items()}
+        written = figures.write_all(tmp, scenarios[k], shown, logs)
         if not args.no_html:
             from rfppo.view3d import flight_html
 
-            flight_html(tmp / "flight.html", scenarios[args.figure_scenario],
-                        {name: fl[args.figure_scenario] for name, fl in flights.items()})
+            flight_html(tmp / "flight.html", scenarios[k], shown)
             written.append("flight.html")
         figure_lines = "\n".join(f"![{Path(w).stem}]({w})" for w in written if w.endswith(".png"))
-        (tmp / "report.md").write_text(table + "\n## Figures (scenario " + str(args.figure_scenario) + ")\n\n" +
-                                       figure_lines + "\n", encoding="utf-8")
+        (tmp / "report.md").write_text(table + f"\n## Figures (scenario {k})\n\n" + figure_lines + "\n",
+                                       encoding="utf-8")
         out.mkdir(parents=True, exist_ok=True)
         for item in tmp.iterdir():
             os.replace(item, out / item.name)
-    except BaseException:
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    shutil.rmtree(tmp, ignore_errors=True)
+    return table
+
+
+def _checked_setup(args):
+    """Everything the command line names, checked before anything is flown: (planners,
+    controllers, terrain, scenarios, source, logs, out). Raises OSError/ValueError/RuntimeError."""
+    import rfppo
+
+    planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    controllers = make_controllers(planners, args.policy, args.rrt_time_limit, args.aircraft)
+    if args.fly:
+        from rfppo import jsbsim_judge
+
+        if (args.aircraft or "paper") not in jsbsim_judge.JSBSIM_MODELS:
+            raise ValueError(f"--fly needs a transport --aircraft ({', '.join(jsbsim_judge.JSBSIM_MODELS)}): "
+                             "JSBSim has no model of the paper's kinematic aircraft")
+        jsbsim_judge.jsbsim_root()  # a clear error now when JSBSim is missing
+    if not (math.isfinite(args.rrt_time_limit) and args.rrt_time_limit > 0):
+        raise ValueError(f"--rrt-time-limit must be > 0 seconds, got {args.rrt_time_limit}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    logs = _training_logs(args.training_log)
+    if args.suite and args.terrain:
+        raise ValueError("--suite brings its own terrain: leave out --terrain")
+    if args.ray is not None and args.fly:
+        raise ValueError("--fly (JSBSim) runs in this process: leave out --ray")
+    if args.batch_size is not None and args.batch_size < 1:
+        raise ValueError(f"--batch-size must be >= 1, got {args.batch_size}")
+    if args.suite:
+        terrain = suites.load_suite(args.suite).terrain()
+    else:
+        terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
+    scenarios, source = _scenarios(args, terrain)
+    if not 0 <= args.figure_scenario < len(scenarios):
+        raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out '{out}' exists and is not a folder")
+    return planners, controllers, terrain, scenarios, source, logs, out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser, args = _parse(argv)
+    prog = parser.prog
+    if args.compare:
+        return _compare(prog, args.compare)
+    try:
+        planners, controllers, terrain, scenarios, source, logs, out = _checked_setup(args)
+    except (OSError, ValueError, RuntimeError) as err:
+        return _fail(prog, err)
+    policy = next((c.source for n, c in controllers.items() if n.startswith("rfppo")), None)
+    config = {"planners": planners, "aircraft": args.aircraft or "paper", "policy": policy,
+              "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
+              "scenario_source": source, "scenario_count": len(scenarios),
+              "seeds": [s.seed for s in scenarios], "ifds": dict(zip(("beta", "rho", "sigma", "theta"), PAPER_IFDS)),
+              "rrt_time_limit_s": args.rrt_time_limit, "figure_scenario": args.figure_scenario,
+              "training_logs": {k: str(v) for k, v in logs.items()}, "engine": "local"}
+    t0 = time.perf_counter()
+    if args.ray is not None:
+        try:
+            rows, flights = _fly_on_ray(prog, args, scenarios, planners, controllers, config)
+        except (OSError, ValueError, RuntimeError) as err:  # ConnectionError is an OSError
+            return _fail(prog, err)
+    else:
+        flights = fly_all(scenarios, controllers, progress=not args.quiet)
+        rows = flight_rows(scenarios, flights)
+    config["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    config["created_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    verdicts = None
+    if args.fly:
+        t0 = time.perf_counter()
+        verdicts = judge_all(scenarios, flights, progress=not args.quiet)
+        config["jsbsim_wall_time_s"] = round(time.perf_counter() - t0, 3)
+    table = _write_outputs(args, out, config, scenarios, rows, flights, verdicts, logs)
     if not args.quiet:
         print(table)
         print(f"report: {out / 'report.md'} and {out / 'report.json'}; figures and flight.html in {out}/")

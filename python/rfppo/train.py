@@ -463,7 +463,8 @@ def _sweep(args, values: dict[str, Any]) -> int:
         joined = distributed.connect(args.ray)
         print(f"rfppo-train: {len(seeds)} seeds on {joined}", file=sys.stderr)
         try:
-            runs, info = distributed.train_seeds(seeds, root, args.preset or "default", values, progress=not args.quiet)
+            runs, info = distributed.train_seeds(train_one_seed, seeds, root, args.preset or "default", values,
+                                                 progress=not args.quiet)
         finally:
             distributed.shutdown()
     else:
