@@ -73,6 +73,8 @@ const SettingTable<EnvConfig>& envConfigSettings() {
            [](C& c) -> double& { return c.reward.turn_weight; });
     weight("band_weight", "terrain following (ours): times minus the distance outside the band, in band widths",
            [](C& c) -> double& { return c.reward.band_weight; });
+    weight("band_cap", "terrain following (ours): r_band saturates at this many band widths (0: no cap)",
+           [](C& c) -> double& { return c.reward.band_cap; });
     weight("exposure_weight", "terrain masking (ours): subtracted every step some radar sees the aircraft",
            [](C& c) -> double& { return c.reward.exposure_weight; });
     weight("track_turn_weight", "shaping (ours): times the squared track-angle change (rad^2)",
@@ -374,7 +376,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   t.r_shaping -= splitTurnPenalty(s.previous_track, st.track_rad, s.previous_climb, st.climb_rad, rw);
   s.previous_track = st.track_rad;
   s.previous_climb = st.climb_rad;
-  t.r_band = bandDeviationPenalty(h, sc.band_low_m, sc.band_high_m);
+  t.r_band = bandDeviationPenalty(h, sc.band_low_m, sc.band_high_m, config_.reward.band_cap);
   t.r_exposure = exposurePenalty(sim.detections());
   s.previous_distance = d_now;
   t.r_terminal = terminalReward(status, rw);

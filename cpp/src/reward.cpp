@@ -37,9 +37,10 @@ double turnPenalty(const Eigen::Vector3d& previous, const Eigen::Vector3d& direc
   return rw.turn_weight * turn * turn;
 }
 
-double bandDeviationPenalty(double h, double band_low, double band_high) {
+double bandDeviationPenalty(double h, double band_low, double band_high, double cap_widths) {
   const double width = band_high - band_low;
-  return -std::max(0.0, band_low - h) / width - std::max(0.0, h - band_high) / width;
+  const double outside = std::max(0.0, band_low - h) / width + std::max(0.0, h - band_high) / width;
+  return -(cap_widths > 0.0 ? std::min(outside, cap_widths) : outside);
 }
 
 double exposurePenalty(int detections) { return detections > 0 ? -1.0 : 0.0; }

@@ -131,6 +131,11 @@ TEST(TerrainFollowingReward, EachTermsSignAndZero) {
   EXPECT_DOUBLE_EQ(bandDeviationPenalty(650.0, 450.0, 550.0), -1.0);
   EXPECT_DOUBLE_EQ(bandDeviationPenalty(2550.0, 450.0, 550.0), -20.0);  // keeps growing (Eq 11 would not)
   EXPECT_DOUBLE_EQ(bandDeviationPenalty(250.0, 450.0, 550.0), -2.0);
+  // capped: the same below the cap, the cap beyond it, zero in the band
+  EXPECT_DOUBLE_EQ(bandDeviationPenalty(650.0, 450.0, 550.0, 3.0), -1.0);
+  EXPECT_DOUBLE_EQ(bandDeviationPenalty(2550.0, 450.0, 550.0, 3.0), -3.0);
+  EXPECT_DOUBLE_EQ(bandDeviationPenalty(-5000.0, 450.0, 550.0, 3.0), -3.0);
+  EXPECT_EQ(bandDeviationPenalty(500.0, 450.0, 550.0, 3.0), 0.0);
   // exposure: -1 when seen, by one radar or several
   EXPECT_EQ(exposurePenalty(0), 0.0);
   EXPECT_EQ(exposurePenalty(1), -1.0);

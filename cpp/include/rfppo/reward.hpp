@@ -24,6 +24,7 @@ struct RewardConfig {
   double turn_weight = 0.0;    ///< times the squared angle (rad^2) between consecutive flown directions
   // Terrain following (ours, docs/model.md 6.2; all off by default, so Eq 10-13 stay the paper's):
   double band_weight = 0.0;        ///< weight of r_band (bandDeviationPenalty)
+  double band_cap = 0.0;           ///< r_band saturates at this many band widths (0: no cap)
   double exposure_weight = 0.0;    ///< weight of r_exposure (exposurePenalty)
   double track_turn_weight = 0.0;  ///< times the squared track-angle change (rad^2)
   double climb_turn_weight = 0.0;  ///< times the squared climb-angle change (rad^2)
@@ -57,7 +58,7 @@ double turnPenalty(const Eigen::Vector3d& previous_direction, const Eigen::Vecto
 /// Ours: minus the distance outside the band (low, high), in band widths: -(low - h)+ / (high - low)
 /// - (h - high)+ / (high - low). Zero inside the band, growing linearly on both sides (unlike
 /// Eq 11's band part, which never exceeds delta above the band).
-double bandDeviationPenalty(double height_m, double band_low_m, double band_high_m);
+double bandDeviationPenalty(double height_m, double band_low_m, double band_high_m, double cap_widths = 0.0);
 
 /// Ours: -1 when some radar sees the aircraft (radar.hpp), else 0.
 double exposurePenalty(int detections);
