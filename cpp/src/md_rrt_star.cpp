@@ -68,6 +68,9 @@ const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
                   [](C& c) -> double& { return c.rewire_radius_factor; }),
       st::integer<C>("max_parent_candidates", "", 0, 1000, "near nodes tried by ChooseParent",
                      [](C& c) -> int& { return c.max_parent_candidates; }),
+      st::integer<C>("rewire_subtree_limit", "", 0, 100000,
+                     "rewire a node with children only if its subtree (at most this many nodes) can be re-flown "
+                     "(0: leaves only)", [](C& c) -> int& { return c.rewire_subtree_limit; }),
       st::boolean<C>("informed", "sample the ellipse of the best solution (Alg 1)", [](C& c) -> bool& { return c.informed; }),
       st::boolean<C>("predict_threats", "check threats at their predicted positions along each edge",
                      [](C& c) -> bool& { return c.predict_threats; }),
@@ -328,7 +331,15 @@ double MdRrtStar::sampleAltitude(double x, double y) {
 
 Eigen::Vector3d MdRrtStar::sample() {
   const Bounds b = terrain_->bounds();
-  if (rng_.uniform01() < (best_goal_ ? config_.goal_bias : config_.first_goal_bias)) return goal_;
+  if (rng_.uniform01() < (best_goal_ ? config_.goal_bias : config_.first_goal_bias)) {
+    if (!best_goal_) return goal_;
+    // once the goal is reached, a point of the goal region: new goal nodes whose ChooseParent
+    // can find cheaper parents (the goal itself would only extend the best goal node)
+    const double r = config_.goal_radius_m * std::sqrt(rng_.uniform01()), a = rng_.uniformReal(-M_PI, M_PI);
+    const double x = goal_.x() + r * std::cos(a), y = goal_.y() + r * std::sin(a);
+    if (terrain_->contains(x, y)) return {x, y, sampleAltitude(x, y)};
+    return goal_;
+  }
   double x = rng_.uniformReal(b.xmin, b.xmax), y = rng_.uniformReal(b.ymin, b.ymax);
   if (config_.informed && best_goal_) {
     // Alg 1 SampleInEllipse: any horizontal path of cost <= c_best lies in the ellipse with
@@ -396,6 +407,8 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   const double near_radius = config_.rewire_radius_factor * range;
   Node query;
   std::vector<Node*> near;
+  std::vector<const Node*> ancestors;
+  std::vector<Refly> refly;
   while (!ptc) {
     if (live_ >= config_.max_nodes) {  // full: make room by pruning, else stop
       if (config_.prune && best_goal_) prune();
@@ -407,6 +420,10 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     Edge edge = steer(nearest->state, query.state.position, config_.steer_steps);
     if (edge.states.empty()) continue;
     const PathPoint end = edge.states.back();
+    // A state the tree already holds (the same node flown the same way again) adds nothing, and
+    // piles of identical points make the GNAT's splits recurse without end: skip it.
+    query.state.position = end.position;
+    if ((nn_->nearest(&query)->state.position - end.position).squaredNorm() < 1.0) continue;
 
     // ChooseParent: the cheapest near node whose flown edge reaches the new state (from the
     // first solution on when rewire_after_first: plain RRT finds a first path fastest).
@@ -440,29 +457,40 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     parent->children.push_back(node);
     nn_->add(node);
 
-    // Rewire: a near *leaf* gets the new node as its parent when the flown edge reaching it is
-    // cheaper; the leaf then becomes the edge's arrival state (within the arrival tolerance of
-    // its old position). Inner nodes are not rewired: their children's edges start from their
-    // exact state, which another edge cannot reproduce, and an edge that cannot be flown is
-    // never used.
+    // Rewire: a near node gets the new node as its parent when the flown edge reaching it is
+    // cheaper; it then becomes the edge's arrival state (within the arrival tolerance of its old
+    // position). A node with children is rewired only when its whole subtree (at most
+    // rewire_subtree_limit nodes) can be flown again from the new states — each child edge
+    // re-flown toward the child's old position, re-timed and re-checked — with no node's cost
+    // rising; an edge that cannot be flown is never used.
+    if (!near.empty()) {
+      ancestors.clear();
+      for (const Node* a = node->parent; a; a = a->parent) ancestors.push_back(a);
+      std::sort(ancestors.begin(), ancestors.end());
+    }
     for (Node* x : near) {
-      if (x == parent || x == node || !x->parent || !x->children.empty()) continue;
+      if (x == parent || x == node || !x->parent) continue;
+      if (!x->children.empty() && (config_.rewire_subtree_limit == 0 ||
+                                   std::binary_search(ancestors.begin(), ancestors.end(), x)))
+        continue;  // (an ancestor of the new node cannot become its child)
       const double dist = (x->state.position - node->state.position).head<2>().norm();
       if (node->cost + dist >= x->cost) continue;
       Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
       if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
-      const PathPoint arrival = alt.states.back();
-      if (x == best_goal_ && (arrival.position - goal_).norm() > config_.goal_radius_m) continue;
+      if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
+      if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), refly)) continue;
       auto& siblings = x->parent->children;
       siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
-      nn_->remove(x);
       x->parent = node;
       node->children.push_back(x);
-      x->state = arrival;
-      x->cost = node->cost + alt.cost;
-      x->edge = std::move(alt.states);
-      nn_->add(x);
-      updateSolution(x);
+      for (Refly& r : refly) {
+        nn_->remove(r.node);
+        r.node->state = r.edge.back();
+        r.node->cost = r.cost;
+        r.node->edge = std::move(r.edge);
+        nn_->add(r.node);
+        updateSolution(r.node);
+      }
     }
     updateSolution(node);
     if (config_.prune && best_goal_ && best_goal_->cost < 0.99 * pruned_at_cost_) prune();
@@ -487,6 +515,28 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   pdef_->clearSolutionPaths();
   pdef_->addSolutionPath(solution, best_goal_ == nullptr, best_goal_ ? 0.0 : closest_distance_, getName());
   return best_goal_ ? ob::PlannerStatus::EXACT_SOLUTION : ob::PlannerStatus::APPROXIMATE_SOLUTION;
+}
+
+bool MdRrtStar::reflySubtree(Node* root, double root_cost, std::vector<PathPoint> root_edge,
+                             std::vector<Refly>& out) const {
+  out.clear();
+  out.push_back({root, root_cost, std::move(root_edge)});
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (out.size() + out[i].node->children.size() > static_cast<std::size_t>(config_.rewire_subtree_limit) + 1 &&
+        !out[i].node->children.empty())
+      return false;
+    const PathPoint from = out[i].edge.back();
+    const double from_cost = out[i].cost;
+    for (Node* c : out[i].node->children) {
+      const double d = (c->state.position - from.position).head<2>().norm();
+      Edge e = steer(from, c->state.position, static_cast<int>(std::ceil(d / step_length)) + 3);
+      if (!e.reached || e.states.empty() || from_cost + e.cost > c->cost + 1e-9) return false;
+      if (c == best_goal_ && (e.states.back().position - goal_).norm() > config_.goal_radius_m) return false;
+      out.push_back({c, from_cost + e.cost, std::move(e.states)});
+    }
+  }
+  return true;
 }
 
 std::vector<PathPoint> MdRrtStar::pathTo(const Node* node) const {

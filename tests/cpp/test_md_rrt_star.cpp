@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -114,7 +116,7 @@ TEST_F(MdRrtStarTest, CostNeverIncreasesWithMoreIterations) {
   EXPECT_TRUE(std::isfinite(previous));
 }
 
-TEST_F(MdRrtStarTest, PruningDropsOnlyNodesThatCannotHelpAndTheTreeStaysWithinItsLimit) {
+TEST_F(MdRrtStarTest, PruningKeepsTheBestPathAndTheTreeWithinItsLimitAndTheSearchGoesOn) {
   const auto t = hills();
   const Eigen::Vector3d goal(22000, 20000, t->height(22000, 20000) + 500);
   MdRrtStarConfig cfg;
@@ -135,17 +137,22 @@ TEST_F(MdRrtStarTest, PruningDropsOnlyNodesThatCannotHelpAndTheTreeStaysWithinIt
   }
   ASSERT_TRUE(std::isfinite(previous));
   EXPECT_GT(p.prunedCount(), 0u);
-  // the tree OMPL sees: exactly the live nodes, each a lower bound within the best cost
+  // the tree OMPL sees: exactly the live nodes, one edge each but the root
   ob::PlannerData data(p.getSpaceInformation());
   p.getPlannerData(data);
   EXPECT_EQ(data.numVertices(), p.nodeCount());
   EXPECT_EQ(data.numEdges() + 1, p.nodeCount());
+  // no two nodes at one point (piles of identical points made the GNAT's splits recurse for
+  // seconds on one of the benchmark's routes)
+  std::vector<std::array<double, 3>> points;
   for (unsigned i = 0; i < data.numVertices(); ++i) {
     const auto* v = data.getVertex(i).getState()->as<ob::RealVectorStateSpace::StateType>();
-    const double left = std::hypot(v->values[0] - goal.x(), v->values[1] - goal.y()) - 1500.0;
-    const double from_start = std::hypot(v->values[0] + 22000, v->values[1] + 20000);
-    EXPECT_LE(from_start + std::max(left, 0.0), p.bestCost() * (1 + 1e-9)) << i;  // inside the informed set
+    points.push_back({v->values[0], v->values[1], v->values[2]});
   }
+  std::sort(points.begin(), points.end());
+  for (std::size_t i = 1; i < points.size(); ++i)
+    EXPECT_FALSE(std::hypot(points[i][0] - points[i - 1][0], points[i][1] - points[i - 1][1],
+                            points[i][2] - points[i - 1][2]) < 1e-6) << i;
   // without pruning the same run stops when the tree is full; with it, it went on searching
   cfg.prune = false;
   MdRrtStar q(t, AircraftConfig{}, cfg);

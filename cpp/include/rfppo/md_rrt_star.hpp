@@ -38,6 +38,9 @@ struct MdRrtStarConfig {
   double altitude_span_m = 1500.0; ///< samples lie band_low .. band_high + span above the terrain
   double rewire_radius_factor = 1.5;  ///< near radius = factor * extension range
   int max_parent_candidates = 6;   ///< near nodes tried by ChooseParent
+  /// rewire a node with children only when its subtree has at most this many nodes, all of them
+  /// re-flown from the new states (0: leaves only)
+  int rewire_subtree_limit = 64;
   bool informed = true;            ///< sample the ellipse of the best solution (Alg 1)
   bool predict_threats = true;     ///< check threats at their predicted positions along the edge
   double threat_margin_m = 0.0;    ///< extra distance kept from R_obs
@@ -119,6 +122,17 @@ class MdRrtStar : public ompl::base::Planner {
     std::vector<PathPoint> edge;  ///< the flown states from the parent (excluding its state)
     bool alive = true;            ///< false: pruned, its slot free for reuse
   };
+  struct Refly {  ///< a node's new cost and flown edge while its subtree is re-flown
+    Node* node;
+    double cost;
+    std::vector<PathPoint> edge;
+  };
+  /// Flies `root`'s subtree again from root's new edge (cost root_cost): every child edge toward
+  /// the child's old position, re-timed and re-checked. False (out unusable) when an edge does not
+  /// arrive, a cost would rise, the goal node would leave the goal region, or the subtree has more
+  /// than rewire_subtree_limit nodes.
+  struct Edge;
+  bool reflySubtree(Node* root, double root_cost, std::vector<PathPoint> root_edge, std::vector<Refly>& out) const;
   struct Edge {
     std::vector<PathPoint> states;
     double cost = 0.0;
