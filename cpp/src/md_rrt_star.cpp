@@ -449,6 +449,9 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
         edge = std::move(alt);
       }
     }
+    query.state.position = edge.states.back().position;  // ChooseParent's edge may end elsewhere
+    if (parent != nearest && (nn_->nearest(&query)->state.position - query.state.position).squaredNorm() < 1.0)
+      continue;
     Node* node = newNode();
     node->state = edge.states.back();
     node->cost = best;
@@ -478,6 +481,9 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
       if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
       if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
+      query.state.position = alt.states.back().position;  // never onto another node
+      const Node* there = nn_->nearest(&query);
+      if (there != x && (there->state.position - query.state.position).squaredNorm() < 1.0) continue;
       if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), refly)) continue;
       auto& siblings = x->parent->children;
       siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
