@@ -109,15 +109,15 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     # Terrain following and masking (docs/model.md 6.2): the look-ahead ground field, the band
     # term that keeps growing away from the band, the radar-exposure term, turns and pitch
-    # changes charged apart, Eq 12 on the threat's volume. Not yet the shipped policy's recipe
-    # (docs/benchmarks.md, "Terrain following").
+    # changes charged apart, Eq 12 on the threat's volume, a = 0 passing threats beside them.
+    # The shipped policy's recipe (its best validation checkpoint; docs/benchmarks.md).
     "terrain-following": {
-        "total_steps": 12_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "total_steps": 16_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
         "compile": True,
         "env_config": {"ground_field": "look-ahead", "progress_weight": 0.0, "progress_gain": 100.0,
                        "step_cost": 0.1, "track_turn_weight": 40.0, "climb_turn_weight": 5.0, "w_h": 0.0,
-                       "band_weight": 0.3, "band_cap": 3.0, "exposure_weight": 0.05, "threat_on_volume": True,
-                       "w_p": 0.1, "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -600.0,
+                       "band_weight": 0.3, "exposure_weight": 0.1, "threat_on_volume": True, "w_p": 0.1,
+                       "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0,
                        # a = 0 passes threats beside them, not over them (theta 0: Eq 5's horizontal
                        # tangent; rho, sigma 2: measured best fixed pair for it, docs/model.md 6.2)
                        "action_rho": 2.0, "action_sigma": 2.0, "action_theta": 0.0},

@@ -1,5 +1,5 @@
 """Checkpoints and policy files never run code when read; the old pickle format is refused with
-the way to convert it; the shipped policy flies exactly as before its conversion."""
+the way to convert it; the shipped policy gives the actions recorded when it was shipped."""
 
 import math
 import os
@@ -69,9 +69,9 @@ def test_the_command_lines_refuse_a_hostile_checkpoint_without_running_it(tmp_pa
 
 
 def _float64_reference_actions(path, observations):
-    """The actions as rfppo computed them when the shipped policy was the pickle policy.pt: the
-    actor in float64 numpy (x = W x + b per layer, ReLU between, tanh), here from the weights of
-    the policy file (read as plain tensors)."""
+    """The reference forward pass: the actor in float64 numpy (x = W x + b per layer, ReLU
+    between, tanh) from the weights of the policy file (read as plain tensors) — how rfppo
+    computed actions before the float32 C++ policy."""
     from safetensors.numpy import load_file
 
     t = load_file(str(path))
@@ -88,12 +88,12 @@ def _float64_reference_actions(path, observations):
     return np.stack(out)
 
 
-def test_the_shipped_policy_flies_as_before_its_conversion():
-    # observations of real flights and the old policy.pt's actions on them, recorded before the
-    # conversion (tests/data/README.md)
+def test_the_shipped_policy_gives_its_recorded_actions():
+    # observations of real flights and the shipped policy's actions on them, recorded when it was
+    # shipped (tests/data/README.md)
     ref = np.load(DATA / "shipped_policy_actions.npz")
-    # the shipped policy file holds the same weights and statistics, bit for bit: the old code
-    # path gives the recorded actions exactly
+    # the shipped file holds the same weights and statistics, bit for bit: the reference forward
+    # pass gives the recorded actions exactly
     np.testing.assert_array_equal(_float64_reference_actions(rfppo.policy.shipped_policy_path(), ref["observations"]),
                                   ref["actions"])
     # and PolicyController (the C++ policy in float32, as the training rollouts ran it) agrees

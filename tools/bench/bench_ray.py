@@ -1,11 +1,13 @@
 """The Ray engine against one process: the same scenarios (Scenario.paper test seeds on the
 bundled map) flown by the same planners, once by evaluation.fly_all in this process and once by
-distributed.fly_rows on a local Ray instance with 1 CPU and with all CPUs. Prints one JSON
-object: wall times, the speed-up, and the overhead Ray adds per scenario,
+distributed.fly_rows on a local Ray instance with 1 CPU and with all CPUs, each time cold (the
+workers import rfppo and load the terrain and controllers) and warm (the same scenarios again).
+Prints one JSON object: wall times, the speed-ups, the overhead Ray adds per scenario,
 
-    overhead = (T_ray(1 CPU) - T_one_process) / T_one_process
+    overhead = (T_ray(1 CPU, warm) - T_one_process) / T_one_process
 
-(Ray's start-up reported apart), and whether the flights were the same.
+and the fixed overhead apart (start-up + the cold run's extra over the warm one), and whether the
+flights were the same.
 
     python tools/bench/bench_ray.py [--scenarios 400] [--planners rfppo-unfiltered,ifds]
 """
@@ -22,17 +24,22 @@ import rfppo
 from rfppo import distributed, evaluation, suites
 
 
-def ray_run(scenarios, planners, cpus: int) -> tuple[dict, dict, float, float]:
+def ray_run(scenarios, planners, cpus: int) -> dict:
+    """Start-up, a cold run (workers import rfppo, load the terrain and the controllers), then the
+    same scenarios again on the warm workers."""
     t0 = time.perf_counter()
     distributed.connect("local", num_cpus=cpus)
-    startup = time.perf_counter() - t0
+    out = {"startup_s": time.perf_counter() - t0}
     try:
         t0 = time.perf_counter()
         rows, info = distributed.fly_rows(scenarios, planners, progress=False)
-        wall = time.perf_counter() - t0
+        out.update(cold_s=time.perf_counter() - t0, rows=rows, batches=info["batches"])
+        t0 = time.perf_counter()
+        warm_rows, _ = distributed.fly_rows(scenarios, planners, progress=False)
+        out.update(warm_s=time.perf_counter() - t0, warm_rows=warm_rows)
     finally:
         distributed.shutdown()
-    return rows, info, wall, startup
+    return out
 
 
 def main() -> int:
@@ -48,20 +55,21 @@ def main() -> int:
     local = evaluation.flight_rows(scenarios, evaluation.fly_all(scenarios, controllers, progress=False))
     t_local = time.perf_counter() - t0
     cpus = os.cpu_count() or 1
-    rows1, info1, t_ray1, start1 = ray_run(scenarios, planners, 1)
-    rowsn, infon, t_rayn, startn = ray_run(scenarios, planners, cpus)
-    same = all(suites.same_flights(local[p], rows1[p]) == [] and suites.same_flights(local[p], rowsn[p]) == []
-               for p in planners)
-    overhead = (t_ray1 - t_local) / t_local
+    one, all_cpus = ray_run(scenarios, planners, 1), ray_run(scenarios, planners, cpus)
+    same = all(suites.same_flights(local[p], r[k][p]) == [] for p in planners for r in (one, all_cpus)
+               for k in ("rows", "warm_rows"))
+    overhead = (one["warm_s"] - t_local) / t_local  # per scenario, once the workers are warm
+    fixed = one["startup_s"] + one["cold_s"] - one["warm_s"]  # start-up and the workers' first load
     print(json.dumps({
         "benchmark": "ray_engine", "scenarios": args.scenarios, "planners": planners,
         "one_process_s": round(t_local, 2),
-        "ray_1cpu_s": round(t_ray1, 2), "ray_1cpu_startup_s": round(start1, 2), "ray_1cpu_batches": info1["batches"],
-        f"ray_{cpus}cpu_s": round(t_rayn, 2), f"ray_{cpus}cpu_startup_s": round(startn, 2),
-        f"ray_{cpus}cpu_batches": infon["batches"],
-        "speedup_vs_one_process": round(t_local / t_rayn, 2),
+        "ray_1cpu": {k: round(v, 2) for k, v in one.items() if k.endswith("_s")} | {"batches": one["batches"]},
+        f"ray_{cpus}cpu": {k: round(v, 2) for k, v in all_cpus.items() if k.endswith("_s")} | {"batches": all_cpus["batches"]},
+        "speedup_warm_vs_one_process": round(t_local / all_cpus["warm_s"], 2),
+        "speedup_cold_vs_one_process": round(t_local / all_cpus["cold_s"], 2),
         "overhead_per_scenario_frac": round(overhead, 3), "overhead_target_met": overhead <= 0.10,
-        "overhead_per_scenario_ms": round(1e3 * (t_ray1 - t_local) / args.scenarios, 2),
+        "overhead_per_scenario_ms": round(1e3 * (one["warm_s"] - t_local) / args.scenarios, 2),
+        "fixed_overhead_s": round(fixed, 2),
         "same_flights": same,
         "machine": {"cpu": evaluation.machine()["cpu"], "cores": cpus, "python": platform.python_version()},
         "rfppo": rfppo.__version__,

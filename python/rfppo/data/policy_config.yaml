@@ -1,7 +1,7 @@
 env_id: rfppo/TFTA-v0
 num_envs: 32
 num_steps: 64
-total_steps: 6000000
+total_steps: 16000000
 seed: 0
 hidden: 64
 lr_actor: 0.0003
@@ -22,17 +22,26 @@ key_points: true
 key_point_iterations: 2000
 terrain: null
 env_config:
+  ground_field: look-ahead
   progress_weight: 0.0
   progress_gain: 100.0
   step_cost: 0.1
-  turn_weight: 40.0
-  w_h: 0.1
+  track_turn_weight: 40.0
+  climb_turn_weight: 5.0
+  w_h: 0.0
+  band_weight: 0.3
+  exposure_weight: 0.1
+  threat_on_volume: true
   w_p: 0.1
   w_o: 4.0
   goal_reward: 100.0
   crash_reward: -300.0
+  action_rho: 2.0
+  action_sigma: 2.0
+  action_theta: 0.0
 eval_every: 40
 eval_episodes: 128
 eval_seed: 900000
 checkpoint_every: 10
 torch_threads: 1
+compile: true
