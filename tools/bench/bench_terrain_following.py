@@ -55,6 +55,10 @@ def lowest_profile(ground: np.ndarray, distance: np.ndarray, clearance: float, c
 def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
     """Fraction of the track's points (after the first) where the lowest profile is in the band."""
     low, high = band
+    inside = np.array([terrain.contains(x, y) for x, y in xy], dtype=bool)
+    xy = xy[: int(np.argmin(inside)) if not inside.all() else len(xy)]  # a flight that left the map: up to there
+    if len(xy) < 2:
+        return 0.0
     ground = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=np.float64)
     distance = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
     altitude = float(np.median(ground)) + 0.5 * (low + high)
