@@ -99,7 +99,7 @@ class TrainConfig:
 
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # Tuned to learn quickly on two CPU cores (the shipped policy's recipe; docs/model.md §6 on
+    # Tuned to learn quickly on two CPU cores (the recipe of the policy shipped until 2026-12-16 and of the large-transport one; docs/model.md §6 on
     # why the env's reward weights differ from the paper's, docs/benchmarks.md for its numbers).
     "default": {
         "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
