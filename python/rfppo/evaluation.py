@@ -13,6 +13,7 @@ take-off, blind to the threats' motion, then flown). Every flight goes through
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -563,7 +564,13 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError, RuntimeError) as err:
         return _fail(prog, err)
     policy = next((c.source for n, c in controllers.items() if n.startswith("rfppo")), None)
+    policy_sha256 = None
+    if policy is not None:
+        from rfppo.policy_file import resolve_policy_file
+
+        policy_sha256 = hashlib.sha256(resolve_policy_file(policy).read_bytes()).hexdigest()
     config = {"planners": planners, "aircraft": args.aircraft or "paper", "policy": policy,
+              "policy_sha256": policy_sha256,
               "terrain": ", ".join(os.path.basename(s) for s in terrain.sources) or "the bundled map",
               "scenario_source": source, "scenario_count": len(scenarios),
               "seeds": [s.seed for s in scenarios], "ifds": dict(zip(("beta", "rho", "sigma", "theta"), PAPER_IFDS)),

@@ -109,7 +109,8 @@ def write_suite(path: Path, name: str, description: str, terrain_files: Sequence
 def result_document(suite: Suite, planner: str, rows: list[dict], aggregate: dict, config: dict[str, Any],
                     versions: dict, machine: dict) -> dict[str, Any]:
     return {"format": RESULT_FORMAT, "suite": suite.name, "suite_sha256": suite.sha256, "planner": planner,
-            "policy": config.get("policy"), "aircraft": config.get("aircraft"), "engine": config.get("engine"),
+            "policy": config.get("policy"), "policy_sha256": config.get("policy_sha256"),
+            "aircraft": config.get("aircraft"), "engine": config.get("engine"),
             "wall_time_s": config.get("wall_time_s"), "retried_batches": config.get("retried_batches", 0),
             "created_utc": config.get("created_utc"), "versions": versions, "machine": machine,
             "aggregate": aggregate, "runs": rows}

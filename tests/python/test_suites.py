@@ -134,3 +134,16 @@ def test_a_seed_sweep_without_ray_and_a_rerun_continues_from_the_checkpoints(tmp
     assert summary["runs"][0]["resumed"] is True and summary["runs"][0]["global_step"] == 128
     assert train.main(["--ray", "--out", str(out)]) == 2
     assert "--ray runs a seed sweep" in capsys.readouterr().err
+
+
+def test_the_recorded_suite_results_belong_to_the_shipped_suites():
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[2] / "docs" / "suite_results"
+    files = sorted(folder.glob("*.json.gz"))
+    assert len(files) >= 8
+    for path in files:
+        result = suites.load_result(path)
+        suite = suites.load_suite(result["suite"])
+        assert result["suite_sha256"] == suite.sha256, f"{path.name} was flown on another version of the suite"
+        assert [r["index"] for r in result["runs"]] == list(range(len(suite.scenario_dicts)))
