@@ -46,10 +46,10 @@ def median(values):
     return float(np.median(v)) if v else None
 
 
-def route_benchmark(terrain, pairs, time_limit, label):
+def route_benchmark(terrain, pairs, time_limit, label, params=None):
     ours_first, ompl_first, ours_runs, ompl_runs = [], [], [], []
     for k, (start, goal) in enumerate(pairs):
-        planner = rfppo.MdRrtStar(terrain, seed=k + 1)
+        planner = rfppo.MdRrtStar(terrain, **{**(params or {}), "seed": k + 1})
         first = planner.plan(start, goal, time_limit=max(time_limit, 5.0), stop_at_first=True)
         ours_first.append(first.stats["first_solution_time_s"])
         full = planner.plan(start, goal, time_limit=time_limit)
@@ -59,15 +59,21 @@ def route_benchmark(terrain, pairs, time_limit, label):
         ompl_runs.append({"found": peer["found"], **path_stats(terrain, peer["positions"])})
     def agg(runs, key):
         return median([r[key] for r in runs if r["found"]])
+
+    def spread(runs):  # 90th / 10th percentile of the path lengths across seeds
+        v = [r["length_km"] for r in runs if r["found"]]
+        return float(np.percentile(v, 90) / np.percentile(v, 10)) if v else None
     return {
         "routes": len(pairs),
         "mdrrt_first_solution_ms_median": 1e3 * median(ours_first),
         "ompl_informed_rrtstar_first_solution_ms_median": None if median(ompl_first) is None else 1e3 * median(ompl_first),
         f"after_{time_limit:g}_s": {
             "mdrrt": {"found": sum(r["found"] for r in ours_runs), "length_km_median": agg(ours_runs, "length_km"),
+                      "length_p90_over_p10": spread(ours_runs),
                       "tf_deviation_m_median": agg(ours_runs, "tf_deviation_m")},
             "ompl_informed_rrtstar": {"found": sum(r["found"] for r in ompl_runs),
                                       "length_km_median": agg(ompl_runs, "length_km"),
+                                      "length_p90_over_p10": spread(ompl_runs),
                                       "tf_deviation_m_median": agg(ompl_runs, "tf_deviation_m")},
         },
         "note": f"{label}: OMPL's paths are straight lines between states, not flyable by the aircraft model; "
@@ -79,10 +85,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--time", type=float, default=1.0)
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="an MD-RRT* setting for the route benchmarks (repeatable), e.g. tf_weight=0.02")
     args = parser.parse_args()
     pyrenees = rfppo.Terrain.default()
     pairs = [(s.start, s.goal) for s in (rfppo.Scenario.paper(k, pyrenees) for k in range(args.seeds))]
-    result = {"benchmark": "md_rrt_star", "route_100km": route_benchmark(pyrenees, pairs, args.time, "100 km")}
+    params = {}
+    for item in args.param:
+        name, _, value = item.partition("=")
+        params[name] = json.loads(value)
+    result = {"benchmark": "md_rrt_star", "params": params,
+              "route_100km": route_benchmark(pyrenees, pairs, args.time, "100 km", params)}
 
     # Key-point queries from states along IFDS flights.
     times, answers = [], []
@@ -112,7 +125,7 @@ def main() -> None:
         goal[2] = tianshan.height(goal[0], goal[1]) + 500.0
         long_pairs.append((start, goal))
     dist = [float(np.linalg.norm((g - s)[:2]) / 1e3) for s, g in long_pairs]
-    long = route_benchmark(tianshan, long_pairs, 2.0, "500 km")
+    long = route_benchmark(tianshan, long_pairs, 2.0, "500 km", params)
     long["route_km"] = dist
     result["route_500km_tianshan"] = long
     result["targets"] = {"first_solution_100km_ms": 50, "key_point_ms": 20, "first_solution_500km_ms": 1000}
