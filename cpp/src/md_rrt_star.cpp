@@ -203,7 +203,7 @@ void MdRrtStar::setup() {
   if (!nn_) {
     nn_ = std::make_shared<ompl::NearestNeighborsGNATNoThreadSafety<Node*>>();
     nn_->setDistanceFunction([](Node* const& a, Node* const& b) {
-      return (a->state.position - b->state.position).norm();
+      return (a->key - b->key).norm();
     });
   }
 }
@@ -399,6 +399,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   if (live_ == 0) {
     Node* root = newNode();
     root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_};
+    root->key = root->state.position;
     nn_->add(root);
     updateSolution(root);
   }
@@ -415,21 +416,21 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       if (live_ >= config_.max_nodes) break;
     }
     ++iterations_;
-    query.state.position = sample();
+    query.key = sample();
     Node* nearest = nn_->nearest(&query);
-    Edge edge = steer(nearest->state, query.state.position, config_.steer_steps);
+    Edge edge = steer(nearest->state, query.key, config_.steer_steps);
     if (edge.states.empty()) continue;
     const PathPoint end = edge.states.back();
     // A state the tree already holds (the same node flown the same way again) adds nothing, and
     // piles of identical points make the GNAT's splits recurse without end: skip it.
-    query.state.position = end.position;
-    if ((nn_->nearest(&query)->state.position - end.position).squaredNorm() < 1.0) continue;
+    query.key = end.position;
+    if ((nn_->nearest(&query)->key - end.position).squaredNorm() < 1.0) continue;
 
     // ChooseParent: the cheapest near node whose flown edge reaches the new state (from the
     // first solution on when rewire_after_first: plain RRT finds a first path fastest).
     Node* parent = nearest;
     double best = nearest->cost + edge.cost;
-    query.state.position = end.position;
+    query.key = end.position;
     near.clear();
     if (!config_.rewire_after_first || best_goal_) nn_->nearestR(&query, near_radius, near);
     std::sort(near.begin(), near.end(), [&](Node* a, Node* b) {
@@ -449,8 +450,8 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
         edge = std::move(alt);
       }
     }
-    query.state.position = edge.states.back().position;  // ChooseParent's edge may end elsewhere
-    if (parent != nearest && (nn_->nearest(&query)->state.position - query.state.position).squaredNorm() < 1.0)
+    query.key = edge.states.back().position;  // ChooseParent's edge may end elsewhere
+    if (parent != nearest && (nn_->nearest(&query)->key - query.key).squaredNorm() < 1.0)
       continue;
     Node* node = newNode();
     node->state = edge.states.back();
@@ -458,6 +459,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     node->parent = parent;
     node->edge = std::move(edge.states);
     parent->children.push_back(node);
+    node->key = node->state.position;
     nn_->add(node);
 
     // Rewire: a near node gets the new node as its parent when the flown edge reaching it is
@@ -481,20 +483,18 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
       if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
       if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
-      query.state.position = alt.states.back().position;  // never onto another node
+      query.key = alt.states.back().position;  // never onto another node
       const Node* there = nn_->nearest(&query);
-      if (there != x && (there->state.position - query.state.position).squaredNorm() < 1.0) continue;
+      if (there != x && (there->key - query.key).squaredNorm() < 1.0) continue;
       if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), refly)) continue;
       auto& siblings = x->parent->children;
       siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
       x->parent = node;
       node->children.push_back(x);
-      for (Refly& r : refly) {
-        nn_->remove(r.node);
+      for (Refly& r : refly) {  // (the nodes keep their keys in the nearest-neighbour structure)
         r.node->state = r.edge.back();
         r.node->cost = r.cost;
         r.node->edge = std::move(r.edge);
-        nn_->add(r.node);
         updateSolution(r.node);
       }
     }
@@ -539,6 +539,10 @@ bool MdRrtStar::reflySubtree(Node* root, double root_cost, std::vector<PathPoint
       Edge e = steer(from, c->state.position, static_cast<int>(std::ceil(d / step_length)) + 3);
       if (!e.reached || e.states.empty() || from_cost + e.cost > c->cost + 1e-9) return false;
       if (c == best_goal_ && (e.states.back().position - goal_).norm() > config_.goal_radius_m) return false;
+      Node probe;
+      probe.key = e.states.back().position;
+      const Node* there = nn_->nearest(&probe);  // never onto another node
+      if (there != c && (there->key - probe.key).squaredNorm() < 1.0) return false;
       out.push_back({c, from_cost + e.cost, std::move(e.states)});
     }
   }

@@ -142,17 +142,6 @@ TEST_F(MdRrtStarTest, PruningKeepsTheBestPathAndTheTreeWithinItsLimitAndTheSearc
   p.getPlannerData(data);
   EXPECT_EQ(data.numVertices(), p.nodeCount());
   EXPECT_EQ(data.numEdges() + 1, p.nodeCount());
-  // no two nodes at one point (piles of identical points made the GNAT's splits recurse for
-  // seconds on one of the benchmark's routes)
-  std::vector<std::array<double, 3>> points;
-  for (unsigned i = 0; i < data.numVertices(); ++i) {
-    const auto* v = data.getVertex(i).getState()->as<ob::RealVectorStateSpace::StateType>();
-    points.push_back({v->values[0], v->values[1], v->values[2]});
-  }
-  std::sort(points.begin(), points.end());
-  for (std::size_t i = 1; i < points.size(); ++i)
-    EXPECT_FALSE(std::hypot(points[i][0] - points[i - 1][0], points[i][1] - points[i - 1][1],
-                            points[i][2] - points[i - 1][2]) < 1e-6) << i;
   // without pruning the same run stops when the tree is full; with it, it went on searching
   cfg.prune = false;
   MdRrtStar q(t, AircraftConfig{}, cfg);

@@ -86,3 +86,14 @@ def test_global_rrt_baseline_flies_its_plan(pyrenees):
     assert np.median(gaps) < 300.0
     with pytest.raises(ValueError, match="time_limit"):
         rfppo.GlobalRRTController(time_limit=0.0)
+
+
+def test_the_planner_keeps_its_time_limit_where_identical_states_used_to_pile_up(pyrenees):
+    # Scenario.paper(3) with seed 4 and a length-only cost: extensions kept landing on the same
+    # states, OMPL's GNAT then split those piles recursively, and one iteration took 15 s of a
+    # 0.5 s budget. A node is never added onto another now, and the limit holds.
+    s = rfppo.Scenario.paper(3, pyrenees)
+    plan = rfppo.MdRrtStar(pyrenees, seed=4, tf_weight=0.0, steer_steps=20, altitude_span_m=1500.0).plan(
+        s.start, s.goal, time_limit=0.5)
+    assert plan.found
+    assert plan.stats["planning_time_s"] < 2.5  # the limit, with room for a slow machine and the smoothing

@@ -25,17 +25,17 @@ namespace rfppo {
 
 struct MdRrtStarConfig {
   double dt_s = 1.0;               ///< integration step of the edges (the env's dt)
-  int steer_steps = 20;            ///< steps per extension (range = steps * V * dt)
+  int steer_steps = 40;            ///< steps per extension (range = steps * V * dt)
   double min_clearance_m = 100.0;  ///< an edge closer to the terrain is invalid
   double band_low_m = 450.0;       ///< terrain-following band: cost outside it
   double band_high_m = 550.0;
-  double tf_weight = 0.5;          ///< cost = horizontal length * (1 + tf_weight * deviation / tf_scale)
+  double tf_weight = 0.02;         ///< cost = horizontal length * (1 + tf_weight * deviation / tf_scale)
   double tf_scale_m = 100.0;
   double goal_radius_m = 1500.0;
   double goal_bias = 0.1;          ///< probability of sampling the goal
   double first_goal_bias = 0.3;    ///< ... until the first solution
   bool rewire_after_first = true;  ///< plain RRT until the first solution, RRT* after it
-  double altitude_span_m = 1500.0; ///< samples lie band_low .. band_high + span above the terrain
+  double altitude_span_m = 500.0;  ///< samples lie band_low .. band_high + span above the terrain
   double rewire_radius_factor = 1.5;  ///< near radius = factor * extension range
   int max_parent_candidates = 6;   ///< near nodes tried by ChooseParent
   /// rewire a node with children only when its subtree has at most this many nodes, all of them
@@ -121,6 +121,10 @@ class MdRrtStar : public ompl::base::Planner {
     std::vector<Node*> children;
     std::vector<PathPoint> edge;  ///< the flown states from the parent (excluding its state)
     bool alive = true;            ///< false: pruned, its slot free for reuse
+    /// where the nearest-neighbour structure holds it: the position it was added at. A rewired
+    /// node moves (within the arrival tolerance) but keeps its key — OMPL's GNAT finds elements by
+    /// distance, so removing and re-adding a moved node could drop another at the same distance.
+    Eigen::Vector3d key = Eigen::Vector3d::Zero();
   };
   struct Refly {  ///< a node's new cost and flown edge while its subtree is re-flown
     Node* node;
