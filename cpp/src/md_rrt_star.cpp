@@ -64,6 +64,9 @@ const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
                      [](C& c) -> bool& { return c.rewire_after_first; }),
       st::real<C>("altitude_span_m", "m", 0, kBig, "samples lie from band_low_m to band_high_m + this above the terrain",
                   [](C& c) -> double& { return c.altitude_span_m; }),
+      st::real<C>("reachability_altitude_span_m", "m", 0, kBig,
+                  "altitude_span_m of Alg 2's reachability check (checkReachability)",
+                  [](C& c) -> double& { return c.reachability_altitude_span_m; }),
       st::real<C>("rewire_radius_factor", "", 1e-6, 1e3, "near radius = factor x extension range",
                   [](C& c) -> double& { return c.rewire_radius_factor; }),
       st::integer<C>("max_parent_candidates", "", 0, 1000, "near nodes tried by ChooseParent",
@@ -636,7 +639,9 @@ Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const Air
     at_goal.reachable = true;  // already within the goal radius
     return at_goal;
   }
-  MdRrtStar planner(std::move(terrain), aircraft, config);
+  MdRrtStarConfig reach = config;
+  reach.altitude_span_m = config.reachability_altitude_span_m;
+  MdRrtStar planner(std::move(terrain), aircraft, reach);
   planner.setQuery(state, time_s, goal, threats);
   Reachability r;
   // Stop at the first solution (reachable), or after the iteration budget (deterministic), or

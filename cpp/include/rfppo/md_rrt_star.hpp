@@ -36,6 +36,9 @@ struct MdRrtStarConfig {
   double first_goal_bias = 0.3;    ///< ... until the first solution
   bool rewire_after_first = true;  ///< plain RRT until the first solution, RRT* after it
   double altitude_span_m = 500.0;  ///< samples lie band_low .. band_high + span above the terrain
+  /// the same span for Alg 2's reachability check (checkReachability): room to climb over the
+  /// terrain ahead matters more there than a low route
+  double reachability_altitude_span_m = 1500.0;
   double rewire_radius_factor = 1.5;  ///< near radius = factor * extension range
   int max_parent_candidates = 6;   ///< near nodes tried by ChooseParent
   /// rewire a node with children only when its subtree has at most this many nodes, all of them
