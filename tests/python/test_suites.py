@@ -147,3 +147,16 @@ def test_the_recorded_suite_results_belong_to_the_shipped_suites():
         suite = suites.load_suite(result["suite"])
         assert result["suite_sha256"] == suite.sha256, f"{path.name} was flown on another version of the suite"
         assert [r["index"] for r in result["runs"]] == list(range(len(suite.scenario_dicts)))
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--ray", "--batch-size", "0"], "--batch-size must be >= 1"),
+    (["--terrain", "x.tif"], "--suite brings its own terrain"),
+    (["--ray", "--fly", "--aircraft", "large-transport"], "--fly (JSBSim) runs in this process"),
+    (["--ray", "nohost"], "HOST:PORT"),
+])
+def test_bad_suite_and_ray_arguments_are_one_clear_line(tmp_path, capsys, extra, words):
+    path = _small_suite(tmp_path, count=1)
+    rc = evaluation.main(["--suite", str(path), "--planners", "ifds", "--out", str(tmp_path / "x"), "--quiet"] + extra)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc != 0 and len(err) == 1 and words in err[0], err
