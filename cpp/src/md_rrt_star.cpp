@@ -64,6 +64,9 @@ const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
                      [](C& c) -> bool& { return c.rewire_after_first; }),
       st::real<C>("altitude_span_m", "m", 0, kBig, "samples lie from band_low_m to band_high_m + this above the terrain",
                   [](C& c) -> double& { return c.altitude_span_m; }),
+      st::real<C>("steer_route_fraction", "", 0, 1,
+                  "extensions are at least this share of the start-goal distance long (0: steer_steps only)",
+                  [](C& c) -> double& { return c.steer_route_fraction; }),
       st::real<C>("reachability_altitude_span_m", "m", 0, kBig,
                   "altitude_span_m of Alg 2's reachability check (checkReachability)",
                   [](C& c) -> double& { return c.reachability_altitude_span_m; }),
@@ -407,7 +410,10 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     updateSolution(root);
   }
   const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
-  const double range = config_.steer_steps * step_length;
+  // extension length: steer_steps, or a share of the start-goal distance on long routes
+  const int steer_steps = std::max(config_.steer_steps,
+      static_cast<int>(std::ceil(config_.steer_route_fraction * (goal_ - start_.position).head<2>().norm() / step_length)));
+  const double range = steer_steps * step_length;
   const double near_radius = config_.rewire_radius_factor * range;
   Node query;
   std::vector<Node*> near;
@@ -421,7 +427,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     ++iterations_;
     query.key = sample();
     Node* nearest = nn_->nearest(&query);
-    Edge edge = steer(nearest->state, query.key, config_.steer_steps);
+    Edge edge = steer(nearest->state, query.key, steer_steps);
     if (edge.states.empty()) continue;
     const PathPoint end = edge.states.back();
     // A state the tree already holds (the same node flown the same way again) adds nothing, and

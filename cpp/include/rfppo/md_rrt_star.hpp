@@ -26,6 +26,8 @@ namespace rfppo {
 struct MdRrtStarConfig {
   double dt_s = 1.0;               ///< integration step of the edges (the env's dt)
   int steer_steps = 40;            ///< steps per extension (range = steps * V * dt)
+  /// ... at least this share of the start-goal distance (long routes); 0: steer_steps only
+  double steer_route_fraction = 0.04;
   double min_clearance_m = 100.0;  ///< an edge closer to the terrain is invalid
   double band_low_m = 450.0;       ///< terrain-following band: cost outside it
   double band_high_m = 550.0;
