@@ -4,7 +4,7 @@ problems (positions only, straight-line edges, the same exact clearance checks):
 - 100 km routes (Scenario.paper start/goal) on the bundled map: time to the first feasible
   path, and the path after equal time (length, terrain-following deviation);
 - key-point reachability queries from states along IFDS flights (Alg 2);
-- 500 km routes across the Tian Shan (tools/bench/data, GEBCO 2023 15").
+- 500 km routes across the Tian Shan (rfppo/data/suites/tianshan_gebco2023_15s.tif, GEBCO 2023 15").
 
 Prints one JSON object.  python tools/bench/bench_planner.py [--seeds 10] [--time 1.0]
 """
