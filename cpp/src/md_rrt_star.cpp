@@ -244,6 +244,13 @@ double MdRrtStar::segmentCost(const PathPoint& a, const PathPoint& b) const {
   return (b.position - a.position).head<2>().norm() * weight;
 }
 
+bool MdRrtStar::occupied(const Eigen::Vector3d& p, const Node* except) const {
+  Node probe;
+  probe.key = p;
+  const Node* there = nn_->nearest(&probe);
+  return there && there != except && (there->key - p).squaredNorm() < 1.0;
+}
+
 MdRrtStar::Node* MdRrtStar::newNode() {
   Node* n;
   if (!free_.empty()) {
@@ -432,8 +439,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
     const PathPoint end = edge.states.back();
     // A state the tree already holds (the same node flown the same way again) adds nothing, and
     // piles of identical points make the GNAT's splits recurse without end: skip it.
-    query.key = end.position;
-    if ((nn_->nearest(&query)->key - end.position).squaredNorm() < 1.0) continue;
+    if (occupied(end.position, nullptr)) continue;
 
     // ChooseParent: the cheapest near node whose flown edge reaches the new state (from the
     // first solution on when rewire_after_first: plain RRT finds a first path fastest).
@@ -459,8 +465,8 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
         edge = std::move(alt);
       }
     }
-    query.key = edge.states.back().position;  // ChooseParent's edge may end elsewhere
-    if (parent != nearest && (nn_->nearest(&query)->key - query.key).squaredNorm() < 1.0)
+    // ChooseParent's edge may end elsewhere
+    if (parent != nearest && occupied(edge.states.back().position, nullptr))
       continue;
     Node* node = newNode();
     node->state = edge.states.back();
@@ -492,9 +498,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
       if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
       if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
-      query.key = alt.states.back().position;  // never onto another node
-      const Node* there = nn_->nearest(&query);
-      if (there != x && (there->key - query.key).squaredNorm() < 1.0) continue;
+      if (occupied(alt.states.back().position, x)) continue;  // never onto another node
       if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), refly)) continue;
       auto& siblings = x->parent->children;
       siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
@@ -548,10 +552,7 @@ bool MdRrtStar::reflySubtree(Node* root, double root_cost, std::vector<PathPoint
       Edge e = steer(from, c->state.position, static_cast<int>(std::ceil(d / step_length)) + 3);
       if (!e.reached || e.states.empty() || from_cost + e.cost > c->cost + 1e-9) return false;
       if (c == best_goal_ && (e.states.back().position - goal_).norm() > config_.goal_radius_m) return false;
-      Node probe;
-      probe.key = e.states.back().position;
-      const Node* there = nn_->nearest(&probe);  // never onto another node
-      if (there != c && (there->key - probe.key).squaredNorm() < 1.0) return false;
+      if (occupied(e.states.back().position, c)) return false;  // never onto another node
       out.push_back({c, from_cost + e.cost, std::move(e.states)});
     }
   }

@@ -208,15 +208,16 @@ def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = 
                          "(save it with Terrain.save first)")
     terrain_files = _file_payload(sources)
     terrain_digest = _digest(terrain_files)
-    policy_box, controllers_key = [], hashlib.sha256(repr((list(planners), rrt_time_limit, aircraft)).encode())
+    # the workers' controllers are cached under the planners, their settings and the policy's bytes
+    policy_box, policy_digest = [], ""
     if any(p in ("rfppo", "rfppo-unfiltered") for p in planners):
         from rfppo.policy import shipped_policy_path
 
         path = resolve_policy_file(policy) if policy is not None else Path(shipped_policy_path(aircraft or "paper"))
         files = _file_payload([path])
-        controllers_key.update(_digest(files).encode())
+        policy_digest = _digest(files)
         policy_box = [ray.put(files)]
-    key = controllers_key.hexdigest()
+    key = hashlib.sha256(repr((list(planners), rrt_time_limit, aircraft, policy_digest)).encode()).hexdigest()
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
     size = batch_size or default_batch_size(len(scenarios), cpus)
     items = [(k, s.to_dict()) for k, s in enumerate(scenarios)]

@@ -416,12 +416,12 @@ def _training_logs(items: Sequence[str] | None) -> dict[str, Path]:
     return out
 
 
-def _scenarios(args, terrain) -> tuple[list, str]:
-    """The scenarios the command line names, flown by --aircraft when given, and their source."""
+def _scenarios(args, terrain, suite=None) -> tuple[list, str]:
+    """The scenarios the command line names (`suite`: the loaded --suite), flown by --aircraft when
+    given, and their source."""
     import rfppo
 
-    if args.suite:
-        suite = suites.load_suite(args.suite)
+    if suite is not None:
         scenarios, source = suite.scenarios(terrain), f"suite {suite.name}"
     elif args.scenario_file:
         scenarios, source = load_scenario_file(args.scenario_file, terrain), f"scenario file {args.scenario_file}"
@@ -480,7 +480,7 @@ def _fly_on_ray(prog: str, args, scenarios: list, planners: list[str], controlle
 
 
 def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, flights: dict, verdicts,
-                   logs: dict) -> str:
+                   logs: dict, suite=None) -> str:
     """report.json, the suite result files, report.md, the figures and flight.html, written into a
     temporary folder beside `out` and moved in at the end: an error or an interruption leaves no
     half-written report. Returns the markdown table."""
@@ -490,8 +490,7 @@ def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, f
     try:
         report = build_report(config, rows, verdicts)
         (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-        if args.suite:
-            suite = suites.load_suite(args.suite)
+        if suite is not None:
             for name, p in report["planners"].items():
                 doc = suites.result_document(suite, name, p["scenarios"], p["aggregate"], config,
                                              report["versions"], report["machine"])
@@ -518,7 +517,7 @@ def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, f
 
 def _checked_setup(args):
     """Everything the command line names, checked before anything is flown: (planners,
-    controllers, terrain, scenarios, source, logs, out). Raises OSError/ValueError/RuntimeError."""
+    controllers, terrain, scenarios, source, logs, out, suite). Raises OSError/ValueError/RuntimeError."""
     import rfppo
 
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
@@ -541,17 +540,18 @@ def _checked_setup(args):
         raise ValueError("--fly (JSBSim) runs in this process: leave out --ray")
     if args.batch_size is not None and args.batch_size < 1:
         raise ValueError(f"--batch-size must be >= 1, got {args.batch_size}")
-    if args.suite:
-        terrain = suites.load_suite(args.suite).terrain()
+    suite = suites.load_suite(args.suite) if args.suite else None
+    if suite is not None:
+        terrain = suite.terrain()
     else:
         terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
-    scenarios, source = _scenarios(args, terrain)
+    scenarios, source = _scenarios(args, terrain, suite)
     if not 0 <= args.figure_scenario < len(scenarios):
         raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out '{out}' exists and is not a folder")
-    return planners, controllers, terrain, scenarios, source, logs, out
+    return planners, controllers, terrain, scenarios, source, logs, out, suite
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -560,7 +560,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.compare:
         return _compare(prog, args.compare)
     try:
-        planners, controllers, terrain, scenarios, source, logs, out = _checked_setup(args)
+        planners, controllers, terrain, scenarios, source, logs, out, suite = _checked_setup(args)
     except (OSError, ValueError, RuntimeError) as err:
         return _fail(prog, err)
     policy = next((c.source for n, c in controllers.items() if n.startswith("rfppo")), None)
@@ -592,7 +592,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         verdicts = judge_all(scenarios, flights, progress=not args.quiet)
         config["jsbsim_wall_time_s"] = round(time.perf_counter() - t0, 3)
-    table = _write_outputs(args, out, config, scenarios, rows, flights, verdicts, logs)
+    table = _write_outputs(args, out, config, scenarios, rows, flights, verdicts, logs, suite)
     if not args.quiet:
         print(table)
         print(f"report: {out / 'report.md'} and {out / 'report.json'}; figures and flight.html in {out}/")

@@ -408,13 +408,13 @@ def seeds_summary(runs: list[dict[str, Any]], out_root: str | os.PathLike) -> di
     seeds_summary.json and the figure seeds_validation.png in out_root."""
     root = Path(out_root)
     curves = {r["seed"]: _validation_rows(Path(r["out_dir"]) / "progress.jsonl") for r in runs}
-    steps = sorted(set.intersection(*[{row["global_step"] for row in c} for c in curves.values()])) if curves else []
+    by_step = {seed: {row["global_step"]: row for row in c} for seed, c in curves.items()}
+    steps = sorted(set.intersection(*[set(rows) for rows in by_step.values()])) if by_step else []
     keys = sorted({k for c in curves.values() for row in c for k in row if k.startswith("eval/")})
     table: dict[str, dict[str, list[float]]] = {k: {"mean": [], "std": [], "min": [], "max": []} for k in keys}
     for step in steps:
         for k in keys:
-            v = np.array([next(row[k] for row in c if row["global_step"] == step) for c in curves.values()
-                          if any(row["global_step"] == step and k in row for row in c)], dtype=np.float64)
+            v = np.array([rows[step][k] for rows in by_step.values() if k in rows[step]], dtype=np.float64)
             for stat, fn in (("mean", np.mean), ("std", np.std), ("min", np.min), ("max", np.max)):
                 table[k][stat].append(float(fn(v)) if v.size else float("nan"))
     final = {k: {str(seed): (c[-1][k] if c and k in c[-1] else None) for seed, c in curves.items()} for k in keys}

@@ -55,7 +55,7 @@ def lowest_profile(ground: np.ndarray, distance: np.ndarray, clearance: float, c
 def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
     """Fraction of the track's points (after the first) where the lowest profile is in the band."""
     low, high = band
-    inside = np.array([terrain.contains(x, y) for x, y in xy], dtype=bool)
+    inside = np.asarray(terrain.contains(xy[:, 0], xy[:, 1]), dtype=bool)
     xy = xy[: int(np.argmin(inside)) if not inside.all() else len(xy)]  # a flight that left the map: up to there
     if len(xy) < 2:
         return 0.0
@@ -127,7 +127,7 @@ def exposure_bound(scenario, max_length_m: float, clearance_m: float, station_m:
         xy = a + si * along + o[:, None] * across
         # inside the ellipse of short enough paths, and on the map
         width = semi_minor * np.sqrt(max(1.0 - ((si - 0.5 * d) / semi_major) ** 2, 0.0))
-        ok = (np.abs(o) <= width + 1e-6) & np.array([terrain.contains(x, y) for x, y in xy])
+        ok = (np.abs(o) <= width + 1e-6) & np.asarray(terrain.contains(xy[:, 0], xy[:, 1]), dtype=bool)
         xy[~ok] = a
         z = np.asarray(terrain.height(xy[:, 0], xy[:, 1])) + clearance_m
         count = scenario.radars_seeing(np.column_stack([xy, z]), si / speed)

@@ -157,6 +157,9 @@ class MdRrtStar : public ompl::base::Planner {
   std::vector<PathPoint> pathTo(const Node* node) const;
   void updateSolution(Node* node);
   Node* newNode();
+  /// True when a node other than `except` is held (by its key) within 1 m of p: a state the tree
+  /// already has, where a new one would add nothing and piles of them stall OMPL's GNAT.
+  bool occupied(const Eigen::Vector3d& p, const Node* except) const;
   /// Removes every node (and its subtree) whose cost + horizontal distance to the goal radius
   /// exceeds the best cost: none of them can lie on a better path (the cost is at least the
   /// horizontal length).
