@@ -75,12 +75,18 @@ const SettingTable<EnvConfig>& envConfigSettings() {
            [](C& c) -> double& { return c.reward.band_weight; });
     weight("band_cap", "terrain following (ours): r_band saturates at this many band widths (0: no cap)",
            [](C& c) -> double& { return c.reward.band_cap; });
+    weight("in_band_weight", "terrain following (ours): added on a step inside the band (part of r_shaping)",
+           [](C& c) -> double& { return c.reward.in_band_weight; });
     weight("exposure_weight", "terrain masking (ours): subtracted every step some radar sees the aircraft",
            [](C& c) -> double& { return c.reward.exposure_weight; });
     weight("track_turn_weight", "shaping (ours): times the squared track-angle change (rad^2)",
            [](C& c) -> double& { return c.reward.track_turn_weight; });
     weight("climb_turn_weight", "shaping (ours): times the squared climb-angle change (rad^2)",
            [](C& c) -> double& { return c.reward.climb_turn_weight; });
+    weight("margin_weight", "foresight (ours): times minus the proposed action's predicted shortfall of the safety "
+           "filter's margin, in margin_scale_m (at most 1)", [](C& c) -> double& { return c.reward.margin_weight; });
+    t.push_back(st::real<C>("margin_scale_m", "m", kTiny, kBig, "foresight (ours): a predicted shortfall this large gives "
+                            "r_margin = -1", [](C& c) -> double& { return c.reward.margin_scale_m; }));
     t.push_back(st::boolean<C>("threat_on_volume", "Eq 12 on the distance scaled from Eq 1's F (ours) instead of the "
                                "distance to the centre", [](C& c) -> bool& { return c.reward.threat_on_volume; }));
     t.push_back(st::real<C>("action_beta", "", kTiny, kBig, "beta at a = 0 (the IFDS baseline's)",
@@ -340,6 +346,8 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   const Scenario& sc = sim.scenario();
   const RewardConfig& rw = config_.reward;
   const FieldAction fa = config_.action.map(action);
+  // Foresight: the proposal judged by the safety filter's look-ahead before it is flown (only when weighted).
+  const double margin = rw.margin_weight > 0.0 ? sim.proposalMargin(fa, config_.safety) : INFINITY;
   const FlightStatus status = sim.step(fa);
   for (int a = 0; a < 4; ++a) {
     s.previous_action[a] = std::clamp(action[a], -1.0f, 1.0f);
@@ -377,7 +385,9 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   s.previous_track = st.track_rad;
   s.previous_climb = st.climb_rad;
   t.r_band = bandDeviationPenalty(h, sc.band_low_m, sc.band_high_m, config_.reward.band_cap);
+  t.r_shaping += rw.in_band_weight * inBandBonus(h, sc.band_low_m, sc.band_high_m);
   t.r_exposure = exposurePenalty(sim.detections());
+  t.r_margin = predictedMarginPenalty(margin, rw.margin_scale_m);
   s.previous_distance = d_now;
   t.r_terminal = terminalReward(status, rw);
   const double reward = totalReward(t, rw);  // Eq 10
@@ -391,6 +401,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   terms[5] = static_cast<float>(t.r_shaping);
   terms[6] = static_cast<float>(t.r_band);
   terms[7] = static_cast<float>(t.r_exposure);
+  terms[8] = static_cast<float>(t.r_margin);
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;

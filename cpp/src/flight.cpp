@@ -135,9 +135,7 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   last_filtered_ = false;
   FieldAction flown = action;
   if (safety_filter_) {
-    predicted_.clear();
-    for (int k : perceived_)
-      predicted_.push_back({threats_now_[static_cast<std::size_t>(k)], scenario_.threats[static_cast<std::size_t>(k)].r_obs_m});
+    predictThreats(predicted_);
     const SafetyDecision d = filterAction(scenario_, state_, predicted_, action, *safety_filter_);
     last_filtered_ = d.intervened;
     flight_.safety_filter_steps += d.intervened;
@@ -150,6 +148,18 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   const Eigen::Vector3d u =
       fieldVelocity(state_.position, scenario_.goal, seen_, terrain, flown, scenario_.aircraft, scenario_.field);
   return advance(state_.position + u * scenario_.dt_s, flown, t0, extra_decision_s);
+}
+
+void FlightSimulator::predictThreats(std::vector<PredictedThreat>& out) const {
+  out.clear();
+  for (int k : perceived_)
+    out.push_back({threats_now_[static_cast<std::size_t>(k)], scenario_.threats[static_cast<std::size_t>(k)].r_obs_m});
+}
+
+double FlightSimulator::proposalMargin(const FieldAction& action, const SafetyFilterConfig& config) {
+  action.validate();
+  predictThreats(predicted_);
+  return rfppo::proposalMargin(scenario_, state_, predicted_, action, config);
 }
 
 void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& config) {

@@ -43,6 +43,8 @@ double bandDeviationPenalty(double h, double band_low, double band_high, double 
   return -(cap_widths > 0.0 ? std::min(outside, cap_widths) : outside);
 }
 
+double inBandBonus(double h, double band_low, double band_high) { return h > band_low && h < band_high ? 1.0 : 0.0; }
+
 double exposurePenalty(int detections) { return detections > 0 ? -1.0 : 0.0; }
 
 double splitTurnPenalty(double previous_track, double track, double previous_climb, double climb,
@@ -65,10 +67,15 @@ double terminalReward(FlightStatus status, const RewardConfig& rw) {
   }
 }
 
+double predictedMarginPenalty(double margin_m, double scale_m) {
+  if (!(margin_m < 0.0)) return 0.0;  // the margin is kept
+  return -std::min(1.0, -margin_m / scale_m);
+}
+
 // Eq 10
 double totalReward(const RewardTerms& t, const RewardConfig& rw) {
   return rw.w_h * t.r_h + rw.w_o * t.r_obs + rw.w_p * t.r_p + rw.w_r * t.r_rrt + t.r_shaping + t.r_terminal +
-         rw.band_weight * t.r_band + rw.exposure_weight * t.r_exposure;
+         rw.band_weight * t.r_band + rw.exposure_weight * t.r_exposure + rw.margin_weight * t.r_margin;
 }
 
 }  // namespace rfppo

@@ -83,15 +83,21 @@ double predictedThreatMargin(const Scenario& sc, const AircraftState& start, con
   return margin;
 }
 
+double proposalMargin(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
+                      const FieldAction& proposed, const SafetyFilterConfig& config) {
+  if (threats.empty() || surelyClear(sc, state, threats, config)) return INFINITY;
+  Manoeuvre m;
+  m.action = proposed;
+  return predictedThreatMargin(sc, state, threats, m, config);
+}
+
 SafetyDecision filterAction(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                             const FieldAction& proposed, const SafetyFilterConfig& config) {
   proposed.validate();
   config.validate();
   Manoeuvre m;
   m.action = proposed;
-  SafetyDecision best{m, false, INFINITY};
-  if (threats.empty() || surelyClear(sc, state, threats, config)) return best;
-  best.predicted_margin_m = predictedThreatMargin(sc, state, threats, m, config);
+  SafetyDecision best{m, false, proposalMargin(sc, state, threats, proposed, config)};
   if (best.predicted_margin_m >= 0.0) return best;
 
   auto consider = [&](const Manoeuvre& candidate) {

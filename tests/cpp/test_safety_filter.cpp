@@ -105,6 +105,32 @@ TEST(SafetyFilter, TurnsAHeadOnHitIntoAFlightToTheGoal) {
   EXPECT_EQ(computeMetrics(filtered.flight(), s).safety_filter_steps, filtered.flight().safety_filter_steps);
 }
 
+TEST(SafetyFilter, TheProposalsMarginIsWhatTheFilterJudges) {
+  // A threat flying down the corridor: the simulator's margin of a weak proposal is the
+  // filter's own look-ahead of it (negative: the filter would step in), +infinity while the
+  // threat is beyond the horizon's reach, and asking for it changes nothing of the flight.
+  const Threat oncoming = sphere({-32000, 0, 800}, 2000, Motion::straight({-30, 0, 0}));
+  const FieldAction weak{1.0, 0.02, 0.02, 0.0};
+  Scenario s = corridor({oncoming});
+  FlightSimulator asked(s), plain(s);
+  const SafetyFilterConfig cfg;
+  std::vector<PredictedThreat> now;
+  asked.predictThreats(now);
+  ASSERT_EQ(now.size(), 1u);
+  const double margin = asked.proposalMargin(weak, cfg);
+  EXPECT_LT(margin, 0.0);
+  Manoeuvre proposal;
+  proposal.action = weak;
+  EXPECT_EQ(margin, predictedThreatMargin(s, asked.state(), now, proposal, cfg));
+  EXPECT_TRUE(filterAction(s, asked.state(), now, weak, cfg).intervened);
+  asked.step(weak);
+  plain.step(weak);
+  EXPECT_EQ(asked.state().position, plain.state().position);
+  Scenario far = corridor({sphere({30000, 60000, 800}, 2000)});
+  FlightSimulator distant(far);
+  EXPECT_EQ(distant.proposalMargin(weak, cfg), INFINITY);
+}
+
 TEST(SafetyFilter, BadSettingsAreRefusedByName) {
   auto expectMessage = [](SafetyFilterConfig c, const std::string& word) {
     try {

@@ -156,13 +156,27 @@ TEST(TerrainFollowingReward, EachTermsSignAndZero) {
   const double low = threatVolumeDistance(threatFunction(column, {3000, 0, 500}), 2000, 2000);
   const double high = threatVolumeDistance(threatFunction(column, {3000, 0, 3000}), 2000, 2000);
   EXPECT_LT(high - low, 0.1 * (Eigen::Vector3d(3000, 0, 3000).norm() - Eigen::Vector3d(3000, 0, 500).norm()));
+  // in the band: 1 strictly inside (as the metrics count it), 0 on and beyond its edges
+  EXPECT_EQ(inBandBonus(500.0, 450.0, 550.0), 1.0);
+  EXPECT_EQ(inBandBonus(450.0, 450.0, 550.0), 0.0);
+  EXPECT_EQ(inBandBonus(449.0, 450.0, 550.0), 0.0);
+  EXPECT_EQ(inBandBonus(551.0, 450.0, 550.0), 0.0);
+  // foresight: zero while the predicted margin holds, linear in the shortfall, -1 at most
+  EXPECT_EQ(predictedMarginPenalty(INFINITY, 1000.0), 0.0);
+  EXPECT_EQ(predictedMarginPenalty(0.0, 1000.0), 0.0);
+  EXPECT_EQ(predictedMarginPenalty(250.0, 1000.0), 0.0);
+  EXPECT_DOUBLE_EQ(predictedMarginPenalty(-250.0, 1000.0), -0.25);
+  EXPECT_EQ(predictedMarginPenalty(-5000.0, 1000.0), -1.0);
+  EXPECT_EQ(predictedMarginPenalty(-INFINITY, 1000.0), -1.0);  // into the ground
   // all off by default: Eq 10 as before
   RewardTerms terms;
   terms.r_band = -5.0;
   terms.r_exposure = -1.0;
+  terms.r_margin = -0.5;
   EXPECT_EQ(totalReward(terms, RewardConfig{}), 0.0);
   RewardConfig on;
   on.band_weight = 0.1;
   on.exposure_weight = 2.0;
-  EXPECT_DOUBLE_EQ(totalReward(terms, on), -0.5 - 2.0);
+  on.margin_weight = 4.0;
+  EXPECT_DOUBLE_EQ(totalReward(terms, on), -0.5 - 2.0 - 2.0);
 }

@@ -132,6 +132,43 @@ def test_the_observation_never_carries_what_the_aircraft_has_not_perceived(pyren
     assert not np.any(obs[18:50])
 
 
+def test_foresight_and_in_band_terms_are_what_the_filter_and_the_band_say(pyrenees):
+    """r_margin is the safety filter's judgement of the proposed action (negative flying weakly
+    at an oncoming threat, zero far from it), it enters the reward with its weight and changes no
+    flight; the in-band bonus is in r_shaping exactly on the steps inside the band."""
+    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
+    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
+    centre = s.start + 9_000.0 * direction
+    oncoming = Threat(centre.tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
+                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
+    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
+    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)  # the field's weakest repulsion
+
+    def rollout(**weights):
+        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **weights)
+        env.reset(seed=0)
+        rows = []
+        for _ in range(80):
+            obs, reward, term, trunc, info = env.step(weak)
+            height = obs[7] * env.config.height_scale_m  # the observation's height above the ground
+            rows.append((reward, info["r_margin"], info["r_shaping"], height))
+            if term or trunc:
+                break
+        return np.asarray(rows, np.float64)
+
+    plain, foresight = rollout(), rollout(margin_weight=3.0, in_band_weight=0.25)
+    np.testing.assert_array_equal(plain[:, 3], foresight[:, 3])  # the same flight
+    assert np.all(plain[:, 1] == 0.0)  # not computed without its weight
+    assert foresight[:, 1].min() < -0.1 and np.all(foresight[:, 1] >= -1.0) and np.all(foresight[:, 1] <= 0.0)
+    bonus = foresight[:, 2] - plain[:, 2]
+    inside = (foresight[:, 3] > 455.0) & (foresight[:, 3] < 545.0)
+    outside = (foresight[:, 3] < 445.0) | (foresight[:, 3] > 555.0)
+    assert inside.any() and outside.any()
+    np.testing.assert_allclose(bonus[inside], 0.25, atol=1e-5)
+    np.testing.assert_allclose(bonus[outside], 0.0, atol=1e-5)
+    np.testing.assert_allclose(foresight[:, 0] - plain[:, 0], 3.0 * foresight[:, 1] + bonus, atol=1e-3)
+
+
 def test_the_look_ahead_ground_field_follows_the_terrain_better_than_eq3(pyrenees):
     seeds = range(1_000_000, 1_000_006)
     band = {}

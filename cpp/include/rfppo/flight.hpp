@@ -86,6 +86,11 @@ class FlightSimulator {
   /// Turns the look-ahead safety filter on (every later step filters its action) or off.
   void setSafetyFilter(const std::optional<SafetyFilterConfig>& config);
   const std::optional<SafetyFilterConfig>& safetyFilter() const { return safety_filter_; }
+  /// The threats perceived now as the safety filter predicts them (straight on).
+  void predictThreats(std::vector<PredictedThreat>& out) const;
+  /// The look-ahead margin of `action` from the current state against the perceived threats
+  /// (proposalMargin): what the safety filter would judge, whether it is on or not.
+  double proposalMargin(const FieldAction& action, const SafetyFilterConfig& config);
   /// True when the safety filter replaced the last step's action.
   bool lastStepFiltered() const { return last_filtered_; }
 

@@ -25,11 +25,15 @@ struct RewardConfig {
   // Terrain following (ours, docs/model.md 6.2; all off by default, so Eq 10-13 stay the paper's):
   double band_weight = 0.0;        ///< weight of r_band (bandDeviationPenalty)
   double band_cap = 0.0;           ///< r_band saturates at this many band widths (0: no cap)
+  double in_band_weight = 0.0;     ///< added (to r_shaping) on a step inside the band (inBandBonus)
   double exposure_weight = 0.0;    ///< weight of r_exposure (exposurePenalty)
   double track_turn_weight = 0.0;  ///< times the squared track-angle change (rad^2)
   double climb_turn_weight = 0.0;  ///< times the squared climb-angle change (rad^2)
   /// Eq 12 on the Eq 1 volume (threatVolumeDistance) instead of the distance to the centre.
   bool threat_on_volume = false;
+  /// Foresight (ours, docs/model.md 6.3): times r_margin (predictedMarginPenalty) of the proposed action.
+  double margin_weight = 0.0;
+  double margin_scale_m = 1000.0;  ///< a shortfall this large (or more) gives r_margin = -1
 };
 
 /// Eq 11: r_h = -chi (h_low - h)+ / h - delta (h - h_high)+ / h - progress_weight d_now / d_all,
@@ -60,8 +64,17 @@ double turnPenalty(const Eigen::Vector3d& previous_direction, const Eigen::Vecto
 /// Eq 11's band part, which never exceeds delta above the band).
 double bandDeviationPenalty(double height_m, double band_low_m, double band_high_m, double cap_widths = 0.0);
 
+/// Ours: 1 inside the band (low, high), else 0: with a weight below the step cost, holding the
+/// band's middle pays against grazing its lower edge, where bandDeviationPenalty is still zero.
+double inBandBonus(double height_m, double band_low_m, double band_high_m);
+
 /// Ours: -1 when some radar sees the aircraft (radar.hpp), else 0.
 double exposurePenalty(int detections);
+
+/// Ours: 0 when the look-ahead of the proposed action keeps its margin (margin_m >= 0), else
+/// -min(1, -margin_m / scale_m); -1 for a look-ahead into the ground or off the map (-infinity).
+/// A dense warning of the collision the sparse crash reward charges only once it happened.
+double predictedMarginPenalty(double margin_m, double scale_m);
 
 /// Ours: track_turn_weight x (track change)^2 + climb_turn_weight x (climb-angle change)^2 (rad^2),
 /// a penalty >= 0: turning and pitching are charged separately, so that terrain following's
@@ -80,11 +93,11 @@ double terminalReward(FlightStatus status, const RewardConfig& config);
 
 /// The unweighted terms of one step.
 struct RewardTerms {
-  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0;
+  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0, r_margin = 0;
 };
 
 /// Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt, plus our shaping, terminal, band
-/// (band_weight r_band) and exposure (exposure_weight r_exposure) terms.
+/// (band_weight r_band), exposure (exposure_weight r_exposure) and foresight (margin_weight r_margin) terms.
 double totalReward(const RewardTerms& terms, const RewardConfig& config);
 
 }  // namespace rfppo

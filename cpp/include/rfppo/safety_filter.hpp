@@ -57,6 +57,11 @@ double predictedThreatMargin(const Scenario& scenario, const AircraftState& stat
                              const std::vector<PredictedThreat>& threats, const Manoeuvre& manoeuvre,
                              const SafetyFilterConfig& config);
 
+/// The proposal's margin as the filter judges it: +infinity when no threat is perceived or
+/// none can be reached within the horizon, else predictedThreatMargin of the field action.
+double proposalMargin(const Scenario& scenario, const AircraftState& state, const std::vector<PredictedThreat>& threats,
+                      const FieldAction& proposed, const SafetyFilterConfig& config);
+
 /// The filter (see the file comment). Candidates after the proposal: repulsion and tangential
 /// strengths raised to at least 1, 2, 4 times the IFDS values, each with the proposed, the IFDS
 /// and the two lateral tangent angles; then 16 horizontal headings x 3 climb angles (level,
