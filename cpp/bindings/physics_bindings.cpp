@@ -233,12 +233,14 @@ void bindPhysics(py::module_& m) {
   py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
       .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min,
                        const std::string& ground_field, double lookahead, double lookahead_step,
-                       double lookahead_climb_share) {
+                       double lookahead_climb_share, double lookahead_slope_baseline, double lookahead_ground_gain) {
              FluidFieldConfig c{r_conf, lambda, h_safe, gain, h_min};
              c.ground_field = parseGroundField(ground_field);
              c.lookahead_m = lookahead;
              c.lookahead_step_m = lookahead_step;
              c.lookahead_climb_share = lookahead_climb_share;
+             c.lookahead_slope_baseline_m = lookahead_slope_baseline;
+             c.lookahead_ground_gain = lookahead_ground_gain;
              c.validate();
              return c;
            }),
@@ -248,6 +250,8 @@ void bindPhysics(py::module_& m) {
            py::arg("ground_field") = groundFieldName(field_defaults.ground_field),
            py::arg("lookahead") = field_defaults.lookahead_m, py::arg("lookahead_step") = field_defaults.lookahead_step_m,
            py::arg("lookahead_climb_share") = field_defaults.lookahead_climb_share,
+           py::arg("lookahead_slope_baseline") = field_defaults.lookahead_slope_baseline_m,
+           py::arg("lookahead_ground_gain") = field_defaults.lookahead_ground_gain,
            "ground_field: 'paper' (Eq 3 on the height above the terrain below) or 'look-ahead' (Eq 3 on the "
            "height above the climb-limited floor of the terrain `lookahead` m ahead, docs/model.md 3.2).")
       .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
@@ -258,7 +262,9 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("ground_field", [](const FluidFieldConfig& c) { return groundFieldName(c.ground_field); })
       .def_readonly("lookahead", &FluidFieldConfig::lookahead_m)
       .def_readonly("lookahead_step", &FluidFieldConfig::lookahead_step_m)
-      .def_readonly("lookahead_climb_share", &FluidFieldConfig::lookahead_climb_share);
+      .def_readonly("lookahead_climb_share", &FluidFieldConfig::lookahead_climb_share)
+      .def_readonly("lookahead_slope_baseline", &FluidFieldConfig::lookahead_slope_baseline_m)
+      .def_readonly("lookahead_ground_gain", &FluidFieldConfig::lookahead_ground_gain);
   m.def("look_ahead_floor",
         [](const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction, double range,
            double step, double climb_gradient, double slope_baseline) {

@@ -35,6 +35,7 @@ void FluidFieldConfig::validate() const {
   detail::requireRange(lookahead_step_m, 1.0, 1e5, "lookahead_step_m");
   detail::requireRange(lookahead_climb_share, 1e-3, 1.0, "lookahead_climb_share");
   detail::requireRange(lookahead_slope_baseline_m, 1.0, 1e5, "lookahead_slope_baseline_m");
+  detail::requireRange(lookahead_ground_gain, 0.0, 1e3, "lookahead_ground_gain");
 }
 
 ThreatSample sampleThreat(const Threat& threat, double t_s) {
@@ -198,8 +199,9 @@ Eigen::Vector3d lookAheadGroundVelocity(const Eigen::Vector3d& p, const Eigen::V
     floor = f.floor_m;
     slope = f.slope;
   }
-  return groundDisturbanceVelocity(p.z() - floor, terrain.normal(p.x(), p.y()), beta, aircraft.cruise_speed_m_s,
-                                   config) +
+  return config.lookahead_ground_gain *
+             groundDisturbanceVelocity(p.z() - floor, terrain.normal(p.x(), p.y()), beta, aircraft.cruise_speed_m_s,
+                                       config) +
          Eigen::Vector3d(0.0, 0.0, aircraft.cruise_speed_m_s * slope);
 }
 

@@ -127,7 +127,8 @@ class Scenario:
         f = self.field
         return self.with_field(FieldConfig(f.influence_radius, f.moving_lambda, f.safe_height, f.ground_gain,
                                            f.min_height, name, f.lookahead, f.lookahead_step,
-                                           f.lookahead_climb_share))
+                                           f.lookahead_climb_share, f.lookahead_slope_baseline,
+                                           f.lookahead_ground_gain))
 
     def with_field(self, field: FieldConfig | str) -> Scenario:
         """The same scenario with another field (a FieldConfig or a ground-field name)."""
@@ -188,7 +189,9 @@ class Scenario:
             "field": {"influence_radius": f.influence_radius, "moving_lambda": f.moving_lambda,
                       "safe_height": f.safe_height, "ground_gain": f.ground_gain, "min_height": f.min_height,
                       "ground_field": f.ground_field, "lookahead": f.lookahead, "lookahead_step": f.lookahead_step,
-                      "lookahead_climb_share": f.lookahead_climb_share},
+                      "lookahead_climb_share": f.lookahead_climb_share,
+                      "lookahead_slope_baseline": f.lookahead_slope_baseline,
+                      "lookahead_ground_gain": f.lookahead_ground_gain},
             "threats": [threat_to_dict(t) for t in self.threats],
         }
 

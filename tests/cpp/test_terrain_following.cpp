@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "rfppo/flight.hpp"
 #include "rfppo/fluid_field.hpp"
@@ -100,11 +101,21 @@ TEST(LookAheadField, OverFlatGroundItIsEq3AndBeforeARidgeItClimbsEarlier) {
   FluidFieldConfig paper, ahead;
   ahead.ground_field = GroundField::LookAhead;
   const AircraftConfig aircraft;
+  // Over flat ground: Eq 3 with its gain times lookahead_ground_gain
+  FluidFieldConfig paper_scaled = paper;
+  paper_scaled.ground_gain = paper.ground_gain * ahead.lookahead_ground_gain;
+  for (double h : {100.0, 500.0, 2000.0}) {
+    const Eigen::Vector3d p(0.0, 0.0, h), goal(50000.0, 0.0, h);
+    EXPECT_LT((fieldVelocity(p, goal, {}, *flat, FieldAction{}, aircraft, paper_scaled) -
+               fieldVelocity(p, goal, {}, *flat, FieldAction{}, aircraft, ahead)).norm(), 1e-9);
+  }
+  ahead.lookahead_ground_gain = 1.0;  // and Eq 3 exactly at gain 1
   for (double h : {100.0, 500.0, 2000.0}) {
     const Eigen::Vector3d p(0.0, 0.0, h), goal(50000.0, 0.0, h);
     EXPECT_LT((fieldVelocity(p, goal, {}, *flat, FieldAction{}, aircraft, paper) -
                fieldVelocity(p, goal, {}, *flat, FieldAction{}, aircraft, ahead)).norm(), 1e-9);
   }
+  ahead.lookahead_ground_gain = FluidFieldConfig{}.lookahead_ground_gain;
   // 2 km before a 1000 m ridge at 500 m: Eq 3 holds level (equilibrium), the look-ahead climbs
   const auto t = ridge();
   const Eigen::Vector3d p(-3000.0, 0.0, 500.0), goal(15000.0, 0.0, 500.0);
@@ -121,6 +132,14 @@ TEST(LookAheadField, BadSettingsAreRefusedByName) {
   c = {};
   c.lookahead_climb_share = 1.5;
   EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = {};
+  c.lookahead_ground_gain = -1.0;
+  try {
+    c.validate();
+    FAIL() << "a negative lookahead_ground_gain was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("lookahead_ground_gain"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(parseGroundField("ahead"), std::invalid_argument);
   EXPECT_EQ(parseGroundField("look-ahead"), GroundField::LookAhead);
 }
