@@ -116,7 +116,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "compile": True,
         "env_config": {"ground_field": "look-ahead", "progress_weight": 0.0, "progress_gain": 100.0,
                        "step_cost": 0.1, "track_turn_weight": 40.0, "climb_turn_weight": 5.0, "w_h": 0.0,
-                       "band_weight": 0.3, "exposure_weight": 0.1, "threat_on_volume": True, "w_p": 0.1,
+                       "band_weight": 0.3, "in_band_weight": 0.05, "exposure_weight": 0.1,
+                       "threat_on_volume": True, "w_p": 0.1,
                        "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0,
                        # a = 0 passes threats beside them, not over them (theta 0: Eq 5's horizontal
                        # tangent; rho, sigma 2: measured best fixed pair for it, docs/model.md 6.2)
