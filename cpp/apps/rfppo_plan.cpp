@@ -313,9 +313,10 @@ json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraft
   s.max_steps = o.max_steps;
   s.seed = o.seed;
   if (pilot) s.goal_radius_m = pilot->policy().env.goal_radius_m;
-  // A policy flies the ground field it was trained with; IFDS the paper's Eq 3 unless told.
-  s.field.ground_field = parseGroundField(o.ground_field.empty() ? (pilot ? pilot->policy().env.ground_field : "paper")
-                                                                 : o.ground_field);
+  // A policy flies the ground field it was trained with (and its look-ahead constants); IFDS the
+  // paper's Eq 3 unless told.
+  if (pilot) s.field = trainedField(pilot->policy().env, s.field);
+  if (!o.ground_field.empty() || !pilot) s.field.ground_field = parseGroundField(o.ground_field.empty() ? "paper" : o.ground_field);
   s.validate();
   Flight flight;
   json out = {{"planner", o.planner}};

@@ -74,7 +74,10 @@ void bindEnv(py::module_& m) {
         if (a.size() != 4) throw std::invalid_argument("an action has 4 components");
         const FieldAction f = c.action.map(a.data());
         return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
-      }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
+      }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).")
+      .def("trained_field", [](const EnvConfig& c, const FluidFieldConfig& field) { return trainedField(c, field); },
+           py::arg("field"), "`field` with this env's ground field and look-ahead constants (what a policy "
+           "trained in it flies).");
   m.def("observation", [](const FlightSimulator& sim, const EnvConfig& config, const std::vector<float>& previous_action) {
     if (previous_action.size() != 4) throw std::invalid_argument("previous_action has 4 components");
     const Scenario& sc = sim.scenario();

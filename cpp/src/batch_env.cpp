@@ -121,6 +121,10 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::text<C>("ground_field", "generated scenarios' ground field: paper (Eq 3) or look-ahead "
                             "(docs/model.md 3.2)", {groundFieldName(GroundField::Paper), groundFieldName(GroundField::LookAhead)},
                             [](C& c) -> std::string& { return c.ground_field; }));
+    t.push_back(st::real<C>("lookahead_slope_baseline_m", "m", 1, 1e5, "look-ahead ground field: the floor's slope "
+                            "is taken over this (docs/model.md 3.2)", [](C& c) -> double& { return c.lookahead_slope_baseline_m; }));
+    t.push_back(st::real<C>("lookahead_ground_gain", "", 0, 1e3, "look-ahead ground field: Eq 3's part times this",
+                            [](C& c) -> double& { return c.lookahead_ground_gain; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
                             [](C& c) -> double& { return c.sensor_range_m; }));
     t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
@@ -154,6 +158,14 @@ void EnvConfig::validate() const {
   if (!(scenario_seed_low < scenario_seed_high))
     throw std::invalid_argument("scenario seeds need low < high, got [" + std::to_string(scenario_seed_low) + ", " +
                                 std::to_string(scenario_seed_high) + ")");
+}
+
+FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field) {
+  field.ground_field = parseGroundField(config.ground_field);
+  field.lookahead_slope_baseline_m = config.lookahead_slope_baseline_m;
+  field.lookahead_ground_gain = config.lookahead_ground_gain;
+  field.validate();
+  return field;
 }
 
 std::size_t EnvConfig::observationSize() const {
@@ -222,7 +234,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
     scenario = generator_->sample(config_.scenario_seed_low +
                                   pick(config_.scenario_seed_high - config_.scenario_seed_low));
     scenario.aircraft = aircraft_;
-    scenario.field.ground_field = parseGroundField(config_.ground_field);
+    scenario.field = trainedField(config_, scenario.field);
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;

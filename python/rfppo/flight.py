@@ -171,9 +171,12 @@ def simulate(scenario: Scenario, controller: Controller, max_steps: int | None =
                                        else safety_filter)
     if settings is not None and isinstance(controller, GlobalRRTController):
         raise ValueError("the safety filter acts on field actions; the global RRT* baseline flies a path")
-    # A controller that names a ground field (a policy: the one it was trained with) flies it.
+    # A policy flies the field it was trained in; a controller that names a ground field flies it.
+    trained_field = getattr(controller, "trained_field", None)
     ground_field = getattr(controller, "ground_field", None)
-    if ground_field is not None and ground_field != scenario.field.ground_field:
+    if trained_field is not None:
+        scenario = scenario.with_field(trained_field(scenario.field))
+    elif ground_field is not None and ground_field != scenario.field.ground_field:
         scenario = scenario.with_ground_field(ground_field)
     pilot = getattr(controller, "native_pilot", None)  # a PolicyController: the C++ pilot its act() asks
     if isinstance(pilot, _core.PolicyPilot) and limit > 0:

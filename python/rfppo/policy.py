@@ -82,6 +82,11 @@ class PolicyController:
         """The ground field the policy was trained with (``simulate`` flies it)."""
         return self.policy.env_config["ground_field"]
 
+    def trained_field(self, field):
+        """``field`` (an rfppo.FieldConfig) with the ground field and look-ahead constants the
+        policy was trained with: ``simulate`` flies the policy in it."""
+        return self.native_config.trained_field(field)
+
     def action(self, observation: np.ndarray) -> np.ndarray:
         """The deterministic action in [-1, 1]^4 for one observation (float32, as trained)."""
         return self.policy.mean_action(np.asarray(observation, np.float32).reshape(1, -1))[0]

@@ -110,9 +110,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     # Terrain following and masking (docs/model.md 6.2): the look-ahead ground field, the band
     # term that keeps growing away from the band, the radar-exposure term, turns and pitch
     # changes charged apart, Eq 12 on the threat's volume, a = 0 passing threats beside them.
-    # The shipped policy's recipe (its best validation checkpoint; docs/benchmarks.md).
+    # The shipped policy's recipe (its best validation checkpoint, at 4.0 M steps; validation
+    # fell after it; docs/benchmarks.md).
     "terrain-following": {
-        "total_steps": 16_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
         "compile": True,
         "env_config": {"ground_field": "look-ahead", "progress_weight": 0.0, "progress_gain": 100.0,
                        "step_cost": 0.1, "track_turn_weight": 40.0, "climb_turn_weight": 5.0, "w_h": 0.0,

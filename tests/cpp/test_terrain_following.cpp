@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "rfppo/batch_env.hpp"
 #include "rfppo/flight.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/radar.hpp"
@@ -102,6 +103,7 @@ TEST(LookAheadField, OverFlatGroundItIsEq3AndBeforeARidgeItClimbsEarlier) {
   ahead.ground_field = GroundField::LookAhead;
   const AircraftConfig aircraft;
   // Over flat ground: Eq 3 with its gain times lookahead_ground_gain
+  ahead.lookahead_ground_gain = 2.0;
   FluidFieldConfig paper_scaled = paper;
   paper_scaled.ground_gain = paper.ground_gain * ahead.lookahead_ground_gain;
   for (double h : {100.0, 500.0, 2000.0}) {
@@ -116,6 +118,18 @@ TEST(LookAheadField, OverFlatGroundItIsEq3AndBeforeARidgeItClimbsEarlier) {
                fieldVelocity(p, goal, {}, *flat, FieldAction{}, aircraft, ahead)).norm(), 1e-9);
   }
   ahead.lookahead_ground_gain = FluidFieldConfig{}.lookahead_ground_gain;
+  // The RL env's scenarios (and so a policy trained in it) fly the env's look-ahead constants.
+  EnvConfig env;
+  env.ground_field = "look-ahead";
+  env.lookahead_slope_baseline_m = 1000.0;
+  env.lookahead_ground_gain = 3.0;
+  const FluidFieldConfig trained = trainedField(env, paper);
+  EXPECT_EQ(trained.ground_field, GroundField::LookAhead);
+  EXPECT_EQ(trained.lookahead_slope_baseline_m, 1000.0);
+  EXPECT_EQ(trained.lookahead_ground_gain, 3.0);
+  EXPECT_EQ(trained.safe_height_m, paper.safe_height_m);
+  env.lookahead_ground_gain = -1.0;
+  EXPECT_THROW(trainedField(env, paper), std::invalid_argument);
   // 2 km before a 1000 m ridge at 500 m: Eq 3 holds level (equilibrium), the look-ahead climbs
   const auto t = ridge();
   const Eigen::Vector3d p(-3000.0, 0.0, 500.0), goal(15000.0, 0.0, 500.0);

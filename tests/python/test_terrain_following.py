@@ -169,6 +169,27 @@ def test_foresight_and_in_band_terms_are_what_the_filter_and_the_band_say(pyrene
     np.testing.assert_allclose(foresight[:, 0] - plain[:, 0], 3.0 * foresight[:, 1] + bonus, atol=1e-3)
 
 
+def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):
+    """The shipped policy was trained with the env's look-ahead constants (750 m, 2), IFDS's
+    FieldConfig defaults are 500 m and 1: simulate flies each in its own, and the policy's flight
+    equals one flown on a scenario that already carries the trained field."""
+    controller = rfppo.PolicyController.load(safety_filter=False)
+    paper = FieldConfig()
+    assert (paper.ground_field, paper.lookahead_slope_baseline, paper.lookahead_ground_gain) == ("paper", 500.0, 1.0)
+    trained = controller.trained_field(paper)
+    assert (trained.ground_field, trained.lookahead_slope_baseline, trained.lookahead_ground_gain) == \
+        ("look-ahead", 750.0, 2.0)
+    scenario = Scenario.paper(1_000_003, pyrenees)
+    a = simulate(scenario, controller, max_steps=150)
+    b = simulate(scenario.with_field(trained), controller, max_steps=150)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    # the same policy in IFDS's default look-ahead constants flies elsewhere
+    other = FieldConfig(ground_field="look-ahead")
+    c = simulate(scenario.with_field(other), IFDSController(ground_field="look-ahead"), max_steps=150)
+    d = simulate(scenario.with_field(trained), IFDSController(ground_field="look-ahead"), max_steps=150)
+    assert np.abs(np.asarray(c.positions) - np.asarray(d.positions)).max() > 1.0
+
+
 def test_the_look_ahead_ground_field_follows_the_terrain_better_than_eq3(pyrenees):
     seeds = range(1_000_000, 1_000_006)
     band = {}

@@ -41,6 +41,10 @@ struct EnvConfig {
   // Applied to generated scenarios:
   std::string aircraft = "paper";        ///< aircraft preset (aircraftPreset)
   std::string ground_field = "paper";    ///< the scenarios' ground field (parseGroundField)
+  /// The look-ahead ground field's constants for the env's scenarios (docs/model.md 3.2; IFDS's
+  /// FieldConfig defaults are 500 m and 1: these smoother ones were measured for the policy)
+  double lookahead_slope_baseline_m = 750.0;
+  double lookahead_ground_gain = 2.0;
   double sensor_range_m = 10000.0;
   double dropout_probability = 0.05;
   double goal_radius_m = 1500.0;
@@ -62,6 +66,10 @@ struct EnvConfig {
   void validate() const;
   std::size_t observationSize() const;
 };
+
+/// `field` with the ground field and its look-ahead constants of the env a policy was trained in:
+/// a policy flies the field it learned (the env's scenarios, rfppo-plan, simulate).
+FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field);
 
 /// The schema of EnvConfig: every setting's name (as Python spells it), unit, range and meaning.
 const SettingTable<EnvConfig>& envConfigSettings();

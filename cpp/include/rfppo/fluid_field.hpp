@@ -42,9 +42,9 @@ struct FluidFieldConfig {
   double lookahead_step_m = 250.0;    ///< look-ahead: spacing of the terrain samples
   /// look-ahead: the floor assumes this share of the aircraft's climb-angle limit at its altitude
   double lookahead_climb_share = 0.6;
-  double lookahead_slope_baseline_m = 750.0;  ///< look-ahead: the floor's slope is taken over this
-  /// look-ahead: Eq 3's strength times this (with ground_gain); 2 measured, docs/model.md 3.2
-  double lookahead_ground_gain = 2.0;
+  double lookahead_slope_baseline_m = 500.0;  ///< look-ahead: the floor's slope is taken over this
+  /// look-ahead: Eq 3's strength times this (with ground_gain; the RL env's default is 2, docs/model.md 3.2)
+  double lookahead_ground_gain = 1.0;
   void validate() const;
 };
 

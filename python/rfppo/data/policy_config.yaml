@@ -1,7 +1,7 @@
 env_id: rfppo/TFTA-v0
 num_envs: 32
 num_steps: 64
-total_steps: 16000000
+total_steps: 10000000
 seed: 0
 hidden: 64
 lr_actor: 0.0003
@@ -39,6 +39,8 @@ env_config:
   action_rho: 2.0
   action_sigma: 2.0
   action_theta: 0.0
+  margin_weight: 0.0
+  in_band_weight: 0.05
 eval_every: 40
 eval_episodes: 128
 eval_seed: 900000
