@@ -316,7 +316,8 @@ json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraft
   // A policy flies the ground field it was trained with (and its look-ahead constants); IFDS the
   // paper's Eq 3 unless told.
   if (pilot) s.field = trainedField(pilot->policy().env, s.field);
-  if (!o.ground_field.empty() || !pilot) s.field.ground_field = parseGroundField(o.ground_field.empty() ? "paper" : o.ground_field);
+  if (!o.ground_field.empty() || !pilot)
+    s.field.ground_field = parseGroundField(o.ground_field.empty() ? "paper" : o.ground_field);
   s.validate();
   Flight flight;
   json out = {{"planner", o.planner}};
