@@ -215,6 +215,15 @@ def test_ground_field_settings_round_trip_and_bad_names(pyrenees):
         IFDSController(ground_field="ahead")
     with pytest.raises(ValueError, match="lookahead_step_m"):
         FieldConfig(lookahead_step=0.0)
+    with pytest.raises(ValueError, match="lookahead_ground_gain must lie in .*got -1"):
+        FieldConfig(lookahead_ground_gain=-1.0)
+    with pytest.raises(ValueError, match="lookahead_slope_baseline_m must lie in"):
+        FieldConfig(lookahead_slope_baseline=0.0)
+    # the look-ahead constants survive the scenario's JSON
+    tuned = s.with_field(FieldConfig(ground_field="look-ahead", lookahead_slope_baseline=1000.0,
+                                     lookahead_ground_gain=3.0))
+    back = Scenario.from_json(tuned.to_json(), pyrenees).field
+    assert (back.lookahead_slope_baseline, back.lookahead_ground_gain) == (1000.0, 3.0)
     with pytest.raises(ValueError, match="radar_range_max_m"):
         Scenario.paper(1, pyrenees, radar_range_min_m=30_000.0, radar_range_max_m=15_000.0)
     with pytest.raises(ValueError, match="threat_volume"):
