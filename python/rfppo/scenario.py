@@ -51,6 +51,16 @@ def as_field(field: FieldConfig | str | None) -> FieldConfig:
     raise TypeError(f"field must be a ground-field name or an rfppo.FieldConfig, got {type(field).__name__}")
 
 
+_FIELD_SETTINGS = ("influence_radius", "moving_lambda", "safe_height", "ground_gain", "min_height", "ground_field",
+                   "lookahead", "lookahead_step", "lookahead_climb_share", "lookahead_slope_baseline",
+                   "lookahead_ground_gain")
+
+
+def field_to_dict(field: FieldConfig) -> dict[str, Any]:
+    """Every setting of a FieldConfig by its keyword name (``FieldConfig(**d)`` rebuilds it)."""
+    return {name: getattr(field, name) for name in _FIELD_SETTINGS}
+
+
 class Scenario:
     """One flight task. Positions are metres in the terrain's local frame (x east, y north,
     z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
@@ -124,11 +134,7 @@ class Scenario:
 
     def with_ground_field(self, name: str) -> Scenario:
         """The same scenario and field constants with another ground field (paper, look-ahead)."""
-        f = self.field
-        return self.with_field(FieldConfig(f.influence_radius, f.moving_lambda, f.safe_height, f.ground_gain,
-                                           f.min_height, name, f.lookahead, f.lookahead_step,
-                                           f.lookahead_climb_share, f.lookahead_slope_baseline,
-                                           f.lookahead_ground_gain))
+        return self.with_field(FieldConfig(**{**field_to_dict(self.field), "ground_field": name}))
 
     def with_field(self, field: FieldConfig | str) -> Scenario:
         """The same scenario with another field (a FieldConfig or a ground-field name)."""
@@ -172,7 +178,6 @@ class Scenario:
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict[str, Any]:
         a = self.aircraft
-        f = self.field
         return {
             "format": SCENARIO_FORMAT,
             "terrain": {"sources": [s.split("/")[-1] for s in self.terrain.sources],
@@ -186,12 +191,7 @@ class Scenario:
                          "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
                          "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
                          "min_clearance": a.min_clearance, "safety_horizon": a.safety_horizon},
-            "field": {"influence_radius": f.influence_radius, "moving_lambda": f.moving_lambda,
-                      "safe_height": f.safe_height, "ground_gain": f.ground_gain, "min_height": f.min_height,
-                      "ground_field": f.ground_field, "lookahead": f.lookahead, "lookahead_step": f.lookahead_step,
-                      "lookahead_climb_share": f.lookahead_climb_share,
-                      "lookahead_slope_baseline": f.lookahead_slope_baseline,
-                      "lookahead_ground_gain": f.lookahead_ground_gain},
+            "field": field_to_dict(self.field),
             "threats": [threat_to_dict(t) for t in self.threats],
         }
 
