@@ -16,6 +16,8 @@ namespace {
 constexpr int kTermCount = BatchEnv::kRewardTerms;
 constexpr int kThreatFeatures = 8;
 constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
+constexpr int kForesightFeatures = 3;       // foresight margins: keep, left, right
+constexpr double kForesightScaleM = 1000.0;  // ... in km
 constexpr float kObsLimit = 10.0f;
 
 
@@ -147,6 +149,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::boolean<C>("safety_filter", "every flight behind the look-ahead safety filter (docs/model.md 5.1)",
                                [](C& c) -> bool& { return c.safety_filter; }));
     settings::appendNested(t, safetyFilterSettings(), "safety_", [](C& c) -> SafetyFilterConfig& { return c.safety; });
+    t.push_back(st::boolean<C>("foresight_observation", "three more observations: the safety filter's look-ahead "
+                               "margins of keeping the previous action and of breaking left / right (docs/model.md 6.4)",
+                               [](C& c) -> bool& { return c.foresight_observation; }));
     return t;
   }();
   return table;
@@ -169,7 +174,8 @@ FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field) {
 }
 
 std::size_t EnvConfig::observationSize() const {
-  return kBaseFeatures + profile_ahead_m.size() + static_cast<std::size_t>(threat_slots) * kThreatFeatures + 4;
+  return kBaseFeatures + profile_ahead_m.size() + static_cast<std::size_t>(threat_slots) * kThreatFeatures + 4 +
+         (foresight_observation ? kForesightFeatures : 0);
 }
 
 BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
@@ -332,6 +338,14 @@ void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, doub
     }
   }
   for (int a = 0; a < 4; ++a) put(previous_action[a]);
+  if (config_.foresight_observation) {  // only the perceived threats, as the filter sees them
+    std::vector<PredictedThreat> seen;
+    sim.predictThreats(seen);
+    const ForesightMargins m = foresightMargins(sc, st, seen, config_.action.map(previous_action), config_.safety);
+    put(m.keep_m / kForesightScaleM);  // +-infinity: clipped to the observation limit
+    put(m.left_m / kForesightScaleM);
+    put(m.right_m / kForesightScaleM);
+  }
 }
 
 BatchEnv::KeyPointVerdict BatchEnv::judgeKeyPoints(Slot& s, const AircraftState& st, const FlightSimulator& sim,

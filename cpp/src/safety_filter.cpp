@@ -91,6 +91,24 @@ double proposalMargin(const Scenario& sc, const AircraftState& state, const std:
   return predictedThreatMargin(sc, state, threats, m, config);
 }
 
+ForesightMargins foresightMargins(const Scenario& sc, const AircraftState& state,
+                                  const std::vector<PredictedThreat>& threats, const FieldAction& previous,
+                                  const SafetyFilterConfig& config) {
+  ForesightMargins out{INFINITY, INFINITY, INFINITY};
+  if (threats.empty() || surelyClear(sc, state, threats, config)) return out;
+  Manoeuvre keep;
+  keep.action = previous;
+  out.keep_m = predictedThreatMargin(sc, state, threats, keep, config);
+  Manoeuvre side;
+  side.kind = Manoeuvre::Kind::Heading;
+  for (double sign : {1.0, -1.0}) {  // left is +pi/2 from the track (x east, y north, angles counter-clockwise)
+    const double heading = state.track_rad + sign * 0.5 * kPi;
+    side.heading = Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
+    (sign > 0 ? out.left_m : out.right_m) = predictedThreatMargin(sc, state, threats, side, config);
+  }
+  return out;
+}
+
 SafetyDecision filterAction(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                             const FieldAction& proposed, const SafetyFilterConfig& config) {
   proposed.validate();

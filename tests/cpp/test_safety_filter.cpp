@@ -155,3 +155,28 @@ TEST(SafetyFilter, BadSettingsAreRefusedByName) {
   EXPECT_THROW(sim.setSafetyFilter(bad), std::invalid_argument);
   EXPECT_FALSE(sim.safetyFilter().has_value());
 }
+
+TEST(SafetyFilter, ForesightProbesSeeTheSideTheThreatIsOn) {
+  // The aircraft flies east down the corridor; a threat 4 km to its left (north) and ahead: the
+  // break to the left runs into it, the break to the right clears it, and each probe is the
+  // filter's own look-ahead of that manoeuvre. Nothing perceived: every probe is +infinity.
+  const Scenario s = corridor({sphere({-36000, 4000, 800}, 2000)});
+  AircraftState st;
+  st.position = s.start;
+  st.track_rad = 0.0;
+  const SafetyFilterConfig cfg;
+  const FieldAction previous{1.0, 0.6, 0.8, 1.1};
+  const std::vector<PredictedThreat> seen{predicted(s.threats[0])};
+  const ForesightMargins m = foresightMargins(s, st, seen, previous, cfg);
+  EXPECT_LT(m.left_m, 0.0);
+  EXPECT_GT(m.right_m, 0.0);
+  EXPECT_EQ(m.left_m, predictedThreatMargin(s, st, seen, heading(0.5 * M_PI), cfg));
+  EXPECT_EQ(m.right_m, predictedThreatMargin(s, st, seen, heading(-0.5 * M_PI), cfg));
+  Manoeuvre keep;
+  keep.action = previous;
+  EXPECT_EQ(m.keep_m, predictedThreatMargin(s, st, seen, keep, cfg));
+  const ForesightMargins none = foresightMargins(s, st, {}, previous, cfg);
+  EXPECT_EQ(none.keep_m, INFINITY);
+  EXPECT_EQ(none.left_m, INFINITY);
+  EXPECT_EQ(none.right_m, INFINITY);
+}

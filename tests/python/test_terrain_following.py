@@ -169,6 +169,43 @@ def test_foresight_and_in_band_terms_are_what_the_filter_and_the_band_say(pyrene
     np.testing.assert_allclose(foresight[:, 0] - plain[:, 0], 3.0 * foresight[:, 1] + bonus, atol=1e-3)
 
 
+def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceived(pyrenees):
+    """foresight_observation adds three features: the filter's look-ahead margin (km) of keeping
+    the previous action — the r_margin the next step charges for that same action — and of
+    breaking left / right; an unperceived threat leaves them at the observation's limit, and
+    the rest of the observation is unchanged."""
+    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
+    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
+    oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
+                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
+    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
+    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)
+
+    def rollout(scenario, **settings):
+        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1,
+                      margin_weight=1.0, **settings)
+        obs, _ = env.reset(seed=0)
+        observations, margins = [obs], []
+        for _ in range(60):
+            obs, _, term, trunc, info = env.step(weak)
+            observations.append(obs)
+            margins.append(info["r_margin"])
+            if term or trunc:
+                break
+        return np.asarray(observations), np.asarray(margins)
+
+    plain, _ = rollout(scenario)
+    seen, r_margin = rollout(scenario, foresight_observation=True)
+    assert seen.shape[1] == plain.shape[1] + 3
+    np.testing.assert_array_equal(seen[:, :-3], plain)
+    keep = seen[1:-1, -3]  # after step j: keeping `weak`, which step j + 1 proposes again
+    np.testing.assert_allclose(np.clip(keep, -1.0, 0.0), r_margin[1:], atol=1e-6)
+    assert keep.min() < 0.0 and np.isfinite(seen[:, -3:]).all()
+    far = Threat([0.0, 60_000.0, 1000.0], [3000.0] * 3)
+    lonely, _ = rollout(Scenario(pyrenees, s.start, s.goal, [far], sensor_range=10_000.0), foresight_observation=True)
+    assert np.all(lonely[:, -3:] == 10.0)
+
+
 def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):
     """The shipped policy was trained with the env's look-ahead constants (750 m, 2), IFDS's
     FieldConfig defaults are 500 m and 1: simulate flies each in its own, and the policy's flight

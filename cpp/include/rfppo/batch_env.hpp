@@ -61,6 +61,9 @@ struct EnvConfig {
   /// Every environment's flight behind the look-ahead safety filter (docs/model.md 5.1).
   bool safety_filter = false;
   SafetyFilterConfig safety;
+  /// Three more observations: the safety filter's look-ahead margins of keeping the previous
+  /// action and of breaking left / right (foresightMargins, docs/model.md 6.4), in km.
+  bool foresight_observation = false;
   /// Throws std::invalid_argument naming a setting outside its range (envConfigSettings()),
   /// or seeds with low >= high.
   void validate() const;

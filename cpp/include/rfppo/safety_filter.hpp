@@ -62,6 +62,17 @@ double predictedThreatMargin(const Scenario& scenario, const AircraftState& stat
 double proposalMargin(const Scenario& scenario, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                       const FieldAction& proposed, const SafetyFilterConfig& config);
 
+/// The foresight observation (docs/model.md 6.4): the filter's look-ahead margin of three probe
+/// manoeuvres from `state` — keep flying the field with the `previous` action, break left and
+/// break right (constant headings at the track +/- 90 degrees, level, through the same
+/// correction) — each +infinity when no perceived threat can be reached within the horizon.
+struct ForesightMargins {
+  double keep_m, left_m, right_m;
+};
+ForesightMargins foresightMargins(const Scenario& scenario, const AircraftState& state,
+                                  const std::vector<PredictedThreat>& threats, const FieldAction& previous,
+                                  const SafetyFilterConfig& config);
+
 /// The filter (see the file comment). Candidates after the proposal: repulsion and tangential
 /// strengths raised to at least 1, 2, 4 times the IFDS values, each with the proposed, the IFDS
 /// and the two lateral tangent angles; then 16 horizontal headings x 3 climb angles (level,
