@@ -87,6 +87,8 @@ const SettingTable<EnvConfig>& envConfigSettings() {
            [](C& c) -> double& { return c.reward.climb_turn_weight; });
     weight("margin_weight", "foresight (ours): times minus the proposed action's predicted shortfall of the safety "
            "filter's margin, in margin_scale_m (at most 1)", [](C& c) -> double& { return c.reward.margin_weight; });
+    weight("shield_weight", "shielded training (ours): times -1 on a step the safety filter replaced (with "
+           "safety_filter on)", [](C& c) -> double& { return c.reward.shield_weight; });
     t.push_back(st::real<C>("margin_scale_m", "m", kTiny, kBig, "foresight (ours): a predicted shortfall this large gives "
                             "r_margin = -1", [](C& c) -> double& { return c.reward.margin_scale_m; }));
     t.push_back(st::boolean<C>("threat_on_volume", "Eq 12 on the distance scaled from Eq 1's F (ours) instead of the "
@@ -414,6 +416,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   t.r_shaping += rw.in_band_weight * inBandBonus(h, sc.band_low_m, sc.band_high_m);
   t.r_exposure = exposurePenalty(sim.detections());
   t.r_margin = predictedMarginPenalty(margin, rw.margin_scale_m);
+  t.r_shield = shieldPenalty(sim.lastStepFiltered());
   s.previous_distance = d_now;
   t.r_terminal = terminalReward(status, rw);
   const double reward = totalReward(t, rw);  // Eq 10
@@ -428,6 +431,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   terms[6] = static_cast<float>(t.r_band);
   terms[7] = static_cast<float>(t.r_exposure);
   terms[8] = static_cast<float>(t.r_margin);
+  terms[9] = static_cast<float>(t.r_shield);
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;

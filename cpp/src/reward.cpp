@@ -72,10 +72,13 @@ double predictedMarginPenalty(double margin_m, double scale_m) {
   return -std::min(1.0, -margin_m / scale_m);
 }
 
+double shieldPenalty(bool filter_intervened) { return filter_intervened ? -1.0 : 0.0; }
+
 // Eq 10
 double totalReward(const RewardTerms& t, const RewardConfig& rw) {
   return rw.w_h * t.r_h + rw.w_o * t.r_obs + rw.w_p * t.r_p + rw.w_r * t.r_rrt + t.r_shaping + t.r_terminal +
-         rw.band_weight * t.r_band + rw.exposure_weight * t.r_exposure + rw.margin_weight * t.r_margin;
+         rw.band_weight * t.r_band + rw.exposure_weight * t.r_exposure + rw.margin_weight * t.r_margin +
+         rw.shield_weight * t.r_shield;
 }
 
 }  // namespace rfppo

@@ -36,7 +36,7 @@ from rfppo.scenario import Scenario
 from rfppo.terrain import Terrain
 
 ENV_ID = "rfppo/TFTA-v0"
-REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping", "r_band", "r_exposure", "r_margin")
+REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping", "r_band", "r_exposure", "r_margin", "r_shield")
 STATUS_NAMES = {int(code): str(name) for code, name in _core.EPISODE_STATUSES.items()}  # from C++
 EpisodeStatus = enum.IntEnum("EpisodeStatus", {name.upper(): code for code, name in STATUS_NAMES.items()})
 EpisodeStatus.__doc__ = "Episode outcome codes of the env (info['status']): FlightStatus values and Alg 2's UNREACHABLE."

@@ -62,6 +62,9 @@ class TrainConfig:
     key_point_iterations: int = 2000
     terrain: str | None = None         # DEM path(s) for the rfppo env (default: the bundled map)
     env_config: dict[str, Any] = field(default_factory=dict)  # rfppo.EnvConfig fields
+    # rfppo.EnvConfig fields the validation env takes instead of env_config's (e.g. safety_filter
+    # false: a policy trained behind the filter is validated, and its best checkpoint chosen, bare)
+    eval_env_config: dict[str, Any] = field(default_factory=dict)
     eval_every: int = 10               # updates between evaluations (0: never)
     eval_episodes: int = 8             # deterministic episodes of the validation set
     eval_seed: int = 900_000           # validation scenarios: seeds from here (below 1 000 000)
@@ -94,6 +97,9 @@ class TrainConfig:
         for name in ("gamma", "gae_lambda"):
             if not 0.0 <= float(getattr(self, name)) <= 1.0:
                 raise ValueError(f"{name} must lie in [0, 1], got {getattr(self, name)}")
+        for name in ("env_config", "eval_env_config"):
+            if not isinstance(getattr(self, name), dict):
+                raise ValueError(f"{name} must be a mapping of rfppo.EnvConfig settings, got {getattr(self, name)!r}")
         if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
             raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
 

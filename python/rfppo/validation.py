@@ -28,7 +28,7 @@ class Validator:
             from rfppo.envs import TFTAVectorEnv
 
             self._env = TFTAVectorEnv(episodes, self.terrain, **{
-                **cfg.env_config, "key_points": False, "scenario_seed_low": cfg.eval_seed,
+                **cfg.env_config, **cfg.eval_env_config, "key_points": False, "scenario_seed_low": cfg.eval_seed,
                 "scenario_seed_high": cfg.eval_seed + episodes, "sequential_scenarios": True})
         else:
             self._env = make_envs(dataclasses.replace(cfg, key_points=False), episodes)

@@ -201,15 +201,20 @@ TEST(TerrainFollowingReward, EachTermsSignAndZero) {
   EXPECT_DOUBLE_EQ(predictedMarginPenalty(-250.0, 1000.0), -0.25);
   EXPECT_EQ(predictedMarginPenalty(-5000.0, 1000.0), -1.0);
   EXPECT_EQ(predictedMarginPenalty(-INFINITY, 1000.0), -1.0);  // into the ground
+  // shield: -1 on a step the filter replaced, 0 otherwise
+  EXPECT_EQ(shieldPenalty(true), -1.0);
+  EXPECT_EQ(shieldPenalty(false), 0.0);
   // all off by default: Eq 10 as before
   RewardTerms terms;
   terms.r_band = -5.0;
   terms.r_exposure = -1.0;
   terms.r_margin = -0.5;
+  terms.r_shield = -1.0;
   EXPECT_EQ(totalReward(terms, RewardConfig{}), 0.0);
   RewardConfig on;
   on.band_weight = 0.1;
   on.exposure_weight = 2.0;
   on.margin_weight = 4.0;
-  EXPECT_DOUBLE_EQ(totalReward(terms, on), -0.5 - 2.0 - 2.0);
+  on.shield_weight = 3.0;
+  EXPECT_DOUBLE_EQ(totalReward(terms, on), -0.5 - 2.0 - 2.0 - 3.0);
 }

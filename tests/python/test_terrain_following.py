@@ -206,6 +206,36 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     assert np.all(lonely[:, -3:] == 10.0)
 
 
+def test_the_shield_term_is_minus_one_exactly_where_the_filter_stepped_in(pyrenees):
+    """r_shield (shielded training): -1 on the steps the safety filter replaced the proposal, 0
+    elsewhere and always 0 without the filter; it enters the reward with its weight and changes no
+    flight."""
+    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
+    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
+    oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
+                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
+    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
+    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)
+
+    def rollout(**settings):
+        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **settings)
+        env.reset(seed=0)
+        rows = []
+        for _ in range(120):
+            obs, reward, term, trunc, info = env.step(weak)
+            rows.append((reward, info["r_shield"], obs[7]))
+            if term or trunc:
+                break
+        return np.asarray(rows, np.float64)
+
+    bare = rollout(shield_weight=2.0)
+    shielded, weighted = rollout(safety_filter=True), rollout(safety_filter=True, shield_weight=2.0)
+    assert np.all(bare[:, 1] == 0.0)
+    assert set(np.unique(shielded[:, 1])) == {-1.0, 0.0}
+    np.testing.assert_array_equal(shielded[:, 2], weighted[:, 2])  # the same flight
+    np.testing.assert_allclose(weighted[:, 0] - shielded[:, 0], 2.0 * weighted[:, 1], atol=1e-4)
+
+
 def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):
     """The shipped policy was trained with the env's look-ahead constants (750 m, 2), IFDS's
     FieldConfig defaults are 500 m and 1: simulate flies each in its own, and the policy's flight

@@ -169,6 +169,20 @@ def test_bad_configs():
         train.make_config("default", num_envs=3, num_steps=3, num_minibatches=4)
     with pytest.raises(ValueError, match="compile must be true or false, got 'maybe'"):
         train.make_config("default", compile="maybe")
+    with pytest.raises(ValueError, match="eval_env_config must be a mapping"):
+        train.make_config("default", eval_env_config="safety_filter=false")
+
+
+def test_validation_takes_its_own_env_settings(pyrenees):
+    """eval_env_config overrides env_config for validation only: a run trained behind the filter
+    is validated bare."""
+    from rfppo.validation import Validator
+
+    cfg = train.make_config("default", env_config={"safety_filter": True, "shield_weight": 1.0},
+                            eval_env_config={"safety_filter": False})
+    env = Validator(cfg, pyrenees)._environment(2)
+    assert env.config.safety_filter is False and env.config.shield_weight == 1.0
+    assert Validator(train.make_config("default", env_config={"safety_filter": True}), pyrenees)._environment(2).config.safety_filter
 
 
 def test_cli_errors_are_one_line(tmp_path):

@@ -111,7 +111,7 @@ constexpr int kStatusUnreachable = 100;
 
 class BatchEnv {
  public:
-  static constexpr int kRewardTerms = 9;  ///< r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping, r_band, r_exposure, r_margin
+  static constexpr int kRewardTerms = 10;  ///< r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping, r_band, r_exposure, r_margin, r_shield
   /// N environments on one terrain. Episodes come from the paper generator, or, when
   /// `scenarios` is not empty, from that list (drawn at random per episode).
   BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
@@ -150,7 +150,7 @@ class BatchEnv {
   const std::vector<std::uint8_t>& terminated() const { return terminated_; }
   const std::vector<std::uint8_t>& truncated() const { return truncated_; }
   /// Unweighted terms per environment: r_h, r_obs, r_p, r_rrt, r_terminal, r_shaping, r_band, r_exposure,
-  /// r_margin.
+  /// r_margin, r_shield.
   const std::vector<float>& rewardTerms() const { return terms_; }
   /// Status of the episode that ended this step (FlightStatus / kStatusUnreachable; 0 if none).
   const std::vector<int>& endStatus() const { return end_status_; }

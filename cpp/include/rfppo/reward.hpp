@@ -34,6 +34,9 @@ struct RewardConfig {
   /// Foresight (ours, docs/model.md 6.3): times r_margin (predictedMarginPenalty) of the proposed action.
   double margin_weight = 0.0;
   double margin_scale_m = 1000.0;  ///< a shortfall this large (or more) gives r_margin = -1
+  /// Shielded training (ours, docs/model.md 6.5): times r_shield (shieldPenalty), -1 on a step the
+  /// safety filter replaced (only with the env's safety_filter on).
+  double shield_weight = 0.0;
 };
 
 /// Eq 11: r_h = -chi (h_low - h)+ / h - delta (h - h_high)+ / h - progress_weight d_now / d_all,
@@ -93,11 +96,16 @@ double terminalReward(FlightStatus status, const RewardConfig& config);
 
 /// The unweighted terms of one step.
 struct RewardTerms {
-  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0, r_margin = 0;
+  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0, r_margin = 0,
+         r_shield = 0;
 };
 
+/// Shielded training (ours, docs/model.md 6.5): -1 on a step the safety filter replaced, else 0.
+double shieldPenalty(bool filter_intervened);
+
 /// Eq 10: R = w_h r_h + w_o r_obs + w_p r_p + w_r r_rrt, plus our shaping, terminal, band
-/// (band_weight r_band), exposure (exposure_weight r_exposure) and foresight (margin_weight r_margin) terms.
+/// (band_weight r_band), exposure (exposure_weight r_exposure), foresight (margin_weight r_margin) and shield
+/// (shield_weight r_shield) terms.
 double totalReward(const RewardTerms& terms, const RewardConfig& config);
 
 }  // namespace rfppo
