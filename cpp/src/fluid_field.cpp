@@ -149,22 +149,31 @@ Eigen::Vector3d groundDisturbanceVelocity(double h, const Eigen::Vector3d& groun
 // Look-ahead ground field (ours)
 LookAheadFloor lookAheadFloor(const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction,
                               double range_m, double step_m, double climb_gradient, double slope_baseline_m) {
-  const auto baseline_steps = std::max<long>(1, std::lround(slope_baseline_m / step_m));
-  const double baseline = static_cast<double>(baseline_steps) * step_m;
-  const auto range_steps = static_cast<long>(std::floor(range_m / step_m));
+  const double baseline = slope_baseline_m;
   const Bounds b = terrain.bounds();
   // No sample can raise either floor once the map's highest point, that far ahead, cannot.
   const double highest = terrain.maxHeightInBox(b.xmin, b.xmax, b.ymin, b.ymax);
   // here = max over d in [0, range] of ground(d) - d g; ahead (from p + baseline) = max over
   // d in [baseline, range + baseline] of ground(d) - (d - baseline) g.
   double here = -INFINITY, ahead = -INFINITY;
-  for (long i = 0; i <= range_steps + baseline_steps; ++i) {
-    const double d = static_cast<double>(i) * step_m;
-    if (i > baseline_steps && highest - d * climb_gradient <= std::min(here, ahead - baseline * climb_gradient)) break;
+  auto sample = [&](double d) {
     const Eigen::Vector2d q = p + d * direction;
     const double lowered = terrain.heightClamped(q.x(), q.y()) - d * climb_gradient;
-    if (i <= range_steps) here = std::max(here, lowered);
-    if (i >= baseline_steps) ahead = std::max(ahead, lowered + baseline * climb_gradient);
+    if (d <= range_m) here = std::max(here, lowered);
+    if (d >= baseline) ahead = std::max(ahead, lowered + baseline * climb_gradient);
+  };
+  sample(0.0);       // the ground under the aircraft
+  sample(baseline);  // ... and under the point the slope is taken to
+  // The other samples sit at fixed places along the line (multiples of step_m of the distance
+  // along `direction` from the map's origin), so that they do not slide over the terrain as the
+  // aircraft moves: moving samples alias narrow peaks and the floor jitters from step to step.
+  const double phase = std::fmod(std::fmod(p.dot(direction), step_m) + step_m, step_m);
+  for (long i = 1;; ++i) {
+    const double d = static_cast<double>(i) * step_m - phase;
+    if (d <= 0.0) continue;
+    if (d > range_m + baseline) break;
+    if (d > baseline && highest - d * climb_gradient <= std::min(here, ahead - baseline * climb_gradient)) break;
+    sample(d);
   }
   return {here, (ahead - here) / baseline};
 }
@@ -200,9 +209,10 @@ Eigen::Vector3d lookAheadGroundVelocity(const Eigen::Vector3d& p, const Eigen::V
     floor = f.floor_m;
     slope = f.slope;
   }
+  // Upward, not along the terrain's normal under the aircraft: the floor is a virtual surface
+  // shaped by the terrain ahead, and the local normal of a 90 m DEM swings from cell to cell.
   return config.lookahead_ground_gain *
-             groundDisturbanceVelocity(p.z() - floor, terrain.normal(p.x(), p.y()), beta, aircraft.cruise_speed_m_s,
-                                       config) +
+             groundDisturbanceVelocity(p.z() - floor, Eigen::Vector3d::UnitZ(), beta, aircraft.cruise_speed_m_s, config) +
          Eigen::Vector3d(0.0, 0.0, aircraft.cruise_speed_m_s * slope);
 }
 

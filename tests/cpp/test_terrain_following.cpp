@@ -90,6 +90,12 @@ TEST(LookAheadField, TheFloorRisesBeforeARidgeAndNotBeyondTheRange) {
   f = lookAheadFloor(*t, {-17000.0, 0.0}, east, 5000.0, 100.0, g, 500.0);
   EXPECT_DOUBLE_EQ(f.floor_m, 0.0);
   EXPECT_DOUBLE_EQ(f.slope, 0.0);
+  // the samples stay put as the aircraft moves: between samples the floor is still exact
+  // (moving samples would make it a saw-tooth of 100 m g)
+  for (double dx : {13.0, 37.0, 50.0, 71.0, 99.0}) {
+    f = lookAheadFloor(*t, {-5000.0 + dx, 0.0}, east, 15000.0, 100.0, g, 500.0);
+    EXPECT_NEAR(f.floor_m, 1000.0 - (4100.0 - dx) * g, 1e-6) << dx;
+  }
   // flat ground: floor = ground, slope 0
   const auto flat = test_terrains::flat(300.0);
   f = lookAheadFloor(*flat, {0.0, 0.0}, east, 15000.0, 250.0, g, 500.0);
@@ -137,6 +143,14 @@ TEST(LookAheadField, OverFlatGroundItIsEq3AndBeforeARidgeItClimbsEarlier) {
   const Eigen::Vector3d u_ahead = fieldVelocity(p, goal, {}, *t, FieldAction{}, aircraft, ahead);
   EXPECT_NEAR(u_paper.z(), 0.0, 1e-6);
   EXPECT_GT(u_ahead.z(), 10.0);
+  // On sloping hills the look-ahead ground term is vertical (Eq 3 as printed acts along the
+  // terrain's normal): without threats the horizontal flow is the nominal flow's.
+  const auto hills = test_terrains::hills();
+  for (double z : {700.0, 1200.0, 2500.0}) {
+    const Eigen::Vector3d q(1234.0, -2345.0, z), far(40000.0, 10000.0, z);
+    const Eigen::Vector3d u = fieldVelocity(q, far, {}, *hills, FieldAction{}, aircraft, ahead);
+    EXPECT_LT((u.head<2>() - nominalFlow(q, far, aircraft.cruise_speed_m_s).head<2>()).norm(), 1e-9) << z;
+  }
 }
 
 TEST(LookAheadField, BadSettingsAreRefusedByName) {

@@ -83,9 +83,10 @@ Eigen::Vector3d groundDisturbanceVelocity(double height_above_ground_m,
 /// from which a climb at `climb_gradient` (tan of the angle) along the horizontal unit
 /// `direction` stays above every terrain sample within `range_m` ahead,
 /// floor(p) = max(ground(p), max_d ground(p + d direction) - d climb_gradient), samples every
-/// `step_m` (the terrain ahead clamped to the map); and its slope along `direction`,
-/// (floor(p + baseline direction) - floor(p)) / baseline with baseline = `slope_baseline_m`
-/// (rounded to whole steps, at least one), both from one pass over the samples.
+/// `step_m` at fixed places along the line (multiples of step_m of p . direction, so they do
+/// not slide over the terrain as p moves) and at p itself (the terrain ahead clamped to the
+/// map); and its slope along `direction`, (floor(p + baseline direction) - floor(p)) / baseline
+/// with baseline = `slope_baseline_m`, both from one pass over the samples.
 struct LookAheadFloor {
   double floor_m, slope;
 };
@@ -104,7 +105,7 @@ Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goa
 /// ignored. The ground term enters before the modulation so that no static threat is entered.
 /// Computed in vector form (M_bar is never built): with sum w_k = 1,
 /// M_bar x = x + sum_k w_k (n_k^T x) (-n_k / (F_k^(1/rho) |n_k|^2) + t_k / (F_k^(1/sigma) |n_k|)).
-/// With GroundField::LookAhead, u_g = Eq 3 on the height above lookAheadFloor plus V times the
+/// With GroundField::LookAhead, u_g = Eq 3 (upward) on the height above lookAheadFloor plus V times the
 /// floor's slope upward (it follows the floor's profile and corrects toward beta h_safe above it),
 /// the floor taken along the horizontal direction of M_bar (u - v_bar) + v_bar (where the flow
 /// goes without the ground) at the share lookahead_climb_share of the aircraft's climb-angle
