@@ -3,7 +3,7 @@
 # map, copies the best validation checkpoint's policy file, its config and its training curve into
 # python/rfppo/data/, and evaluates it (behind the safety filter, as PolicyController flies it,
 # and bare) against IFDS on the 100 test seeds (Scenario.paper 1000000-1000099).
-#   bash tools/train_policy.sh [--seed N] [--total-steps N]   (10 M steps: ~35 min on the 2-core VM)
+#   bash tools/train_policy.sh [--seed N] [--total-steps N]   (8 M steps: ~45 min on the 2-core VM beside a second run)
 #   bash tools/train_policy.sh --from DIR                     ship the run already in DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -115,20 +115,25 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     # Terrain following and masking (docs/model.md 6.2): the look-ahead ground field, the band
     # term that keeps growing away from the band, the radar-exposure term, turns and pitch
-    # changes charged apart, Eq 12 on the threat's volume, a = 0 passing threats beside them.
-    # The shipped policy's recipe (its best validation checkpoint, at 4.0 M steps; validation
-    # fell after it; docs/benchmarks.md).
+    # changes charged apart, Eq 12 on the threat's volume, a = 0 passing threats beside them;
+    # trained behind the safety filter with the shield term and the foresight observation,
+    # validated bare (6.4, 6.5). The shipped policy's recipe (its best validation checkpoint).
     "terrain-following": {
-        "total_steps": 10_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
+        "total_steps": 6_000_000, "lr_actor": 3e-4, "init_log_std": -1.5, "eval_episodes": 128, "eval_every": 40,
         "compile": True,
         "env_config": {"ground_field": "look-ahead", "progress_weight": 0.0, "progress_gain": 100.0,
                        "step_cost": 0.1, "track_turn_weight": 40.0, "climb_turn_weight": 5.0, "w_h": 0.0,
                        "band_weight": 0.3, "in_band_weight": 0.05, "exposure_weight": 0.1,
                        "threat_on_volume": True, "w_p": 0.1,
                        "w_o": 4.0, "goal_reward": 100.0, "crash_reward": -300.0,
+                       # trained behind the filter (with a wider margin than its default 300 m), charged 2 per
+                       # step it replaced (docs/model.md 6.5)
+                       "safety_filter": True, "safety_margin_m": 700.0, "shield_weight": 2.0,
+                       "foresight_observation": True,
                        # a = 0 passes threats beside them, not over them (theta 0: Eq 5's horizontal
                        # tangent; rho, sigma 2: measured best fixed pair for it, docs/model.md 6.2)
                        "action_rho": 2.0, "action_sigma": 2.0, "action_theta": 0.0},
+        "eval_env_config": {"safety_filter": False},
     },
     # The paper's settings (section III): batch 512, both learning rates 1e-3, gamma 0.98,
     # 10 000 episodes (about 7 M steps at ~700 steps per episode).

@@ -4,6 +4,7 @@ import dataclasses
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -344,3 +345,14 @@ def test_a_policy_trained_for_an_aircraft_says_so_and_flies_only_it(tmp_path, py
     refused = subprocess.run([sys.executable, "-m", "rfppo.train", "--quiet", "--aircraft", "b52", "--out",
                               str(tmp_path / "x"), "--total-steps", "10"], capture_output=True, text=True, timeout=120)
     assert refused.returncode == 2 and "one of paper, large-transport, medium-transport, got 'b52'" in refused.stderr
+
+
+def test_the_terrain_following_preset_is_the_shipped_policys_recipe():
+    """rfppo-train --preset terrain-following trains with exactly the settings the shipped policy
+    was trained with (its policy_config.yaml), so the shipped policy can be reproduced."""
+    import yaml
+
+    import rfppo
+
+    saved = yaml.safe_load((Path(rfppo.policy.shipped_policy_path()).parent / "policy_config.yaml").read_text())
+    assert dataclasses.asdict(train.make_config("terrain-following")) == saved

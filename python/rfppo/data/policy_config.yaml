@@ -1,7 +1,7 @@
 env_id: rfppo/TFTA-v0
 num_envs: 32
 num_steps: 64
-total_steps: 10000000
+total_steps: 6000000
 seed: 0
 hidden: 64
 lr_actor: 0.0003
@@ -30,6 +30,7 @@ env_config:
   climb_turn_weight: 5.0
   w_h: 0.0
   band_weight: 0.3
+  in_band_weight: 0.05
   exposure_weight: 0.1
   threat_on_volume: true
   w_p: 0.1
@@ -39,8 +40,12 @@ env_config:
   action_rho: 2.0
   action_sigma: 2.0
   action_theta: 0.0
-  margin_weight: 0.0
-  in_band_weight: 0.05
+  foresight_observation: true
+  safety_filter: true
+  shield_weight: 2.0
+  safety_margin_m: 700.0
+eval_env_config:
+  safety_filter: false
 eval_every: 40
 eval_episodes: 128
 eval_seed: 900000
