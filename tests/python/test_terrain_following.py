@@ -24,6 +24,19 @@ def _bench():
     return module
 
 
+WEAK = np.array([0.0, -1.0, -1.0, 0.0], np.float32)  # with action_rho = sigma = 0.1: the field's weakest repulsion
+
+
+def _oncoming(pyrenees):
+    """A paper route without its threats and one threat 9 km ahead flying down it at 30 m/s,
+    always perceived: (the paper scenario, the one-threat scenario)."""
+    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
+    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
+    oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
+                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
+    return s, Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
+
+
 @pytest.fixture(scope="module")
 def ridge():
     """0 m ground with a 1000 m ridge along x = 0 (|x| < 1 km), 40 km square, 100 m cells."""
@@ -136,20 +149,14 @@ def test_foresight_and_in_band_terms_are_what_the_filter_and_the_band_say(pyrene
     """r_margin is the safety filter's judgement of the proposed action (negative flying weakly
     at an oncoming threat, zero far from it), it enters the reward with its weight and changes no
     flight; the in-band bonus is in r_shaping exactly on the steps inside the band."""
-    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
-    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
-    centre = s.start + 9_000.0 * direction
-    oncoming = Threat(centre.tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
-                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
-    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
-    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)  # the field's weakest repulsion
+    _, scenario = _oncoming(pyrenees)
 
     def rollout(**weights):
         env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **weights)
         env.reset(seed=0)
         rows = []
         for _ in range(80):
-            obs, reward, term, trunc, info = env.step(weak)
+            obs, reward, term, trunc, info = env.step(WEAK)
             height = obs[7] * env.config.height_scale_m  # the observation's height above the ground
             rows.append((reward, info["r_margin"], info["r_shaping"], height))
             if term or trunc:
@@ -174,12 +181,7 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     the previous action — the r_margin the next step charges for that same action — and of
     breaking left / right; an unperceived threat leaves them at the observation's limit, and
     the rest of the observation is unchanged."""
-    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
-    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
-    oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
-                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
-    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
-    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)
+    s, scenario = _oncoming(pyrenees)
 
     def rollout(scenario, **settings):
         env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1,
@@ -187,7 +189,7 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
         obs, _ = env.reset(seed=0)
         observations, margins = [obs], []
         for _ in range(60):
-            obs, _, term, trunc, info = env.step(weak)
+            obs, _, term, trunc, info = env.step(WEAK)
             observations.append(obs)
             margins.append(info["r_margin"])
             if term or trunc:
@@ -198,7 +200,7 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     seen, r_margin = rollout(scenario, foresight_observation=True)
     assert seen.shape[1] == plain.shape[1] + 3
     np.testing.assert_array_equal(seen[:, :-3], plain)
-    keep = seen[1:-1, -3]  # after step j: keeping `weak`, which step j + 1 proposes again
+    keep = seen[1:-1, -3]  # after step j: keeping WEAK, which step j + 1 proposes again
     np.testing.assert_allclose(np.clip(keep, -1.0, 0.0), r_margin[1:], atol=1e-6)
     assert keep.min() < 0.0 and np.isfinite(seen[:, -3:]).all()
     far = Threat([0.0, 60_000.0, 1000.0], [3000.0] * 3)
@@ -210,19 +212,14 @@ def test_the_shield_term_is_minus_one_exactly_where_the_filter_stepped_in(pyrene
     """r_shield (shielded training): -1 on the steps the safety filter replaced the proposal, 0
     elsewhere and always 0 without the filter; it enters the reward with its weight and changes no
     flight."""
-    s = Scenario.paper(1_000_000, pyrenees, threat_groups=0)
-    direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
-    oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
-                      motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
-    scenario = Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
-    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)
+    _, scenario = _oncoming(pyrenees)
 
     def rollout(**settings):
         env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **settings)
         env.reset(seed=0)
         rows = []
         for _ in range(120):
-            obs, reward, term, trunc, info = env.step(weak)
+            obs, reward, term, trunc, info = env.step(WEAK)
             rows.append((reward, info["r_shield"], obs[7]))
             if term or trunc:
                 break
