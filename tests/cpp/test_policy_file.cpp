@@ -47,7 +47,12 @@ bool loads(const std::string& bytes) {
 
 TEST(PolicyFile, TheShippedPolicyLoadsWithTheEnvItWasTrainedIn) {
   const PolicyFile f = loadPolicyFile(kShipped);
-  EXPECT_EQ(f.env.observationSize(), 54u);
+  // the terrain-following policy: 54 observations plus the three foresight margins, trained
+  // behind the filter with the 700 m margin it then flies (docs/model.md 6.4, 6.5)
+  EXPECT_TRUE(f.env.foresight_observation);
+  EXPECT_EQ(f.env.observationSize(), 57u);
+  EXPECT_TRUE(f.env.safety_filter);
+  EXPECT_EQ(f.env.safety.margin_m, 700.0);
   EXPECT_EQ(f.policy.actionSize(), 4u);
   EXPECT_EQ(f.aircraft, "paper");
   EXPECT_TRUE(f.normalize);
