@@ -129,8 +129,9 @@ def test_bad_input_is_one_line_a_non_zero_exit_and_nothing_written(tmp_path, cas
             metadata["format"] = "rfppo-policy/2"
         else:
             doc = json.loads(metadata["policy"])
-            doc["env_config"]["threat_slots"] = 3  # 46 observations, weights for 54
-            doc["observation_size"] = 46
+            # one threat slot (8 values) fewer than the weights were trained for (57)
+            doc["env_config"]["threat_slots"] = 3
+            doc["observation_size"] -= 8
             metadata["policy"] = json.dumps(doc)
         policy = tmp_path / "bad.policy.safetensors"
         policy.write_bytes(save(tensors, metadata=metadata))
@@ -146,7 +147,7 @@ def test_bad_input_is_one_line_a_non_zero_exit_and_nothing_written(tmp_path, cas
     out = run(*args)
     assert out.returncode != 0 and out.returncode > 0
     assert out.stderr.count("\n") == 1 and out.stderr.startswith("rfppo-plan: error:"), out.stderr
-    word = {"format": "unknown format 'nonsense'", "version": "rfppo-policy/2", "obs_size": "54",
+    word = {"format": "unknown format 'nonsense'", "version": "rfppo-policy/2", "obs_size": "57",
             "motion": "unknown motion kind 'zigzag'", "not_policy": "not an rfppo policy file"}[case]
     assert word in out.stderr, out.stderr
     assert not list(tmp_path.glob("out*")), "a file was written"
@@ -155,7 +156,7 @@ def test_bad_input_is_one_line_a_non_zero_exit_and_nothing_written(tmp_path, cas
 
 def test_the_python_api_reads_the_same_policy_file_and_refuses_a_foreign_one(tmp_path):
     policy = rfppo._core.PolicyFile.load(shipped_policy_path())
-    assert policy.observation_size == 54 and policy.aircraft == "paper" and policy.rfppo_version
+    assert policy.observation_size == 57 and policy.aircraft == "paper" and policy.rfppo_version
     controller = rfppo.PolicyController.load(shipped_policy_path())
     assert controller.env_config.w_h == pytest.approx(policy.env_config["w_h"])
     with pytest.raises(FileNotFoundError):
@@ -163,7 +164,7 @@ def test_the_python_api_reads_the_same_policy_file_and_refuses_a_foreign_one(tmp
     (tmp_path / "junk.safetensors").write_bytes(b"\x08\x00\x00\x00\x00\x00\x00\x00{}      ")
     with pytest.raises(ValueError, match="junk.safetensors"):
         rfppo._core.PolicyFile.load(str(tmp_path / "junk.safetensors"))
-    assert math.isfinite(controller.action(np.zeros(54, np.float32))[0])
+    assert math.isfinite(controller.action(np.zeros(57, np.float32))[0])
 
 
 def test_the_shipped_policy_is_found_beside_the_installed_program(tmp_path):
