@@ -1,4 +1,3 @@
-#include <cstdlib>
 #include "rfppo/fluid_field.hpp"
 
 #include <Eigen/Geometry>
@@ -283,18 +282,6 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
   };
   if (!look_ahead) return modulate(flow - v_bar, v_bar);  // Eq 7
   const Eigen::Vector3d without_ground = modulate(flow - v_bar, v_bar);
-  static const int exp_mode = std::getenv("RFPPO_EXP_GROUND_MOD") ? std::atoi(std::getenv("RFPPO_EXP_GROUND_MOD")) : 0;
-  if (exp_mode == 1) {
-    const Eigen::Vector3d g = withGround(without_ground);
-    Eigen::Vector3d out = without_ground + g;
-    for (std::size_t k = 0; k < K; ++k) {
-      const Eigen::Vector3d& n = near[k].n;
-      const double nn = n.squaredNorm();
-      if (nn == 0.0) continue;
-      out -= w[k] * n.dot(g) * repulsiveCoefficient(near[k].log_F, inv_rho, nn) * n;
-    }
-    return out;
-  }
   return modulate(withGround(without_ground), without_ground);
 }
 

@@ -43,6 +43,8 @@ def test_env_settings_out_of_range_or_of_the_wrong_type_are_refused_by_name():
                              ("threat_slots", 2.5, "'threat_slots' must be an integer"),
                              ("safety_horizon_steps", 0, "'safety_horizon_steps' must lie in \\[1, 1000\\]"),
                              ("profile_ahead_m", [1.0] * 65, "'profile_ahead_m' holds 65 entries"),
+                             ("shield_weight", -1.0, "'shield_weight' must lie in"),
+                             ("foresight_observation", 1, "'foresight_observation' must be true or false"),
                              ("nonsense", 1, "unknown env config 'nonsense'")):
         with pytest.raises(ValueError, match=word):
             _core.NativeEnvConfig({key: value})

@@ -37,6 +37,20 @@ def _oncoming(pyrenees):
     return s, Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
 
 
+def _fly_weak(pyrenees, scenario, steps, **settings):
+    """The env on `scenario` flying WEAK (rho = sigma = 0.1 at a = 0) for up to `steps` steps:
+    (the env, the reset observation, [(observation, reward, info)] per step)."""
+    env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **settings)
+    first, _ = env.reset(seed=0)
+    rows = []
+    for _ in range(steps):
+        obs, reward, term, trunc, info = env.step(WEAK)
+        rows.append((obs, reward, info))
+        if term or trunc:
+            break
+    return env, first, rows
+
+
 @pytest.fixture(scope="module")
 def ridge():
     """0 m ground with a 1000 m ridge along x = 0 (|x| < 1 km), 40 km square, 100 m cells."""
@@ -152,16 +166,10 @@ def test_foresight_and_in_band_terms_are_what_the_filter_and_the_band_say(pyrene
     _, scenario = _oncoming(pyrenees)
 
     def rollout(**weights):
-        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **weights)
-        env.reset(seed=0)
-        rows = []
-        for _ in range(80):
-            obs, reward, term, trunc, info = env.step(WEAK)
-            height = obs[7] * env.config.height_scale_m  # the observation's height above the ground
-            rows.append((reward, info["r_margin"], info["r_shaping"], height))
-            if term or trunc:
-                break
-        return np.asarray(rows, np.float64)
+        env, _, rows = _fly_weak(pyrenees, scenario, 80, **weights)
+        # the observation's height above the ground
+        return np.asarray([(reward, info["r_margin"], info["r_shaping"], obs[7] * env.config.height_scale_m)
+                           for obs, reward, info in rows], np.float64)
 
     plain, foresight = rollout(), rollout(margin_weight=3.0, in_band_weight=0.25)
     np.testing.assert_array_equal(plain[:, 3], foresight[:, 3])  # the same flight
@@ -184,17 +192,8 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     s, scenario = _oncoming(pyrenees)
 
     def rollout(scenario, **settings):
-        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1,
-                      margin_weight=1.0, **settings)
-        obs, _ = env.reset(seed=0)
-        observations, margins = [obs], []
-        for _ in range(60):
-            obs, _, term, trunc, info = env.step(WEAK)
-            observations.append(obs)
-            margins.append(info["r_margin"])
-            if term or trunc:
-                break
-        return np.asarray(observations), np.asarray(margins)
+        _, first, rows = _fly_weak(pyrenees, scenario, 60, margin_weight=1.0, **settings)
+        return np.asarray([first] + [obs for obs, _, _ in rows]), np.asarray([info["r_margin"] for _, _, info in rows])
 
     plain, _ = rollout(scenario)
     seen, r_margin = rollout(scenario, foresight_observation=True)
@@ -215,15 +214,8 @@ def test_the_shield_term_is_minus_one_exactly_where_the_filter_stepped_in(pyrene
     _, scenario = _oncoming(pyrenees)
 
     def rollout(**settings):
-        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1, **settings)
-        env.reset(seed=0)
-        rows = []
-        for _ in range(120):
-            obs, reward, term, trunc, info = env.step(WEAK)
-            rows.append((reward, info["r_shield"], obs[7]))
-            if term or trunc:
-                break
-        return np.asarray(rows, np.float64)
+        _, _, rows = _fly_weak(pyrenees, scenario, 120, **settings)
+        return np.asarray([(reward, info["r_shield"], obs[7]) for obs, reward, info in rows], np.float64)
 
     bare = rollout(shield_weight=2.0)
     shielded, weighted = rollout(safety_filter=True), rollout(safety_filter=True, shield_weight=2.0)
