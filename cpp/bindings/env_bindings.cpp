@@ -75,6 +75,12 @@ void bindEnv(py::module_& m) {
         const FieldAction f = c.action.map(a.data());
         return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
       }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).")
+      .def("unmap_action", [](const EnvConfig& c, double beta, double rho, double sigma, double theta) {
+        float a[4];
+        c.action.unmap(FieldAction{beta, rho, sigma, theta}, a);
+        return py::make_tuple(a[0], a[1], a[2], a[3]);
+      }, py::arg("beta"), py::arg("rho"), py::arg("sigma"), py::arg("theta"),
+         "The action in [-1, 1]^4 that maps to (beta, rho, sigma, theta) (each component clipped).")
       .def("trained_field", [](const EnvConfig& c, const FluidFieldConfig& field) { return trainedField(c, field); },
            py::arg("field"), "`field` with this env's ground field and look-ahead constants (what a policy "
            "trained in it flies).");
@@ -185,6 +191,12 @@ void bindEnv(py::module_& m) {
         const BatchEnv& e = self.cast<const BatchEnv&>();
         return view(e.rewardTerms(), {static_cast<py::ssize_t>(e.size()), BatchEnv::kRewardTerms}, self);
       })
+      .def("teacher_actions", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.teacherActions(), {static_cast<py::ssize_t>(e.size()), 4}, self);
+      }, "[N, 4]: the safety filter's field as an action where it replaced this step's proposal (else the proposal).")
+      .def("teacher_mask", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.teacherMask(), {static_cast<py::ssize_t>(e.size())}, self); },
+           "[N]: 1 where teacher_actions holds the filter's replacement, else 0.")
       .def("end_status", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.endStatus(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_returns", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeReturns(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_lengths", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeLengths(), {static_cast<py::ssize_t>(e.size())}, self); })
@@ -325,6 +337,8 @@ void bindEnv(py::module_& m) {
         out["rewards"] = view(c.rewards(), {T, N}, self);
         out["dones"] = view(c.dones(), {T, N}, self);
         out["next_values"] = view(c.nextValues(), {N}, self);
+        out["teacher_actions"] = view(c.teacherActions(), {T, N, 4}, self);
+        out["teacher_mask"] = view(c.teacherMask(), {T, N}, self);
         return out;
       }, "Views (no copies) of the buffers the next collect() overwrites.");
 }

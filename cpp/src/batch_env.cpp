@@ -18,6 +18,8 @@ constexpr int kThreatFeatures = 8;
 constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
 constexpr int kForesightFeatures = 3;       // foresight margins: keep, left, right
 constexpr double kForesightScaleM = 1000.0;  // ... in km
+constexpr int kEdgeFeatures = 3;             // the map's edge: ahead, left, right
+constexpr double kEdgeScaleM = 10000.0;      // ... in units of 10 km
 constexpr float kObsLimit = 10.0f;
 
 
@@ -37,6 +39,13 @@ FieldAction ActionMap::map(const float* a) const {
   }
   return {beta * std::exp(c[0] * beta_log_span), rho * std::exp(c[1] * rho_log_span),
           sigma * std::exp(c[2] * sigma_log_span), theta + c[3] * theta_span};
+}
+
+void ActionMap::unmap(const FieldAction& field, float out[4]) const {
+  field.validate();
+  const double c[4] = {std::log(field.beta / beta) / beta_log_span, std::log(field.rho / rho) / rho_log_span,
+                       std::log(field.sigma / sigma) / sigma_log_span, wrapAngle(field.theta - theta) / theta_span};
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<float>(std::clamp(c[i], -1.0, 1.0));
 }
 
 const SettingTable<EnvConfig>& envConfigSettings() {
@@ -154,6 +163,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::boolean<C>("foresight_observation", "three more observations: the safety filter's look-ahead "
                                "margins of keeping the previous action and of breaking left / right (docs/model.md 6.4)",
                                [](C& c) -> bool& { return c.foresight_observation; }));
+    t.push_back(st::boolean<C>("edge_observation", "three more observations: how far the map reaches ahead, to the "
+                               "left and to the right of the track, in 10 km (docs/model.md 6.6)",
+                               [](C& c) -> bool& { return c.edge_observation; }));
     return t;
   }();
   return table;
@@ -177,7 +189,7 @@ FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field) {
 
 std::size_t EnvConfig::observationSize() const {
   return kBaseFeatures + profile_ahead_m.size() + static_cast<std::size_t>(threat_slots) * kThreatFeatures + 4 +
-         (foresight_observation ? kForesightFeatures : 0);
+         (foresight_observation ? kForesightFeatures : 0) + (edge_observation ? kEdgeFeatures : 0);
 }
 
 BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs, EnvConfig config,
@@ -201,6 +213,8 @@ BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs,
   final_obs_.assign(num_envs * obs_dim_, 0.0f);
   rewards_.assign(num_envs, 0.0f);
   terms_.assign(num_envs * kTermCount, 0.0f);
+  teacher_actions_.assign(num_envs * 4, 0.0f);
+  teacher_mask_.assign(num_envs, 0.0f);
   final_mask_.assign(num_envs, 0);
   terminated_.assign(num_envs, 0);
   truncated_.assign(num_envs, 0);
@@ -224,6 +238,8 @@ void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
   rewards_[i] = 0.0f;
   end_status_[i] = 0;
   std::fill_n(&terms_[i * kTermCount], kTermCount, 0.0f);
+  std::fill_n(&teacher_actions_[i * 4], 4, 0.0f);
+  teacher_mask_[i] = 0.0f;
   observe(i, &obs_[i * obs_dim_]);
 }
 
@@ -348,6 +364,12 @@ void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, doub
     put(m.left_m / kForesightScaleM);
     put(m.right_m / kForesightScaleM);
   }
+  if (config_.edge_observation) {  // the aircraft's own map: where it ends, along the track and across it
+    const Bounds box = t.bounds();
+    put(distanceToEdge(box, p.x(), p.y(), c, sn) / kEdgeScaleM);
+    put(distanceToEdge(box, p.x(), p.y(), -sn, c) / kEdgeScaleM);  // left: the track + 90 degrees
+    put(distanceToEdge(box, p.x(), p.y(), sn, -c) / kEdgeScaleM);
+  }
 }
 
 BatchEnv::KeyPointVerdict BatchEnv::judgeKeyPoints(Slot& s, const AircraftState& st, const FlightSimulator& sim,
@@ -381,6 +403,14 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     s.previous_action[a] = std::clamp(action[a], -1.0f, 1.0f);
     s.actions_flown.push_back(s.previous_action[a]);
   }
+  // Filter distillation: the filter's field, as an action, where it replaced the proposal.
+  float* teacher = &teacher_actions_[i * 4];
+  const bool taught = sim.lastStepFiltered() && std::isfinite(sim.lastFlownAction().beta);
+  if (taught)
+    config_.action.unmap(sim.lastFlownAction(), teacher);
+  else
+    std::copy(s.previous_action, s.previous_action + 4, teacher);
+  teacher_mask_[i] = taught ? 1.0f : 0.0f;
 
   const AircraftState& st = sim.state();
   const Eigen::Vector3d& p = st.position;

@@ -141,10 +141,12 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
     flight_.safety_filter_steps += d.intervened;
     if (d.manoeuvre.kind == Manoeuvre::Kind::Heading) {
       const FieldAction none{NAN, NAN, NAN, NAN};
+      last_flown_ = none;
       return advance(state_.position + d.manoeuvre.heading * (speed * scenario_.dt_s), none, t0, extra_decision_s);
     }
     flown = d.manoeuvre.action;
   }
+  last_flown_ = flown;
   const Eigen::Vector3d u =
       fieldVelocity(state_.position, scenario_.goal, seen_, terrain, flown, scenario_.aircraft, scenario_.field);
   return advance(state_.position + u * scenario_.dt_s, flown, t0, extra_decision_s);

@@ -62,6 +62,8 @@ RolloutCollector::RolloutCollector(BatchEnv& env, RolloutSettings settings) : en
   rewards_.assign(tn, 0.0f);
   dones_.assign(tn, 0.0f);
   next_values_.assign(env_.size(), 0.0f);
+  teacher_actions_.assign(tn * kActionSize, 0.0f);
+  teacher_mask_.assign(tn, 0.0f);
 }
 
 void RolloutCollector::setPolicy(DenseNetwork actor, DenseNetwork critic, std::vector<float> log_std) {
@@ -98,6 +100,8 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
     policy_.sample(obs_t, n_envs, noise_t, act_t, log_probs_.data() + t * n_envs, values_.data() + t * n_envs, scratch_);
     for (std::size_t k = 0; k < n_envs * A; ++k) env_actions_[k] = std::clamp(act_t[k], -1.0f, 1.0f);
     env_.step(env_actions_.data());
+    std::copy(env_.teacherActions().begin(), env_.teacherActions().end(), teacher_actions_.begin() + t * n_envs * A);
+    std::copy(env_.teacherMask().begin(), env_.teacherMask().end(), teacher_mask_.begin() + t * n_envs);
 
     const std::vector<std::uint8_t>& term = env_.terminated();
     const std::vector<std::uint8_t>& trunc = env_.truncated();

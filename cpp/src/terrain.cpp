@@ -431,4 +431,14 @@ Terrain Terrain::resampled(double resolution_m) const {
   return Terrain(g, std::move(h), frame_);
 }
 
+double distanceToEdge(const Bounds& box, double x, double y, double dx, double dy) {
+  if (!(x >= box.xmin && x <= box.xmax && y >= box.ymin && y <= box.ymax)) return 0.0;
+  double t = INFINITY;
+  if (dx > 0) t = std::min(t, (box.xmax - x) / dx);
+  if (dx < 0) t = std::min(t, (box.xmin - x) / dx);
+  if (dy > 0) t = std::min(t, (box.ymax - y) / dy);
+  if (dy < 0) t = std::min(t, (box.ymin - y) / dy);
+  return t;
+}
+
 }  // namespace rfppo

@@ -125,6 +125,9 @@ class TFTAEnv(_NativeEnvMixin, gym.Env):
         obs = (self._final if done else self._obs)[0].copy()
         terms = self._env.reward_terms()[0]
         info: dict[str, Any] = {name: float(terms[k]) for k, name in enumerate(REWARD_TERMS)}
+        # filter distillation (docs/model.md 6.6): the filter's field as an action where it replaced the proposal
+        info["teacher_action"] = self._env.teacher_actions()[0].copy()
+        info["teacher_mask"] = float(self._env.teacher_mask()[0])
         if done:
             info["status"] = STATUS_NAMES.get(int(self._env.end_status()[0]), "?")
             info["episode"] = {"r": float(self._env.episode_returns()[0]), "l": int(self._env.episode_lengths()[0])}
@@ -155,7 +158,8 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
         self._obs = self._env.observations()
         self._views = (self._env.final_observations(), self._env.final_mask(), self._env.rewards(),
                        self._env.terminated(), self._env.truncated(), self._env.reward_terms(),
-                       self._env.end_status(), self._env.episode_returns(), self._env.episode_lengths())
+                       self._env.end_status(), self._env.episode_returns(), self._env.episode_lengths(),
+                       self._env.teacher_actions(), self._env.teacher_mask())
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -170,9 +174,11 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         self._env.step(a)  # validates: NaN/inf -> ValueError naming the environment
-        final_obs, mask, rewards, term, trunc, terms, status, returns, lengths = self._views
+        final_obs, mask, rewards, term, trunc, terms, status, returns, lengths, teacher, taught = self._views
         terms = terms.copy()
         infos: dict[str, Any] = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
+        # filter distillation (docs/model.md 6.6): the filter's field as an action where it replaced the proposal
+        infos["teacher_action"], infos["teacher_mask"] = teacher.copy(), taught.copy()
         done = mask.view(np.bool_)
         if done.any():
             done = done.copy()

@@ -238,10 +238,15 @@ def minibatch_slices(batch_size: int, minibatch_size: int) -> list[tuple[int, in
     return [(start, min(start + minibatch_size, batch_size)) for start in range(0, batch_size, minibatch_size)]
 
 
-def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, clip_coef: float, ent_coef: float):
+def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask,
+             clip_coef: float, ent_coef: float, distill_coef: float):
     """(loss, stats) of one minibatch: clipped surrogate (paper II.A.2) with advantages
     normalised over the minibatch, MSE value loss, minus the entropy bonus. stats: policy
-    loss, value loss, entropy, approximate KL, clip fraction."""
+    loss, value loss, entropy, approximate KL, clip fraction, distillation loss.
+
+    Filter distillation (docs/model.md 6.6): on the rows where teacher_mask is 1 the safety filter
+    flew another field than the sampled action; the actor's mean is pulled toward it by
+    distill_coef times the squared distance, averaged over those rows (0 where there are none)."""
     torch = _torch()
     half_log_2pi = 0.5 * math.log(2 * math.pi)
     logp = (-0.5 * ((actions - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + mean.shape[-1] * half_log_2pi)
@@ -251,10 +256,11 @@ def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, 
     pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
     entropy = (0.5 + half_log_2pi + log_std).sum()
     v_loss = 0.5 * ((value - returns) ** 2).mean()
+    distill = (teacher_mask * ((mean - teacher_actions) ** 2).sum(-1)).sum() / teacher_mask.sum().clamp(min=1.0)
     with torch.no_grad():
         stats = torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
-                             ((ratio - 1).abs() > clip_coef).float().mean()))
-    return pg_loss - ent_coef * entropy + v_loss, stats
+                             ((ratio - 1).abs() > clip_coef).float().mean(), distill))
+    return pg_loss - ent_coef * entropy + v_loss + distill_coef * distill, stats
 
 
 def clip_by_network(grad, actor_mask, critic_mask, max_norm: float):
@@ -284,49 +290,55 @@ class CompiledEpoch:
     falls back to the eager update."""
 
     def __init__(self, nets: ActorCritic, optimizer: FlatAdam, clip_coef: float, ent_coef: float,
-                 max_grad_norm: float, batch_size: int, minibatch_size: int):
+                 max_grad_norm: float, batch_size: int, minibatch_size: int, distill_coef: float = 0.0):
         torch = _torch()
         self.nets, self.optimizer = nets, optimizer
         self.clip_coef, self.ent_coef, self.max_grad_norm = float(clip_coef), float(ent_coef), float(max_grad_norm)
+        self.distill_coef = float(distill_coef)
         self.slices = minibatch_slices(batch_size, minibatch_size)
         self._compiled = torch.compile(self._epoch, dynamic=False, options={"cpp_wrapper": True})
         self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
 
-    def _loss(self, params, obs, actions, old_log_probs, advantages, returns):
+    def _loss(self, params, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask):
         mean, value = self.nets.forward(obs, params)
-        return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns,
-                        self.clip_coef, self.ent_coef)
+        return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns, teacher_actions,
+                        teacher_mask, self.clip_coef, self.ent_coef, self.distill_coef)
 
-    def _minibatch(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns):
+    def _minibatch(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns,
+                   teacher_actions, teacher_mask):
         torch = _torch()
         # gradients per parameter, then one concatenation (a gradient taken through the flat
         # vector's slices compiles into masked selects over every entry, far slower)
         grads, stats = torch.func.grad(self._loss, has_aux=True)(self.nets.unflatten(flat), obs, actions,
-                                                                 old_log_probs, advantages, returns)
+                                                                 old_log_probs, advantages, returns, teacher_actions,
+                                                                 teacher_mask)
         grad = torch.cat([grads[name].reshape(-1) for name in self.nets.shapes])
         grad, _ = clip_by_network(grad, self.nets.actor_mask, self.nets.critic_mask, self.max_grad_norm)
         opt = self.optimizer
         flat, m, v = adam_step(flat, grad, m, v, step, learning_rates, opt.beta1, opt.beta2, opt.eps)
         return flat, m, v, stats
 
-    def _epoch(self, flat, m, v, step, learning_rates, permutation, obs, actions, old_log_probs, advantages, returns):
+    def _epoch(self, flat, m, v, step, learning_rates, permutation, obs, actions, old_log_probs, advantages, returns,
+               teacher_actions, teacher_mask):
         torch = _torch()
         stats = []
         for k, (start, end) in enumerate(self.slices):
             idx = permutation[start:end]
             flat, m, v, s = self._minibatch(flat, m, v, step + k, learning_rates, obs[idx], actions[idx],
-                                            old_log_probs[idx], advantages[idx], returns[idx])
+                                            old_log_probs[idx], advantages[idx], returns[idx], teacher_actions[idx],
+                                            teacher_mask[idx])
             stats.append(s)
         return flat, m, v, torch.stack(stats)
 
-    def __call__(self, permutation, obs, actions, old_log_probs, advantages, returns):
+    def __call__(self, permutation, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask):
         """Runs the epoch's minibatches (rows `permutation[start:end]` each) and updates the
         networks and the optimiser in place; returns the stats, one row per minibatch."""
         torch = _torch()
         opt = self.optimizer
         self._step_count.fill_(opt.steps + 1)
         flat, m, v, stats = self._compiled(self.nets.flat.detach(), opt.m, opt.v, self._step_count, opt.learning_rates(),
-                                           permutation, obs, actions, old_log_probs, advantages, returns)
+                                           permutation, obs, actions, old_log_probs, advantages, returns,
+                                           teacher_actions, teacher_mask)
         with torch.no_grad():
             self.nets.flat.copy_(flat)
         opt.m, opt.v, opt.steps = m, v, opt.steps + len(self.slices)

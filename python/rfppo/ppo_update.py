@@ -10,7 +10,7 @@ import numpy as np
 
 from rfppo.networks import ActorCritic, CompiledEpoch, FlatAdam, minibatch_slices, ppo_loss
 
-LOSS_NAMES = ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac")
+LOSS_NAMES = ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac", "distill_loss")
 
 
 def compute_gae(rewards: np.ndarray, values: np.ndarray, dones: np.ndarray, next_value: np.ndarray, gamma: float,
@@ -35,10 +35,12 @@ class PPOUpdate:
     def __init__(self, cfg, nets: ActorCritic, optimizer: FlatAdam):
         self.cfg, self.nets, self.optimizer = cfg, nets, optimizer
         self.compiled_epoch = (CompiledEpoch(nets, optimizer, cfg.clip_coef, cfg.ent_coef, cfg.max_grad_norm,
-                                             cfg.batch_size, cfg.minibatch_size) if cfg.compile else None)
+                                             cfg.batch_size, cfg.minibatch_size, cfg.distill_weight) if cfg.compile else None)
         self.compile_checked = False  # the compiled epoch ran once: later errors are real ones
 
-    def __call__(self, obs, actions, log_probs, rewards, dones, values, next_value) -> dict[str, float]:
+    def __call__(self, obs, actions, log_probs, rewards, dones, values, next_value, teacher_actions=None,
+                 teacher_mask=None) -> dict[str, float]:
+        """teacher_actions [T, N, A] / teacher_mask [T, N]: filter distillation's targets (none: no rows)."""
         import torch
 
         cfg = self.cfg
@@ -46,6 +48,10 @@ class PPOUpdate:
         batch = (torch.from_numpy(obs.reshape(cfg.batch_size, -1)), torch.from_numpy(actions.reshape(cfg.batch_size, -1)),
                  torch.from_numpy(log_probs.reshape(-1)), torch.from_numpy(adv.reshape(-1).astype(np.float32)),
                  torch.from_numpy(ret.reshape(-1).astype(np.float32)))
+        if teacher_mask is None:
+            teacher_actions, teacher_mask = np.zeros_like(actions), np.zeros(rewards.shape, np.float32)
+        batch += (torch.from_numpy(np.ascontiguousarray(teacher_actions, np.float32).reshape(cfg.batch_size, -1)),
+                  torch.from_numpy(np.ascontiguousarray(teacher_mask, np.float32).reshape(-1)))
         parts: list = []  # per minibatch: the LOSS_NAMES values
         for _ in range(cfg.update_epochs):
             perm = torch.from_numpy(np.random.permutation(cfg.batch_size))
@@ -57,12 +63,13 @@ class PPOUpdate:
                                        1.0 - float(np.var(ret.reshape(-1) - values.reshape(-1).astype(np.float64))) / var_y)
         return stats
 
-    def _epoch(self, perm, obs, actions, old_log_probs, advantages, returns) -> list:
+    def _epoch(self, perm, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask) -> list:
         """One epoch over a shuffled batch (minibatch k: rows perm[k*mbs:(k+1)*mbs]); the stats
         of each minibatch (see networks.ppo_loss)."""
         if self.compiled_epoch is not None:
             try:
-                stats = self.compiled_epoch(perm, obs, actions, old_log_probs, advantages, returns)
+                stats = self.compiled_epoch(perm, obs, actions, old_log_probs, advantages, returns, teacher_actions,
+                                            teacher_mask)
                 self.compile_checked = True
                 return list(stats)
             except Exception as err:  # noqa: BLE001 - any compiler failure: the eager update is the same maths
@@ -73,13 +80,14 @@ class PPOUpdate:
                 self.compiled_epoch = None
         cfg, nets = self.cfg, self.nets
         # one gather per buffer, then the minibatches are contiguous views
-        e_obs, e_act, e_logp, e_adv, e_ret = (b[perm] for b in (obs, actions, old_log_probs, advantages, returns))
+        e_obs, e_act, e_logp, e_adv, e_ret, e_teach, e_mask = (
+            b[perm] for b in (obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask))
         out = []
         for start, end in minibatch_slices(cfg.batch_size, cfg.minibatch_size):
             sl = slice(start, end)
             mean, value = nets.forward(e_obs[sl])
-            loss, stats = ppo_loss(mean, value, nets.log_std, e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl],
-                                   cfg.clip_coef, cfg.ent_coef)
+            loss, stats = ppo_loss(mean, value, nets.log_std, e_act[sl], e_logp[sl], e_adv[sl], e_ret[sl], e_teach[sl],
+                                   e_mask[sl], cfg.clip_coef, cfg.ent_coef, cfg.distill_weight)
             nets.zero_grad()
             loss.backward()
             nets.clip_grad_norms(cfg.max_grad_norm)

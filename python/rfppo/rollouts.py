@@ -101,6 +101,8 @@ class PythonRollout:
         self.rewards = np.zeros((T, N), np.float32)
         self.dones = np.zeros((T, N), np.float32)
         self.values = np.zeros((T, N), np.float32)
+        self.teacher_actions = np.zeros((T, N, trainer.act_dim), np.float32)  # filter distillation (rfppo env only)
+        self.teacher_mask = np.zeros((T, N), np.float32)
         self.next_obs: np.ndarray | None = None
 
     def start(self, obs: np.ndarray, update_stats: bool = True) -> None:
@@ -128,9 +130,12 @@ class PythonRollout:
                 recent.extend(episode_records(info, done))
             self.rewards[t] = reward
             self.dones[t] = done
+            if "teacher_mask" in info:
+                self.teacher_actions[t], self.teacher_mask[t] = info["teacher_action"], info["teacher_mask"]
             self.next_obs = tr._norm(obs, update=True)
         next_value = policy.value(self.next_obs)
-        return (self.obs, self.actions, self.log_probs, self.rewards, self.dones, self.values, next_value), recent
+        return (self.obs, self.actions, self.log_probs, self.rewards, self.dones, self.values, next_value,
+                self.teacher_actions, self.teacher_mask), recent
 
 
 class NativeRollout:
@@ -161,4 +166,5 @@ class NativeRollout:
         rms.count, episodes = self.collector.collect(noise, rms.mean, rms.var, rms.count)
         recent = [{"r": float(r), "l": int(l), "status": int(s)} for r, l, s in episodes]
         b = self.buffers
-        return (b["obs"], b["actions"], b["log_probs"], b["rewards"], b["dones"], b["values"], b["next_values"]), recent
+        return (b["obs"], b["actions"], b["log_probs"], b["rewards"], b["dones"], b["values"], b["next_values"],
+                b["teacher_actions"], b["teacher_mask"]), recent

@@ -54,6 +54,9 @@ class TrainConfig:
     clip_coef: float = 0.2
     ent_coef: float = 0.0
     max_grad_norm: float = 0.5
+    # filter distillation (docs/model.md 6.6): weight of the actor mean's squared distance to the
+    # field the safety filter flew where it replaced the policy's action (needs env_config safety_filter)
+    distill_weight: float = 0.0
     init_log_std: float = -0.5         # initial Gaussian log std of the actions
     norm_obs: bool = True
     obs_clip: float = 10.0
@@ -100,6 +103,12 @@ class TrainConfig:
         for name in ("env_config", "eval_env_config"):
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"{name} must be a mapping of rfppo.EnvConfig settings, got {getattr(self, name)!r}")
+        distill = float(self.distill_weight)
+        if not (math.isfinite(distill) and distill >= 0):
+            raise ValueError(f"distill_weight must be >= 0 and finite, got {self.distill_weight!r}")
+        if distill > 0 and (self.env_id != "rfppo/TFTA-v0" or self.env_config.get("safety_filter") is not True):
+            raise ValueError(f"distill_weight {distill} learns from the safety filter: it needs the rfppo env with "
+                             "env_config safety_filter true")
         if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
             raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
 

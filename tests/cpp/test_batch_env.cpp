@@ -149,3 +149,24 @@ TEST(BatchEnv, BadEpisodeReplaysAreRefusedByName) {
     EXPECT_NE(std::string(e.what()).find("ended its episode"), std::string::npos) << e.what();
   }
 }
+
+TEST(ActionMap, UnmapInvertsMapAndClipsOutsideTheRanges) {
+  const ActionMap m;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int k = 0; k < 200; ++k) {
+    const float a[4] = {u(rng), u(rng), u(rng), u(rng)};
+    float back[4];
+    m.unmap(m.map(a), back);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(back[i], a[i], 1e-5) << "component " << i;
+  }
+  // theta one turn away is the same angle; fields beyond the ranges come back at the ends
+  float out[4];
+  m.unmap(FieldAction{30.0, 0.001, 40.0, m.theta + 2.0 * 3.141592653589793 + 0.5}, out);
+  EXPECT_FLOAT_EQ(out[0], 1.0f);
+  EXPECT_FLOAT_EQ(out[1], -1.0f);
+  EXPECT_FLOAT_EQ(out[2], 1.0f);
+  EXPECT_NEAR(out[3], 0.5 / m.theta_span, 1e-6);
+  EXPECT_THROW(m.unmap(FieldAction{1.0, -0.6, 0.8, 1.1}, out), std::invalid_argument);
+  EXPECT_THROW(m.unmap(FieldAction{1.0, 0.6, 0.8, NAN}, out), std::invalid_argument);
+}

@@ -220,3 +220,14 @@ TEST(Terrain, ClearsAgreesWithTheExactClearance) {
   EXPECT_GT(agree_true, 100);
   EXPECT_GT(agree_false, 100);
 }
+
+TEST(Terrain, DistanceToEdgeAlongARay) {
+  const rfppo::Bounds box{-1000.0, 3000.0, 0.0, 2000.0};
+  EXPECT_DOUBLE_EQ(rfppo::distanceToEdge(box, 0.0, 500.0, 1.0, 0.0), 3000.0);
+  EXPECT_DOUBLE_EQ(rfppo::distanceToEdge(box, 0.0, 500.0, -1.0, 0.0), 1000.0);
+  EXPECT_DOUBLE_EQ(rfppo::distanceToEdge(box, 0.0, 500.0, 0.0, -1.0), 500.0);
+  const double d = std::sqrt(0.5);  // north-east: the top edge (1500 m up) comes first
+  EXPECT_NEAR(rfppo::distanceToEdge(box, 0.0, 500.0, d, d), 1500.0 / d, 1e-9);
+  EXPECT_DOUBLE_EQ(rfppo::distanceToEdge(box, 5000.0, 500.0, -1.0, 0.0), 0.0);  // outside
+  EXPECT_TRUE(std::isinf(rfppo::distanceToEdge(box, 0.0, 500.0, 0.0, 0.0)));
+}

@@ -207,6 +207,34 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     assert np.all(lonely[:, -3:] == 10.0)
 
 
+def test_the_edge_observation_is_how_far_the_map_reaches_along_and_across_the_track(pyrenees):
+    """edge_observation adds three features: the distance (in 10 km, clipped at 10) from the
+    aircraft to the map's edge straight ahead, to the left and to the right of its track; the rest
+    of the observation is unchanged."""
+    _, scenario = _oncoming(pyrenees)
+    xmin, xmax, ymin, ymax = pyrenees.bounds
+
+    def to_edge(x, y, dx, dy):
+        ts = [(b - v) / d for v, d, lo, hi in ((x, dx, xmin, xmax), (y, dy, ymin, ymax)) if d != 0
+              for b in ((hi,) if d > 0 else (lo,))]
+        return min(min(ts) / 10_000.0, 10.0)
+
+    def rollout(**settings):
+        env, first, rows = _fly_weak(pyrenees, scenario, 20, **settings)  # (ends before the threat)
+        return env, np.asarray([obs for obs, _, _ in rows])
+
+    _, plain = rollout()
+    env, seen = rollout(edge_observation=True)
+    assert seen.shape[1] == plain.shape[1] + 3
+    np.testing.assert_array_equal(seen[:, :-3], plain)
+    position, track, *_ = env.native.state(0)  # after the last step: the last observation's state
+    c, s = math.cos(track), math.sin(track)
+    expected = [to_edge(position[0], position[1], c, s), to_edge(position[0], position[1], -s, c),
+                to_edge(position[0], position[1], s, -c)]
+    np.testing.assert_allclose(seen[-1, -3:], expected, rtol=1e-5)
+    assert 0.0 < seen[-1, -2] < 10.0 and 0.0 < seen[-1, -1] < 10.0  # the map's sides are within 100 km
+
+
 def test_the_shield_term_is_minus_one_exactly_where_the_filter_stepped_in(pyrenees):
     """r_shield (shielded training): -1 on the steps the safety filter replaced the proposal, 0
     elsewhere and always 0 without the filter; it enters the reward with its weight and changes no
@@ -315,3 +343,37 @@ def test_the_terrain_following_benchmark_runs_on_the_unseen_raster():
     assert set(r["must_show"]) >= {"bare_goal_ge_95pct", "bare_exposure_le_half_ifds",
                                    "ifds_lookahead_no_threats_in_band_ge_40pct"}
     json.dumps(r)
+
+
+def test_the_teacher_action_is_the_field_the_filter_flew(pyrenees):
+    """Filter distillation's target: where the filter replaced the proposal by a field, the
+    teacher action maps to that field (flying it without the filter flies the same track); where
+    the proposal stood, it is the proposal with mask 0; a heading manoeuvre has mask 0 too."""
+    _, scenario = _oncoming(pyrenees)
+    weak = np.array([0.0, -1.0, -1.0, 0.0], np.float32)  # the default map's weakest repulsion
+
+    def fly(actions=None, **settings):
+        env = TFTAEnv(pyrenees, scenarios=[scenario], key_points=False, **settings)
+        env.reset(seed=0)
+        rows = []
+        for t in range(120):
+            obs, _, term, trunc, info = env.step(weak if actions is None else actions[t])
+            rows.append((obs, info))
+            if term or trunc or (actions is not None and t + 1 == len(actions)):
+                break
+        return env, rows
+
+    env, shielded = fly(safety_filter=True)
+    mask = np.array([info["teacher_mask"] for _, info in shielded])
+    shield = np.array([info["r_shield"] for _, info in shielded])
+    teacher = np.array([info["teacher_action"] for _, info in shielded])
+    assert mask.sum() >= 3 and np.all(shield[mask == 1] == -1.0)
+    np.testing.assert_array_equal(teacher[(mask == 0) & (shield == 0)], np.broadcast_to(weak, teacher[(mask == 0) & (shield == 0)].shape))
+    for a in teacher[mask == 1]:  # the filter's fields: repulsion and tangential strengths at least IFDS's
+        beta, rho, sigma, _ = env.native.map_action(a.tolist())
+        assert rho >= 0.6 - 1e-5 and sigma >= 0.8 - 1e-5 and beta == pytest.approx(1.0)  # the proposed beta
+    heading = np.flatnonzero((mask == 0) & (shield == -1.0))
+    end = heading[0] if heading.size else len(shielded)  # a constant heading has no action: replay up to it
+    _, replay = fly(actions=np.where(mask[:end, None] == 1, teacher[:end], weak), safety_filter=False)
+    np.testing.assert_allclose([obs[:10] for obs, _ in replay], [obs[:10] for obs, _ in shielded[:end]], atol=2e-4)
+    assert np.all([info["teacher_mask"] == 0 for _, info in replay])  # no filter, nothing taught

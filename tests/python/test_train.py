@@ -172,6 +172,41 @@ def test_bad_configs():
         train.make_config("default", compile="maybe")
     with pytest.raises(ValueError, match="eval_env_config must be a mapping"):
         train.make_config("default", eval_env_config="safety_filter=false")
+    with pytest.raises(ValueError, match="distill_weight must be >= 0 and finite, got -1"):
+        train.make_config("default", distill_weight=-1.0)
+    with pytest.raises(ValueError, match="distill_weight 0.5 learns from the safety filter"):
+        train.make_config("default", distill_weight=0.5)  # no filter: nothing to learn from
+
+
+def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
+    """ppo_loss's filter distillation: zero without taught rows (the loss is PPO's); with them,
+    distill_coef x the mean squared distance over those rows, whose gradient moves only their
+    means, toward the teacher."""
+    import torch
+
+    from rfppo.networks import ppo_loss
+
+    torch.manual_seed(0)
+    n = 6
+    mean = torch.tanh(torch.randn(n, 4)).requires_grad_(True)
+    value, log_std = torch.zeros(n), torch.full((4,), -0.5)
+    actions, old_logp, adv, ret = torch.randn(n, 4), torch.randn(n), torch.randn(n), torch.zeros(n)
+    teacher = torch.rand(n, 4) * 2 - 1
+    none = torch.zeros(n)
+    plain, stats = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 0.2, 0.0, 5.0)
+    reference, _ = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 0.2, 0.0, 0.0)
+    assert float(stats[5]) == 0.0 and plain.item() == pytest.approx(reference.item())
+    taught = torch.tensor([0, 1, 0, 0, 1, 0], dtype=torch.float32)
+    with_term, stats = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, taught, 0.2, 0.0, 5.0)
+    expected = ((mean - teacher) ** 2).sum(-1)[taught == 1].mean()
+    assert stats[5].item() == pytest.approx(expected.item())
+    assert (with_term - plain).item() == pytest.approx(5.0 * expected.item(), rel=1e-5)
+    (grad_with,) = torch.autograd.grad(with_term, mean)
+    (grad_plain,) = torch.autograd.grad(plain, mean)
+    delta = grad_with - grad_plain
+    assert torch.all(delta[taught == 0] == 0)
+    np.testing.assert_allclose(delta[taught == 1].numpy(), (5.0 * 2 * (mean - teacher) / 2)[taught == 1].detach().numpy(),
+                               rtol=1e-5)
 
 
 def test_validation_takes_its_own_env_settings(pyrenees):
@@ -231,8 +266,9 @@ def test_training_restores_the_denormal_setting(tmp_path):
 def _rfppo_run(tmp_path, name, updates=3, **kw):
     """A tiny rfppo-env run (episodes truncate inside the rollouts); returns the trainer and
     each update's rollout buffers."""
+    kw.setdefault("env_config", {"max_steps": 20})
     cfg = train.make_config("default", num_envs=8, num_steps=32, total_steps=8 * 32 * updates, key_points=False,
-                            eval_every=0, checkpoint_every=0, env_config={"max_steps": 20}, **kw)
+                            eval_every=0, checkpoint_every=0, **kw)
     return train.Trainer(cfg, tmp_path / name)
 
 
@@ -249,17 +285,26 @@ def _train_capturing(trainer):
     return seen
 
 
-def test_native_rollout_matches_the_python_loop(tmp_path):
+# Behind the filter with a wide margin and every threat perceived: the filter steps in within the
+# 20-step episodes, so filter distillation has rows to learn from.
+TAUGHT = {"max_steps": 20, "safety_filter": True, "safety_margin_m": 8000.0, "sensor_range_m": 100_000.0}
+
+
+@pytest.mark.parametrize("settings", [{}, {"distill_weight": 1.0, "env_config": TAUGHT}], ids=["bare", "taught"])
+def test_native_rollout_matches_the_python_loop(tmp_path, settings):
     """The C++ rollout collector and the step-by-step Python loop (used for foreign envs) give
-    the same buffers, episodes and weights on the rfppo env (to float rounding)."""
-    native = _rfppo_run(tmp_path, "native", compile=False)
+    the same buffers (filter distillation's targets too), episodes and weights on the rfppo env
+    (to float rounding)."""
+    native = _rfppo_run(tmp_path, "native", compile=False, **settings)
     a = _train_capturing(native)
-    python = _rfppo_run(tmp_path, "python", compile=False)  # (re)seeds numpy's global generator
+    if settings:
+        assert sum(update[-1].sum() for update in a) > 0  # some rows were taught
+    python = _rfppo_run(tmp_path, "python", compile=False, **settings)  # (re)seeds numpy's global generator
     python.force_python_rollout = True
     b = _train_capturing(python)
     assert len(a) == len(b) == 3
     for update_a, update_b in zip(a, b):
-        for x, y in zip(update_a, update_b):  # obs, actions, log probs, rewards, dones, values, next values
+        for x, y in zip(update_a, update_b):  # obs, actions, log probs, rewards, dones, values, next values, teacher
             np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-4)
     assert native.episodes == python.episodes > 0  # truncations were bootstrapped on both sides
     np.testing.assert_allclose(native.nets.flat.numpy(), python.nets.flat.numpy(), atol=1e-5)
@@ -268,17 +313,21 @@ def test_native_rollout_matches_the_python_loop(tmp_path):
 
 
 def test_compiled_update_matches_the_eager_update(tmp_path):
-    """torch.compile's epoch (the default preset's) is the eager update's maths."""
-    eager = _rfppo_run(tmp_path, "eager", updates=2, compile=False)
+    """torch.compile's epoch (the default preset's) is the eager update's maths, the filter
+    distillation term included (behind the filter, so some rows are taught)."""
+    distill = dict(distill_weight=1.0, env_config=TAUGHT)
+    eager = _rfppo_run(tmp_path, "eager", updates=2, compile=False, **distill)
     eager.train(progress=False)
-    compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True)
+    compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True, **distill)
     compiled.train(progress=False)
     assert compiled.ppo.compiled_epoch is not None, "torch.compile fell back to eager on this machine"
+    assert max(row["loss_distill_loss"] for row in eager.history) > 0
     np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), atol=1e-5)
     np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-12)
     assert compiled.optimizer.steps == eager.optimizer.steps == 2 * 4 * 4
     for row_c, row_e in zip(compiled.history, eager.history):
         assert row_c["loss_value_loss"] == pytest.approx(row_e["loss_value_loss"], rel=1e-4)
+        assert row_c["loss_distill_loss"] == pytest.approx(row_e["loss_distill_loss"], rel=1e-4)
 
 
 def test_a_compiler_failure_falls_back_to_the_eager_update_once(tmp_path, capsys):
@@ -349,10 +398,11 @@ def test_a_policy_trained_for_an_aircraft_says_so_and_flies_only_it(tmp_path, py
 
 def test_the_terrain_following_preset_is_the_shipped_policys_recipe():
     """rfppo-train --preset terrain-following trains with exactly the settings the shipped policy
-    was trained with (its policy_config.yaml), so the shipped policy can be reproduced."""
+    was trained with (its policy_config.yaml), so the shipped policy can be reproduced (a setting
+    added since takes its default, which is how the policy was trained)."""
     import yaml
 
     import rfppo
 
     saved = yaml.safe_load((Path(rfppo.policy.shipped_policy_path()).parent / "policy_config.yaml").read_text())
-    assert dataclasses.asdict(train.make_config("terrain-following")) == saved
+    assert dataclasses.asdict(train.make_config("terrain-following")) == dataclasses.asdict(train.TrainConfig(**saved))

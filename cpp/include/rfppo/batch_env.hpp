@@ -26,6 +26,10 @@ struct ActionMap {
   double theta_span = 3.141592653589793;       ///< theta in [1.1 - pi, 1.1 + pi]
   /// Clips each component to [-1, 1]; throws std::invalid_argument on NaN/inf.
   FieldAction map(const float* a) const;
+  /// The inverse of map: the action in [-1, 1]^4 that maps to `field` (each component clipped
+  /// to [-1, 1] when `field` lies outside the mapped ranges); throws std::invalid_argument for a
+  /// non-finite or non-positive beta/rho/sigma, or a non-finite theta.
+  void unmap(const FieldAction& field, float out[4]) const;
 };
 
 struct EnvConfig {
@@ -64,6 +68,9 @@ struct EnvConfig {
   /// Three more observations: the safety filter's look-ahead margins of keeping the previous
   /// action and of breaking left / right (foresightMargins, docs/model.md 6.4), in km.
   bool foresight_observation = false;
+  /// Three more observations: how far the map (the DEM the aircraft carries) reaches ahead, to
+  /// the left and to the right of the track, in units of 10 km (docs/model.md 6.6).
+  bool edge_observation = false;
   /// Throws std::invalid_argument naming a setting outside its range (envConfigSettings()),
   /// or seeds with low >= high.
   void validate() const;
@@ -154,6 +161,12 @@ class BatchEnv {
   const std::vector<float>& rewardTerms() const { return terms_; }
   /// Status of the episode that ended this step (FlightStatus / kStatusUnreachable; 0 if none).
   const std::vector<int>& endStatus() const { return end_status_; }
+  /// Filter distillation (docs/model.md 6.6): per environment, 4 values, the action in [-1, 1]^4
+  /// whose field the safety filter flew this step instead of the proposal (ActionMap::unmap),
+  /// and 1 in teacherMask(); the proposal (clipped) and 0 when the filter kept it, was off, or
+  /// flew a constant heading (no action expresses it).
+  const std::vector<float>& teacherActions() const { return teacher_actions_; }
+  const std::vector<float>& teacherMask() const { return teacher_mask_; }
   const std::vector<double>& episodeReturns() const { return episode_return_; }
   const std::vector<int>& episodeLengths() const { return episode_length_; }
   /// The running episode's scenario and state (for inspection and evaluation).
@@ -194,7 +207,7 @@ class BatchEnv {
   std::vector<Scenario> scenarios_;
   std::vector<Slot> slots_;
   std::size_t obs_dim_;
-  std::vector<float> obs_, final_obs_, rewards_, terms_;
+  std::vector<float> obs_, final_obs_, rewards_, terms_, teacher_actions_, teacher_mask_;
   std::vector<std::uint8_t> final_mask_, terminated_, truncated_;
   std::vector<int> end_status_;
   std::vector<double> episode_return_;

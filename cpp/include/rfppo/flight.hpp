@@ -93,6 +93,9 @@ class FlightSimulator {
   double proposalMargin(const FieldAction& action, const SafetyFilterConfig& config);
   /// True when the safety filter replaced the last step's action.
   bool lastStepFiltered() const { return last_filtered_; }
+  /// What the last step flew: the field action (the filter's when it replaced the proposal),
+  /// NaN in every component for a constant-heading manoeuvre of the filter.
+  const FieldAction& lastFlownAction() const { return last_flown_; }
 
   /// Advances one step with `action` (through the safety filter when it is on: the recorded
   /// action is then what was flown, NaN for a constant-heading manoeuvre); `extra_decision_s` (e.g. a Python policy's time) is
@@ -121,6 +124,7 @@ class FlightSimulator {
   bool record_ = true;
   std::optional<SafetyFilterConfig> safety_filter_;
   bool last_filtered_ = false;
+  FieldAction last_flown_{NAN, NAN, NAN, NAN};
   std::vector<PredictedThreat> predicted_;
   std::size_t steps_ = 0;
   double last_clearance_ = INFINITY;

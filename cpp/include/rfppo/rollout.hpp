@@ -44,7 +44,9 @@ struct EpisodeRecord {
 /// A = 4), like a Python PPO loop over steps would:
 ///   observations [T, N, D] normalised inputs;  actions [T, N, A] Gaussian samples (the env
 ///   receives them clipped to [-1, 1]);  log_probs, values, rewards, dones [T, N];
-///   next_values [N] = V(observation after the last step).
+///   next_values [N] = V(observation after the last step); teacher_actions [T, N, A] and
+///   teacher_mask [T, N]: the env's teacherActions() / teacherMask() after each step (filter
+///   distillation, docs/model.md 6.6).
 /// A truncated (not terminated) episode's reward gets gamma * V(final observation) added.
 /// `stats` is updated with every observation after the env produced it (before it is used).
 class RolloutCollector {
@@ -64,13 +66,16 @@ class RolloutCollector {
   const std::vector<float>& rewards() const { return rewards_; }
   const std::vector<float>& dones() const { return dones_; }
   const std::vector<float>& nextValues() const { return next_values_; }
+  const std::vector<float>& teacherActions() const { return teacher_actions_; }
+  const std::vector<float>& teacherMask() const { return teacher_mask_; }
 
  private:
   BatchEnv& env_;
   RolloutSettings settings_;
   GaussianPolicy policy_;
   bool has_policy_ = false;
-  std::vector<float> observations_, actions_, log_probs_, values_, rewards_, dones_, next_values_;
+  std::vector<float> observations_, actions_, log_probs_, values_, rewards_, dones_, next_values_, teacher_actions_,
+      teacher_mask_;
   std::vector<float> scratch_, env_actions_, final_rows_, final_normalized_;
 };
 

@@ -18,6 +18,10 @@ struct Bounds {
   double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
 };
 
+/// How far (m) the horizontal ray from (x, y) along the unit direction (dx, dy) runs inside
+/// `box` before it leaves it: 0 for a point outside, +infinity for a zero direction.
+double distanceToEdge(const Bounds& box, double x, double y, double dx, double dy);
+
 /// Geometry of the height grid. Grid nodes sit at (x0 + j*resolution, y0 + i*resolution),
 /// row i = 0 is the southern edge, column j = 0 the western edge (pixel-is-point).
 struct GridSpec {
