@@ -233,7 +233,8 @@ void bindPhysics(py::module_& m) {
   py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
       .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min,
                        const std::string& ground_field, double lookahead, double lookahead_step,
-                       double lookahead_climb_share, double lookahead_slope_baseline, double lookahead_ground_gain) {
+                       double lookahead_climb_share, double lookahead_slope_baseline, double lookahead_ground_gain,
+                       double edge_margin) {
              FluidFieldConfig c{r_conf, lambda, h_safe, gain, h_min};
              c.ground_field = parseGroundField(ground_field);
              c.lookahead_m = lookahead;
@@ -241,6 +242,7 @@ void bindPhysics(py::module_& m) {
              c.lookahead_climb_share = lookahead_climb_share;
              c.lookahead_slope_baseline_m = lookahead_slope_baseline;
              c.lookahead_ground_gain = lookahead_ground_gain;
+             c.edge_margin_m = edge_margin;
              c.validate();
              return c;
            }),
@@ -252,8 +254,10 @@ void bindPhysics(py::module_& m) {
            py::arg("lookahead_climb_share") = field_defaults.lookahead_climb_share,
            py::arg("lookahead_slope_baseline") = field_defaults.lookahead_slope_baseline_m,
            py::arg("lookahead_ground_gain") = field_defaults.lookahead_ground_gain,
+           py::arg("edge_margin") = field_defaults.edge_margin_m,
            "ground_field: 'paper' (Eq 3 on the height above the terrain below) or 'look-ahead' (Eq 3 on the "
-           "height above the climb-limited floor of the terrain `lookahead` m ahead, docs/model.md 3.2).")
+           "height above the climb-limited floor of the terrain `lookahead` m ahead, docs/model.md 3.2); "
+           "edge_margin > 0: within it of the map's edge the flow turns along the edge (docs/model.md 3.3).")
       .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
       .def_readonly("moving_lambda", &FluidFieldConfig::moving_lambda)
       .def_readonly("safe_height", &FluidFieldConfig::safe_height_m)
@@ -264,7 +268,8 @@ void bindPhysics(py::module_& m) {
       .def_readonly("lookahead_step", &FluidFieldConfig::lookahead_step_m)
       .def_readonly("lookahead_climb_share", &FluidFieldConfig::lookahead_climb_share)
       .def_readonly("lookahead_slope_baseline", &FluidFieldConfig::lookahead_slope_baseline_m)
-      .def_readonly("lookahead_ground_gain", &FluidFieldConfig::lookahead_ground_gain);
+      .def_readonly("lookahead_ground_gain", &FluidFieldConfig::lookahead_ground_gain)
+      .def_readonly("edge_margin", &FluidFieldConfig::edge_margin_m);
   m.def("look_ahead_floor",
         [](const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction, double range,
            double step, double climb_gradient, double slope_baseline) {

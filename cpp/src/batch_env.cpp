@@ -138,6 +138,8 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                             "is taken over this (docs/model.md 3.2)", [](C& c) -> double& { return c.lookahead_slope_baseline_m; }));
     t.push_back(st::real<C>("lookahead_ground_gain", "", 0, 1e3, "look-ahead ground field: Eq 3's part times this",
                             [](C& c) -> double& { return c.lookahead_ground_gain; }));
+    t.push_back(st::real<C>("edge_margin_m", "m", 0, 1e6, "the field turns along the map's edge within this distance "
+                            "of it (0: off; docs/model.md 3.3)", [](C& c) -> double& { return c.edge_margin_m; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
                             [](C& c) -> double& { return c.sensor_range_m; }));
     t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
@@ -183,6 +185,7 @@ FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field) {
   field.ground_field = parseGroundField(config.ground_field);
   field.lookahead_slope_baseline_m = config.lookahead_slope_baseline_m;
   field.lookahead_ground_gain = config.lookahead_ground_gain;
+  field.edge_margin_m = config.edge_margin_m;
   field.validate();
   return field;
 }

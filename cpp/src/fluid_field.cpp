@@ -36,6 +36,7 @@ void FluidFieldConfig::validate() const {
   detail::requireRange(lookahead_climb_share, 1e-3, 1.0, "lookahead_climb_share");
   detail::requireRange(lookahead_slope_baseline_m, 1.0, 1e5, "lookahead_slope_baseline_m");
   detail::requireRange(lookahead_ground_gain, 0.0, 1e3, "lookahead_ground_gain");
+  detail::requireRange(edge_margin_m, 0.0, 1e6, "edge_margin_m");
 }
 
 ThreatSample sampleThreat(const Threat& threat, double t_s) {
@@ -217,11 +218,43 @@ Eigen::Vector3d lookAheadGroundVelocity(const Eigen::Vector3d& p, const Eigen::V
 
 }  // namespace
 
-// Eq 7 (with Eq 1-6)
-Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
-                              const std::vector<ThreatSample>& threats, const Terrain& terrain,
-                              const FieldAction& action, const AircraftConfig& aircraft,
-                              const FluidFieldConfig& config) {
+Eigen::Vector3d mapEdgeDeflection(const Eigen::Vector3d& velocity, const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                                  const Bounds& box, double margin_m) {
+  if (!(margin_m > 0.0) || !(p.x() >= box.xmin && p.x() <= box.xmax && p.y() >= box.ymin && p.y() <= box.ymax))
+    return velocity;
+  Eigen::Vector2d h = velocity.head<2>();
+  const double speed = h.norm();
+  if (speed == 0.0) return velocity;
+  const Eigen::Vector2d to_goal = goal.head<2>() - p.head<2>();
+  struct Edge {
+    double distance;
+    Eigen::Vector2d outward;
+  };
+  const Edge edges[4] = {{box.xmax - p.x(), {1.0, 0.0}}, {p.x() - box.xmin, {-1.0, 0.0}},
+                         {box.ymax - p.y(), {0.0, 1.0}}, {p.y() - box.ymin, {0.0, -1.0}}};
+  bool turned = false;
+  for (const Edge& e : edges) {
+    const double out = h.dot(e.outward);
+    if (e.distance >= margin_m || out <= 0.0) continue;
+    Eigen::Vector2d tangent(-e.outward.y(), e.outward.x());
+    if (tangent.dot(to_goal) < 0.0) tangent = -tangent;
+    const double share = 1.0 - e.distance / margin_m;
+    h += share * out * (tangent - e.outward);  // the outward part turned into the tangent
+    turned = true;
+  }
+  if (!turned) return velocity;
+  const double norm = h.norm();
+  if (norm > 0.0) h *= speed / norm;
+  return Eigen::Vector3d(h.x(), h.y(), velocity.z());
+}
+
+namespace {
+
+// Eq 7 (with Eq 1-6), before the map-edge deflection
+Eigen::Vector3d threatAndGroundVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                                        const std::vector<ThreatSample>& threats, const Terrain& terrain,
+                                        const FieldAction& action, const AircraftConfig& aircraft,
+                                        const FluidFieldConfig& config) {
   const double cruise_speed = aircraft.cruise_speed_m_s;
   const bool look_ahead = config.ground_field == GroundField::LookAhead;
   const bool on_map = terrain.contains(p.x(), p.y());
@@ -283,6 +316,17 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
   if (!look_ahead) return modulate(flow - v_bar, v_bar);  // Eq 7
   const Eigen::Vector3d without_ground = modulate(flow - v_bar, v_bar);
   return modulate(withGround(without_ground), without_ground);
+}
+
+}  // namespace
+
+// Eq 7 (with Eq 1-6), then the map-edge deflection when it is on
+Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                              const std::vector<ThreatSample>& threats, const Terrain& terrain,
+                              const FieldAction& action, const AircraftConfig& aircraft,
+                              const FluidFieldConfig& config) {
+  const Eigen::Vector3d u = threatAndGroundVelocity(p, goal, threats, terrain, action, aircraft, config);
+  return config.edge_margin_m > 0.0 ? mapEdgeDeflection(u, p, goal, terrain.bounds(), config.edge_margin_m) : u;
 }
 
 }  // namespace rfppo

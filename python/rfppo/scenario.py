@@ -53,7 +53,7 @@ def as_field(field: FieldConfig | str | None) -> FieldConfig:
 
 _FIELD_SETTINGS = ("influence_radius", "moving_lambda", "safe_height", "ground_gain", "min_height", "ground_field",
                    "lookahead", "lookahead_step", "lookahead_climb_share", "lookahead_slope_baseline",
-                   "lookahead_ground_gain")
+                   "lookahead_ground_gain", "edge_margin")
 
 
 def field_to_dict(field: FieldConfig) -> dict[str, Any]:

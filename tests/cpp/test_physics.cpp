@@ -137,6 +137,43 @@ TEST(Field, FarFromEveryThreatTheFlowIsNominal) {
   EXPECT_NEAR(nominalFlow(p, goal, 150).norm(), 150.0, 1e-9);
 }
 
+TEST(Field, TheMapEdgeDeflectionTurnsTheFlowAlongTheEdgeItHeadsFor) {
+  const Bounds box{-10000, 10000, -10000, 10000};
+  const Eigen::Vector3d goal(0, 9000, 500);  // north of the aircraft: the tangent on its side is +y
+  const Eigen::Vector3d out(150, 0, 20);     // straight east, out through x = 10 km, climbing a little
+  auto at = [&](double x) { return Eigen::Vector3d(x, 0, 500); };
+  EXPECT_EQ(mapEdgeDeflection(out, at(9000), goal, box, 0.0), out);        // off
+  EXPECT_EQ(mapEdgeDeflection(out, at(3000), goal, box, 6000.0), out);     // 7 km out: beyond the margin
+  EXPECT_EQ(mapEdgeDeflection(-out, at(9000), goal, box, 6000.0), -out);   // heading inward
+  const Eigen::Vector3d edge = mapEdgeDeflection(out, at(10000), goal, box, 6000.0);  // on the edge: along it
+  EXPECT_NEAR(edge.x(), 0.0, 1e-9);
+  EXPECT_NEAR(edge.y(), 150.0, 1e-9);
+  EXPECT_EQ(edge.z(), 20.0);  // the vertical part is kept
+  const Eigen::Vector3d half = mapEdgeDeflection(out, at(7000), goal, box, 6000.0);  // half way: 45 degrees
+  EXPECT_NEAR(half.head<2>().norm(), 150.0, 1e-9);
+  EXPECT_NEAR(std::atan2(half.y(), half.x()), M_PI / 4, 1e-9);
+  const Eigen::Vector3d south = mapEdgeDeflection(out, at(10000), Eigen::Vector3d(0, -9000, 500), box, 6000.0);
+  EXPECT_NEAR(south.y(), -150.0, 1e-9);  // the goal's side
+  // a flight heading off the map with the deflection on stays on it
+  const auto terrain = flat();
+  FluidFieldConfig cfg;
+  cfg.edge_margin_m = 6000.0;
+  const Bounds b = terrain->bounds();
+  Eigen::Vector3d p(b.xmax - 8000.0, 0.5 * (b.ymin + b.ymax), 500);
+  const Eigen::Vector3d target(b.xmax - 1000.0, b.ymax - 1000.0, 500);  // near the north-east corner
+  const FieldAction a{1.0, 0.6, 0.8, 1.1};
+  const Eigen::Vector3d u_out = fieldVelocity(p, Eigen::Vector3d(b.xmax + 30000.0, p.y(), 500), {}, *terrain, a,
+                                              AircraftConfig{}, cfg);
+  EXPECT_GT(u_out.x(), 0.0);  // not yet turned: 8 km from the edge
+  for (int step = 0; step < 200; ++step) {
+    p += fieldVelocity(p, Eigen::Vector3d(b.xmax + 1.0, target.y(), 500), {}, *terrain, a, AircraftConfig{}, cfg);
+    ASSERT_TRUE(terrain->contains(p.x(), p.y())) << "step " << step;
+  }
+  FluidFieldConfig bad;
+  bad.edge_margin_m = -1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Field, GroundTermPushesUpBelowAndDownAboveTheEquilibrium) {
   const FluidFieldConfig cfg;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();

@@ -377,3 +377,18 @@ def test_the_teacher_action_is_the_field_the_filter_flew(pyrenees):
     _, replay = fly(actions=np.where(mask[:end, None] == 1, teacher[:end], weak), safety_filter=False)
     np.testing.assert_allclose([obs[:10] for obs, _ in replay], [obs[:10] for obs, _ in shielded[:end]], atol=2e-4)
     assert np.all([info["teacher_mask"] == 0 for _, info in replay])  # no filter, nothing taught
+
+
+def test_the_map_edge_deflection_is_a_field_setting_the_env_passes_to_its_scenarios(pyrenees):
+    """FieldConfig(edge_margin) round-trips through field_to_dict, a negative one is refused by
+    name, and an env's edge_margin_m is the field its policy flies (trained_field)."""
+    from rfppo.scenario import field_to_dict
+
+    field = FieldConfig(ground_field="look-ahead", edge_margin=6000.0)
+    assert FieldConfig(**field_to_dict(field)).edge_margin == 6000.0 and FieldConfig().edge_margin == 0.0
+    with pytest.raises(ValueError, match="edge_margin_m"):
+        FieldConfig(edge_margin=-1.0)
+    _, info = TFTAEnv(pyrenees, key_points=False, edge_margin_m=6000.0).reset(seed=0)
+    assert info["scenario"].field.edge_margin == 6000.0
+    native = rfppo._core.NativeEnvConfig(rfppo.envs.EnvConfig(edge_margin_m=6000.0).to_native())
+    assert native.trained_field(FieldConfig()).edge_margin == 6000.0

@@ -49,6 +49,8 @@ struct EnvConfig {
   /// FieldConfig defaults are 500 m and 1: these smoother ones were measured for the policy)
   double lookahead_slope_baseline_m = 750.0;
   double lookahead_ground_gain = 2.0;
+  /// The map-edge deflection of the env's scenarios' field (FluidFieldConfig::edge_margin_m; 0: off)
+  double edge_margin_m = 0.0;
   double sensor_range_m = 10000.0;
   double dropout_probability = 0.05;
   double goal_radius_m = 1500.0;

@@ -45,6 +45,9 @@ struct FluidFieldConfig {
   double lookahead_slope_baseline_m = 500.0;  ///< look-ahead: the floor's slope is taken over this
   /// look-ahead: Eq 3's strength times this (with ground_gain; the RL env's default is 2, docs/model.md 3.2)
   double lookahead_ground_gain = 1.0;
+  /// Ours (docs/model.md 3.3): within this distance of the map's edge the flow's horizontal
+  /// direction is turned along the edge (0: off, the paper's field).
+  double edge_margin_m = 0.0;
   void validate() const;
 };
 
@@ -98,6 +101,13 @@ Eigen::Vector3d movingThreatVelocity(const double* F, const Eigen::Vector3d* con
 /// Nominal flow u: the cruise speed toward the goal.
 Eigen::Vector3d nominalFlow(const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                             double cruise_speed_m_s);
+
+/// The map-edge deflection (ours, docs/model.md 3.3): `velocity` with its horizontal part turned
+/// toward the tangent of every edge of `box` closer than `margin_m` that it heads out through —
+/// by the share 1 - distance / margin (all of it at the edge) — the tangent on the goal's side,
+/// the horizontal speed and the vertical part kept. Unchanged with margin_m = 0 or off the map.
+Eigen::Vector3d mapEdgeDeflection(const Eigen::Vector3d& velocity, const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
+                                  const Bounds& box, double margin_m);
 
 /// Eq 7 with Eq 1-6: the field velocity at p among `threats` (already filtered by what the
 /// aircraft perceives), u_bar = M_bar (u + u_g - v_bar) + v_bar, v_bar = sum_k w_k
