@@ -45,6 +45,8 @@ def test_env_settings_out_of_range_or_of_the_wrong_type_are_refused_by_name():
                              ("profile_ahead_m", [1.0] * 65, "'profile_ahead_m' holds 65 entries"),
                              ("shield_weight", -1.0, "'shield_weight' must lie in"),
                              ("foresight_observation", 1, "'foresight_observation' must be true or false"),
+                             ("edge_observation", "yes", "'edge_observation' must be true or false"),
+                             ("edge_margin_m", -5.0, "'edge_margin_m' must lie in"),
                              ("nonsense", 1, "unknown env config 'nonsense'")):
         with pytest.raises(ValueError, match=word):
             _core.NativeEnvConfig({key: value})
