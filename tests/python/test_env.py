@@ -244,6 +244,11 @@ def test_action_mapping_clips_and_centres(pyrenees):
     assert env.native.map_action([5, 5, 5, 5]) == pytest.approx(env.native.map_action([1, 1, 1, 1]))
     lo = env.native.map_action([-1, -1, -1, -1])
     assert lo == pytest.approx((1 / 3, 0.12, 0.16, 1.1 - math.pi))
+    native = rfppo._core.NativeEnvConfig(env.config.to_native())  # unmap: the inverse, clipped
+    assert native.unmap_action(*env.native.map_action([0.3, -0.2, 0.9, -0.5])) == pytest.approx((0.3, -0.2, 0.9, -0.5))
+    assert native.unmap_action(100.0, 0.6, 0.8, 1.1) == pytest.approx((1.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="rho"):
+        native.unmap_action(1.0, -0.6, 0.8, 1.1)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="not finite"):
         env.step(np.array([np.nan, 0, 0, 0]))
