@@ -220,8 +220,7 @@ Eigen::Vector3d lookAheadGroundVelocity(const Eigen::Vector3d& p, const Eigen::V
 
 Eigen::Vector3d mapEdgeDeflection(const Eigen::Vector3d& velocity, const Eigen::Vector3d& p, const Eigen::Vector3d& goal,
                                   const Bounds& box, double margin_m) {
-  if (!(margin_m > 0.0) || !(p.x() >= box.xmin && p.x() <= box.xmax && p.y() >= box.ymin && p.y() <= box.ymax))
-    return velocity;
+  if (!(margin_m > 0.0) || !box.contains(p.x(), p.y())) return velocity;
   Eigen::Vector2d h = velocity.head<2>();
   const double speed = h.norm();
   if (speed == 0.0) return velocity;
@@ -325,8 +324,8 @@ Eigen::Vector3d fieldVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& g
                               const std::vector<ThreatSample>& threats, const Terrain& terrain,
                               const FieldAction& action, const AircraftConfig& aircraft,
                               const FluidFieldConfig& config) {
-  const Eigen::Vector3d u = threatAndGroundVelocity(p, goal, threats, terrain, action, aircraft, config);
-  return config.edge_margin_m > 0.0 ? mapEdgeDeflection(u, p, goal, terrain.bounds(), config.edge_margin_m) : u;
+  return mapEdgeDeflection(threatAndGroundVelocity(p, goal, threats, terrain, action, aircraft, config), p, goal,
+                           terrain.bounds(), config.edge_margin_m);
 }
 
 }  // namespace rfppo

@@ -432,7 +432,7 @@ Terrain Terrain::resampled(double resolution_m) const {
 }
 
 double distanceToEdge(const Bounds& box, double x, double y, double dx, double dy) {
-  if (!(x >= box.xmin && x <= box.xmax && y >= box.ymin && y <= box.ymax)) return 0.0;
+  if (!box.contains(x, y)) return 0.0;
   double t = INFINITY;
   if (dx > 0) t = std::min(t, (box.xmax - x) / dx);
   if (dx < 0) t = std::min(t, (box.xmin - x) / dx);

@@ -38,9 +38,9 @@ class PPOUpdate:
                                              cfg.batch_size, cfg.minibatch_size, cfg.distill_weight) if cfg.compile else None)
         self.compile_checked = False  # the compiled epoch ran once: later errors are real ones
 
-    def __call__(self, obs, actions, log_probs, rewards, dones, values, next_value, teacher_actions=None,
-                 teacher_mask=None) -> dict[str, float]:
-        """teacher_actions [T, N, A] / teacher_mask [T, N]: filter distillation's targets (none: no rows)."""
+    def __call__(self, obs, actions, log_probs, rewards, dones, values, next_value, teacher_actions,
+                 teacher_mask) -> dict[str, float]:
+        """teacher_actions [T, N, A] / teacher_mask [T, N]: filter distillation's targets (docs/model.md 6.6)."""
         import torch
 
         cfg = self.cfg
@@ -48,8 +48,6 @@ class PPOUpdate:
         batch = (torch.from_numpy(obs.reshape(cfg.batch_size, -1)), torch.from_numpy(actions.reshape(cfg.batch_size, -1)),
                  torch.from_numpy(log_probs.reshape(-1)), torch.from_numpy(adv.reshape(-1).astype(np.float32)),
                  torch.from_numpy(ret.reshape(-1).astype(np.float32)))
-        if teacher_mask is None:
-            teacher_actions, teacher_mask = np.zeros_like(actions), np.zeros(rewards.shape, np.float32)
         batch += (torch.from_numpy(np.ascontiguousarray(teacher_actions, np.float32).reshape(cfg.batch_size, -1)),
                   torch.from_numpy(np.ascontiguousarray(teacher_mask, np.float32).reshape(-1)))
         parts: list = []  # per minibatch: the LOSS_NAMES values

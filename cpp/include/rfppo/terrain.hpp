@@ -16,6 +16,8 @@ namespace rfppo {
 /// Axis-aligned metric box: xmin, xmax, ymin, ymax in metres.
 struct Bounds {
   double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+  /// True when (x, y) is finite and lies inside (edges included).
+  bool contains(double x, double y) const { return x >= xmin && x <= xmax && y >= ymin && y <= ymax; }
 };
 
 /// How far (m) the horizontal ray from (x, y) along the unit direction (dx, dy) runs inside
@@ -56,7 +58,7 @@ class Terrain {
 
   /// True when (x, y) is finite and lies inside bounds().
   bool contains(double x, double y) const {
-    return x >= bounds_.xmin && x <= bounds_.xmax && y >= bounds_.ymin && y <= bounds_.ymax;
+    return bounds_.contains(x, y);
   }
 
   // ---- single-point queries; throw std::invalid_argument for NaN or off-map points
