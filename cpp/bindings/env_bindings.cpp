@@ -123,11 +123,13 @@ void bindEnv(py::module_& m) {
                d["rng_state"] = r.rng_state;
                d["episodes_before"] = r.episodes_before;
                d["actions"] = actions;
+               if (r.scenario_seed) d["scenario_seed"] = *r.scenario_seed;
                out.append(d);
              }
              return out;
            },
-           "Per environment {rng_state, episodes_before, actions (steps x 4)}: what resumes its episode.")
+           "Per environment {rng_state, episodes_before, actions (steps x 4), scenario_seed}: what resumes its "
+           "episode.")
       .def("restore_episode_replays",
            [](BatchEnv& env, const py::list& replays) {
              std::vector<EpisodeReplay> native;
@@ -138,8 +140,10 @@ void bindEnv(py::module_& m) {
                const auto actions = d["actions"].cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
                if (actions.ndim() != 2 || actions.shape(1) != 4)
                  throw std::invalid_argument("an episode replay's actions must have shape (steps, 4)");
+               std::optional<std::uint64_t> seed;  // absent in checkpoints written before hard-scenario replay
+               if (d.contains("scenario_seed")) seed = d["scenario_seed"].cast<std::uint64_t>();
                native.push_back({d["rng_state"].cast<std::string>(), d["episodes_before"].cast<std::uint64_t>(),
-                                 std::vector<float>(actions.data(), actions.data() + actions.size())});
+                                 std::vector<float>(actions.data(), actions.data() + actions.size()), seed});
              }
              py::gil_scoped_release release;
              env.restoreEpisodeReplays(native);
@@ -197,6 +201,13 @@ void bindEnv(py::module_& m) {
       }, "[N, 4]: the safety filter's field as an action where it replaced this step's proposal (else the proposal).")
       .def("teacher_mask", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.teacherMask(), {static_cast<py::ssize_t>(e.size())}, self); },
            "[N]: 1 where teacher_actions holds the filter's replacement, else 0.")
+      .def("scenario_seeds", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.scenarioSeeds(), {static_cast<py::ssize_t>(e.size())}, self);
+      }, "[N]: the generated scenario's seed of the episode that ended this step (else of the running one).")
+      .def("set_hard_scenario_seeds", &BatchEnv::setHardScenarioSeeds, py::arg("seeds"),
+           "Hard-scenario replay (env setting hard_replay_probability): the seeds an episode replays.")
+      .def_property_readonly("hard_scenario_seeds", &BatchEnv::hardScenarioSeeds)
       .def("end_status", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.endStatus(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_returns", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeReturns(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_lengths", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeLengths(), {static_cast<py::ssize_t>(e.size())}, self); })
@@ -319,11 +330,13 @@ void bindEnv(py::module_& m) {
                r(k, 1) = episodes[k].length;
                r(k, 2) = episodes[k].status;
              }
-             return py::make_tuple(stats.count, records);
+             py::array_t<std::uint64_t> seeds(static_cast<py::ssize_t>(episodes.size()));
+             for (std::size_t k = 0; k < episodes.size(); ++k) seeds.mutable_data()[k] = episodes[k].scenario_seed;
+             return py::make_tuple(stats.count, records, seeds);
            },
            py::arg("noise"), py::arg("obs_mean"), py::arg("obs_var"), py::arg("obs_count"),
            "Runs one rollout; updates obs_mean/obs_var in place; returns (obs_count, episodes [K, 3]: "
-           "return, length, status).")
+           "return, length, status, scenario seeds [K]).")
       .def("buffers", [](py::object self) {
         const RolloutCollector& c = self.cast<const RolloutCollector&>();
         const auto T = static_cast<py::ssize_t>(c.settings().steps);

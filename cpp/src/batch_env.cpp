@@ -157,6 +157,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::boolean<C>("sequential_scenarios",
                                "env i's j-th episode takes scenario number i + j x num_envs instead of a random draw",
                                [](C& c) -> bool& { return c.sequential_scenarios; }));
+    t.push_back(st::real<C>("hard_replay_probability", "", 0, 1, "probability that a generated episode replays a "
+                            "seed of the hard-scenario list (the trainer's recent failures; docs/model.md 6.7; 0: off)",
+                            [](C& c) -> double& { return c.hard_replay_probability; }));
     t.push_back(st::integer<C>("num_threads", "", 1, 256, "threads per batch step",
                                [](C& c) -> int& { return c.num_threads; }));
     t.push_back(st::boolean<C>("safety_filter", "every flight behind the look-ahead safety filter (docs/model.md 5.1)",
@@ -222,6 +225,7 @@ BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs,
   terminated_.assign(num_envs, 0);
   truncated_.assign(num_envs, 0);
   end_status_.assign(num_envs, 0);
+  scenario_seeds_.assign(num_envs, 0);
   episode_return_.assign(num_envs, 0.0);
   episode_length_.assign(num_envs, 0);
   reset(0);
@@ -243,7 +247,17 @@ void BatchEnv::resetOne(std::size_t i, std::uint64_t seed) {
   std::fill_n(&terms_[i * kTermCount], kTermCount, 0.0f);
   std::fill_n(&teacher_actions_[i * 4], 4, 0.0f);
   teacher_mask_[i] = 0.0f;
+  scenario_seeds_[i] = s.scenario_seed;
   observe(i, &obs_[i * obs_dim_]);
+}
+
+void BatchEnv::setHardScenarioSeeds(std::vector<std::uint64_t> seeds) {
+  for (std::uint64_t seed : seeds)
+    if (seed < config_.scenario_seed_low || seed >= config_.scenario_seed_high)
+      throw std::invalid_argument("hard-scenario seed " + std::to_string(seed) + " lies outside the env's seeds [" +
+                                  std::to_string(config_.scenario_seed_low) + ", " +
+                                  std::to_string(config_.scenario_seed_high) + ")");
+  hard_seeds_ = std::move(seeds);
 }
 
 void BatchEnv::beginEpisode(std::size_t i) {
@@ -256,10 +270,23 @@ void BatchEnv::beginEpisode(std::size_t i) {
     return config_.sequential_scenarios ? (i + s.episodes * slots_.size()) % count : s.rng() % count;
   };
   if (!scenarios_.empty()) {
-    scenario = scenarios_[pick(scenarios_.size())];
+    s.scenario_seed = pick(scenarios_.size());
+    scenario = scenarios_[s.scenario_seed];
   } else {
-    scenario = generator_->sample(config_.scenario_seed_low +
-                                  pick(config_.scenario_seed_high - config_.scenario_seed_low));
+    const std::uint64_t range = config_.scenario_seed_high - config_.scenario_seed_low;
+    if (config_.hard_replay_probability > 0.0 && !config_.sequential_scenarios) {
+      // Hard-scenario replay: two draws whatever the outcome, so that a restored episode
+      // (its seed forced) leaves the generator where the original left it.
+      const double u = static_cast<double>(s.rng() >> 11) * 0x1.0p-53;
+      const std::uint64_t draw = s.rng();
+      s.scenario_seed = u < config_.hard_replay_probability && !hard_seeds_.empty()
+                            ? hard_seeds_[draw % hard_seeds_.size()]
+                            : config_.scenario_seed_low + draw % range;
+    } else {
+      s.scenario_seed = config_.scenario_seed_low + pick(range);
+    }
+    if (forced_seed_) s.scenario_seed = *forced_seed_;
+    scenario = generator_->sample(s.scenario_seed);
     scenario.aircraft = aircraft_;
     scenario.field = trainedField(config_, scenario.field);
     scenario.perception.sensor_range_m = config_.sensor_range_m;
@@ -474,6 +501,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   truncated_[i] = trunc;
   final_mask_[i] = term || trunc;
   end_status_[i] = 0;
+  scenario_seeds_[i] = s.scenario_seed;  // the ended episode's, when it ends
   if (term || trunc) {
     end_status_[i] = unreachable ? kStatusUnreachable : static_cast<int>(status);
     episode_return_[i] = s.ret;
@@ -490,7 +518,7 @@ std::vector<EpisodeReplay> BatchEnv::episodeReplays() const {
     const Slot& s = slots_[i];
     std::ostringstream rng;
     rng << s.rng_at_episode_start;
-    out[i] = {rng.str(), s.episodes - 1, s.actions_flown};
+    out[i] = {rng.str(), s.episodes - 1, s.actions_flown, s.scenario_seed};
   }
   return out;
 }
@@ -504,6 +532,10 @@ void BatchEnv::restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays) 
     std::istringstream in(replays[i].rng_state);
     in >> generators[i];
     if (in.fail()) throw std::invalid_argument("episode replay " + std::to_string(i) + " has no valid generator state");
+    if (replays[i].scenario_seed && scenarios_.empty() &&
+        (*replays[i].scenario_seed < config_.scenario_seed_low || *replays[i].scenario_seed >= config_.scenario_seed_high))
+      throw std::invalid_argument("episode replay " + std::to_string(i) + " has scenario seed " +
+                                  std::to_string(*replays[i].scenario_seed) + ", outside the env's seeds");
     if (replays[i].actions.size() % 4 != 0)
       throw std::invalid_argument("episode replay " + std::to_string(i) + " holds " +
                                   std::to_string(replays[i].actions.size()) + " action values, not a multiple of 4");
@@ -518,7 +550,9 @@ void BatchEnv::restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays) 
       Slot& s = slots_[i];
       s.rng = generators[i];
       s.episodes = replays[i].episodes_before;
+      forced_seed_ = replays[i].scenario_seed;
       beginEpisode(i);
+      forced_seed_.reset();
       const std::vector<float>& actions = replays[i].actions;
       for (std::size_t k = 0; k < actions.size(); k += 4) {
         stepOne(i, &actions[k]);
@@ -527,6 +561,7 @@ void BatchEnv::restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays) 
                                       std::to_string(k / 4 + 1) + " of " + std::to_string(actions.size() / 4) +
                                       ": it was taken from an env with another terrain or configuration");
       }
+      scenario_seeds_[i] = s.scenario_seed;
       final_mask_[i] = terminated_[i] = truncated_[i] = 0;
       rewards_[i] = 0.0f;
       end_status_[i] = 0;
@@ -534,6 +569,7 @@ void BatchEnv::restoreEpisodeReplays(const std::vector<EpisodeReplay>& replays) 
     }
   } catch (...) {
     replaying_ = false;
+    forced_seed_.reset();
     reset(0);  // a consistent env rather than a half-restored one
     throw;
   }

@@ -128,7 +128,8 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
       const bool done = term[i] || trunc[i];
       rewards_[t * n_envs + i] = static_cast<float>(reward);
       dones_[t * n_envs + i] = done ? 1.0f : 0.0f;
-      if (done) episodes.push_back({env_.episodeReturns()[i], env_.episodeLengths()[i], env_.endStatus()[i]});
+      if (done) episodes.push_back({env_.episodeReturns()[i], env_.episodeLengths()[i], env_.endStatus()[i],
+                                      env_.scenarioSeeds()[i]});
     }
     if (settings_.normalize) stats.update(env_.observations().data(), n_envs);
     if (t + 1 < settings_.steps) {

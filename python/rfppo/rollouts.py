@@ -54,7 +54,9 @@ def make_envs(cfg, num_envs: int):
         from rfppo.terrain import Terrain
 
         terrain = Terrain.load(cfg.terrain) if cfg.terrain else Terrain.default()
-        env = TFTAVectorEnv(num_envs, terrain, **cfg.env_config)
+        replay = getattr(cfg, "hard_replay_probability", 0.0)  # training envs only; validation never replays
+        env = TFTAVectorEnv(num_envs, terrain, **cfg.env_config,
+                            **({"hard_replay_probability": replay} if replay > 0 else {}))
         if cfg.key_points:
             env.use_md_rrt_key_points(max_iterations=cfg.key_point_iterations)
         return env
@@ -71,10 +73,12 @@ def make_envs(cfg, num_envs: int):
 
 
 def episode_records(info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
-    """Return, length and status of the episodes that ended (`done`) in a vector env step."""
+    """Return, length, status and scenario seed of the episodes that ended (`done`) in a vector
+    env step (what the env reports of them)."""
     out = []
     ep = info.get("episode")
     status = info.get("status")
+    seeds = info.get("scenario_seed")
     for i in np.flatnonzero(done):
         rec = {}
         if ep is not None:
@@ -82,6 +86,8 @@ def episode_records(info: dict[str, Any], done: np.ndarray) -> list[dict[str, An
             rec["l"] = int(ep["l"][i])
         if status is not None:
             rec["status"] = int(status[i])
+        if seeds is not None:
+            rec["seed"] = int(seeds[i])
         out.append(rec)
     return out
 
@@ -163,8 +169,9 @@ class NativeRollout:
         noise = np.random.standard_normal((cfg.num_steps, cfg.num_envs, tr.act_dim)).astype(np.float32)
         rms = tr.obs_rms
         rms.mean, rms.var = np.array(rms.mean, np.float64), np.array(rms.var, np.float64)  # own, writeable
-        rms.count, episodes = self.collector.collect(noise, rms.mean, rms.var, rms.count)
-        recent = [{"r": float(r), "l": int(l), "status": int(s)} for r, l, s in episodes]
+        rms.count, episodes, seeds = self.collector.collect(noise, rms.mean, rms.var, rms.count)
+        recent = [{"r": float(r), "l": int(l), "status": int(s), "seed": int(seed)}
+                  for (r, l, s), seed in zip(episodes, seeds)]
         b = self.buffers
         return (b["obs"], b["actions"], b["log_probs"], b["rewards"], b["dones"], b["values"], b["next_values"],
                 b["teacher_actions"], b["teacher_mask"]), recent

@@ -27,6 +27,7 @@ from rfppo.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, save_checkpoint
 from rfppo.networks import ActorCritic, FlatAdam
 from rfppo.ppo_update import PPOUpdate
 from rfppo.rollouts import NativeRollout, PythonRollout, RunningMeanStd, make_envs  # noqa: F401
+from rfppo.hard_scenarios import HardScenarios
 from rfppo.stop_signals import install_stop_handlers
 from rfppo.train_log import TrainingLog, episode_summary
 from rfppo.validation import Validator, validation_score
@@ -57,6 +58,10 @@ class TrainConfig:
     # filter distillation (docs/model.md 6.6): weight of the actor mean's squared distance to the
     # field the safety filter flew where it replaced the policy's action (needs env_config safety_filter)
     distill_weight: float = 0.0
+    # hard-scenario replay (docs/model.md 6.7): the probability that a training episode replays a
+    # seed the policy recently failed on (0: off), and how many such seeds are kept (rfppo env only)
+    hard_replay_probability: float = 0.0
+    hard_replay_capacity: int = 1000
     init_log_std: float = -0.5         # initial Gaussian log std of the actions
     norm_obs: bool = True
     obs_clip: float = 10.0
@@ -88,7 +93,7 @@ class TrainConfig:
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
         for name in ("num_envs", "num_steps", "total_steps", "hidden", "update_epochs", "num_minibatches",
-                     "torch_threads", "key_point_iterations"):
+                     "torch_threads", "key_point_iterations", "hard_replay_capacity"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.batch_size % self.num_minibatches:
@@ -109,6 +114,15 @@ class TrainConfig:
         if distill > 0 and (self.env_id != "rfppo/TFTA-v0" or self.env_config.get("safety_filter") is not True):
             raise ValueError(f"distill_weight {distill} learns from the safety filter: it needs the rfppo env with "
                              "env_config safety_filter true")
+        replay = float(self.hard_replay_probability)
+        if not 0.0 <= replay <= 1.0:
+            raise ValueError(f"hard_replay_probability must lie in [0, 1], got {self.hard_replay_probability!r}")
+        if replay > 0 and self.env_id != "rfppo/TFTA-v0":
+            raise ValueError(f"hard_replay_probability {replay} replays rfppo scenario seeds: it needs the rfppo env, "
+                             f"not {self.env_id!r}")
+        if "hard_replay_probability" in self.env_config or "hard_replay_probability" in self.eval_env_config:
+            raise ValueError("hard_replay_probability is a training setting (TrainConfig.hard_replay_probability), "
+                             "not one of env_config / eval_env_config")
         if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
             raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
 
@@ -228,6 +242,7 @@ class Trainer:
         self.ppo = PPOUpdate(cfg, self.nets, self.optimizer)
         self.obs_rms = RunningMeanStd((self.obs_dim,))
         self.validator = Validator(cfg, getattr(self.envs, "terrain", None))
+        self.hard = HardScenarios(cfg.hard_replay_capacity) if cfg.hard_replay_probability > 0 else None
         self.global_step = self.update = self.episodes = 0
         self.history: list[dict[str, Any]] = []
         self.best_score: list[float] | None = None
@@ -245,7 +260,8 @@ class Trainer:
                 "optimizer": self.optimizer.state_dict(),
                 "obs_rms": self.obs_rms.state(), "global_step": self.global_step, "update": self.update,
                 "episodes": self.episodes, "history": self.history, "best_score": self.best_score,
-                "rng": seeding.rng_state(), "env_state": env_state.snapshot(self.envs)}
+                "rng": seeding.rng_state(), "env_state": env_state.snapshot(self.envs),
+                "hard_scenarios": self.hard.state() if self.hard is not None else []}
 
     def _restore(self, p: dict[str, Any]) -> None:
         torch = _torch()
@@ -267,6 +283,9 @@ class Trainer:
         self.best_score = p.get("best_score")
         if p.get("rng"):
             seeding.restore_rng_state(p["rng"])
+        if self.hard is not None:
+            self.hard.load(p.get("hard_scenarios", []))
+            self.envs.native.set_hard_scenario_seeds(self.hard.seeds)
         # The episodes in progress: rebuilt when the checkpoint has them (then training goes on
         # exactly as if never stopped), else the envs start afresh (checkpoints converted from /2).
         self._resume_obs = env_state.restore(self.envs, p["env_state"]) if p.get("env_state") else None
@@ -328,6 +347,8 @@ class Trainer:
                 frac = 1.0 - self.update / num_updates
                 self.optimizer.set_learning_rates(frac * cfg.lr_actor, frac * cfg.lr_critic)
             buffers, recent = rollout.collect()                      # collect
+            if self.hard is not None and self.hard.update(recent):   # the failures to replay
+                self.envs.native.set_hard_scenario_seeds(self.hard.seeds)
             losses = self._update(*buffers)                          # advantages and update
             self.global_step += cfg.batch_size
             self.episodes += len(recent)
@@ -335,7 +356,8 @@ class Trainer:
             elapsed = time.perf_counter() - t_start                  # log
             row = {"update": self.update, "global_step": self.global_step, "episodes": self.episodes,
                    "sps": (self.global_step - steps_at_start) / max(elapsed, 1e-9), "time_s": elapsed,
-                   **{f"loss_{k}": v for k, v in losses.items()}, **episode_summary(recent)}
+                   **{f"loss_{k}": v for k, v in losses.items()}, **episode_summary(recent),
+                   **({"hard_scenarios": len(self.hard)} if self.hard is not None else {})}
             self.history.append(row)
             log.update_row(row, self.optimizer.lr_actor)
             if cfg.eval_every and self.update % cfg.eval_every == 0:  # validate, keep the best

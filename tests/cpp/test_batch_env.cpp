@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -148,6 +149,69 @@ TEST(BatchEnv, BadEpisodeReplaysAreRefusedByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("ended its episode"), std::string::npos) << e.what();
   }
+}
+
+TEST(BatchEnv, HardScenarioReplayDrawsTheListedSeedsAndResumesWithTheEpisodesOwnSeed) {
+  EnvConfig config;
+  config.generator.route_length_m = 40000;
+  config.max_steps = 15;  // every episode ends quickly
+  config.hard_replay_probability = 1.0;
+  BatchEnv env(hills(), 4, config);
+  env.reset(3);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_LT(env.scenarioSeeds()[i], config.scenario_seed_high);  // empty list: fresh seeds
+  const std::vector<std::uint64_t> listed = {11, 500, 77777};
+  env.setHardScenarioSeeds(listed);
+  std::vector<float> actions(4 * 4, 0.0f);
+  std::vector<std::uint64_t> seen;
+  for (int step = 0; step < 60; ++step) {
+    env.step(actions.data());
+    for (std::size_t i = 0; i < 4; ++i)
+      if (env.finalMask()[i] && step >= 15) seen.push_back(env.scenarioSeeds()[i]);
+  }
+  ASSERT_GE(seen.size(), 8u);
+  for (std::uint64_t s : seen)
+    EXPECT_TRUE(std::find(listed.begin(), listed.end(), s) != listed.end()) << "seed " << s << " is not listed";
+  // the listed seed's scenario is the generator's for that seed (a step on which no episode ends:
+  // scenarioSeeds() is the running episode's)
+  env.step(actions.data());
+  ASSERT_EQ(env.finalMask()[0], 0);
+  EnvConfig one = config;
+  one.hard_replay_probability = 0.0;
+  one.scenario_seed_low = env.scenarioSeeds()[0];
+  one.scenario_seed_high = one.scenario_seed_low + 1;
+  BatchEnv single(hills(), 1, one);
+  EXPECT_EQ(single.simulator(0).scenario().start, env.simulator(0).scenario().start);
+  EXPECT_EQ(single.simulator(0).scenario().goal, env.simulator(0).scenario().goal);
+  // resumed with another list, the running episodes keep their own seeds and the next steps agree
+  BatchEnv rebuilt(hills(), 4, config);
+  rebuilt.setHardScenarioSeeds({11, 500, 77777});
+  const std::vector<EpisodeReplay> replays = env.episodeReplays();
+  BatchEnv other_list(hills(), 4, config);
+  other_list.setHardScenarioSeeds({9});
+  other_list.restoreEpisodeReplays(replays);
+  EXPECT_EQ(other_list.scenarioSeeds(), env.scenarioSeeds());
+  EXPECT_EQ(other_list.observations(), env.observations());
+  rebuilt.restoreEpisodeReplays(replays);
+  for (int step = 0; step < 40; ++step) {
+    env.step(actions.data());
+    rebuilt.step(actions.data());
+    ASSERT_EQ(rebuilt.observations(), env.observations()) << "step " << step;
+    ASSERT_EQ(rebuilt.scenarioSeeds(), env.scenarioSeeds()) << "step " << step;
+  }
+  // bad input: a seed outside the env's range, named; nothing changed
+  try {
+    env.setHardScenarioSeeds({5, 900000});
+    FAIL() << "a seed outside the range was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("900000"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(env.hardScenarioSeeds(), listed);
+  std::vector<EpisodeReplay> bad = env.episodeReplays();
+  bad[2].scenario_seed = 950000;
+  EXPECT_THROW(env.restoreEpisodeReplays(bad), std::invalid_argument);
+  EnvConfig wrong = config;
+  wrong.hard_replay_probability = 1.5;
+  EXPECT_THROW(BatchEnv(hills(), 1, wrong), std::invalid_argument);
 }
 
 TEST(ActionMap, UnmapInvertsMapAndClipsOutsideTheRanges) {

@@ -176,6 +176,14 @@ def test_bad_configs():
         train.make_config("default", distill_weight=-1.0)
     with pytest.raises(ValueError, match="distill_weight 0.5 learns from the safety filter"):
         train.make_config("default", distill_weight=0.5)  # no filter: nothing to learn from
+    with pytest.raises(ValueError, match="hard_replay_probability must lie in \\[0, 1\\], got 1.5"):
+        train.make_config("default", hard_replay_probability=1.5)
+    with pytest.raises(ValueError, match="needs the rfppo env"):
+        train.make_config("pendulum", hard_replay_probability=0.5)
+    with pytest.raises(ValueError, match="a training setting"):
+        train.make_config("default", env_config={"hard_replay_probability": 0.5})
+    with pytest.raises(ValueError, match="hard_replay_capacity must be >= 1, got 0"):
+        train.make_config("default", hard_replay_capacity=0)
 
 
 def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
@@ -267,8 +275,9 @@ def _rfppo_run(tmp_path, name, updates=3, **kw):
     """A tiny rfppo-env run (episodes truncate inside the rollouts); returns the trainer and
     each update's rollout buffers."""
     kw.setdefault("env_config", {"max_steps": 20})
+    kw.setdefault("checkpoint_every", 0)
     cfg = train.make_config("default", num_envs=8, num_steps=32, total_steps=8 * 32 * updates, key_points=False,
-                            eval_every=0, checkpoint_every=0, **kw)
+                            eval_every=0, **kw)
     return train.Trainer(cfg, tmp_path / name)
 
 
@@ -290,14 +299,15 @@ def _train_capturing(trainer):
 TAUGHT = {"max_steps": 20, "safety_filter": True, "safety_margin_m": 8000.0, "sensor_range_m": 100_000.0}
 
 
-@pytest.mark.parametrize("settings", [{}, {"distill_weight": 1.0, "env_config": TAUGHT}], ids=["bare", "taught"])
+@pytest.mark.parametrize("settings", [{}, {"distill_weight": 1.0, "env_config": TAUGHT},
+                                      {"hard_replay_probability": 0.5}], ids=["bare", "taught", "hard-replay"])
 def test_native_rollout_matches_the_python_loop(tmp_path, settings):
     """The C++ rollout collector and the step-by-step Python loop (used for foreign envs) give
     the same buffers (filter distillation's targets too), episodes and weights on the rfppo env
     (to float rounding)."""
     native = _rfppo_run(tmp_path, "native", compile=False, **settings)
     a = _train_capturing(native)
-    if settings:
+    if "distill_weight" in settings:
         assert sum(update[-1].sum() for update in a) > 0  # some rows were taught
     python = _rfppo_run(tmp_path, "python", compile=False, **settings)  # (re)seeds numpy's global generator
     python.force_python_rollout = True
@@ -307,6 +317,8 @@ def test_native_rollout_matches_the_python_loop(tmp_path, settings):
         for x, y in zip(update_a, update_b):  # obs, actions, log probs, rewards, dones, values, next values, teacher
             np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-4)
     assert native.episodes == python.episodes > 0  # truncations were bootstrapped on both sides
+    if native.hard is not None:  # the same failures kept, and replayed
+        assert native.hard.seeds == python.hard.seeds and len(native.hard) > 0
     np.testing.assert_allclose(native.nets.flat.numpy(), python.nets.flat.numpy(), atol=1e-5)
     np.testing.assert_allclose(native.obs_rms.mean, python.obs_rms.mean, rtol=1e-5, atol=1e-7)
     assert native.obs_rms.count == python.obs_rms.count
@@ -406,3 +418,69 @@ def test_the_terrain_following_preset_is_the_shipped_policys_recipe():
 
     saved = yaml.safe_load((Path(rfppo.policy.shipped_policy_path()).parent / "policy_config.yaml").read_text())
     assert dataclasses.asdict(train.make_config("terrain-following")) == dataclasses.asdict(train.TrainConfig(**saved))
+
+
+def test_hard_scenario_list_keeps_recent_failures_once_and_drops_solved_ones():
+    from rfppo.hard_scenarios import HardScenarios
+
+    hard = HardScenarios(capacity=3)
+    goal, threat, left = 1, 3, 4
+    assert hard.update([{"seed": 10, "status": threat}, {"seed": 11, "status": goal}, {"seed": 12, "status": left}])
+    assert hard.seeds == [10, 12]
+    assert hard.update([{"seed": 10, "status": threat}])  # failed again: now the most recent
+    assert hard.seeds == [12, 10]
+    assert not hard.update([{"seed": 99, "status": goal}])  # a success not on the list changes nothing
+    hard.update([{"seed": s, "status": threat} for s in (20, 21)])
+    assert hard.seeds == [10, 20, 21]  # capacity 3: the oldest (12) went
+    hard.update([{"seed": 20, "status": goal}])  # solved: it leaves
+    assert hard.seeds == [10, 21]
+    again = HardScenarios(capacity=3)
+    again.load(hard.state())
+    assert again.seeds == hard.seeds
+    with pytest.raises(ValueError, match="distinct"):
+        again.load([1, 1])
+    with pytest.raises(ValueError, match="without its seed"):
+        hard.update([{"status": threat}])
+    with pytest.raises(ValueError, match="capacity >= 1, got 0"):
+        HardScenarios(0)
+
+
+def test_hard_scenario_replay_trains_on_the_failed_seeds_and_resumes_exactly(tmp_path):
+    """With replay on, the training env's episodes come back to the seeds on the list (the
+    20-step episodes all end at the step limit, a failure), the validation env never replays, and
+    a run stopped and resumed makes the uninterrupted run's next update, list included."""
+    import torch
+
+    whole = _rfppo_run(tmp_path, "whole", hard_replay_probability=1.0, hard_replay_capacity=5,
+                       checkpoint_every=1)
+    ended = []
+    take_in = whole.hard.update
+
+    def record(episodes):
+        ended.extend(int(ep["seed"]) for ep in episodes)
+        return take_in(episodes)
+
+    whole.hard.update = record
+    whole.train(progress=False)
+    # 8 envs, 20-step episodes, 3 rollouts of 32 steps: the episodes begun at steps 0 and 20 drew
+    # fresh seeds (the list was empty), every later one (40, 60, 80) one of the list's
+    assert len(ended) == 8 * 4 and len(set(ended)) <= 16
+    assert [row["hard_scenarios"] for row in whole.history] == [5, 5, 5]
+    assert set(whole.envs.native.hard_scenario_seeds) <= set(ended)
+    assert whole.validator._environment(4).native.hard_scenario_seeds == []  # validation: its own seeds
+    part = _rfppo_run(tmp_path, "part", hard_replay_probability=1.0, hard_replay_capacity=5, checkpoint_every=1)
+    part_update = part._update
+
+    def update_then_stop(*buffers):
+        if part.update == 1:
+            part._stop("SIGINT")
+        return part_update(*buffers)
+
+    part._update = update_then_stop
+    part.train(progress=False)
+    payload = train.load_checkpoint(tmp_path / "part")
+    resumed = train.Trainer(train.saved_config(payload["config"]), tmp_path / "part", resume=payload)
+    assert resumed.envs.native.hard_scenario_seeds == list(payload["hard_scenarios"])
+    resumed.train(progress=False)
+    assert resumed.hard.seeds == whole.hard.seeds
+    assert torch.equal(resumed.nets.flat, whole.nets.flat)

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -63,6 +64,11 @@ struct EnvConfig {
   /// true: environment i's j-th episode takes number (i + j * num_envs) mod count of the list, or
   /// seed low + that mod (high - low) (for evaluation: one env per scenario, in order).
   bool sequential_scenarios = false;
+  /// Hard-scenario replay (docs/model.md 6.7): the probability that a generated episode takes
+  /// its seed from the list set by BatchEnv::setHardScenarioSeeds (the trainer's recent
+  /// failures) instead of the uniform draw; 0: off (and no extra draw: flights as before).
+  /// Ignored with sequential_scenarios or a scenario list.
+  double hard_replay_probability = 0.0;
   int num_threads = 1;                   ///< threads per batch step
   /// Every environment's flight behind the look-ahead safety filter (docs/model.md 5.1).
   bool safety_filter = false;
@@ -113,6 +119,9 @@ struct EpisodeReplay {
   std::string rng_state;        ///< std::mt19937_64 in its standard text form
   std::uint64_t episodes_before = 0;
   std::vector<float> actions;   ///< steps x 4, as the environment received them (clamped)
+  /// The episode's scenario seed (BatchEnv::scenarioSeeds), taken over the draw on restore: with
+  /// hard-scenario replay the draw depends on the replay list, which has changed since.
+  std::optional<std::uint64_t> scenario_seed;
 };
 
 /// Episode outcome codes (FlightStatus values, plus one for Alg 2).
@@ -163,6 +172,14 @@ class BatchEnv {
   const std::vector<float>& rewardTerms() const { return terms_; }
   /// Status of the episode that ended this step (FlightStatus / kStatusUnreachable; 0 if none).
   const std::vector<int>& endStatus() const { return end_status_; }
+  /// Per environment: the seed of the generated scenario of the episode that ended this step
+  /// (where endStatus() is set), else of the running episode; for a scenario list, its index.
+  const std::vector<std::uint64_t>& scenarioSeeds() const { return scenario_seeds_; }
+  /// Hard-scenario replay (EnvConfig::hard_replay_probability): the seeds a generated episode
+  /// draws from with that probability. Throws std::invalid_argument naming a seed outside
+  /// [scenario_seed_low, scenario_seed_high) (nothing changed).
+  void setHardScenarioSeeds(std::vector<std::uint64_t> seeds);
+  const std::vector<std::uint64_t>& hardScenarioSeeds() const { return hard_seeds_; }
   /// Filter distillation (docs/model.md 6.6): per environment, 4 values, the action in [-1, 1]^4
   /// whose field the safety filter flew this step instead of the proposal (ActionMap::unmap),
   /// and 1 in teacherMask(); the proposal (clipped) and 0 when the filter kept it, was off, or
@@ -187,6 +204,7 @@ class BatchEnv {
     double previous_track = 0.0, previous_climb = 0.0;
     std::size_t next_key = 0;
     std::size_t episodes = 0;  ///< episodes begun since the last reset
+    std::uint64_t scenario_seed = 0;  ///< the running episode's (scenarioSeeds())
     float previous_action[4] = {0, 0, 0, 0};
     double ret = 0.0;
     int length = 0;
@@ -212,6 +230,8 @@ class BatchEnv {
   std::vector<float> obs_, final_obs_, rewards_, terms_, teacher_actions_, teacher_mask_;
   std::vector<std::uint8_t> final_mask_, terminated_, truncated_;
   std::vector<int> end_status_;
+  std::vector<std::uint64_t> scenario_seeds_, hard_seeds_;
+  std::optional<std::uint64_t> forced_seed_;  ///< restoreEpisodeReplays: the replayed episode's seed
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   ReachabilityJudge judge_;

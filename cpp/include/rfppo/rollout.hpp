@@ -32,11 +32,13 @@ struct RolloutSettings {
   void validate() const;
 };
 
-/// One finished episode: its return (unscaled, as the env reports it), length and status.
+/// One finished episode: its return (unscaled, as the env reports it), length, status and
+/// scenario seed (BatchEnv::scenarioSeeds).
 struct EpisodeRecord {
   double episode_return;
   int length;
   int status;
+  std::uint64_t scenario_seed;
 };
 
 /// Runs the actor (tanh mean, state-independent log std) and the critic on the batch env for
