@@ -208,6 +208,10 @@ void bindEnv(py::module_& m) {
       .def("set_hard_scenario_seeds", &BatchEnv::setHardScenarioSeeds, py::arg("seeds"),
            "Hard-scenario replay (env setting hard_replay_probability): the seeds an episode replays.")
       .def_property_readonly("hard_scenario_seeds", &BatchEnv::hardScenarioSeeds)
+      .def("episode_filtered_steps", [](py::object self) {
+        const BatchEnv& e = self.cast<const BatchEnv&>();
+        return view(e.episodeFilteredSteps(), {static_cast<py::ssize_t>(e.size())}, self);
+      }, "[N]: steps of the episode that ended this step the safety filter replaced.")
       .def("end_status", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.endStatus(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_returns", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeReturns(), {static_cast<py::ssize_t>(e.size())}, self); })
       .def("episode_lengths", [](py::object self) { const BatchEnv& e = self.cast<const BatchEnv&>(); return view(e.episodeLengths(), {static_cast<py::ssize_t>(e.size())}, self); })
@@ -323,20 +327,21 @@ void bindEnv(py::module_& m) {
              }
              std::copy(stats.mean.begin(), stats.mean.end(), mean.mutable_data());
              std::copy(stats.var.begin(), stats.var.end(), var.mutable_data());
-             py::array_t<double> records({static_cast<py::ssize_t>(episodes.size()), py::ssize_t{3}});
+             py::array_t<double> records({static_cast<py::ssize_t>(episodes.size()), py::ssize_t{4}});
              auto r = records.mutable_unchecked<2>();
              for (std::size_t k = 0; k < episodes.size(); ++k) {
                r(k, 0) = episodes[k].episode_return;
                r(k, 1) = episodes[k].length;
                r(k, 2) = episodes[k].status;
+               r(k, 3) = episodes[k].filtered_steps;
              }
              py::array_t<std::uint64_t> seeds(static_cast<py::ssize_t>(episodes.size()));
              for (std::size_t k = 0; k < episodes.size(); ++k) seeds.mutable_data()[k] = episodes[k].scenario_seed;
              return py::make_tuple(stats.count, records, seeds);
            },
            py::arg("noise"), py::arg("obs_mean"), py::arg("obs_var"), py::arg("obs_count"),
-           "Runs one rollout; updates obs_mean/obs_var in place; returns (obs_count, episodes [K, 3]: "
-           "return, length, status, scenario seeds [K]).")
+           "Runs one rollout; updates obs_mean/obs_var in place; returns (obs_count, episodes [K, 4]: "
+           "return, length, status, steps the safety filter replaced; scenario seeds [K]).")
       .def("buffers", [](py::object self) {
         const RolloutCollector& c = self.cast<const RolloutCollector&>();
         const auto T = static_cast<py::ssize_t>(c.settings().steps);

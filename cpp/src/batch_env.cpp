@@ -228,6 +228,7 @@ BatchEnv::BatchEnv(std::shared_ptr<const Terrain> terrain, std::size_t num_envs,
   scenario_seeds_.assign(num_envs, 0);
   episode_return_.assign(num_envs, 0.0);
   episode_length_.assign(num_envs, 0);
+  episode_filtered_.assign(num_envs, 0);
   reset(0);
 }
 
@@ -309,6 +310,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
   std::fill_n(s.previous_action, 4, 0.0f);
   s.ret = 0.0;
   s.length = 0;
+  s.filtered_steps = 0;
 }
 
 void BatchEnv::observe(std::size_t i, float* out) const {
@@ -495,6 +497,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   rewards_[i] = static_cast<float>(reward);
   s.ret += reward;
   s.length += 1;
+  s.filtered_steps += sim.lastStepFiltered() ? 1 : 0;
   const bool term = unreachable || (status != FlightStatus::Flying && status != FlightStatus::StepLimit);
   const bool trunc = !term && status == FlightStatus::StepLimit;
   terminated_[i] = term;
@@ -506,6 +509,7 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
     end_status_[i] = unreachable ? kStatusUnreachable : static_cast<int>(status);
     episode_return_[i] = s.ret;
     episode_length_[i] = s.length;
+    episode_filtered_[i] = s.filtered_steps;
     observe(i, &final_obs_[i * obs_dim_]);
     beginEpisode(i);
   }

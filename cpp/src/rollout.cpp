@@ -129,7 +129,7 @@ std::vector<EpisodeRecord> RolloutCollector::collect(const float* noise, Running
       rewards_[t * n_envs + i] = static_cast<float>(reward);
       dones_[t * n_envs + i] = done ? 1.0f : 0.0f;
       if (done) episodes.push_back({env_.episodeReturns()[i], env_.episodeLengths()[i], env_.endStatus()[i],
-                                      env_.scenarioSeeds()[i]});
+                                      env_.scenarioSeeds()[i], env_.episodeFilteredSteps()[i]});
     }
     if (settings_.normalize) stats.update(env_.observations().data(), n_envs);
     if (t + 1 < settings_.steps) {

@@ -159,7 +159,8 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
         self._views = (self._env.final_observations(), self._env.final_mask(), self._env.rewards(),
                        self._env.terminated(), self._env.truncated(), self._env.reward_terms(),
                        self._env.end_status(), self._env.episode_returns(), self._env.episode_lengths(),
-                       self._env.teacher_actions(), self._env.teacher_mask(), self._env.scenario_seeds())
+                       self._env.teacher_actions(), self._env.teacher_mask(), self._env.scenario_seeds(),
+                       self._env.episode_filtered_steps())
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -174,7 +175,8 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         self._env.step(a)  # validates: NaN/inf -> ValueError naming the environment
-        final_obs, mask, rewards, term, trunc, terms, status, returns, lengths, teacher, taught, seeds = self._views
+        (final_obs, mask, rewards, term, trunc, terms, status, returns, lengths, teacher, taught, seeds,
+         filtered) = self._views
         terms = terms.copy()
         infos: dict[str, Any] = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
         # filter distillation (docs/model.md 6.6): the filter's field as an action where it replaced the proposal
@@ -188,6 +190,8 @@ class TFTAVectorEnv(_NativeEnvMixin, gym.vector.VectorEnv):
             infos["_status"] = done
             infos["scenario_seed"] = seeds.copy()  # the ended episode's scenario (hard-scenario replay)
             infos["_scenario_seed"] = done
+            infos["filtered_steps"] = filtered.copy()  # steps of the ended episode the safety filter replaced
+            infos["_filtered_steps"] = done
             infos["episode"] = {"r": returns.copy(), "l": lengths.copy(), "_r": done, "_l": done}
             infos["_episode"] = done
         return (self._obs.copy(), np.array(rewards, dtype=np.float64), term.view(np.bool_).copy(),

@@ -1,10 +1,13 @@
 """Hard-scenario replay (docs/model.md 6.7): the training scenarios the policy failed on lately,
 which the rfppo env replays with probability ``TrainConfig.hard_replay_probability`` instead of
 drawing a fresh seed — after prioritized level replay (Jiang, Grefenstette and Rocktäschel,
-ICML 2021), with the simplest score: failed or not.
+ICML 2021), with the simplest score: hard or not.
 
-The list holds the seeds of the most recent failed episodes (any end but the goal), each once,
-the most recent last, at most ``capacity``; a seed whose episode then reaches the goal leaves it.
+An episode is *hard* when it did not reach the goal or the safety filter had to replace any of its
+steps: trained behind the filter (shielded training, docs/model.md 6.5), the flights the bare policy
+would lose mostly end well because the filter stepped in, so the failures alone miss them.
+The list holds the seeds of the most recent hard episodes, each once, the most recent last, at
+most ``capacity``; a seed whose episode then reaches the goal unaided leaves it.
 It is part of the training checkpoint, so a resumed run replays what the uninterrupted one would.
 """
 
@@ -33,14 +36,14 @@ class HardScenarios:
         return len(self._seeds)
 
     def update(self, episodes: Iterable[dict[str, Any]]) -> bool:
-        """Takes in the ended episodes ({"status", "seed"} each, in the order they ended);
-        returns whether the list changed."""
+        """Takes in the ended episodes ({"status", "seed"} each and "filtered", the steps the safety
+        filter replaced, when it flew; in the order they ended); returns whether the list changed."""
         before = list(self._seeds)
         for ep in episodes:
             if "seed" not in ep or "status" not in ep:
                 raise ValueError(f"an ended episode without its seed and status: {ep!r}")
             seed = int(ep["seed"])
-            if int(ep["status"]) == REACHED_GOAL:
+            if int(ep["status"]) == REACHED_GOAL and int(ep.get("filtered", 0)) == 0:
                 self._seeds.pop(seed, None)
             else:
                 self._seeds.pop(seed, None)

@@ -73,12 +73,13 @@ def make_envs(cfg, num_envs: int):
 
 
 def episode_records(info: dict[str, Any], done: np.ndarray) -> list[dict[str, Any]]:
-    """Return, length, status and scenario seed of the episodes that ended (`done`) in a vector
-    env step (what the env reports of them)."""
+    """Return, length, status, scenario seed and filtered steps of the episodes that ended
+    (`done`) in a vector env step (what the env reports of them)."""
     out = []
     ep = info.get("episode")
     status = info.get("status")
     seeds = info.get("scenario_seed")
+    filtered = info.get("filtered_steps")
     for i in np.flatnonzero(done):
         rec = {}
         if ep is not None:
@@ -88,6 +89,8 @@ def episode_records(info: dict[str, Any], done: np.ndarray) -> list[dict[str, An
             rec["status"] = int(status[i])
         if seeds is not None:
             rec["seed"] = int(seeds[i])
+        if filtered is not None:
+            rec["filtered"] = int(filtered[i])
         out.append(rec)
     return out
 
@@ -170,8 +173,8 @@ class NativeRollout:
         rms = tr.obs_rms
         rms.mean, rms.var = np.array(rms.mean, np.float64), np.array(rms.var, np.float64)  # own, writeable
         rms.count, episodes, seeds = self.collector.collect(noise, rms.mean, rms.var, rms.count)
-        recent = [{"r": float(r), "l": int(l), "status": int(s), "seed": int(seed)}
-                  for (r, l, s), seed in zip(episodes, seeds)]
+        recent = [{"r": float(r), "l": int(l), "status": int(s), "filtered": int(f), "seed": int(seed)}
+                  for (r, l, s, f), seed in zip(episodes, seeds)]
         b = self.buffers
         return (b["obs"], b["actions"], b["log_probs"], b["rewards"], b["dones"], b["values"], b["next_values"],
                 b["teacher_actions"], b["teacher_mask"]), recent

@@ -11,7 +11,7 @@ import pytest
 
 import rfppo
 from rfppo import FieldConfig, IFDSController, Scenario, Threat, simulate
-from rfppo.envs import TFTAEnv
+from rfppo.envs import TFTAEnv, TFTAVectorEnv
 
 ROOT = Path(__file__).resolve().parents[2]
 UNSEEN = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"
@@ -251,6 +251,27 @@ def test_the_shield_term_is_minus_one_exactly_where_the_filter_stepped_in(pyrene
     assert set(np.unique(shielded[:, 1])) == {-1.0, 0.0}
     np.testing.assert_array_equal(shielded[:, 2], weighted[:, 2])  # the same flight
     np.testing.assert_allclose(weighted[:, 0] - shielded[:, 0], 2.0 * weighted[:, 1], atol=1e-4)
+
+
+def test_an_ended_episode_reports_how_many_of_its_steps_the_filter_replaced(pyrenees):
+    """The vector env's info["filtered_steps"] at an episode's end (what hard-scenario replay
+    counts, docs/model.md 6.7) is the number of its steps with r_shield = -1; 0 without the filter."""
+    _, scenario = _oncoming(pyrenees)
+
+    def fly(**settings):
+        env = TFTAVectorEnv(1, pyrenees, scenarios=[scenario], key_points=False, action_rho=0.1, action_sigma=0.1,
+                            max_steps=90, **settings)
+        env.reset(seed=0)
+        shielded = 0
+        while True:
+            _, _, term, trunc, info = env.step(np.asarray([WEAK], np.float32))
+            shielded += int(info["r_shield"][0] != 0.0)
+            if term[0] or trunc[0]:
+                return shielded, int(info["filtered_steps"][0]), int(info["scenario_seed"][0])
+
+    counted, reported, index = fly(safety_filter=True)
+    assert counted > 0 and reported == counted and index == 0  # a scenario list: its index
+    assert fly()[:2] == (0, 0)
 
 
 def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):

@@ -434,6 +434,8 @@ def test_hard_scenario_list_keeps_recent_failures_once_and_drops_solved_ones():
     assert hard.seeds == [10, 20, 21]  # capacity 3: the oldest (12) went
     hard.update([{"seed": 20, "status": goal}])  # solved: it leaves
     assert hard.seeds == [10, 21]
+    hard.update([{"seed": 30, "status": goal, "filtered": 4}, {"seed": 10, "status": goal, "filtered": 1}])
+    assert hard.seeds == [21, 30, 10]  # reached the goal only because the safety filter stepped in: hard
     again = HardScenarios(capacity=3)
     again.load(hard.state())
     assert again.seeds == hard.seeds

@@ -188,6 +188,8 @@ class BatchEnv {
   const std::vector<float>& teacherMask() const { return teacher_mask_; }
   const std::vector<double>& episodeReturns() const { return episode_return_; }
   const std::vector<int>& episodeLengths() const { return episode_length_; }
+  /// How many steps of the episode that ended this step the safety filter replaced (0 without it).
+  const std::vector<int>& episodeFilteredSteps() const { return episode_filtered_; }
   /// The running episode's scenario and state (for inspection and evaluation).
   const FlightSimulator& simulator(std::size_t i) const { return *slots_.at(i).sim; }
   std::size_t keyPointChecks() const { return key_checks_; }
@@ -208,6 +210,7 @@ class BatchEnv {
     float previous_action[4] = {0, 0, 0, 0};
     double ret = 0.0;
     int length = 0;
+    int filtered_steps = 0;  ///< steps of the running episode the safety filter replaced
   };
   void beginEpisode(std::size_t i);
   void observe(std::size_t i, float* out) const;
@@ -233,7 +236,7 @@ class BatchEnv {
   std::vector<std::uint64_t> scenario_seeds_, hard_seeds_;
   std::optional<std::uint64_t> forced_seed_;  ///< restoreEpisodeReplays: the replayed episode's seed
   std::vector<double> episode_return_;
-  std::vector<int> episode_length_;
+  std::vector<int> episode_length_, episode_filtered_;
   ReachabilityJudge judge_;
   bool replaying_ = false;  ///< restoreEpisodeReplays() in progress: key points are not judged
   std::atomic<std::size_t> key_checks_{0};

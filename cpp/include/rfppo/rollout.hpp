@@ -32,13 +32,14 @@ struct RolloutSettings {
   void validate() const;
 };
 
-/// One finished episode: its return (unscaled, as the env reports it), length, status and
-/// scenario seed (BatchEnv::scenarioSeeds).
+/// One finished episode: its return (unscaled, as the env reports it), length, status, scenario
+/// seed (BatchEnv::scenarioSeeds) and the steps the safety filter replaced.
 struct EpisodeRecord {
   double episode_return;
   int length;
   int status;
   std::uint64_t scenario_seed;
+  int filtered_steps;
 };
 
 /// Runs the actor (tanh mean, state-independent log std) and the critic on the batch env for
