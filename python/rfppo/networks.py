@@ -239,14 +239,19 @@ def minibatch_slices(batch_size: int, minibatch_size: int) -> list[tuple[int, in
 
 
 def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask,
-             clip_coef: float, ent_coef: float, distill_coef: float):
+             clip_coef: float, ent_coef: float, distill_coef: float, *, next_mean=None, smooth_mask=None,
+             smooth_coef: float = 0.0):
     """(loss, stats) of one minibatch: clipped surrogate (paper II.A.2) with advantages
     normalised over the minibatch, MSE value loss, minus the entropy bonus. stats: policy
-    loss, value loss, entropy, approximate KL, clip fraction, distillation loss.
+    loss, value loss, entropy, approximate KL, clip fraction, distillation loss, smoothness loss.
 
     Filter distillation (docs/model.md 6.6): on the rows where teacher_mask is 1 the safety filter
     flew another field than the sampled action; the actor's mean is pulled toward it by
-    distill_coef times the squared distance, averaged over those rows (0 where there are none)."""
+    distill_coef times the squared distance, averaged over those rows (0 where there are none).
+
+    Temporal smoothness (docs/model.md 6.8; CAPS, Mysore et al., ICRA 2021): next_mean is the
+    actor's mean at each row's next observation (same episode where smooth_mask is 1); the loss
+    adds smooth_coef times their squared distance, averaged over those rows."""
     torch = _torch()
     half_log_2pi = 0.5 * math.log(2 * math.pi)
     logp = (-0.5 * ((actions - mean) * torch.exp(-log_std)) ** 2).sum(-1) - (log_std.sum() + mean.shape[-1] * half_log_2pi)
@@ -257,10 +262,18 @@ def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, 
     entropy = (0.5 + half_log_2pi + log_std).sum()
     v_loss = 0.5 * ((value - returns) ** 2).mean()
     distill = (teacher_mask * ((mean - teacher_actions) ** 2).sum(-1)).sum() / teacher_mask.sum().clamp(min=1.0)
+    smooth = (temporal_smoothness_loss(mean, next_mean, smooth_mask) if next_mean is not None
+              else torch.zeros((), dtype=mean.dtype))
     with torch.no_grad():
         stats = torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
-                             ((ratio - 1).abs() > clip_coef).float().mean(), distill))
-    return pg_loss - ent_coef * entropy + v_loss + distill_coef * distill, stats
+                             ((ratio - 1).abs() > clip_coef).float().mean(), distill, smooth))
+    return pg_loss - ent_coef * entropy + v_loss + distill_coef * distill + smooth_coef * smooth, stats
+
+
+def temporal_smoothness_loss(mean, next_mean, mask):
+    """The mean over rows with mask 1 of ||mean - next_mean||^2 (0 without such rows): how much the
+    deterministic action changes from one step to the next of an episode."""
+    return (mask * ((mean - next_mean) ** 2).sum(-1)).sum() / mask.sum().clamp(min=1.0)
 
 
 def clip_by_network(grad, actor_mask, critic_mask, max_norm: float):
@@ -290,28 +303,32 @@ class CompiledEpoch:
     falls back to the eager update."""
 
     def __init__(self, nets: ActorCritic, optimizer: FlatAdam, clip_coef: float, ent_coef: float,
-                 max_grad_norm: float, batch_size: int, minibatch_size: int, distill_coef: float = 0.0):
+                 max_grad_norm: float, batch_size: int, minibatch_size: int, distill_coef: float = 0.0,
+                 smooth_coef: float = 0.0):
         torch = _torch()
         self.nets, self.optimizer = nets, optimizer
         self.clip_coef, self.ent_coef, self.max_grad_norm = float(clip_coef), float(ent_coef), float(max_grad_norm)
-        self.distill_coef = float(distill_coef)
+        self.distill_coef, self.smooth_coef = float(distill_coef), float(smooth_coef)
         self.slices = minibatch_slices(batch_size, minibatch_size)
         self._compiled = torch.compile(self._epoch, dynamic=False, options={"cpp_wrapper": True})
         self._step_count = torch.zeros(())  # Adam's step as a tensor: a new value does not recompile
 
-    def _loss(self, params, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask):
+    def _loss(self, params, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask,
+              next_obs, smooth_mask):
         mean, value = self.nets.forward(obs, params)
+        next_mean = self.nets.forward(next_obs, params)[0] if self.smooth_coef > 0 else None
         return ppo_loss(mean, value, params["log_std"], actions, old_log_probs, advantages, returns, teacher_actions,
-                        teacher_mask, self.clip_coef, self.ent_coef, self.distill_coef)
+                        teacher_mask, self.clip_coef, self.ent_coef, self.distill_coef, next_mean=next_mean,
+                        smooth_mask=smooth_mask, smooth_coef=self.smooth_coef)
 
     def _minibatch(self, flat, m, v, step, learning_rates, obs, actions, old_log_probs, advantages, returns,
-                   teacher_actions, teacher_mask):
+                   teacher_actions, teacher_mask, next_obs, smooth_mask):
         torch = _torch()
         # gradients per parameter, then one concatenation (a gradient taken through the flat
         # vector's slices compiles into masked selects over every entry, far slower)
         grads, stats = torch.func.grad(self._loss, has_aux=True)(self.nets.unflatten(flat), obs, actions,
                                                                  old_log_probs, advantages, returns, teacher_actions,
-                                                                 teacher_mask)
+                                                                 teacher_mask, next_obs, smooth_mask)
         grad = torch.cat([grads[name].reshape(-1) for name in self.nets.shapes])
         grad, _ = clip_by_network(grad, self.nets.actor_mask, self.nets.critic_mask, self.max_grad_norm)
         opt = self.optimizer
@@ -319,18 +336,19 @@ class CompiledEpoch:
         return flat, m, v, stats
 
     def _epoch(self, flat, m, v, step, learning_rates, permutation, obs, actions, old_log_probs, advantages, returns,
-               teacher_actions, teacher_mask):
+               teacher_actions, teacher_mask, next_obs, smooth_mask):
         torch = _torch()
         stats = []
         for k, (start, end) in enumerate(self.slices):
             idx = permutation[start:end]
             flat, m, v, s = self._minibatch(flat, m, v, step + k, learning_rates, obs[idx], actions[idx],
                                             old_log_probs[idx], advantages[idx], returns[idx], teacher_actions[idx],
-                                            teacher_mask[idx])
+                                            teacher_mask[idx], next_obs[idx], smooth_mask[idx])
             stats.append(s)
         return flat, m, v, torch.stack(stats)
 
-    def __call__(self, permutation, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask):
+    def __call__(self, permutation, obs, actions, old_log_probs, advantages, returns, teacher_actions, teacher_mask,
+                 next_obs, smooth_mask):
         """Runs the epoch's minibatches (rows `permutation[start:end]` each) and updates the
         networks and the optimiser in place; returns the stats, one row per minibatch."""
         torch = _torch()
@@ -338,7 +356,7 @@ class CompiledEpoch:
         self._step_count.fill_(opt.steps + 1)
         flat, m, v, stats = self._compiled(self.nets.flat.detach(), opt.m, opt.v, self._step_count, opt.learning_rates(),
                                            permutation, obs, actions, old_log_probs, advantages, returns,
-                                           teacher_actions, teacher_mask)
+                                           teacher_actions, teacher_mask, next_obs, smooth_mask)
         with torch.no_grad():
             self.nets.flat.copy_(flat)
         opt.m, opt.v, opt.steps = m, v, opt.steps + len(self.slices)

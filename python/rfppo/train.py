@@ -60,6 +60,9 @@ class TrainConfig:
     distill_weight: float = 0.0
     # hard-scenario replay (docs/model.md 6.7): the probability that a training episode replays a
     # seed the policy recently failed on (0: off), and how many such seeds are kept (rfppo env only)
+    # temporal smoothness (docs/model.md 6.8): weight of the squared change of the actor's mean from
+    # one step to the next (CAPS), so that the deterministic policy does not jitter its action
+    smooth_weight: float = 0.0
     hard_replay_probability: float = 0.0
     hard_replay_capacity: int = 1000
     init_log_std: float = -0.5         # initial Gaussian log std of the actions
@@ -114,6 +117,9 @@ class TrainConfig:
         if distill > 0 and (self.env_id != "rfppo/TFTA-v0" or self.env_config.get("safety_filter") is not True):
             raise ValueError(f"distill_weight {distill} learns from the safety filter: it needs the rfppo env with "
                              "env_config safety_filter true")
+        smooth = float(self.smooth_weight)
+        if not (math.isfinite(smooth) and smooth >= 0):
+            raise ValueError(f"smooth_weight must be >= 0 and finite, got {self.smooth_weight!r}")
         replay = float(self.hard_replay_probability)
         if not 0.0 <= replay <= 1.0:
             raise ValueError(f"hard_replay_probability must lie in [0, 1], got {self.hard_replay_probability!r}")

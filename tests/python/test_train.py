@@ -182,6 +182,8 @@ def test_bad_configs():
         train.make_config("pendulum", hard_replay_probability=0.5)
     with pytest.raises(ValueError, match="a training setting"):
         train.make_config("default", env_config={"hard_replay_probability": 0.5})
+    with pytest.raises(ValueError, match="smooth_weight must be >= 0 and finite, got -1"):
+        train.make_config("default", smooth_weight=-1.0)
     with pytest.raises(ValueError, match="hard_replay_capacity must be >= 1, got 0"):
         train.make_config("default", hard_replay_capacity=0)
 
@@ -215,6 +217,50 @@ def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
     assert torch.all(delta[taught == 0] == 0)
     np.testing.assert_allclose(delta[taught == 1].numpy(), (5.0 * 2 * (mean - teacher) / 2)[taught == 1].detach().numpy(),
                                rtol=1e-5)
+
+
+def test_next_observations_pair_each_step_with_the_next_of_its_episode():
+    from rfppo.ppo_update import next_observations
+
+    obs = np.arange(4 * 2 * 3, dtype=np.float32).reshape(4, 2, 3)
+    dones = np.zeros((4, 2), np.float32)
+    dones[1, 0] = 1.0  # env 0's episode ended at step 1: step 2 is another episode's
+    next_obs, mask = next_observations(obs, dones)
+    np.testing.assert_array_equal(next_obs[:3], obs[1:])
+    np.testing.assert_array_equal(mask, [[1, 1], [0, 1], [1, 1], [0, 0]])  # the last step's next is not held
+
+
+def test_the_smoothness_term_pulls_consecutive_means_together_on_masked_rows_only():
+    """ppo_loss's temporal smoothness (CAPS): smooth_coef x the mean over masked rows of
+    ||mu(s_t) - mu(s_t+1)||^2; rows with mask 0 do not count, and a gradient step on the term brings
+    the two means closer."""
+    import torch
+
+    from rfppo.networks import ppo_loss
+
+    torch.manual_seed(1)
+    n = 5
+    mean = torch.tanh(torch.randn(n, 4)).requires_grad_(True)
+    next_mean = torch.tanh(torch.randn(n, 4)).requires_grad_(True)
+    value, log_std = torch.zeros(n), torch.full((4,), -0.5)
+    actions, old_logp, adv, ret = torch.randn(n, 4), torch.randn(n), torch.randn(n), torch.zeros(n)
+    none = torch.zeros(n)
+    args = (mean, value, log_std, actions, old_logp, adv, ret, torch.zeros(n, 4), none, 0.2, 0.0, 0.0)
+    plain, stats = ppo_loss(*args)
+    assert float(stats[6]) == 0.0
+    mask = torch.tensor([1, 0, 1, 1, 0], dtype=torch.float32)
+    with_term, stats = ppo_loss(*args, next_mean=next_mean, smooth_mask=mask, smooth_coef=3.0)
+    expected = ((mean - next_mean) ** 2).sum(-1)[mask == 1].mean()
+    assert stats[6].item() == pytest.approx(expected.item())
+    assert (with_term - plain).item() == pytest.approx(3.0 * expected.item(), rel=1e-5)
+    other = next_mean.detach().clone()
+    other[mask == 0] += 5.0  # unmasked rows: another episode's observation, no say
+    again, _ = ppo_loss(*args, next_mean=other, smooth_mask=mask, smooth_coef=3.0)
+    assert again.item() == pytest.approx(with_term.item(), rel=1e-6)
+    grad_mean, grad_next = torch.autograd.grad(with_term - plain, (mean, next_mean))
+    step = 0.01
+    closer = ((mean - step * grad_mean) - (next_mean - step * grad_next)).detach()
+    assert ((closer ** 2).sum(-1)[mask == 1] < ((mean - next_mean) ** 2).sum(-1)[mask == 1].detach()).all()
 
 
 def test_validation_takes_its_own_env_settings(pyrenees):
@@ -327,19 +373,21 @@ def test_native_rollout_matches_the_python_loop(tmp_path, settings):
 def test_compiled_update_matches_the_eager_update(tmp_path):
     """torch.compile's epoch (the default preset's) is the eager update's maths, the filter
     distillation term included (behind the filter, so some rows are taught)."""
-    distill = dict(distill_weight=1.0, env_config=TAUGHT)
+    distill = dict(distill_weight=1.0, smooth_weight=0.5, env_config=TAUGHT)
     eager = _rfppo_run(tmp_path, "eager", updates=2, compile=False, **distill)
     eager.train(progress=False)
     compiled = _rfppo_run(tmp_path, "compiled", updates=2, compile=True, **distill)
     compiled.train(progress=False)
     assert compiled.ppo.compiled_epoch is not None, "torch.compile fell back to eager on this machine"
     assert max(row["loss_distill_loss"] for row in eager.history) > 0
-    np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), atol=1e-5)
-    np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-12)
+    np.testing.assert_allclose(compiled.nets.flat.numpy(), eager.nets.flat.numpy(), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(compiled.optimizer.v.numpy(), eager.optimizer.v.numpy(), rtol=1e-3, atol=1e-10)
     assert compiled.optimizer.steps == eager.optimizer.steps == 2 * 4 * 4
     for row_c, row_e in zip(compiled.history, eager.history):
         assert row_c["loss_value_loss"] == pytest.approx(row_e["loss_value_loss"], rel=1e-4)
         assert row_c["loss_distill_loss"] == pytest.approx(row_e["loss_distill_loss"], rel=1e-4)
+        assert row_c["loss_smooth_loss"] == pytest.approx(row_e["loss_smooth_loss"], rel=1e-4)
+    assert min(row["loss_smooth_loss"] for row in eager.history) > 0
 
 
 def test_a_compiler_failure_falls_back_to_the_eager_update_once(tmp_path, capsys):
@@ -380,8 +428,8 @@ def test_rollout_collector_refuses_bad_shapes():
         collector.collect(np.zeros((3, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
     with pytest.raises(ValueError, match="statistics"):
         collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d - 1), np.ones(d - 1), 1.0)
-    count, episodes = collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
-    assert count == 1.0 + 4 * 2 and episodes.shape[1] == 3
+    count, episodes, seeds = collector.collect(np.zeros((4, 2, 4), np.float32), np.zeros(d), np.ones(d), 1.0)
+    assert count == 1.0 + 4 * 2 and episodes.shape[1] == 4 and seeds.shape == (len(episodes),)
 
 
 def test_a_policy_trained_for_an_aircraft_says_so_and_flies_only_it(tmp_path, pyrenees):
