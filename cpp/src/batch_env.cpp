@@ -158,7 +158,7 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                                "env i's j-th episode takes scenario number i + j x num_envs instead of a random draw",
                                [](C& c) -> bool& { return c.sequential_scenarios; }));
     t.push_back(st::real<C>("hard_replay_probability", "", 0, 1, "probability that a generated episode replays a "
-                            "seed of the hard-scenario list (the trainer's recent failures; docs/model.md 6.7; 0: off)",
+                            "seed of the hard-scenario list (the trainer's recent hard episodes; docs/model.md 6.7; 0: off)",
                             [](C& c) -> double& { return c.hard_replay_probability; }));
     t.push_back(st::integer<C>("num_threads", "", 1, 256, "threads per batch step",
                                [](C& c) -> int& { return c.num_threads; }));

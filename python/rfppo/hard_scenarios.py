@@ -1,4 +1,4 @@
-"""Hard-scenario replay (docs/model.md 6.7): the training scenarios the policy failed on lately,
+"""Hard-scenario replay (docs/model.md 6.7): the training scenarios that were hard lately,
 which the rfppo env replays with probability ``TrainConfig.hard_replay_probability`` instead of
 drawing a fresh seed — after prioritized level replay (Jiang, Grefenstette and Rocktäschel,
 ICML 2021), with the simplest score: hard or not.

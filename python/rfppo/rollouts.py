@@ -54,7 +54,7 @@ def make_envs(cfg, num_envs: int):
         from rfppo.terrain import Terrain
 
         terrain = Terrain.load(cfg.terrain) if cfg.terrain else Terrain.default()
-        replay = getattr(cfg, "hard_replay_probability", 0.0)  # training envs only; validation never replays
+        replay = cfg.hard_replay_probability  # training envs only; validation builds its own, never replaying
         env = TFTAVectorEnv(num_envs, terrain, **cfg.env_config,
                             **({"hard_replay_probability": replay} if replay > 0 else {}))
         if cfg.key_points:

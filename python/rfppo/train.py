@@ -58,8 +58,9 @@ class TrainConfig:
     # filter distillation (docs/model.md 6.6): weight of the actor mean's squared distance to the
     # field the safety filter flew where it replaced the policy's action (needs env_config safety_filter)
     distill_weight: float = 0.0
-    # hard-scenario replay (docs/model.md 6.7): the probability that a training episode replays a
-    # seed the policy recently failed on (0: off), and how many such seeds are kept (rfppo env only)
+    # hard-scenario replay (docs/model.md 6.7): the probability that a training episode replays the
+    # seed of a recent hard episode (failed, or the safety filter stepped in; 0: off), and how many
+    # such seeds are kept (rfppo env only)
     # temporal smoothness (docs/model.md 6.8): weight of the squared change of the actor's mean from
     # one step to the next (CAPS), so that the deterministic policy does not jitter its action
     smooth_weight: float = 0.0

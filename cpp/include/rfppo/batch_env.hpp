@@ -66,7 +66,7 @@ struct EnvConfig {
   bool sequential_scenarios = false;
   /// Hard-scenario replay (docs/model.md 6.7): the probability that a generated episode takes
   /// its seed from the list set by BatchEnv::setHardScenarioSeeds (the trainer's recent
-  /// failures) instead of the uniform draw; 0: off (and no extra draw: flights as before).
+  /// hard episodes) instead of the uniform draw; 0: off (and no extra draw: flights as before).
   /// Ignored with sequential_scenarios or a scenario list.
   double hard_replay_probability = 0.0;
   int num_threads = 1;                   ///< threads per batch step
