@@ -67,6 +67,9 @@ class TrainConfig:
     hard_replay_probability: float = 0.0
     hard_replay_capacity: int = 1000
     init_log_std: float = -0.5         # initial Gaussian log std of the actions
+    # fine-tuning: start from the actor, critic and observation statistics of this checkpoint (a
+    # file or a run folder), with a fresh optimiser, counters and curve (docs/model.md 8)
+    init_from: str | None = None
     norm_obs: bool = True
     obs_clip: float = 10.0
     reward_scale: float = 1.0          # rewards are multiplied by this before learning
@@ -130,6 +133,8 @@ class TrainConfig:
         if "hard_replay_probability" in self.env_config or "hard_replay_probability" in self.eval_env_config:
             raise ValueError("hard_replay_probability is a training setting (TrainConfig.hard_replay_probability), "
                              "not one of env_config / eval_env_config")
+        if self.init_from is not None and not isinstance(self.init_from, str):
+            raise ValueError(f"init_from must be the path of a checkpoint or run folder, got {self.init_from!r}")
         if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
             raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
 
@@ -258,6 +263,8 @@ class Trainer:
         self._resume_obs = None
         if resume is not None:
             self._restore(resume)
+        elif cfg.init_from is not None:
+            self._initialise_from(load_checkpoint(cfg.init_from), cfg.init_from)
 
     # -- checkpoint state
     def payload(self) -> dict[str, Any]:
@@ -270,7 +277,8 @@ class Trainer:
                 "rng": seeding.rng_state(), "env_state": env_state.snapshot(self.envs),
                 "hard_scenarios": self.hard.state() if self.hard is not None else []}
 
-    def _restore(self, p: dict[str, Any]) -> None:
+    def _load_networks(self, p: dict[str, Any], optimizer: bool) -> None:
+        """The checkpoint's actor, critic, observation statistics and (optionally) optimiser state."""
         torch = _torch()
         if p["obs_dim"] != self.obs_dim or p["act_dim"] != self.act_dim:
             raise ValueError(f"checkpoint spaces (obs {p['obs_dim']}, act {p['act_dim']}) do not match the env "
@@ -281,10 +289,21 @@ class Trainer:
 
         try:
             self.nets.load_state_dicts(tensors(p["actor"]), tensors(p["critic"]))
-            self.optimizer.load_state_dict(tensors(p["optimizer"]))
+            if optimizer:
+                self.optimizer.load_state_dict(tensors(p["optimizer"]))
         except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as err:
             raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
         self.obs_rms.load(p["obs_rms"])
+
+    def _initialise_from(self, p: dict[str, Any], source: str) -> None:
+        """Fine-tuning (init_from): the networks and statistics of `p`, everything else afresh."""
+        try:
+            self._load_networks(p, optimizer=False)
+        except ValueError as err:
+            raise ValueError(f"init_from '{source}': {err}") from None
+
+    def _restore(self, p: dict[str, Any]) -> None:
+        self._load_networks(p, optimizer=True)
         self.global_step, self.update, self.episodes = int(p["global_step"]), int(p["update"]), int(p.get("episodes", 0))
         self.history = list(p.get("history", []))
         self.best_score = p.get("best_score")
@@ -534,7 +553,7 @@ def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
     """--resume: the saved settings unchanged but for --total-steps (said on stderr)."""
     given = [flag for flag, value in (("--config", args.config), ("--preset", args.preset), ("--seed", args.seed),
                                       ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs),
-                                      ("--seeds", args.seeds), ("--ray", args.ray))
+                                      ("--seeds", args.seeds), ("--ray", args.ray), ("--init-from", args.init_from))
              if value is not None]
     given += [flag for flag, on in (("--no-key-points", args.no_key_points), ("--set", bool(args.set))) if on]
     if given:
@@ -562,6 +581,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--resume", metavar="DIR",
                         help="continue the run whose checkpoint is in DIR, with the settings it was started with "
                              "(only --total-steps may change)")
+    parser.add_argument("--init-from", metavar="PATH",
+                        help="fine-tune: start from the networks of this checkpoint or run folder (fresh optimiser "
+                             "and counters; TrainConfig init_from)")
     parser.add_argument("--env", metavar="ID", help="gymnasium env id with a Box action space")
     parser.add_argument("--no-key-points", action="store_true", help="disable Alg 2's key points (ablation)")
     parser.add_argument("--aircraft", metavar="NAME",
@@ -596,7 +618,7 @@ def main(argv: list[str] | None = None) -> int:
                 key, value = item.split("=", 1)
                 values[key.strip()] = yaml.safe_load(value)
             for key, value in (("total_steps", args.total_steps), ("seed", args.seed), ("env_id", args.env),
-                               ("num_envs", args.num_envs)):
+                               ("num_envs", args.num_envs), ("init_from", args.init_from)):
                 if value is not None:
                     values[key] = value
             if args.no_key_points:

@@ -534,3 +534,24 @@ def test_hard_scenario_replay_trains_on_the_failed_seeds_and_resumes_exactly(tmp
     resumed.train(progress=False)
     assert resumed.hard.seeds == whole.hard.seeds
     assert torch.equal(resumed.nets.flat, whole.nets.flat)
+
+
+def test_init_from_fine_tunes_the_checkpoints_networks_with_a_fresh_optimiser(tmp_path):
+    """init_from starts a run from another run's actor, critic and observation statistics, with
+    a fresh optimiser and counters; a checkpoint of other networks, or none, is refused by name."""
+    import torch
+
+    first = _rfppo_run(tmp_path, "first", updates=2, checkpoint_every=1)
+    first.train(progress=False)
+    tuned = _rfppo_run(tmp_path, "tuned", updates=1, init_from=str(tmp_path / "first"))
+    assert torch.equal(tuned.nets.flat, first.nets.flat)
+    np.testing.assert_array_equal(tuned.obs_rms.mean, first.obs_rms.mean)
+    assert tuned.global_step == tuned.update == 0 and tuned.optimizer.steps == 0 and not tuned.history
+    tuned.train(progress=False)
+    assert not torch.equal(tuned.nets.flat, first.nets.flat)  # it trains on from there
+    with pytest.raises(ValueError, match="init_from .*first.*shape"):
+        _rfppo_run(tmp_path, "wide", updates=1, hidden=32, init_from=str(tmp_path / "first"))
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        _rfppo_run(tmp_path, "none", updates=1, init_from=str(tmp_path / "missing"))
+    with pytest.raises(ValueError, match="init_from must be the path"):
+        train.make_config("default", init_from=3)
