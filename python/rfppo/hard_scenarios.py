@@ -43,10 +43,8 @@ class HardScenarios:
             if "seed" not in ep or "status" not in ep:
                 raise ValueError(f"an ended episode without its seed and status: {ep!r}")
             seed = int(ep["seed"])
-            if int(ep["status"]) == REACHED_GOAL and int(ep.get("filtered", 0)) == 0:
-                self._seeds.pop(seed, None)
-            else:
-                self._seeds.pop(seed, None)
+            self._seeds.pop(seed, None)  # solved: it leaves; hard again: it moves to the end
+            if int(ep["status"]) != REACHED_GOAL or int(ep.get("filtered", 0)) > 0:
                 self._seeds[seed] = None
                 while len(self._seeds) > self.capacity:
                     self._seeds.popitem(last=False)

@@ -261,8 +261,8 @@ def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, 
     pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - clip_coef, 1 + clip_coef)).mean()
     entropy = (0.5 + half_log_2pi + log_std).sum()
     v_loss = 0.5 * ((value - returns) ** 2).mean()
-    distill = (teacher_mask * ((mean - teacher_actions) ** 2).sum(-1)).sum() / teacher_mask.sum().clamp(min=1.0)
-    smooth = (temporal_smoothness_loss(mean, next_mean, smooth_mask) if next_mean is not None
+    distill = masked_squared_distance(mean, teacher_actions, teacher_mask)
+    smooth = (masked_squared_distance(mean, next_mean, smooth_mask) if next_mean is not None
               else torch.zeros((), dtype=mean.dtype))
     with torch.no_grad():
         stats = torch.stack((pg_loss, v_loss, entropy, ((ratio - 1) - log_ratio).mean(),
@@ -270,10 +270,10 @@ def ppo_loss(mean, value, log_std, actions, old_log_probs, advantages, returns, 
     return pg_loss - ent_coef * entropy + v_loss + distill_coef * distill + smooth_coef * smooth, stats
 
 
-def temporal_smoothness_loss(mean, next_mean, mask):
-    """The mean over rows with mask 1 of ||mean - next_mean||^2 (0 without such rows): how much the
-    deterministic action changes from one step to the next of an episode."""
-    return (mask * ((mean - next_mean) ** 2).sum(-1)).sum() / mask.sum().clamp(min=1.0)
+def masked_squared_distance(x, target, mask):
+    """The mean over rows with mask 1 of ||x - target||^2 (0 without such rows): filter
+    distillation's and temporal smoothness's term."""
+    return (mask * ((x - target) ** 2).sum(-1)).sum() / mask.sum().clamp(min=1.0)
 
 
 def clip_by_network(grad, actor_mask, critic_mask, max_norm: float):

@@ -373,7 +373,7 @@ class Trainer:
                 frac = 1.0 - self.update / num_updates
                 self.optimizer.set_learning_rates(frac * cfg.lr_actor, frac * cfg.lr_critic)
             buffers, recent = rollout.collect()                      # collect
-            if self.hard is not None and self.hard.update(recent):   # the failures to replay
+            if self.hard is not None and self.hard.update(recent):   # the hard episodes to replay
                 self.envs.native.set_hard_scenario_seeds(self.hard.seeds)
             losses = self._update(*buffers)                          # advantages and update
             self.global_step += cfg.batch_size
