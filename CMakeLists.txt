@@ -36,6 +36,7 @@ add_library(rfppo_core STATIC
   cpp/src/geo_frame.cpp
   cpp/src/terrain.cpp
   cpp/src/dem.cpp
+  cpp/src/file_io.cpp
   cpp/src/threat.cpp
   cpp/src/threat_json.cpp
   cpp/src/radar.cpp
@@ -134,7 +135,8 @@ if(BUILD_TESTING)
     tests/cpp/test_md_rrt_star.cpp
     tests/cpp/test_rollout.cpp
     tests/cpp/test_safety_filter.cpp
-    tests/cpp/test_policy_file.cpp)
+    tests/cpp/test_policy_file.cpp
+    tests/cpp/test_file_io.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

@@ -22,6 +22,7 @@
 
 #include "rfppo/dem.hpp"
 #include "rfppo/errors.hpp"
+#include "rfppo/file_io.hpp"
 #include "rfppo/md_rrt_star.hpp"
 #include "rfppo/mission.hpp"
 #include "rfppo/policy_pilot.hpp"
@@ -149,12 +150,9 @@ Eigen::Vector3d toMetric(const Terrain& t, const std::vector<double>& v, bool me
 }
 
 std::vector<Threat> readThreats(const std::string& path, const Terrain& t) {
-  std::ifstream in(path);
-  if (!in) throw FileNotFound(path);
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = readBoundedFile(path, kMaxThreatsFileBytes, "threats file");
   try {
-    return threatsFromJson(text.str(), &t);
+    return threatsFromJson(text, &t);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("'" + path + "': " + e.what());
   }
@@ -341,13 +339,12 @@ json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraft
   return out;
 }
 
-void writeFile(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  if (!out) throw std::runtime_error("cannot write '" + path + "'");
-}
+/// Where the outputs go: PREFIX.<ext> for a route that reaches the goal; PREFIX.incomplete.<ext>
+/// for one that does not, so that it never replaces a good mission of the same name.
+std::string outputPrefix(const Options& o, bool complete) { return o.out_prefix + (complete ? "" : ".incomplete"); }
 
-void writeRoute(const Options& o, const Terrain& terrain, const Route& r, json& summary) {
+void writeRoute(const std::string& prefix, const Options& o, const Terrain& terrain, const Route& r, json& summary,
+                OutputFiles& files) {
   const std::size_t n = r.positions.size();
   std::vector<double> xs, ys, lons(n), lats(n);
   for (const auto& p : r.positions) xs.push_back(p.x()), ys.push_back(p.y());
@@ -362,22 +359,23 @@ void writeRoute(const Options& o, const Terrain& terrain, const Route& r, json& 
           << p.z() << ',' << r.tracks[k] / kDeg << ',' << r.climbs[k] / kDeg << ','
           << p.z() - terrain.heightClamped(p.x(), p.y()) << '\n';
     }
-    writeFile(o.out_prefix + ".csv", csv.str());
-    summary["csv"] = o.out_prefix + ".csv";
+    files.add(prefix + ".csv", csv.str());
+    summary["csv"] = prefix + ".csv";
   }
   if (o.formats.count("geojson")) {
     json coords = json::array();
     for (std::size_t k = 0; k < n; ++k) coords.push_back({lons[k], lats[k], r.positions[k].z()});
+    summary["geojson"] = prefix + ".geojson";
     const json geo = {{"type", "FeatureCollection"},
                       {"features", json::array({{{"type", "Feature"},
                                                  {"geometry", {{"type", "LineString"}, {"coordinates", coords}}},
                                                  {"properties", summary}}})}};
-    writeFile(o.out_prefix + ".geojson", geo.dump(1) + "\n");
-    summary["geojson"] = o.out_prefix + ".geojson";
+    files.add(prefix + ".geojson", geo.dump(1) + "\n");
   }
 }
 
-void writeMission(const Options& o, const Terrain& terrain, const AircraftConfig& aircraft, const Route& r, json& summary) {
+void writeMission(const std::string& prefix, const Options& o, const Terrain& terrain, const AircraftConfig& aircraft,
+                  const Route& r, json& summary, OutputFiles& files) {
   const bool wanted = o.formats.count("kml") || o.formats.count("qgc") || o.formats.count("ardupilot");
   if (!wanted || r.positions.size() < 2) return;
   const Mission m = thinRoute(r.positions, terrain, aircraft, o.mission);
@@ -394,17 +392,40 @@ void writeMission(const Options& o, const Terrain& terrain, const AircraftConfig
                         {"turn_infeasible_waypoints", m.check.turn_infeasible_waypoints},
                         {"altitudes", "absolute (MAV_FRAME_GLOBAL, above mean sea level), the DEM's vertical datum"}};
   if (o.formats.count("qgc")) {
-    writeFile(o.out_prefix + ".plan", qgcPlanJson(m, terrain, aircraft.cruise_speed_m_s));
-    summary["qgc"] = o.out_prefix + ".plan";
+    files.add(prefix + ".plan", qgcPlanJson(m, terrain, aircraft.cruise_speed_m_s));
+    summary["qgc"] = prefix + ".plan";
   }
   if (o.formats.count("ardupilot")) {
-    writeFile(o.out_prefix + ".waypoints", ardupilotWaypoints(m, terrain));
-    summary["ardupilot"] = o.out_prefix + ".waypoints";
+    files.add(prefix + ".waypoints", ardupilotWaypoints(m, terrain));
+    summary["ardupilot"] = prefix + ".waypoints";
   }
   if (o.formats.count("kml")) {
-    writeFile(o.out_prefix + ".kml", missionKml(m, r.positions, terrain));
-    summary["kml"] = o.out_prefix + ".kml";
+    files.add(prefix + ".kml", missionKml(m, r.positions, terrain));
+    summary["kml"] = prefix + ".kml";
   }
+}
+
+/// Every output of the run, rendered in memory and then written all or nothing (OutputFiles):
+/// an error leaves the files of the last run as they were.
+void writeOutputs(const Options& o, const Terrain& terrain, const AircraftConfig& aircraft, const Route& route,
+                  json& summary) {
+  const bool complete = summary.value("found", false);
+  summary["incomplete"] = !complete;
+  const std::string prefix = outputPrefix(o, complete);
+  OutputFiles files;
+  writeMission(prefix, o, terrain, aircraft, route, summary, files);
+  writeRoute(prefix, o, terrain, route, summary, files);
+  files.commit();
+}
+
+/// The route up to the map's edge (a flight that left the map ends with one point off it).
+Route withinMap(const Route& r, const Terrain& terrain) {
+  Route out;
+  for (std::size_t k = 0; k < r.positions.size() && terrain.contains(r.positions[k].x(), r.positions[k].y()); ++k) {
+    out.positions.push_back(r.positions[k]);
+    out.times.push_back(r.times[k]), out.tracks.push_back(r.tracks[k]), out.climbs.push_back(r.climbs[k]);
+  }
+  return out;
 }
 
 }  // namespace
@@ -445,9 +466,10 @@ int main(int argc, char** argv) {
     AircraftConfig aircraft = aircraftPreset(o.aircraft);
     if (o.speed && *o.speed != aircraft.cruise_speed_m_s) aircraft.cruise_speed_m_s = *o.speed, aircraft.preset = "custom";
     aircraft.min_clearance_m = o.config.min_clearance_m;
-    Route route;
-    json summary = o.planner == "md-rrt" ? planMdRrt(o, terrain, aircraft, start, goal, threats, route)
-                                         : flyField(o, terrain, aircraft, start, goal, threats, pilot, route);
+    Route flown;
+    json summary = o.planner == "md-rrt" ? planMdRrt(o, terrain, aircraft, start, goal, threats, flown)
+                                         : flyField(o, terrain, aircraft, start, goal, threats, pilot, flown);
+    const Route route = withinMap(flown, *terrain);
     double length = 0, max_climb = 0, min_clearance = INFINITY;
     for (std::size_t k = 1; k < route.positions.size(); ++k) {
       const Eigen::Vector3d seg = route.positions[k] - route.positions[k - 1];
@@ -460,10 +482,8 @@ int main(int argc, char** argv) {
     summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
     summary["points"] = route.positions.size();
     summary["aircraft"] = aircraft.preset;
-    if (!o.out_prefix.empty()) {
-      writeMission(o, *terrain, aircraft, route, summary);
-      writeRoute(o, *terrain, route, summary);
-    }
+    if (route.positions.size() < flown.positions.size()) summary["points_off_map"] = flown.positions.size() - route.positions.size();
+    if (!o.out_prefix.empty()) writeOutputs(o, *terrain, aircraft, route, summary);
     std::cout << summary.dump(2) << std::endl;
     return summary.value("found", false) ? 0 : 3;
   } catch (const FileNotFound& e) {

@@ -383,6 +383,35 @@ Dataset filledWindow(const Mosaic& m, const PixelWindow& win, std::vector<float>
   return window;
 }
 
+/// A geographic region the local transverse Mercator frame can hold: within kMaxFrameLatitude_deg
+/// of the equator (towards a pole a lon/lat tile becomes a wedge: its grid degenerated silently)
+/// and narrower than kMaxFrameLongitudeSpan_deg (tiles on both sides of the antimeridian mosaic
+/// into one 360-degree-wide raster).
+constexpr double kMaxFrameLatitude_deg = 85.0, kMaxFrameLongitudeSpan_deg = 40.0;
+
+void requireLocalRegion(const std::string& label, double lon_lo, double lon_hi, double lat_lo, double lat_hi) {
+  std::ostringstream msg;
+  msg.precision(6);
+  if (lon_lo <= -179.99 && lon_hi >= 179.99) {
+    msg << "the region of " << label << " spans longitudes " << lon_lo << " .. " << lon_hi << ": tiles on both sides of the antimeridian "
+        << "(180 degrees) cannot be joined in one raster; load one side, or shift the western tiles by +360 degrees "
+        << "(gdal_translate -a_ullr) or reproject them to a projected CRS in metres";
+    throw std::invalid_argument(msg.str());
+  }
+  if (lon_hi - lon_lo > kMaxFrameLongitudeSpan_deg) {
+    msg << "the region of " << label << " spans " << lon_hi - lon_lo << " degrees of longitude, more than the " << kMaxFrameLongitudeSpan_deg
+        << " one local frame holds; crop it (crop box) or load a smaller region";
+    throw std::invalid_argument(msg.str());
+  }
+  if (std::max(std::abs(lat_lo), std::abs(lat_hi)) > kMaxFrameLatitude_deg) {
+    msg << label << " reaches latitude " << (std::abs(lat_lo) > std::abs(lat_hi) ? lat_lo : lat_hi)
+        << ", beyond the +-" << kMaxFrameLatitude_deg << " degrees a longitude/latitude raster is read at (near a "
+        << "pole its cells shrink to wedges); reproject it to a polar stereographic CRS in metres (e.g. EPSG:3413 or "
+        << "EPSG:3031, gdalwarp -t_srs) and load that";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
 // ---- the metric frame: the source's own projected CRS, or a transverse Mercator centred on
 // the region for geographic sources
 std::shared_ptr<const GeoFrame> metricFrame(const Mosaic& m, const EdgePoints& region_lonlat) {
@@ -493,6 +522,11 @@ Terrain loadDem(const std::vector<std::string>& paths, const DemLoadConfig& conf
   Mosaic mosaic = openMosaic(paths);
   EdgePoints region_src, region_lonlat;
   regionEdges(mosaic, config, region_src, region_lonlat);
+  if (mosaic.srs().IsGeographic()) {
+    const auto [lon_lo, lon_hi] = std::minmax_element(region_lonlat.xs.begin(), region_lonlat.xs.end());
+    const auto [lat_lo, lat_hi] = std::minmax_element(region_lonlat.ys.begin(), region_lonlat.ys.end());
+    requireLocalRegion(mosaic.label, *lon_lo, *lon_hi, *lat_lo, *lat_hi);
+  }
   const PixelWindow win = pixelWindow(mosaic, region_src, config);
   std::vector<float> data;
   const std::size_t voids = readHeights(mosaic, win, config, data);

@@ -89,6 +89,22 @@ std::size_t DenseNetwork::outputSize() const {
   return layers_.back().outputs;
 }
 
+double DenseNetwork::outputBound(double input_bound) const {
+  if (layers_.empty()) throw std::logic_error("the dense network has no layers");
+  std::vector<double> bound(layers_.front().inputs, input_bound), next;
+  double widest = input_bound;
+  for (const Layer& l : layers_) {
+    next.assign(l.outputs, 0.0);
+    for (std::size_t j = 0; j < l.outputs; ++j) next[j] = std::abs(static_cast<double>(l.bias[j]));
+    for (std::size_t i = 0; i < l.inputs; ++i)
+      for (std::size_t j = 0; j < l.outputs; ++j)
+        next[j] += std::abs(static_cast<double>(l.weight[i * l.outputs + j])) * bound[i];
+    bound.swap(next);
+    for (double b : bound) widest = std::max(widest, b);
+  }
+  return widest;
+}
+
 void DenseNetwork::forward(const float* x, std::size_t batch, float* out, std::vector<float>& scratch) const {
   if (layers_.empty()) throw std::logic_error("the dense network has no layers");
   std::size_t widest = 0;

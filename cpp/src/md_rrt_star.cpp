@@ -24,7 +24,6 @@ namespace ob = ompl::base;
 namespace rfppo {
 
 namespace {
-constexpr double kCeilingAboveSummit_m = 5000.0;  ///< the state space's top, above the highest summit
 
 /// States on the map at least `min_clearance_m` above the terrain.
 ob::StateValidityCheckerFn clearanceChecker(std::shared_ptr<const Terrain> terrain, double min_clearance_m) {
@@ -109,7 +108,7 @@ ob::SpaceInformationPtr MdRrtStar::makeSpaceInformation(std::shared_ptr<const Te
   ob::RealVectorBounds bounds(3);
   bounds.setLow(0, b.xmin), bounds.setHigh(0, b.xmax);
   bounds.setLow(1, b.ymin), bounds.setHigh(1, b.ymax);
-  bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->maxHeight() + kCeilingAboveSummit_m);
+  bounds.setLow(2, terrain->minHeight()), bounds.setHigh(2, terrain->ceiling());
   space->setBounds(bounds);
   auto si = std::make_shared<ob::SpaceInformation>(space);
   si->setStateValidityChecker(clearanceChecker(terrain, min_clearance_m));
@@ -167,10 +166,9 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
   for (const auto& [p, name] : {std::pair{start.position, "planner start"}, std::pair{goal, "planner goal"}}) {
     if (!terrain_->contains(p.x(), p.y()))
       throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is off the map");
-    const double ceiling = terrain_->maxHeight() + kCeilingAboveSummit_m;
-    if (p.z() > ceiling)
-      throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is above the planner's ceiling (" +
-                                  detail::str(ceiling) + " m)");
+    if (p.z() > terrain_->ceiling())
+      throw std::invalid_argument(std::string(name) + " " + detail::str(p) + " is above the planners' ceiling (" +
+                                  detail::str(terrain_->ceiling()) + " m)");
   }
   if ((goal - start.position).norm() <= config_.goal_radius_m)
     throw std::invalid_argument("planner start lies within the goal radius (" + detail::str(config_.goal_radius_m) +

@@ -30,6 +30,10 @@ void requireOnMapAboveGround(const Terrain& t, const Eigen::Vector3d& p, const s
   if (h <= 0.0)
     throw std::invalid_argument(name + " " + detail::str(p) + " is " + detail::str(-h) +
                                 " m under the ground");
+  if (p.z() > t.ceiling())
+    throw std::invalid_argument(name + " " + detail::str(p) + " is above the planners' ceiling (" +
+                                detail::str(t.ceiling()) + " m: the highest summit + " +
+                                detail::str(Terrain::kCeilingAboveSummit_m) + " m)");
 }
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "json_parse.hpp"
 #include "rfppo/geo_frame.hpp"
 
 namespace rfppo {
@@ -97,23 +98,15 @@ json toArray(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
 }  // namespace
 
 Threat threatFromJson(const std::string& text, const Terrain* terrain, std::size_t index) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw std::invalid_argument("threat " + std::to_string(index) + " is not valid JSON: " + e.what());
-  }
-  return fromJson(j, terrain, index);
+  return fromJson(detail::parseJson(text, "threat " + std::to_string(index)), terrain, index);
 }
 
 std::vector<Threat> threatsFromJson(const std::string& text, const Terrain* terrain) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw std::invalid_argument(std::string("threats are not valid JSON: ") + e.what());
+  json j = detail::parseJson(text, "the threats JSON");
+  if (j.is_object() && j.contains("threats")) {
+    json list = std::move(j["threats"]);  // moved, not copied: a copy recurses through the value
+    j = std::move(list);
   }
-  if (j.is_object() && j.contains("threats")) j = j["threats"];
   if (!j.is_array()) throw std::invalid_argument("threats must be a list (or an object with \"threats\")");
   if (j.size() > 10000) throw std::invalid_argument("more than 10000 threats");
   std::vector<Threat> out;

@@ -17,6 +17,9 @@ class DenseNetwork {
   std::size_t inputSize() const;
   std::size_t outputSize() const;
   std::size_t layerCount() const { return layers_.size(); }
+  /// A bound on |every output| (and on every hidden value) over all inputs with |x_i| <= input_bound,
+  /// by interval propagation in double: |y_j| <= sum_i |W_ij| |x_i| + |b_j|, ReLU keeping the bound.
+  double outputBound(double input_bound) const;
   /// out[batch, outputSize()] for x[batch, inputSize()], both row-major. `scratch` is resized
   /// as needed (kept by the caller so repeated calls do not allocate).
   void forward(const float* x, std::size_t batch, float* out, std::vector<float>& scratch) const;

@@ -21,6 +21,7 @@ class GaussianPolicy {
   std::size_t observationSize() const { return actor_.inputSize(); }
   std::size_t actionSize() const { return log_std_.size(); }
   bool hasCritic() const { return critic_.layerCount() > 0; }
+  const DenseNetwork& actor() const { return actor_; }
   /// means[rows, actionSize()] = tanh(actor(x)): the deterministic action.
   void mean(const float* normalized, std::size_t rows, float* means, std::vector<float>& scratch) const;
   /// values[rows] = critic(x).

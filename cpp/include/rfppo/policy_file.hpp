@@ -16,6 +16,10 @@
 namespace rfppo {
 
 constexpr const char* kPolicyFileFormat = "rfppo-policy/1";
+/// The largest raw observation a policy without normalisation is checked for (docs/robustness.md).
+constexpr double kRawObservationBound = 1e6;
+/// The largest activation a policy's actor may reach over its inputs (float32 ends at 3.4e38).
+constexpr double kMaxActorActivation = 1e30;
 
 struct PolicyFile {
   std::string source;         ///< where it was read from (for messages)

@@ -54,6 +54,10 @@ class Terrain {
   const std::shared_ptr<const GeoFrame>& frame() const { return frame_; }
   float minHeight() const { return min_height_; }
   float maxHeight() const { return max_height_; }
+  /// The top of the airspace every planner flies in: the highest summit + kCeilingAboveSummit_m.
+  /// A start or goal above it is refused (Scenario::validate, MdRrtStar::setQuery).
+  double ceiling() const { return static_cast<double>(max_height_) + kCeilingAboveSummit_m; }
+  static constexpr double kCeilingAboveSummit_m = 5000.0;
   double meanHeight() const { return mean_height_; }
 
   /// True when (x, y) is finite and lies inside bounds().
