@@ -57,6 +57,31 @@ SafetyFilterConfig safetyFilterFromDict(const py::dict& d) {
 
 }  // namespace
 
+/// The fallback constructor of a config class bound with keyword arguments: reached only when the
+/// typed constructor did not match, it names the unknown keys or the values of the wrong type
+/// (instead of pybind's dump of the constructor signature).
+template <class Config>
+void addKeywordFallback(py::module_& m, const char* type, std::vector<std::string> known) {
+  auto cls = py::reinterpret_borrow<py::class_<Config>>(m.attr(type));
+  cls.def(py::init([type, known](const py::args& args, const py::kwargs& kwargs) -> Config {
+    if (!args.empty())
+      throw std::invalid_argument(std::string(type) + " takes its settings by name (got " + std::to_string(args.size()) +
+                                  " positional arguments of which some do not fit)");
+    std::string unknown, given;
+    for (const auto& item : kwargs) {
+      const std::string key = py::str(item.first);
+      if (std::find(known.begin(), known.end(), key) == known.end()) unknown += (unknown.empty() ? "'" : ", '") + key + "'";
+      given += " " + key + "=" + std::string(py::repr(item.second));
+    }
+    if (!unknown.empty()) {
+      std::string names;
+      for (const std::string& k : known) names += (names.empty() ? "" : ", ") + k;
+      throw std::invalid_argument("unknown " + std::string(type) + " setting " + unknown + " (one of " + names + ")");
+    }
+    throw std::invalid_argument(std::string(type) + " settings of the wrong type:" + given);
+  }));
+}
+
 void bindPhysics(py::module_& m) {
   // ------------------------------------------------------------------ motion and threats
   py::class_<Motion> motion(m, "Motion", "How a threat's centre moves (analytic in time).");
@@ -270,6 +295,14 @@ void bindPhysics(py::module_& m) {
       .def_readonly("lookahead_slope_baseline", &FluidFieldConfig::lookahead_slope_baseline_m)
       .def_readonly("lookahead_ground_gain", &FluidFieldConfig::lookahead_ground_gain)
       .def_readonly("edge_margin", &FluidFieldConfig::edge_margin_m);
+  addKeywordFallback<AircraftConfig>(m, "Aircraft", {"cruise_speed", "max_bank_deg", "max_climb_deg", "max_dive_deg",
+                                                     "max_load_factor", "min_load_factor", "min_clearance",
+                                                     "safety_horizon"});
+  addKeywordFallback<FluidFieldConfig>(m, "FieldConfig", {"influence_radius", "moving_lambda", "safe_height",
+                                                          "ground_gain", "min_height", "ground_field", "lookahead",
+                                                          "lookahead_step", "lookahead_climb_share",
+                                                          "lookahead_slope_baseline", "lookahead_ground_gain",
+                                                          "edge_margin"});
   m.def("look_ahead_floor",
         [](const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction, double range,
            double step, double climb_gradient, double slope_baseline) {

@@ -209,3 +209,18 @@ def test_tiles_across_the_antimeridian_are_refused_with_the_reason(tmp_path):
     with pytest.raises(ValueError, match="antimeridian"):  # "raise max_cells" / "smaller than one grid cell" before
         rfppo.Terrain.load([east, west])
     assert rfppo.Terrain.load([east]).resolution > 0  # each side alone loads
+
+
+# ---------------------------------------------------------------------- config keys
+
+
+def test_an_unknown_field_or_aircraft_key_is_named_not_a_signature_dump(pyrenees):
+    scenario = rfppo.Scenario.paper(1, pyrenees).to_dict()
+    scenario["field"]["influence_radus"] = 1.0  # a typo
+    with pytest.raises(ValueError, match="unknown FieldConfig setting 'influence_radus' \\(one of influence_radius"):
+        rfppo.Scenario.from_dict(scenario, pyrenees)
+    with pytest.raises(ValueError, match="unknown Aircraft setting 'wings'"):
+        rfppo.Aircraft(cruise_speed=200.0, wings=2)
+    with pytest.raises(ValueError, match="FieldConfig settings of the wrong type: influence_radius='far'"):
+        rfppo.FieldConfig(influence_radius="far")
+    assert rfppo.FieldConfig(influence_radius=5000.0).influence_radius == 5000.0  # the typed constructor still first
