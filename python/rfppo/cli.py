@@ -100,8 +100,9 @@ def fly_main(argv: list[str] | None = None) -> int:
 
             out["jsbsim"] = jsbsim_judge.fly_route(flight.positions, scenario.aircraft, terrain)
         if args.save_scenario:
-            with open(args.save_scenario, "w", encoding="utf-8") as fh:
-                fh.write(scenario.to_json())
+            from rfppo.output_files import write_text_atomically
+
+            write_text_atomically(args.save_scenario, scenario.to_json())
             out["scenario_file"] = args.save_scenario
         if args.png:
             from rfppo.figures import flight_overview_png

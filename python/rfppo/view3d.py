@@ -66,6 +66,9 @@ def flight_html(path: str | os.PathLike, scenario, flights: dict[str, Any]) -> s
                "aspectmode": "manual",
                "aspectratio": {"x": (xs[-1] - xs[0]) * km / span, "y": (ys[-1] - ys[0]) * km / span, "z": 0.25}},
         margin={"l": 0, "r": 0, "t": 40, "b": 0}, legend={"x": 0.01, "y": 0.99})
+    from rfppo.output_files import atomic_path
+
     path = os.fspath(path)
-    fig.write_html(path, include_plotlyjs=True, full_html=True)  # the library inline: works offline
+    with atomic_path(path) as tmp:
+        fig.write_html(tmp, include_plotlyjs=True, full_html=True)  # the library inline: works offline
     return path

@@ -224,3 +224,23 @@ def test_an_unknown_field_or_aircraft_key_is_named_not_a_signature_dump(pyrenees
     with pytest.raises(ValueError, match="FieldConfig settings of the wrong type: influence_radius='far'"):
         rfppo.FieldConfig(influence_radius="far")
     assert rfppo.FieldConfig(influence_radius=5000.0).influence_radius == 5000.0  # the typed constructor still first
+
+
+# ---------------------------------------------------------------------- Python outputs
+
+
+def test_python_outputs_are_replaced_whole_or_not_at_all(tmp_path):
+    from rfppo.output_files import atomic_path, write_text_atomically
+
+    target = tmp_path / "overview.png"
+    target.write_text("the last good figure")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half a fig")
+            raise RuntimeError("the writer died")
+    assert target.read_text() == "the last good figure" and sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+    write_text_atomically(target, "new")
+    assert target.read_text() == "new" and len(list(tmp_path.iterdir())) == 1
+    (tmp_path / "folder.json").mkdir()
+    with pytest.raises(ValueError, match="is a directory"):
+        write_text_atomically(tmp_path / "folder.json", "{}")
