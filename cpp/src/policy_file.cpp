@@ -28,7 +28,7 @@ struct TensorView {
   std::size_t bytes = 0;
 };
 
-constexpr std::size_t kMaxHeaderBytes = std::size_t{16} << 20;  ///< a policy's header is a few kB
+constexpr std::size_t kMaxHeaderBytes = std::size_t{1} << 20;  ///< a policy's header is a few kB (the shipped: 3 kB)
 
 /// A JSON value as a non-negative integer, or the message `what` (negative, fractional, huge: refused).
 std::size_t nonNegativeInteger(const json& j, const std::string& what) {
@@ -46,7 +46,7 @@ std::size_t itemSize(const std::string& dtype) {
 }
 
 /// A safetensors file read within bounds and checked as the format requires (and as the Python
-/// reader checks): a header of at most 16 MB, every tensor's bytes = its dtype x shape, the
+/// reader checks): a header of at most 1 MB, every tensor's bytes = its dtype x shape, the
 /// tensors' byte ranges ordered, disjoint and covering the data exactly; the file's size is the
 /// header's plus the data's (a device, a pipe or a file over kMaxPolicyFileBytes is refused first).
 class SafetensorsFile {
@@ -58,7 +58,7 @@ class SafetensorsFile {
     std::uint64_t n = 0;
     for (int k = 7; k >= 0; --k) n = (n << 8) | static_cast<unsigned char>(prefix[static_cast<std::size_t>(k)]);
     if (n < 2 || n > size - 8) fail("is not a safetensors file (its header length does not fit)");
-    if (n > kMaxHeaderBytes) fail("is not a policy file (a header of " + std::to_string(n) + " bytes, over 16 MB)");
+    if (n > kMaxHeaderBytes) fail("is not a policy file (a header of " + std::to_string(n) + " bytes, over 1 MB)");
     const std::string header = readFileRange(path, 8, n);
     try {
       header_ = detail::parseJson(header, "its header");

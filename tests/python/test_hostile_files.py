@@ -120,6 +120,17 @@ def test_deeply_nested_threat_files_are_refused_not_a_segfault(tmp_path, text):
     one_line_error(err, "deep.json", "nests deeper than 64 levels")
 
 
+def test_the_widest_threat_file_within_the_size_bound_stays_within_the_memory_bound(tmp_path):
+    wide = tmp_path / "wide.json"  # the most JSON values 8 MB can hold: empty lists
+    wide.write_text('{"threats":[' + ",".join(["[]"] * ((8 * 2**20 - 16) // 3)) + "]}")
+    code, seconds, peak, err = run_measured(*ROUTE, "--threats", wide)
+    assert code == 1 and seconds < LIMIT_S and peak < LIMIT_MB, (code, seconds, peak)
+    one_line_error(err, "more than 10000 threats")
+    wide.write_text(wide.read_text() + " " * 64)  # one byte over the bound: refused before it is read
+    code, seconds, peak, err = run_measured(*ROUTE, "--threats", wide)
+    one_line_error(err, "wide.json", "more than the 8.0 MB")
+
+
 # ---------------------------------------------------------------------- goals and outcomes
 
 

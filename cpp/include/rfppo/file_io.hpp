@@ -11,8 +11,8 @@
 namespace rfppo {
 
 /// The bounds of rfppo's readers (docs/robustness.md): a threats file, a policy file.
-constexpr std::size_t kMaxThreatsFileBytes = std::size_t{64} << 20;
-constexpr std::size_t kMaxPolicyFileBytes = std::size_t{256} << 20;
+constexpr std::size_t kMaxThreatsFileBytes = std::size_t{8} << 20;    ///< 10 000 threats of 800 bytes
+constexpr std::size_t kMaxPolicyFileBytes = std::size_t{256} << 20;   ///< the weights: read as declared
 /// JSON nesting deeper than this is refused while parsing (no rfppo document nests beyond 8).
 constexpr int kMaxJsonDepth = 64;
 
