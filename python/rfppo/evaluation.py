@@ -20,14 +20,13 @@ import os
 import platform
 import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-from rfppo import _core, figures, suites
+from rfppo import _core, figures, safe_io, suites
 from rfppo.cli import _fail
 from rfppo.controllers import PLANNERS, make_controllers  # noqa: F401 (re-exported: the named planners)
 from rfppo.flight import PAPER_IFDS
@@ -97,11 +96,7 @@ def load_scenario_file(path: str | os.PathLike, terrain) -> list:
     """A JSON list of scenarios (Scenario.to_dict each), or one scenario object."""
     import rfppo
 
-    with open(path, encoding="utf-8") as fh:
-        try:
-            data = json.load(fh)
-        except json.JSONDecodeError as err:
-            raise ValueError(f"'{path}' is not valid JSON ({err})") from None
+    data, _ = safe_io.load_json(path, allow_nan=True)  # bounded; the scenarios check their numbers
     items = data if isinstance(data, list) else [data]
     if not items:
         raise ValueError(f"'{path}' holds no scenarios")
@@ -376,6 +371,9 @@ def _parse(argv):
     src.add_argument("--suite", metavar="NAME", help="a named benchmark suite (" + ", ".join(suites.suite_names()) +
                      ") or a suite file: its own terrain and scenarios; writes OUT/NAME.PLANNER.json per planner "
                      "(docs/suites.md)")
+    parser.add_argument("--allow-outside-paths", action="store_true",
+                        help="let a --suite file name terrain files by any path (default: plain file names beside "
+                             "the suite file or in the package's suites folder)")
     src.add_argument("--compare", nargs="+", metavar="RESULT.json",
                      help="print suite result files side by side and exit (nothing is flown)")
     parser.add_argument("--seed", type=int, default=1_000_000, help="first paper scenario seed (default 1000000, "
@@ -482,20 +480,18 @@ def _fly_on_ray(prog: str, args, scenarios: list, planners: list[str], controlle
 def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, flights: dict, verdicts,
                    logs: dict, suite=None) -> str:
     """report.json, the suite result files, report.md, the figures and flight.html, written into a
-    temporary folder beside `out` and moved in at the end: an error or an interruption leaves no
-    half-written report. Returns the markdown table."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    staging folder beside `out` (safe_io.make_staging_folder) and moved in at the end, report.json
+    last: an error or an interruption leaves no half-written report. Returns the markdown table."""
+    tmp = safe_io.make_staging_folder(out)  # marked INCOMPLETE until its contents are moved
     k = args.figure_scenario
     try:
         report = build_report(config, rows, verdicts)
-        (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         if suite is not None:
             for name, p in report["planners"].items():
                 doc = suites.result_document(suite, name, p["scenarios"], p["aggregate"], config,
                                              report["versions"], report["machine"])
-                (tmp / f"{suite.name}.{name}.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n",
-                                                               encoding="utf-8")
+                safe_io.path_inside(tmp, suites.result_file_name(suite, name)).write_text(
+                    json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         table = report_markdown(report)
         shown = {name: fl[k] for name, fl in flights.items()}
         written = figures.write_all(tmp, scenarios[k], shown, logs)
@@ -507,8 +503,12 @@ def _write_outputs(args, out: Path, config: dict, scenarios: list, rows: dict, f
         figure_lines = "\n".join(f"![{Path(w).stem}]({w})" for w in written if w.endswith(".png"))
         (tmp / "report.md").write_text(table + f"\n## Figures (scenario {k})\n\n" + figure_lines + "\n",
                                        encoding="utf-8")
+        # report.json last, and moved last: where it stands, everything else of the run is there too
+        (tmp / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         out.mkdir(parents=True, exist_ok=True)
-        for item in tmp.iterdir():
+        (out / "report.json").unlink(missing_ok=True)
+        items = [i for i in tmp.iterdir() if i.name != safe_io.INCOMPLETE_MARKER]
+        for item in sorted(items, key=lambda i: i.name == "report.json"):
             os.replace(item, out / item.name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -540,7 +540,7 @@ def _checked_setup(args):
         raise ValueError("--fly (JSBSim) runs in this process: leave out --ray")
     if args.batch_size is not None and args.batch_size < 1:
         raise ValueError(f"--batch-size must be >= 1, got {args.batch_size}")
-    suite = suites.load_suite(args.suite) if args.suite else None
+    suite = suites.load_suite(args.suite, args.allow_outside_paths) if args.suite else None
     if suite is not None:
         terrain = suite.terrain()
     else:
@@ -551,6 +551,9 @@ def _checked_setup(args):
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out '{out}' exists and is not a folder")
+    for name in planners if suite is not None else ():
+        safe_io.path_inside(out, suites.result_file_name(suite, name))  # inside --out, or refused now
+    safe_io.remove_stale_staging(out)  # what runs killed mid-write left beside it
     return planners, controllers, terrain, scenarios, source, logs, out, suite
 
 

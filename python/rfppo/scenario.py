@@ -14,6 +14,7 @@ import numpy as np
 
 from rfppo import _core
 from rfppo._core import Aircraft, FieldConfig, Threat
+from rfppo.safe_io import MAX_JSON_DEPTH, check_depth
 from rfppo.terrain import Terrain
 
 SCENARIO_FORMAT = "rfppo-scenario/1"
@@ -204,6 +205,7 @@ class Scenario:
         bundled map), since a JSON file does not hold a DEM."""
         if not isinstance(data, dict):
             raise ValueError(f"a scenario must be a JSON object, got {type(data).__name__}")
+        check_depth(data, "the scenario")  # deep junk: a ValueError here, not a RecursionError below
         fmt = data.get("format", SCENARIO_FORMAT)
         if fmt != SCENARIO_FORMAT:
             raise ValueError(f"unknown scenario format {fmt!r} (expected {SCENARIO_FORMAT!r})")
@@ -223,14 +225,17 @@ class Scenario:
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)))
         except KeyError as err:
             raise ValueError(f"scenario is missing the key {err.args[0]!r}") from None
-        except TypeError as err:
+        except (TypeError, OverflowError) as err:
             raise ValueError(f"scenario has a bad value: {err}") from None
 
     @classmethod
     def from_json(cls, text: str, terrain: Terrain | None = None) -> Scenario:
         try:
             data = json.loads(text)
-        except json.JSONDecodeError as err:
+        except RecursionError:
+            raise ValueError(f"scenario JSON nests arrays or objects deeper than the {MAX_JSON_DEPTH} levels rfppo "
+                             "reads") from None
+        except ValueError as err:  # JSONDecodeError, an integer of too many digits
             raise ValueError(f"scenario is not valid JSON: {err}") from None
         return cls.from_dict(data, terrain)
 
@@ -256,6 +261,7 @@ def threat_to_dict(t: Threat) -> dict[str, Any]:
 
 def threat_from_dict(d: dict[str, Any], index: int = 0, terrain: Terrain | None = None) -> Threat:
     """A threat from its JSON object (``center`` or, with a geographic terrain, ``center_lonlat``)."""
+    check_depth(d, f"threat {index}")
     try:
         text = json.dumps(d, allow_nan=False)
     except (TypeError, ValueError) as err:
