@@ -9,8 +9,10 @@ a benchmark archive), so reading one must neither exhaust the machine nor end in
 - a ``.gz`` file is decompressed as a stream and refused as soon as it passes
   ``MAX_DECOMPRESSED_BYTES`` (a gzip "bomb" of a few hundred kilobytes can expand to gigabytes);
   a truncated or corrupt one is one ValueError naming the file;
-- JSON must be UTF-8, at most ``MAX_JSON_DEPTH`` arrays or objects deep, and (unless the reader
-  allows them) free of NaN and Infinity;
+- JSON must be UTF-8, hold at most ``MAX_JSON_VALUES`` values (counted before it is parsed: the
+  parsed objects, not the text, are what a hostile document makes expensive), be at most
+  ``MAX_JSON_DEPTH`` arrays or objects deep, and (unless the reader allows them) be free of NaN
+  and Infinity;
 - a name that becomes part of a path (a suite's name, a terrain file of a suite) must be a plain
   file name: ``plain_name``.
 
@@ -20,6 +22,7 @@ FileNotFoundError).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -31,8 +34,11 @@ import zlib
 from pathlib import Path
 from typing import Any
 
-MAX_RAW_BYTES = 64 * 2**20            # bytes read of one file (plain JSON, or the compressed bytes of a .gz)
-MAX_DECOMPRESSED_BYTES = 64 * 2**20   # what one .gz file may decompress to
+# rfppo's own files are far below these: a 100-scenario suite is 0.76 MB and about 41 000 values
+# (one of 500 km routes: 34 kB and 1 400 values per scenario), a result file 1 kB and 29 values per run.
+MAX_RAW_BYTES = 32 * 2**20            # bytes read of one file (plain JSON, or the compressed bytes of a .gz)
+MAX_DECOMPRESSED_BYTES = 32 * 2**20   # what one .gz file may decompress to
+MAX_JSON_VALUES = 1_000_000           # values in one JSON document: what its parsed objects may cost
 MAX_JSON_DEPTH = 64                   # nesting of JSON arrays and objects (rfppo's own files: at most 8)
 MAX_NAME_LENGTH = 100                 # characters of a plain file name
 _PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
@@ -102,17 +108,28 @@ def _refuse_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a number JSON allows")
 
 
+def _text(raw: bytes | bytearray | str, source: str | os.PathLike) -> str:
+    if isinstance(raw, str):
+        return raw
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ValueError(f"'{source}' is not UTF-8 text ({err.reason} at byte {err.start})") from None
+
+
 def parse_json(raw: bytes | bytearray | str, source: str | os.PathLike, allow_nan: bool = False) -> Any:
     """JSON text (UTF-8 bytes or a str) parsed, as plain Python values; ValueError naming
-    `source` when it is not UTF-8, not JSON, nests deeper than MAX_JSON_DEPTH or (unless
+    `source` when it is not UTF-8, holds more than about MAX_JSON_VALUES values (counted before
+    parsing, by its ',', '[' and '{'), is not JSON, nests deeper than MAX_JSON_DEPTH or (unless
     `allow_nan`) holds NaN or Infinity."""
-    if isinstance(raw, (bytes, bytearray)):
-        try:
-            raw = raw.decode("utf-8-sig")
-        except UnicodeDecodeError as err:
-            raise ValueError(f"'{source}' is not UTF-8 text ({err.reason} at byte {err.start})") from None
+    text = _text(raw, source)
+    del raw  # the caller may still hold the bytes; this function holds the text only
+    values = text.count(",") + text.count("[") + text.count("{")
+    if values > MAX_JSON_VALUES:
+        raise ValueError(f"'{source}' holds about {values} JSON values, more than the {MAX_JSON_VALUES} rfppo "
+                         "reads of one file")
     try:
-        value = json.loads(raw, parse_constant=None if allow_nan else _refuse_constant)
+        value = json.loads(text, parse_constant=None if allow_nan else _refuse_constant)
     except RecursionError:
         raise ValueError(f"'{source}' nests JSON arrays or objects deeper than the {MAX_JSON_DEPTH} levels rfppo "
                          "reads") from None
@@ -122,10 +139,14 @@ def parse_json(raw: bytes | bytearray | str, source: str | os.PathLike, allow_na
     return value
 
 
-def load_json(path: str | os.PathLike, allow_nan: bool = False) -> tuple[Any, bytes | bytearray]:
-    """(the JSON value, the bytes it was parsed from) of a .json or .json.gz file, in bounds."""
+def load_json(path: str | os.PathLike, allow_nan: bool = False) -> tuple[Any, str]:
+    """(the JSON value, the sha256 of its uncompressed bytes) of a .json or .json.gz file, in
+    bounds; the bytes are let go before the text is parsed."""
     raw = read_document(path)
-    return parse_json(raw, path, allow_nan), raw
+    digest = hashlib.sha256(raw).hexdigest()
+    text = _text(raw, path)
+    del raw
+    return parse_json(text, path, allow_nan), digest
 
 
 def check_depth(value: Any, what: str, limit: int = MAX_JSON_DEPTH) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import gzip
-import hashlib
 import json
 import math
 import os
@@ -77,8 +76,7 @@ def suite_names() -> list[str]:
 def _read_json(path: Path) -> tuple[Any, str]:
     """A suite or result file's JSON (.json, or .json.gz decompressed) within safe_io's bounds,
     and the sha256 of its uncompressed bytes."""
-    data, raw = safe_io.load_json(path)
-    return data, hashlib.sha256(raw).hexdigest()
+    return safe_io.load_json(path)
 
 
 def _typed(data: dict, key: str, kind: type | tuple, path: Path, where: str = "") -> Any:
