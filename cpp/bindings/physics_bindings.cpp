@@ -469,6 +469,17 @@ void bindPhysics(py::module_& m) {
         },
         py::arg("terrain"), py::arg("seed"), py::arg("generator") = py::dict(),
         "The paper's scenario of `seed`; generator: PaperScenarioConfig settings by name.");
+  m.def("class_scenario",
+        [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const AircraftConfig& aircraft) {
+          py::gil_scoped_release release;
+          return classScenario(terrain, seed, aircraft);
+        },
+        py::arg("terrain"), py::arg("seed"), py::arg("aircraft"),
+        "The aircraft class's scenario of `seed`: the paper's for the paper preset, else the paper's route with "
+        "the class's air-defence sites (docs/model.md 2.2).");
+  m.def("class_scenario_settings", [](const AircraftConfig& aircraft) {
+          return bindings::settingsDict(paperScenarioSettings(), classScenarioConfig(aircraft));
+        }, py::arg("aircraft"), "The generator settings of the aircraft class's scenarios.");
   m.def("paper_scenario_settings", [] { return bindings::settingsInfo(paperScenarioSettings()); },
         "The schema of the paper scenario generator's settings.");
 

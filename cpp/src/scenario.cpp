@@ -108,6 +108,21 @@ const SettingTable<PaperScenarioConfig>& paperScenarioSettings() {
                   "column_height_m)", {"sphere", "column"}, [](C& c) -> std::string& { return c.threat_volume; }),
       st::real<C>("column_height_m", "m", 1.0, 1e5, "column threats: vertical semi-axis of Eq 1",
                   [](C& c) -> double& { return c.column_height_m; }),
+      st::text<C>("threat_set", "paper (groups of moving spheres) or air-defence (the transports' sites, "
+                  "docs/model.md 2.2)", {"paper", "air-defence"}, [](C& c) -> std::string& { return c.threat_set; }),
+      st::integer<C>("sites", "", 0, 100, "air-defence: sites drawn (fewer where the spacing rule leaves no room)",
+                     [](C& c) -> int& { return c.sites; }),
+      st::real<C>("site_turn_radius_m", "m", 100.0, 1e5, "air-defence: the turn radius the sites are spaced for "
+                  "(two of it clear between zones and around start and goal)",
+                  [](C& c) -> double& { return c.site_turn_radius_m; }),
+      st::real<C>("site_engagement_min_m", "m", 100.0, 1e5, "air-defence: kill-zone radius R_obs, at least",
+                  [](C& c) -> double& { return c.site_engagement_min_m; }),
+      st::real<C>("site_engagement_max_m", "m", 100.0, 1e5, "air-defence: kill-zone radius R_obs, at most",
+                  [](C& c) -> double& { return c.site_engagement_max_m; }),
+      st::real<C>("site_lateral_spread_m", "m", 0.0, 1e5, "air-defence: site centres within this of the route line",
+                  [](C& c) -> double& { return c.site_lateral_spread_m; }),
+      st::real<C>("site_sensor_range_m", "m", 0.0, 1e6, "air-defence: the scenarios' perception range",
+                  [](C& c) -> double& { return c.site_sensor_range_m; }),
   };
   return table;
 }
@@ -117,6 +132,9 @@ void PaperScenarioConfig::validate() const {
   if (max_threats_per_group < min_threats_per_group)
     throw std::invalid_argument("paper scenario: max_threats_per_group (" + std::to_string(max_threats_per_group) +
                                 ") is below min_threats_per_group (" + std::to_string(min_threats_per_group) + ")");
+  if (site_engagement_max_m < site_engagement_min_m)
+    throw std::invalid_argument("paper scenario: site_engagement_max_m (" + detail::str(site_engagement_max_m) +
+                                ") is below site_engagement_min_m (" + detail::str(site_engagement_min_m) + ")");
   if (radar_range_max_m < radar_range_min_m)
     throw std::invalid_argument("paper scenario: radar_range_max_m (" + detail::str(radar_range_max_m) +
                                 ") is below radar_range_min_m (" + detail::str(radar_range_min_m) + ")");
@@ -201,6 +219,18 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
   s.start = withClearance(point(centre - 0.5 * along, start_lat), config.start_clearance_m);
   s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config.start_clearance_m);
 
+  if (config.threat_set == "air-defence") {
+    AirDefenceSiteConfig sites;
+    sites.sites = config.sites;
+    sites.turn_radius_m = config.site_turn_radius_m;
+    sites.engagement_min_m = config.site_engagement_min_m;
+    sites.engagement_max_m = config.site_engagement_max_m;
+    sites.lateral_spread_m = config.site_lateral_spread_m;
+    s.threats = airDefenceSites(t, s.start, s.goal, sites, rng, radar_rng);
+    s.perception.sensor_range_m = config.site_sensor_range_m;
+    s.validate();
+    return s;
+  }
   // Threat groups along the route, each with one motion pattern; the four patterns cycle.
   const Eigen::Vector2d route = (s.goal - s.start).head<2>();
   const Eigen::Vector2d route_dir = route.normalized();
@@ -267,6 +297,26 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
       s.threats.push_back(th);
     }
   }
+  s.validate();
+  return s;
+}
+
+}  // namespace rfppo
+
+namespace rfppo {
+
+PaperScenarioConfig classScenarioConfig(const AircraftConfig& aircraft) {
+  PaperScenarioConfig c;
+  if (aircraft.preset == "paper") return c;
+  c.threat_set = "air-defence";
+  c.site_turn_radius_m = aircraft.minTurnRadius();
+  return c;
+}
+
+Scenario classScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed, const AircraftConfig& aircraft) {
+  aircraft.validate();
+  Scenario s = paperScenario(std::move(terrain), seed, classScenarioConfig(aircraft));
+  s.aircraft = aircraft;
   s.validate();
   return s;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rfppo/air_defence_sites.hpp"
 #include "rfppo/aircraft.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/config_table.hpp"
@@ -63,6 +64,15 @@ struct PaperScenarioConfig {
   /// vertical exponent 2 (Eq 1), so that the field cannot climb over them (docs/model.md 2.1).
   std::string threat_volume = "sphere";
   double column_height_m = 8000.0;
+  /// "paper": the paper's groups of moving spheres (above); "air-defence": the transports' sites
+  /// (rfppo/air_defence_sites.hpp, docs/model.md 2.2), spaced for an aircraft turning on
+  /// site_turn_radius_m and perceived within site_sensor_range_m.
+  std::string threat_set = "paper";
+  int sites = 6;
+  double site_turn_radius_m = 4919.0;
+  double site_engagement_min_m = 2000.0, site_engagement_max_m = 3500.0;
+  double site_lateral_spread_m = 8000.0;
+  double site_sensor_range_m = 25000.0;
   /// Throws std::invalid_argument naming a setting outside its range or min > max threats.
   void validate() const;
 };
@@ -90,5 +100,13 @@ class PaperScenarioGenerator {
 
 Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed,
                        const PaperScenarioConfig& config = {});
+
+/// The generator settings of an aircraft class's scenarios (Scenario.generate): the paper's for
+/// "paper"; for a transport preset the air-defence sites spaced for its turn radius.
+PaperScenarioConfig classScenarioConfig(const AircraftConfig& aircraft);
+
+/// The scenario of `seed` for the aircraft class: paperScenario for "paper" (exactly), else the
+/// paper's route with the class's threat set (classScenarioConfig), flown by that aircraft.
+Scenario classScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t seed, const AircraftConfig& aircraft);
 
 }  // namespace rfppo
