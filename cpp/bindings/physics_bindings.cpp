@@ -21,6 +21,7 @@
 #include "rfppo/threat_json.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/scenario.hpp"
+#include "rfppo/lowest_profile.hpp"
 #include "rfppo/threat.hpp"
 
 namespace py = pybind11;
@@ -469,6 +470,12 @@ void bindPhysics(py::module_& m) {
         },
         py::arg("terrain"), py::arg("seed"), py::arg("generator") = py::dict(),
         "The paper's scenario of `seed`; generator: PaperScenarioConfig settings by name.");
+  m.def("lowest_profile",
+        [](const std::vector<double>& ground, const std::vector<double>& distance, double clearance,
+           const AircraftConfig& aircraft) { return lowestProfile(ground, distance, clearance, aircraft); },
+        py::arg("ground"), py::arg("distance"), py::arg("clearance"), py::arg("aircraft"),
+        "The slope-limited lowest profile along a track under the aircraft's own climb and dive limits at each "
+        "altitude (rfppo/lowest_profile.hpp, docs/model.md 7.3).");
   m.def("class_scenario",
         [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const AircraftConfig& aircraft) {
           py::gil_scoped_release release;
