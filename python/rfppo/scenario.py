@@ -133,6 +133,24 @@ class Scenario:
             native = native.with_field(as_field(field))
         return cls._wrap(native, terrain)
 
+    @classmethod
+    def generate(cls, seed: int, terrain: Terrain | None = None, aircraft: Aircraft | str = "paper") -> Scenario:
+        """The aircraft class's scenario of ``seed``: for ``"paper"`` exactly :meth:`paper`; for a
+        transport preset (``large-transport``, ``medium-transport``, or an Aircraft made from one)
+        the paper's route with the class's threat set — air-defence sites, static or patrolling,
+        spaced for the aircraft's turn radius, perceived within 25 km (docs/model.md 2.2) — flown
+        by that aircraft. Deterministic."""
+        if int(seed) < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        terrain = terrain or Terrain.default()
+        return cls._wrap(_core.class_scenario(terrain.native, int(seed), as_aircraft(aircraft)), terrain)
+
+    @staticmethod
+    def class_settings(aircraft: Aircraft | str) -> dict[str, Any]:
+        """The generator settings :meth:`generate` draws the class's scenarios with (the env takes
+        the same ones to train on them)."""
+        return dict(_core.class_scenario_settings(as_aircraft(aircraft)))
+
     def with_ground_field(self, name: str) -> Scenario:
         """The same scenario and field constants with another ground field (paper, look-ahead)."""
         return self.with_field(FieldConfig(**{**field_to_dict(self.field), "ground_field": name}))

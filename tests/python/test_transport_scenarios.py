@@ -1,0 +1,38 @@
+"""The aircraft classes' scenarios (issue 30): Scenario.generate, and the env drawing them."""
+
+import numpy as np
+import pytest
+
+import rfppo
+from rfppo.envs import TFTAEnv
+
+
+def test_generate_is_the_paper_scenario_for_the_paper_preset(pyrenees):
+    for seed in (3, 1_000_000):
+        assert rfppo.Scenario.generate(seed, pyrenees).to_json() == rfppo.Scenario.paper(seed, pyrenees).to_json()
+
+
+@pytest.mark.parametrize("preset", ["large-transport", "medium-transport"])
+def test_a_transport_scenario_is_reproducible_and_round_trips(pyrenees, preset):
+    a, b = rfppo.Scenario.generate(7, pyrenees, preset), rfppo.Scenario.generate(7, pyrenees, preset)
+    assert a.to_json() == b.to_json() and a.aircraft.name == preset and a.sensor_range == 25000.0
+    assert rfppo.Scenario.from_json(a.to_json(), pyrenees).to_json() == a.to_json()
+    kinds = {t.motion.kind for s in range(20) for t in rfppo.Scenario.generate(s, pyrenees, preset).threats}
+    assert kinds == {"static", "circular"}
+    settings = rfppo.Scenario.class_settings(preset)
+    assert settings["threat_set"] == "air-defence"
+    assert settings["site_turn_radius_m"] == pytest.approx(rfppo.Aircraft.preset(preset).min_turn_radius)
+
+
+@pytest.mark.parametrize("preset", ["medium-transport"])
+def test_the_env_draws_the_class_scenario_of_its_seed(pyrenees, preset):
+    settings = rfppo.Scenario.class_settings(preset)
+    generator = {k: settings[k] for k in ("threat_set", "site_turn_radius_m")}
+    env = TFTAEnv(pyrenees, aircraft=preset, sensor_range_m=25000.0, scenario_seed_low=41, scenario_seed_high=42,
+                  **generator)
+    _, info = env.reset(seed=0)
+    expected = rfppo.Scenario.generate(41, pyrenees, preset)
+    flown = info["scenario"]
+    np.testing.assert_array_equal(flown.start, expected.start)
+    assert [t.center.tolist() for t in flown.threats] == [t.center.tolist() for t in expected.threats]
+    assert flown.sensor_range == expected.sensor_range and flown.aircraft.name == preset
