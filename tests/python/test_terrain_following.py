@@ -342,10 +342,10 @@ def test_ground_field_settings_round_trip_and_bad_names(pyrenees):
 
 
 def test_the_lowest_profile_bound():
-    bench = _bench()
     distance = np.arange(0.0, 20_001.0, 100.0)
     ground = np.where((distance > 8000) & (distance < 10_000), 1000.0, 0.0)  # a 1 km plateau, 2 km long
-    z = bench.lowest_profile(ground, distance, 500.0, np.tan(np.radians(10.0)), np.tan(np.radians(20.0)))
+    aircraft = rfppo.Aircraft(max_climb_deg=10.0, max_dive_deg=20.0)
+    z = np.asarray(rfppo._core.lowest_profile(ground, distance, 500.0, aircraft))
     assert np.all(z >= ground + 500.0 - 1e-9)
     slopes = np.diff(z) / np.diff(distance)
     assert slopes.max() <= np.tan(np.radians(10.0)) + 1e-9 and slopes.min() >= -np.tan(np.radians(20.0)) - 1e-9
@@ -353,6 +353,11 @@ def test_the_lowest_profile_bound():
     assert z[90] == pytest.approx(1500.0)  # on the plateau
     # the climb starts 1000 / tan(10 deg) = 5.67 km before it: above the band 4 km before
     assert z[40] == pytest.approx(1500.0 - 4100.0 * np.tan(np.radians(10.0)))
+    # the benchmark's bound: the fraction of the track the profile holds in the band
+    bench = _bench()
+    flat = rfppo.Terrain.from_array(np.zeros((50, 50)), 500.0)
+    line = np.stack([np.linspace(1000.0, 20_000.0, 200), np.full(200, 5000.0)], axis=1)
+    assert bench.band_bound(flat, line, aircraft, (450.0, 550.0)) == 1.0
 
 
 @pytest.mark.slow

@@ -6,8 +6,8 @@ booleans. Prints one JSON object.
 
 The bound: the slope-limited lowest profile along a horizontal track — the lowest altitude
 profile that keeps at least the band's centre above the ground everywhere, climbing no steeper
-than the aircraft's climb limit and descending no steeper than its dive limit (at the median
-altitude of the profile) — and the fraction of its points inside the band. No planner flying
+than the aircraft's climb limit and descending no steeper than its dive limit at each altitude
+(rfppo._core.lowest_profile) — and the fraction of its points inside the band. No planner flying
 that track can hold the band longer (it may hold it as long by other tracks).
 
 The exposure bound (an oracle that knows every radar, which the aircraft does not): the least
@@ -39,21 +39,10 @@ PLANNERS = ("rfppo-unfiltered", "rfppo", "ifds", "ifds-lookahead")
 UNSEEN = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"  # never trained or tuned on
 
 
-def lowest_profile(ground: np.ndarray, distance: np.ndarray, clearance: float, climb_gradient: float,
-                   descent_gradient: float) -> np.ndarray:
-    """The lowest altitudes z >= ground + clearance along a track (ground heights at horizontal
-    distances `distance`, increasing) with climbs <= climb_gradient and descents <=
-    descent_gradient per metre: a backward pass for the climbs, then a forward one for the
-    descents (which only raises points, so the climbs stay within their limit)."""
-    target = ground + clearance
-    # climbs: z_i >= max_{j >= i} (target_j - (s_j - s_i) g_c)
-    z = np.maximum.accumulate((target - distance * climb_gradient)[::-1])[::-1] + distance * climb_gradient
-    # descents: z_i >= max_{j <= i} (z_j - (s_i - s_j) g_d)
-    return np.maximum.accumulate(z + distance * descent_gradient) - distance * descent_gradient
-
-
 def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
-    """Fraction of the track's points (after the first) where the lowest profile is in the band."""
+    """Fraction of the track's points (after the first) where the lowest profile is in the band: the
+    slope-limited lowest profile keeping the band's centre above the ground, under the aircraft's
+    own climb and dive limits at each altitude (rfppo/lowest_profile.hpp)."""
     low, high = band
     inside = np.asarray(terrain.contains(xy[:, 0], xy[:, 1]), dtype=bool)
     xy = xy[: int(np.argmin(inside)) if not inside.all() else len(xy)]  # a flight that left the map: up to there
@@ -61,10 +50,7 @@ def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> 
         return 0.0
     ground = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=np.float64)
     distance = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
-    altitude = float(np.median(ground)) + 0.5 * (low + high)
-    climb = np.tan(np.radians(aircraft.climb_limit_deg(altitude)))
-    dive = np.tan(np.radians(aircraft.dive_limit_deg(altitude)))
-    z = lowest_profile(ground, distance, 0.5 * (low + high), climb, dive)
+    z = np.asarray(rfppo._core.lowest_profile(ground, distance, 0.5 * (low + high), aircraft))
     agl = (z - ground)[1:]
     return float(np.mean((agl > low) & (agl < high))) if agl.size else 0.0
 
