@@ -29,11 +29,13 @@ from typing import Any
 
 import numpy as np
 
+from rfppo.safe_io import check_depth
+
 CHECKPOINT_FORMAT = "rfppo-checkpoint/3"  # /3: safetensors + JSON; /2: the flat Adam state in a pickle
 LEGACY_FORMATS = ("rfppo-checkpoint/1", "rfppo-checkpoint/2")
 SUFFIX = ".safetensors"
 REQUIRED_FIELDS = ("config", "actor", "critic", "obs_rms", "obs_dim", "act_dim", "global_step", "update")
-_PICKLE_MAGICS = (b"PK\x03\x04", b"\x80")  # torch.save's zip archive; a bare pickle (protocol >= 2)
+_MAX_HEADER_BYTES = 100_000_000  # safetensors' own limit on the JSON header
 _TENSOR, _FLOAT = "__tensor__", "__float__"
 
 
@@ -130,32 +132,88 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
     path = resolve_checkpoint_path(path)
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint at '{path}'")
-    with open(path, "rb") as fh:
-        head = fh.read(9)
-    # safetensors: an 8-byte header length, then the JSON header; anything else that starts like
-    # torch.save's archive or a pickle is the old format
-    if head[8:9] != b"{" and head.startswith(_PICKLE_MAGICS):
-        raise ValueError(f"'{path}' is a checkpoint of the old pickle format, which can run code when it is read, so "
-                         f"rfppo no longer reads it. Convert it once with: rfppo-convert-checkpoint '{path}' "
-                         "(the converter reads tensors and plain values only)")
+    problem = _header_problem(path)
+    if problem is not None:
+        raise ValueError(f"'{path}' {problem}")
     try:
         from safetensors import safe_open
 
         with safe_open(str(path), framework="numpy") as fh:
             metadata = fh.metadata() or {}
             tensors = {name: fh.get_tensor(name) for name in fh.keys()}
-        fmt = metadata.get("format")
+    except Exception as err:  # noqa: BLE001 - safetensors raises several kinds for a corrupt file
+        raise ValueError(f"'{path}' is not a readable checkpoint: a corrupt safetensors file, its header is JSON but "
+                         f"its tensors do not fit it ({type(err).__name__}: {err})") from None
+    fmt = metadata.get("format")
+    try:
         document = json.loads(metadata["payload"]) if "payload" in metadata else None
-    except Exception as err:  # noqa: BLE001 - safetensors and json raise several kinds for a corrupt file
-        raise ValueError(f"'{path}' is not a readable checkpoint ({type(err).__name__}: {err})") from None
+    except (ValueError, RecursionError) as err:
+        raise ValueError(f"'{path}' is not a readable checkpoint: its metadata field 'payload' is not valid JSON "
+                         f"({type(err).__name__}: {err})") from None
     if fmt != CHECKPOINT_FORMAT or not isinstance(document, dict):
-        raise ValueError(f"'{path}' is not an rfppo checkpoint (format {fmt!r}, expected {CHECKPOINT_FORMAT!r})")
+        raise ValueError(f"'{path}' is not an rfppo checkpoint (format {fmt!r:.80}, expected {CHECKPOINT_FORMAT!r})")
+    check_depth(document, f"checkpoint '{path}'")
     payload = _join(document, tensors, str(path))
     payload["format"] = CHECKPOINT_FORMAT
     for key in REQUIRED_FIELDS:
         if key not in payload:
             raise ValueError(f"checkpoint '{path}' lacks the field '{key}'")
+    check_counters(payload, path)
     return payload
+
+
+def check_counters(payload: dict[str, Any], source: str | os.PathLike) -> None:
+    """The counters and sizes a run goes on from: integers, >= 0 (obs_dim and act_dim >= 1)."""
+    for key, low in (("global_step", 0), ("update", 0), ("episodes", 0), ("obs_dim", 1), ("act_dim", 1)):
+        if key not in payload:
+            continue  # required ones were checked; episodes is optional
+        value = payload[key]
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ValueError(f"checkpoint '{source}': the field '{key}' must be an integer >= {low}, "
+                             f"got {value!r:.80}")
+
+
+def _looks_like_pickle(head: bytes) -> bool:
+    """torch.save's zip archive, or a pickle of protocol 2 to 5 (b'\\x80', the protocol, an opcode)."""
+    if head.startswith(b"PK\x03\x04"):
+        return True
+    return len(head) >= 3 and head[0] == 0x80 and 2 <= head[1] <= 5 and head[2] != 0
+
+
+def _header_problem(path: Path) -> str | None:
+    """What is wrong with the start of a file that should be safetensors (an 8-byte little-endian
+    header length, then that many bytes of a JSON object), or None when it looks right."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+        if size >= 9 and fh.read(1) == b"{":
+            n = int.from_bytes(head, "little")
+            if n <= size - 8 and n <= _MAX_HEADER_BYTES:
+                fh.seek(8)
+                header = fh.read(n)
+                return None if _json_object(header) else ("is not a readable checkpoint: a corrupt safetensors file, "
+                                                          f"its {n}-byte header is not a valid JSON object")
+    if _looks_like_pickle(head):
+        return (f"is a checkpoint of the old pickle format, which can run code when it is read, so rfppo no longer "
+                f"reads it. Convert it once with: rfppo-convert-checkpoint '{path}' (the converter reads tensors and "
+                "plain values only)")
+    if size < 9:
+        return f"is not a readable checkpoint: {size} bytes, too short for a safetensors file"
+    n = int.from_bytes(head, "little")
+    if n > size - 8:
+        return (f"is not a readable checkpoint: a corrupt safetensors file, its header length field says {n} bytes "
+                f"but {size - 8} follow")
+    if n > _MAX_HEADER_BYTES:
+        return f"is not a readable checkpoint: its safetensors header length {n} is past the format's limit"
+    return ("is not a readable checkpoint: a corrupt safetensors file, its header does not start with '{' "
+            "(a safetensors header is a JSON object)")
+
+
+def _json_object(raw: bytes) -> bool:
+    try:
+        return isinstance(json.loads(raw.decode("utf-8")), dict)
+    except (ValueError, RecursionError):
+        return False
 
 
 # ---------------------------------------------------------------------- the old format

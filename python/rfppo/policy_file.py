@@ -51,14 +51,21 @@ def policy_from_checkpoint(payload: dict[str, Any], source: str = "<checkpoint>"
     from rfppo.envs import EnvConfig
 
     cfg = payload["config"]
+    if not isinstance(cfg, dict):
+        raise ValueError(f"'{source}': the field 'config' is a {type(cfg).__name__}, not a mapping of settings")
     if cfg.get("env_id") != "rfppo/TFTA-v0":
-        raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r}, not rfppo/TFTA-v0")
-    env = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
-    rms = payload["obs_rms"]
-    return _core.PolicyFile(_actor_layers(payload["actor"]), np.asarray(payload["actor"]["log_std"], np.float32),
-                            np.asarray(rms["mean"], np.float64), np.asarray(rms["var"], np.float64),
-                            bool(cfg.get("norm_obs", True)), float(cfg.get("obs_clip", 10.0)), env.to_native(),
-                            env.aircraft, source)
+        raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r:.80}, not rfppo/TFTA-v0")
+    try:
+        env = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
+        rms = payload["obs_rms"]
+        layers, log_std = _actor_layers(payload["actor"]), np.asarray(payload["actor"]["log_std"], np.float32)
+        mean, var = np.asarray(rms["mean"], np.float64), np.asarray(rms["var"], np.float64)
+        normalize, obs_clip = bool(cfg.get("norm_obs", True)), float(cfg.get("obs_clip", 10.0))
+    except KeyError as err:
+        raise ValueError(f"'{source}': the policy lacks the field {err}") from None
+    except (TypeError, AttributeError, IndexError, ValueError) as err:
+        raise ValueError(f"'{source}': the policy's fields do not fit ({type(err).__name__}: {err})") from None
+    return _core.PolicyFile(layers, log_std, mean, var, normalize, obs_clip, env.to_native(), env.aircraft, source)
 
 
 def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:

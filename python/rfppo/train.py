@@ -23,9 +23,10 @@ from typing import Any
 import numpy as np
 
 from rfppo import env_state, seeding
-from rfppo.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, save_checkpoint  # noqa: F401
+from rfppo.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, resolve_checkpoint_path, save_checkpoint  # noqa: F401
 from rfppo.networks import ActorCritic, FlatAdam
 from rfppo.ppo_update import PPOUpdate
+from rfppo.resume_checks import check_progress, check_run_config, check_setting_types, checkpoint_field, one_line
 from rfppo.rollouts import NativeRollout, PythonRollout, RunningMeanStd, make_envs  # noqa: F401
 from rfppo.hard_scenarios import HardScenarios
 from rfppo.stop_signals import install_stop_handlers
@@ -209,8 +210,7 @@ def saved_config(saved: dict[str, Any]) -> TrainConfig:
     unknown = sorted(set(saved) - names)
     if unknown:
         raise ValueError(f"the checkpoint has training setting(s) this rfppo does not know: {', '.join(unknown)}")
-    if not isinstance(saved.get("env_config", {}), dict):
-        raise ValueError(f"the checkpoint's env_config is not a mapping: {saved['env_config']!r}")
+    check_setting_types(saved, TrainConfig)
     cfg = TrainConfig(**saved)
     cfg.validate()
     return cfg
@@ -292,8 +292,10 @@ class Trainer:
             if optimizer:
                 self.optimizer.load_state_dict(tensors(p["optimizer"]))
         except (RuntimeError, KeyError, ValueError, TypeError, AttributeError) as err:
-            raise ValueError(f"checkpoint weights do not fit the networks: {err}") from None
-        self.obs_rms.load(p["obs_rms"])
+            raise ValueError(f"the checkpoint's actor, critic{', optimizer' if optimizer else ''} do not fit the "
+                             f"networks: {one_line(err)}") from None
+        with checkpoint_field("obs_rms"):
+            self.obs_rms.load(p["obs_rms"])
 
     def _initialise_from(self, p: dict[str, Any], source: str) -> None:
         """Fine-tuning (init_from): the networks and statistics of `p`, everything else afresh."""
@@ -303,18 +305,25 @@ class Trainer:
             raise ValueError(f"init_from '{source}': {err}") from None
 
     def _restore(self, p: dict[str, Any]) -> None:
+        """The run's state from checkpoint payload `p`; ValueError naming the field that does not fit."""
         self._load_networks(p, optimizer=True)
         self.global_step, self.update, self.episodes = int(p["global_step"]), int(p["update"]), int(p.get("episodes", 0))
-        self.history = list(p.get("history", []))
+        with checkpoint_field("history"):
+            self.history = list(p.get("history", []))
+            if not all(isinstance(row, dict) for row in self.history):
+                raise ValueError("it must be a list of objects")
         self.best_score = p.get("best_score")
         if p.get("rng"):
-            seeding.restore_rng_state(p["rng"])
+            with checkpoint_field("rng"):
+                seeding.restore_rng_state(p["rng"])
         if self.hard is not None:
-            self.hard.load(p.get("hard_scenarios", []))
-            self.envs.native.set_hard_scenario_seeds(self.hard.seeds)
+            with checkpoint_field("hard_scenarios"):
+                self.hard.load(p.get("hard_scenarios", []))
+                self.envs.native.set_hard_scenario_seeds(self.hard.seeds)
         # The episodes in progress: rebuilt when the checkpoint has them (then training goes on
         # exactly as if never stopped), else the envs start afresh (checkpoints converted from /2).
-        self._resume_obs = env_state.restore(self.envs, p["env_state"]) if p.get("env_state") else None
+        with checkpoint_field("env_state"):
+            self._resume_obs = env_state.restore(self.envs, p["env_state"]) if p.get("env_state") else None
 
     # -- policy
     def _norm(self, obs: np.ndarray, update: bool) -> np.ndarray:
@@ -454,6 +463,7 @@ def train_one_seed(seed: int, out_dir: str | os.PathLike, preset: str, values: d
     if resumed:
         payload = load_checkpoint(out)
         cfg = saved_config(payload["config"])
+        check_progress(payload, cfg, out / CHECKPOINT_FILE)
     else:
         cfg, payload = make_config(preset, **{**values, "seed": int(seed)}), None
         write_config(cfg, out)
@@ -549,8 +559,9 @@ def _sweep(args, values: dict[str, Any]) -> int:
 # ---------------------------------------------------------------------- command line
 
 
-def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
-    """--resume: the saved settings unchanged but for --total-steps (said on stderr)."""
+def _resume(args) -> tuple[TrainConfig, dict[str, Any], Path, str]:
+    """--resume: the saved settings unchanged but for --total-steps (said on stderr), checked
+    against the counters and the run folder's config.yaml; and the line that announces it."""
     given = [flag for flag, value in (("--config", args.config), ("--preset", args.preset), ("--seed", args.seed),
                                       ("--out", args.out), ("--env", args.env), ("--num-envs", args.num_envs),
                                       ("--seeds", args.seeds), ("--ray", args.ray), ("--init-from", args.init_from))
@@ -559,16 +570,38 @@ def _resume(args) -> tuple[TrainConfig, dict[str, Any]]:
     if given:
         raise ValueError(f"--resume continues a run with the settings it was started with; {', '.join(given)} "
                          "cannot change them (only --total-steps can)")
-    payload = load_checkpoint(args.resume)
-    cfg = saved_config(payload["config"])
+    source = resolve_checkpoint_path(args.resume)
+    payload = load_checkpoint(source)
+    try:
+        cfg = saved_config(payload["config"])
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"checkpoint '{source}': {one_line(err)}") from None
+    check_progress(payload, cfg, source)
+    check_run_config(Path(args.resume) / "config.yaml", cfg, source, args.total_steps)
     note = ""
     if args.total_steps is not None and args.total_steps != cfg.total_steps:
         note = f"; total_steps changed from {cfg.total_steps} to {args.total_steps}"
         cfg = dataclasses.replace(cfg, total_steps=args.total_steps)
         cfg.validate()
-    print(f"rfppo-train: resuming {args.resume} at update {payload['update']} (step {payload['global_step']}) "
-          f"with its saved settings{note}", file=sys.stderr)
-    return cfg, payload
+    announce = (f"rfppo-train: resuming {args.resume} at update {payload['update']} (step {payload['global_step']}) "
+                f"with its saved settings{note}")
+    return cfg, payload, source, announce
+
+
+def _trainer(cfg: TrainConfig, out: Path, payload: dict[str, Any] | None, source: Path | None,
+             announce: str | None) -> Trainer:
+    """The Trainer of the command line; what does not fit in a resumed checkpoint names the file
+    (and the resume is announced on stderr once it has been restored)."""
+    try:
+        trainer = Trainer(cfg, out, resume=payload)
+    except ValueError as err:
+        if payload is None:
+            raise
+        raise ValueError(f"cannot resume from '{source}': {err}") from None
+    if announce:
+        print(announce, file=sys.stderr)
+    write_config(cfg, out)
+    return trainer
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -602,7 +635,7 @@ def main(argv: list[str] | None = None) -> int:
         import yaml
 
         if args.resume:
-            cfg, payload = _resume(args)
+            cfg, payload, source, announce = _resume(args)
             out = Path(args.resume)
         else:
             values: dict[str, Any] = {}
@@ -632,10 +665,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.ray is not None:
                 raise ValueError("--ray runs a seed sweep: give --seeds A:B")
             cfg = make_config(args.preset or "default", **values)
-            payload = None
+            payload = source = announce = None
             out = Path(args.out or "runs/train")
-        write_config(cfg, out)
-        trainer = Trainer(cfg, out, resume=payload)
+        trainer = _trainer(cfg, out, payload, source, announce)
         result = trainer.train(progress=not args.quiet)
     except (OSError, ValueError, TypeError, RuntimeError) as err:  # ConnectionError is an OSError
         print(f"rfppo-train: error: {err}", file=sys.stderr)
