@@ -46,6 +46,16 @@ SUITES = {
     },
 }
 
+# The transports' versions of the 100 km suites (issue 30): the same routes, the class's threat set
+# (air-defence sites spaced for its turn radius, Scenario.generate), flown by the class's aircraft.
+for _base in ("pyrenees", "maritime-alps", "atacama-coast"):
+    for _aircraft, _label in (("large-transport", "the 747 class"), ("medium-transport", "the C-130 class")):
+        SUITES[f"{_base}-{_aircraft}"] = {
+            **SUITES[_base], "aircraft": _aircraft,
+            "description": SUITES[_base]["description"].split(", the paper's threat density")[0] +
+            f"; flown by {_label} ({_aircraft}) among its air-defence sites (Scenario.generate, docs/model.md 2.2)",
+        }
+
 
 def main(names: list[str]) -> int:
     for name in names or list(SUITES):
@@ -53,9 +63,14 @@ def main(names: list[str]) -> int:
         terrain = (rfppo.Terrain.load([str(OUT / f) for f in spec["terrain"]]) if spec["terrain"]
                    else rfppo.Terrain.default())
         seeds = range(TEST_SEEDS, TEST_SEEDS + spec["count"])
-        scenarios = [rfppo.Scenario.paper(s, terrain, **spec["generator"]) for s in seeds]
-        generator = {"kind": "Scenario.paper", "seeds": [seeds.start, seeds.stop - 1], **spec["generator"],
-                     "rfppo": rfppo.__version__}
+        if "aircraft" in spec:
+            scenarios = [rfppo.Scenario.generate(s, terrain, spec["aircraft"]) for s in seeds]
+            generator = {"kind": "Scenario.generate", "aircraft": spec["aircraft"], "seeds": [seeds.start, seeds.stop - 1],
+                         **rfppo.Scenario.class_settings(spec["aircraft"]), "rfppo": rfppo.__version__}
+        else:
+            scenarios = [rfppo.Scenario.paper(s, terrain, **spec["generator"]) for s in seeds]
+            generator = {"kind": "Scenario.paper", "seeds": [seeds.start, seeds.stop - 1], **spec["generator"],
+                         "rfppo": rfppo.__version__}
         path = OUT / f"{name}.json.gz"
         suites.write_suite(path, name, spec["description"], spec["terrain"], spec["note"], scenarios, generator)
         print(f"{path}: {len(scenarios)} scenarios, {path.stat().st_size / 1e3:.0f} kB")
