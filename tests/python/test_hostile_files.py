@@ -32,22 +32,34 @@ def plan(*args, timeout=60):
     return proc.returncode, proc.stdout, proc.stderr
 
 
+# Measured from a fresh interpreter that only forks and execs the planner: a child's ru_maxrss
+# includes the RSS of the process it was forked from (Linux keeps the pre-exec high-water mark), so
+# measuring straight from pytest would count pytest's own memory.
+_MEASURE = """
+import json, os, sys, time
+start = time.monotonic()
+err_read, err_write = os.pipe()
+pid = os.fork()
+if pid == 0:
+    os.close(err_read)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(err_write, 2)
+    os.execv(sys.argv[1], sys.argv[1:])
+os.close(err_write)
+with os.fdopen(err_read) as fh:
+    err = fh.read()
+_, status, usage = os.wait4(pid, 0)
+print(json.dumps([os.waitstatus_to_exitcode(status), time.monotonic() - start, usage.ru_maxrss / 1024, err]))
+"""
+
+
 def run_measured(*args):
-    """rfppo-plan's (exit status, seconds, peak memory in MB of the child alone, stderr)."""
-    start = time.monotonic()
-    err_read, err_write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child
-        os.close(err_read)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        os.dup2(err_write, 2)
-        os.execv(PLAN, [PLAN, default_map_path(), *map(str, args)])
-    os.close(err_write)
-    with os.fdopen(err_read) as fh:
-        err = fh.read()
-    _, status, usage = os.wait4(pid, 0)
-    return os.waitstatus_to_exitcode(status), time.monotonic() - start, usage.ru_maxrss / 1024, err
+    """rfppo-plan's (exit status, seconds, peak memory in MB of the planner process, stderr)."""
+    out = subprocess.run([sys.executable, "-c", _MEASURE, PLAN, default_map_path(), *map(str, args)],
+                         capture_output=True, text=True, timeout=60, env={"PATH": os.environ.get("PATH", "")})
+    code, seconds, peak, err = json.loads(out.stdout)
+    return code, seconds, peak, err
 
 
 def one_line_error(err: str, *words: str) -> None:
