@@ -85,8 +85,12 @@ def fly_main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--seed must be >= 0, got {args.seed}")
         terrain = rfppo.Terrain.load(args.dem) if args.dem else rfppo.Terrain.default()
         if args.scenario_file:
-            with open(args.scenario_file, encoding="utf-8") as fh:
-                scenario = rfppo.Scenario.from_json(fh.read(), terrain)
+            from rfppo import safe_io
+
+            data, _ = safe_io.load_json(args.scenario_file)  # bounded: the file may come from anywhere
+            if not isinstance(data, dict):
+                raise ValueError(f"'{args.scenario_file}' holds a {type(data).__name__}, not a scenario object")
+            scenario = rfppo.Scenario.from_dict(data, terrain)
         else:
             scenario = rfppo.Scenario.paper(args.seed, terrain)
         if args.aircraft:

@@ -267,3 +267,14 @@ def test_python_outputs_are_replaced_whole_or_not_at_all(tmp_path):
     (tmp_path / "folder.json").mkdir()
     with pytest.raises(ValueError, match="is a directory"):
         write_text_atomically(tmp_path / "folder.json", "{}")
+
+
+def test_rfppo_fly_reads_its_scenario_file_within_bounds(tmp_path, capsys):
+    from rfppo import cli
+
+    bomb = tmp_path / "bomb.json"
+    bomb.write_text("[" * 100_000)
+    assert cli.fly_main(["--scenario-file", str(bomb)]) != 0
+    assert cli.fly_main(["--scenario-file", "/dev/zero"]) != 0  # read without end before
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 2 and "bomb.json" in lines[0] and "/dev/zero" in lines[1], lines
