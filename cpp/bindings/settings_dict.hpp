@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -28,11 +29,20 @@ SettingValue settingValue(const Setting<Config>& s, py::handle value, const std:
         return value.cast<bool>();
       case SettingKind::Integer: {
         if (py::isinstance<py::bool_>(value)) throw py::cast_error();
+        const std::string range = settings::range(s.min, s.max);
         if (py::isinstance<py::float_>(value)) {
           const double v = value.cast<double>();
-          if (!std::isfinite(v) || v != std::floor(v) || std::abs(v) > 9.2e18)
+          if (!std::isfinite(v) || v != std::floor(v))
             throw std::invalid_argument(name + " must be an integer, got " + std::string(py::repr(value)));
+          if (std::abs(v) > 9.0e15)  // (beyond, the double -> int64 cast is inexact or undefined)
+            throw std::invalid_argument(name + " must lie in " + range + ", got " + std::string(py::repr(value)));
           return static_cast<std::int64_t>(v);
+        }
+        if (py::isinstance<py::int_>(value)) {  // a Python int beyond int64: out of range, not "the wrong type"
+          const py::int_ i = py::reinterpret_borrow<py::int_>(value);
+          const bool fits = i >= py::int_(std::numeric_limits<std::int64_t>::min()) &&
+                            i <= py::int_(std::numeric_limits<std::int64_t>::max());
+          if (!fits) throw std::invalid_argument(name + " must lie in " + range + ", got " + std::string(py::repr(value)));
         }
         return value.cast<std::int64_t>();
       }

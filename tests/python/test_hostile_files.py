@@ -278,3 +278,12 @@ def test_rfppo_fly_reads_its_scenario_file_within_bounds(tmp_path, capsys):
     assert cli.fly_main(["--scenario-file", "/dev/zero"]) != 0  # read without end before
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 2 and "bomb.json" in lines[0] and "/dev/zero" in lines[1], lines
+
+
+@pytest.mark.parametrize("value", [2**70, -(2**70), 2**63, float(2**70)])
+def test_an_integer_setting_out_of_int64_is_out_of_range_not_the_wrong_type(value):
+    from rfppo.envs import TFTAVectorEnv
+
+    # "has the wrong type (int; expected int)" and, through a policy file, -9.22e18 before
+    with pytest.raises(ValueError, match=r"'threat_slots' must lie in \[0, 64\], got "):
+        TFTAVectorEnv(1, threat_slots=value)
