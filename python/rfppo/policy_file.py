@@ -112,3 +112,23 @@ def load_policy(path: str | os.PathLike) -> _core.PolicyFile:
     if is_policy_file(path):
         return _core.PolicyFile.load(str(path))
     return policy_from_checkpoint(load_checkpoint(path), str(path))
+
+
+def starting_point(path: str | os.PathLike) -> dict[str, Any]:
+    """What fine-tuning (rfppo-train --init-from) takes from a policy file: the actor (in the
+    checkpoint's torch layout), its log std and the frozen observation statistics (as a running
+    estimate over the 10^6 observations they stand for), and the spaces — a policy file holds no
+    critic, so the trainer keeps its fresh one. The file is read and checked by the C++ reader first."""
+    from safetensors.numpy import load_file
+
+    policy = _core.PolicyFile.load(str(path))  # every check of the C++ reader (ranges, shapes, bounds)
+    tensors = load_file(str(path))
+    actor: dict[str, Any] = {}
+    k = 0
+    while f"actor/layer_{k}/weight" in tensors:
+        actor[f"body.{2 * k}.weight"] = np.ascontiguousarray(tensors[f"actor/layer_{k}/weight"].T)
+        actor[f"body.{2 * k}.bias"] = tensors[f"actor/layer_{k}/bias"]
+        k += 1
+    actor["log_std"] = tensors["actor/log_std"]
+    return {"obs_dim": policy.observation_size, "act_dim": 4, "actor": actor, "aircraft": policy.aircraft,
+            "obs_rms": {"mean": np.asarray(policy.obs_mean), "var": np.asarray(policy.obs_var), "count": 1e6}}

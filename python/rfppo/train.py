@@ -216,6 +216,13 @@ def saved_config(saved: dict[str, Any]) -> TrainConfig:
     return cfg
 
 
+def _starting_point(path: str) -> dict[str, Any]:
+    """init_from's payload: a checkpoint (or run folder), or a policy file (its actor and statistics)."""
+    from rfppo.policy_file import is_policy_file, starting_point
+
+    return starting_point(path) if os.path.isfile(path) and is_policy_file(path) else load_checkpoint(path)
+
+
 def _denormals_flushed() -> bool:
     """Whether this thread currently flushes denormal floats to zero."""
     tiny = np.array([5e-324])
@@ -264,7 +271,7 @@ class Trainer:
         if resume is not None:
             self._restore(resume)
         elif cfg.init_from is not None:
-            self._initialise_from(load_checkpoint(cfg.init_from), cfg.init_from)
+            self._initialise_from(_starting_point(cfg.init_from), cfg.init_from)
 
     # -- checkpoint state
     def payload(self) -> dict[str, Any]:
@@ -298,7 +305,10 @@ class Trainer:
             self.obs_rms.load(p["obs_rms"])
 
     def _initialise_from(self, p: dict[str, Any], source: str) -> None:
-        """Fine-tuning (init_from): the networks and statistics of `p`, everything else afresh."""
+        """Fine-tuning (init_from): the networks and statistics of `p`, everything else afresh (a
+        policy file has no critic: the fresh one stays)."""
+        if "critic" not in p:
+            p = {**p, "critic": self.nets.critic_state_dict()}
         try:
             self._load_networks(p, optimizer=False)
         except ValueError as err:
@@ -615,8 +625,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="continue the run whose checkpoint is in DIR, with the settings it was started with "
                              "(only --total-steps may change)")
     parser.add_argument("--init-from", metavar="PATH",
-                        help="fine-tune: start from the networks of this checkpoint or run folder (fresh optimiser "
-                             "and counters; TrainConfig init_from)")
+                        help="fine-tune: start from the networks of this checkpoint or run folder, or from the "
+                             "actor of a policy file (fresh optimiser, counters and, for a policy file, critic; "
+                             "TrainConfig init_from)")
     parser.add_argument("--env", metavar="ID", help="gymnasium env id with a Box action space")
     parser.add_argument("--no-key-points", action="store_true", help="disable Alg 2's key points (ablation)")
     parser.add_argument("--aircraft", metavar="NAME",

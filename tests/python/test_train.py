@@ -555,3 +555,23 @@ def test_init_from_fine_tunes_the_checkpoints_networks_with_a_fresh_optimiser(tm
         _rfppo_run(tmp_path, "none", updates=1, init_from=str(tmp_path / "missing"))
     with pytest.raises(ValueError, match="init_from must be the path"):
         train.make_config("default", init_from=3)
+
+
+def test_init_from_a_policy_file_takes_its_actor_and_statistics_and_keeps_a_fresh_critic(tmp_path):
+    """The curriculum of issue 30: a transport run fine-tuned from the paper preset's policy file
+    (which holds no critic)."""
+    import torch
+
+    first = _rfppo_run(tmp_path, "first", updates=1, checkpoint_every=1)
+    first.train(progress=False)
+    policy = tmp_path / "first" / "checkpoint.policy.safetensors"
+    assert policy.exists()
+    tuned = _rfppo_run(tmp_path, "tuned", updates=1, init_from=str(policy), seed=5)
+    fresh = _rfppo_run(tmp_path, "fresh", updates=1, seed=5)
+    actor = {k: v for k, v in first.nets.actor_state_dict().items()}
+    for key, value in tuned.nets.actor_state_dict().items():
+        assert torch.equal(value, actor[key]), key
+    for key, value in tuned.nets.critic_state_dict().items():  # the fresh critic of the same seed
+        assert torch.equal(value, fresh.nets.critic_state_dict()[key]), key
+    np.testing.assert_array_equal(tuned.obs_rms.mean, first.obs_rms.mean)
+    assert tuned.obs_rms.count == 1e6 and tuned.global_step == 0
