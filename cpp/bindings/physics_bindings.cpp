@@ -209,6 +209,8 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("name", [](const AircraftConfig& a) { return a.preset; },
                              "The preset it was made from, or 'custom'.")
       .def_property_readonly("has_performance_model", [](const AircraftConfig& a) { return a.performance.enabled; })
+      .def_property_readonly("max_roll_rate_deg_s", [](const AircraftConfig& a) { return a.max_roll_rate_rad_s / kDeg; },
+                             "Bank-angle rate limit (deg/s); 0: none (the paper's kinematics).")
       .def_property_readonly("mass_kg", [](const AircraftConfig& a) {
         return a.performance.enabled ? py::object(py::float_(a.performance.mass_kg)) : py::object(py::none());
       })

@@ -10,7 +10,8 @@ air-defence sites); every planner on the same routes in the same run. Prints one
 - exposure, median path and smoothness against IFDS's;
 - the limits as flown: every step's climb and dive angle against the preset's limit at its
   altitude, load factor (n = sqrt(n_z^2 + n_y^2): n_z = cos(gamma) + V dgamma/dt / g, n_y = V cos(gamma)
-  dchi/dt / g), roll rate (bank from the turn rate, tan(bank) = V dchi/dt / g), and the lowest
+  dchi/dt / g; the preset's n_z limits are Eq 9's, in the pitch plane: n_z is checked against them,
+  the total n reported beside), roll rate (bank from the turn rate, tan(bank) = V dchi/dt / g), and the lowest
   clearance against the preset's minimum; the share of steps the filter replaced;
 - optionally (--jsbsim N) the first N routes of each planner flown by JSBSim's model of the class
   (rfppo.jsbsim_judge, as rfppo-eval --fly does): the flyable share.
@@ -64,11 +65,12 @@ def flown_limits(flight, aircraft) -> dict:
     roll = np.abs(np.diff(bank)) / dt if len(bank) > 1 else np.zeros(1)
     return {"climb_excess_deg": float(np.max(np.degrees(gamma) - climb_limit)),
             "dive_excess_deg": float(np.max(-np.degrees(gamma) - dive_limit)),
-            "max_load_factor": float(np.max(np.hypot(n_z, n_y))), "min_load_factor": float(np.min(n_z)),
+            "max_load_factor": float(np.max(n_z)), "min_load_factor": float(np.min(n_z)),
+            "max_total_load_factor": float(np.max(np.hypot(n_z, n_y))),
             "max_roll_rate_deg_s": float(np.degrees(np.max(roll)))}
 
 
-def planner_summary(terrain, flights: list, ifds_paths: np.ndarray | None) -> dict:
+def planner_summary(terrain, flights: list, ifds: list | None) -> dict:
     metrics = [f.metrics() for f in flights]
     status = [f.status for f in flights]
     bounds = [band_bound(terrain, np.asarray(f.positions)[:, :2], f.scenario.aircraft, f.scenario.band) for f in flights]
@@ -90,8 +92,11 @@ def planner_summary(terrain, flights: list, ifds_paths: np.ndarray | None) -> di
         "worst": {key: float(max(x[key] for x in limits)) for key in limits[0] if key != "min_load_factor"},
     }
     out["worst"]["min_load_factor"] = float(min(x["min_load_factor"] for x in limits))
-    if ifds_paths is not None:
-        out["path_median_vs_ifds"] = float(np.median(paths / ifds_paths))
+    if ifds is not None:  # over the routes both reached the goal on
+        both = [k for k, (f, g) in enumerate(zip(flights, ifds)) if f.status == g.status == "reached_goal"]
+        ifds_paths = np.array([ifds[k].metrics()["path_length_km"] for k in both])
+        out["path_median_vs_ifds"] = float(np.median(paths[both] / ifds_paths)) if both else None
+        out["routes_both_reached"] = len(both)
     return out
 
 
@@ -114,11 +119,17 @@ def must_show(aircraft: str, r: dict) -> dict:
         out["filter_no_collisions"] = p["terrain_collisions"] == 0 and p["threat_collisions"] == 0
         out["in_band_ge_0.6_bound"] = p["in_band_vs_bound"] >= 0.6
         out["agl_median_le_650_p90_le_1000"] = p["agl_median_m"] <= 650.0 and p["agl_p90_m"] <= 1000.0
-        out["limits_kept"] = (p["worst"]["climb_excess_deg"] <= 1e-6 and p["worst"]["dive_excess_deg"] <= 1e-6 and
-                              p["lowest_clearance_m"] >= rfppo.Aircraft.preset(aircraft).min_clearance - 1e-6)
+        preset = rfppo.Aircraft.preset(aircraft)
+        w = p["worst"]
+        out["limits_kept"] = {  # 0.01 deg / 0.01 g / 0.1 deg/s: the finite differences of the flown points
+            "climb": w["climb_excess_deg"] <= 0.01, "dive": w["dive_excess_deg"] <= 0.01,
+            "load_factor": preset.min_load_factor - 0.01 <= w["min_load_factor"] and
+            w["max_load_factor"] <= preset.max_load_factor + 0.01,
+            "roll_rate": w["max_roll_rate_deg_s"] <= preset.max_roll_rate_deg_s + 0.1,
+            "min_clearance": p["lowest_clearance_m"] >= preset.min_clearance - 1e-6}
         if ifds:
             out["exposure_le_ifds"] = p["exposure"] <= ifds["exposure"]
-            out["path_le_1.10_ifds"] = p.get("path_median_vs_ifds", 9.0) <= 1.10
+            out["path_le_1.10_ifds"] = (p.get("path_median_vs_ifds") or 9.0) <= 1.10
             out["smoothness_le_ifds"] = p["smoothness"] <= ifds["smoothness"]
     if "ifds-filtered" in r:
         out["ifds_filtered_no_terrain_collisions"] = r["ifds-filtered"]["terrain_collisions"] == 0
@@ -158,8 +169,7 @@ def main() -> int:
             name = suite.name
         t0 = time.perf_counter()
         flights = evaluation.fly_all(scenarios, controllers, progress=False)
-        ifds_paths = (np.array([f.metrics()["path_length_km"] for f in flights["ifds"]]) if "ifds" in flights else None)
-        r = {name: planner_summary(terrain, fl, ifds_paths) for name, fl in flights.items()}
+        r = {name: planner_summary(terrain, fl, flights.get("ifds")) for name, fl in flights.items()}
         straight = [band_bound(terrain, np.linspace(s.start[:2], s.goal[:2], 700), s.aircraft, s.band)
                     for s in scenarios]
         r["straight_line_bound_in_band"] = float(np.mean(straight))
