@@ -15,7 +15,7 @@ def policy_path(tmp_path_factory):
     from rfppo import train
 
     out = tmp_path_factory.mktemp("policy")
-    cfg = train.make_config("default", num_envs=4, num_steps=32, total_steps=4 * 32 * 2, key_points=False,
+    cfg = train.make_config("shaped", num_envs=4, num_steps=32, total_steps=4 * 32 * 2, key_points=False,
                             eval_every=1, eval_episodes=2, checkpoint_every=0, compile=False)
     train.Trainer(cfg, out).train(progress=False)
     return out

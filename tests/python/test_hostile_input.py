@@ -437,7 +437,7 @@ def test_a_killed_runs_staging_folder_is_marked_incomplete_and_the_next_run_remo
 def test_an_unedited_run_folder_passes_the_config_yaml_check(tmp_path):
     """An unedited run folder passes the config.yaml check (the check compares values, not text)."""
     cfg, payload = tiny_run(tmp_path)
-    from rfppo.resume_checks import check_run_config
+    from rfppo.train.resume_checks import check_run_config
 
     check_run_config(tmp_path / "config.yaml", train.saved_config(payload["config"]), "x", None)
     bigger = dataclasses.replace(cfg, total_steps=512)

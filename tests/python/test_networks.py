@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from rfppo.networks import ActorCritic, FlatAdam
+from rfppo.train.networks import ActorCritic
+from rfppo.train.optimiser import FlatAdam
 
 
 def reference_nets(nets: ActorCritic):
@@ -79,7 +80,7 @@ def test_gradients_clipping_and_adam_match_torch(setup):
         for k, p in critic.named_parameters():
             torch.testing.assert_close(grads.critic_state_dict()[k], p.grad, rtol=1e-4, atol=1e-6)
         # per-network clipping to 0.1
-        na, nc = nets.clip_grad_norms(0.1)
+        na, nc = opt.clip_gradients(0.1)
         ra = torch.nn.utils.clip_grad_norm_(list(actor.parameters()) + [log_std], 0.1)
         rc = torch.nn.utils.clip_grad_norm_(critic.parameters(), 0.1)
         assert na == pytest.approx(float(ra), rel=1e-4) and nc == pytest.approx(float(rc), rel=1e-4)

@@ -82,7 +82,19 @@ def test_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
         train.load_checkpoint(tmp_path / "missing.safetensors")
 
 
-SMALL = {"default": dict(num_envs=4, num_steps=32, num_minibatches=4, eval_every=0, compile=False,
+def _stop_during_the_second_update(trainer):
+    """As a SIGINT during the second update would: the run stops after it."""
+    update = trainer.ppo
+
+    def update_then_stop(batch):
+        if trainer.update == 1:  # the second update is in progress
+            trainer.stop("SIGINT")
+        return update(batch)
+
+    trainer.ppo = update_then_stop
+
+
+SMALL = {"shaped": dict(num_envs=4, num_steps=32, num_minibatches=4, eval_every=0, compile=False,
                          key_point_iterations=300),
          "paper": dict(num_envs=4, num_steps=32, num_minibatches=4, eval_every=0, key_point_iterations=300),
          "pendulum": dict(num_envs=2, num_steps=96, num_minibatches=4)}
@@ -97,14 +109,7 @@ def test_a_resumed_run_keeps_its_settings_and_makes_the_uninterrupted_runs_next_
     whole = train.Trainer(cfg, tmp_path / "whole")
     whole_out = whole.train(progress=False)
     part = train.Trainer(cfg, tmp_path / "part")  # stopped after its second update, as Ctrl-C would
-    update = part._update
-
-    def update_then_stop(*buffers):
-        if part.update == 1:  # the second update is in progress
-            part._stop("SIGINT")
-        return update(*buffers)
-
-    part._update = update_then_stop
+    _stop_during_the_second_update(part)
     assert part.train(progress=False)["updates"] == 2
     payload = train.load_checkpoint(tmp_path / "part")
     saved = train.saved_config(payload["config"])
@@ -143,7 +148,7 @@ def test_cli_resume_changes_nothing_but_total_steps_and_says_so(tmp_path):
 
 
 def test_rfppo_env_tiny_run_with_key_points(tmp_path):
-    cfg = train.make_config("default", num_envs=4, num_steps=32, total_steps=2 * 4 * 32, eval_every=1,
+    cfg = train.make_config("shaped", num_envs=4, num_steps=32, total_steps=2 * 4 * 32, eval_every=1,
                             eval_episodes=2, env_config={"route_length_m": 30000.0}, compile=False)
     trainer = train.Trainer(cfg, tmp_path)
     out = trainer.train(progress=False)
@@ -159,42 +164,57 @@ def test_rfppo_env_tiny_run_with_key_points(tmp_path):
     assert controller.env_config.route_length_m == 30000.0  # the env settings travel with the policy
 
 
+def test_the_shaped_preset_is_still_called_default_too():
+    assert dataclasses.asdict(train.make_config("default")) == dataclasses.asdict(train.make_config("shaped"))
+    assert dataclasses.asdict(train.make_config()) == dataclasses.asdict(train.make_config("shaped"))
+
+
 def test_bad_configs():
     with pytest.raises(ValueError, match="unknown preset"):
         train.make_config("nope")
     with pytest.raises(ValueError, match="unknown training setting"):
-        train.make_config("default", learning_rate=3)
+        train.make_config("shaped", learning_rate=3)
     with pytest.raises(ValueError, match="gamma"):
-        train.make_config("default", gamma=1.5)
+        train.make_config("shaped", gamma=1.5)
     with pytest.raises(ValueError, match="divisible"):
-        train.make_config("default", num_envs=3, num_steps=3, num_minibatches=4)
+        train.make_config("shaped", num_envs=3, num_steps=3, num_minibatches=4)
     with pytest.raises(ValueError, match="compile must be true or false, got 'maybe'"):
-        train.make_config("default", compile="maybe")
+        train.make_config("shaped", compile="maybe")
     with pytest.raises(ValueError, match="eval_env_config must be a mapping"):
-        train.make_config("default", eval_env_config="safety_filter=false")
+        train.make_config("shaped", eval_env_config="safety_filter=false")
     with pytest.raises(ValueError, match="distill_weight must be >= 0 and finite, got -1"):
-        train.make_config("default", distill_weight=-1.0)
+        train.make_config("shaped", distill_weight=-1.0)
     with pytest.raises(ValueError, match="distill_weight 0.5 learns from the safety filter"):
-        train.make_config("default", distill_weight=0.5)  # no filter: nothing to learn from
+        train.make_config("shaped", distill_weight=0.5)  # no filter: nothing to learn from
     with pytest.raises(ValueError, match="hard_replay_probability must lie in \\[0, 1\\], got 1.5"):
-        train.make_config("default", hard_replay_probability=1.5)
+        train.make_config("shaped", hard_replay_probability=1.5)
     with pytest.raises(ValueError, match="needs the rfppo env"):
         train.make_config("pendulum", hard_replay_probability=0.5)
     with pytest.raises(ValueError, match="a training setting"):
-        train.make_config("default", env_config={"hard_replay_probability": 0.5})
+        train.make_config("shaped", env_config={"hard_replay_probability": 0.5})
     with pytest.raises(ValueError, match="smooth_weight must be >= 0 and finite, got -1"):
-        train.make_config("default", smooth_weight=-1.0)
+        train.make_config("shaped", smooth_weight=-1.0)
     with pytest.raises(ValueError, match="hard_replay_capacity must be >= 1, got 0"):
-        train.make_config("default", hard_replay_capacity=0)
+        train.make_config("shaped", hard_replay_capacity=0)
+
+
+def _loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, taught, distill, next_mean=None,
+          smooth_mask=None, smooth=0.0):
+    """ppo_loss of one minibatch of these rows (clip 0.2, no entropy bonus)."""
+    import torch
+
+    from rfppo.train.ppo import LossWeights, UpdateBatch, ppo_loss
+
+    mask = torch.zeros(len(mean)) if smooth_mask is None else smooth_mask
+    mb = UpdateBatch(None, actions, old_logp, adv, ret, teacher, taught, None, mask)
+    return ppo_loss(mean, value, log_std, mb, LossWeights(0.2, 0.0, distill, smooth), next_mean)
 
 
 def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
     """ppo_loss's filter distillation: zero without taught rows (the loss is PPO's); with them,
-    distill_coef x the mean squared distance over those rows, whose gradient moves only their
+    distill_weight x the mean squared distance over those rows, whose gradient moves only their
     means, toward the teacher."""
     import torch
-
-    from rfppo.networks import ppo_loss
 
     torch.manual_seed(0)
     n = 6
@@ -203,11 +223,11 @@ def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
     actions, old_logp, adv, ret = torch.randn(n, 4), torch.randn(n), torch.randn(n), torch.zeros(n)
     teacher = torch.rand(n, 4) * 2 - 1
     none = torch.zeros(n)
-    plain, stats = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 0.2, 0.0, 5.0)
-    reference, _ = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 0.2, 0.0, 0.0)
+    plain, stats = _loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 5.0)
+    reference, _ = _loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, none, 0.0)
     assert float(stats[5]) == 0.0 and plain.item() == pytest.approx(reference.item())
     taught = torch.tensor([0, 1, 0, 0, 1, 0], dtype=torch.float32)
-    with_term, stats = ppo_loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, taught, 0.2, 0.0, 5.0)
+    with_term, stats = _loss(mean, value, log_std, actions, old_logp, adv, ret, teacher, taught, 5.0)
     expected = ((mean - teacher) ** 2).sum(-1)[taught == 1].mean()
     assert stats[5].item() == pytest.approx(expected.item())
     assert (with_term - plain).item() == pytest.approx(5.0 * expected.item(), rel=1e-5)
@@ -220,7 +240,7 @@ def test_the_distillation_term_pulls_only_the_taught_rows_toward_the_teacher():
 
 
 def test_next_observations_pair_each_step_with_the_next_of_its_episode():
-    from rfppo.ppo_update import next_observations
+    from rfppo.train.ppo import next_observations
 
     obs = np.arange(4 * 2 * 3, dtype=np.float32).reshape(4, 2, 3)
     dones = np.zeros((4, 2), np.float32)
@@ -231,12 +251,10 @@ def test_next_observations_pair_each_step_with_the_next_of_its_episode():
 
 
 def test_the_smoothness_term_pulls_consecutive_means_together_on_masked_rows_only():
-    """ppo_loss's temporal smoothness (CAPS): smooth_coef x the mean over masked rows of
+    """ppo_loss's temporal smoothness (CAPS): smooth_weight x the mean over masked rows of
     ||mu(s_t) - mu(s_t+1)||^2; rows with mask 0 do not count, and a gradient step on the term brings
     the two means closer."""
     import torch
-
-    from rfppo.networks import ppo_loss
 
     torch.manual_seed(1)
     n = 5
@@ -245,17 +263,17 @@ def test_the_smoothness_term_pulls_consecutive_means_together_on_masked_rows_onl
     value, log_std = torch.zeros(n), torch.full((4,), -0.5)
     actions, old_logp, adv, ret = torch.randn(n, 4), torch.randn(n), torch.randn(n), torch.zeros(n)
     none = torch.zeros(n)
-    args = (mean, value, log_std, actions, old_logp, adv, ret, torch.zeros(n, 4), none, 0.2, 0.0, 0.0)
-    plain, stats = ppo_loss(*args)
+    args = (mean, value, log_std, actions, old_logp, adv, ret, torch.zeros(n, 4), none, 0.0)
+    plain, stats = _loss(*args)
     assert float(stats[6]) == 0.0
     mask = torch.tensor([1, 0, 1, 1, 0], dtype=torch.float32)
-    with_term, stats = ppo_loss(*args, next_mean=next_mean, smooth_mask=mask, smooth_coef=3.0)
+    with_term, stats = _loss(*args, next_mean=next_mean, smooth_mask=mask, smooth=3.0)
     expected = ((mean - next_mean) ** 2).sum(-1)[mask == 1].mean()
     assert stats[6].item() == pytest.approx(expected.item())
     assert (with_term - plain).item() == pytest.approx(3.0 * expected.item(), rel=1e-5)
     other = next_mean.detach().clone()
     other[mask == 0] += 5.0  # unmasked rows: another episode's observation, no say
-    again, _ = ppo_loss(*args, next_mean=other, smooth_mask=mask, smooth_coef=3.0)
+    again, _ = _loss(*args, next_mean=other, smooth_mask=mask, smooth=3.0)
     assert again.item() == pytest.approx(with_term.item(), rel=1e-6)
     grad_mean, grad_next = torch.autograd.grad(with_term - plain, (mean, next_mean))
     step = 0.01
@@ -266,13 +284,13 @@ def test_the_smoothness_term_pulls_consecutive_means_together_on_masked_rows_onl
 def test_validation_takes_its_own_env_settings(pyrenees):
     """eval_env_config overrides env_config for validation only: a run trained behind the filter
     is validated bare."""
-    from rfppo.validation import Validator
+    from rfppo.train.validation import Validator
 
-    cfg = train.make_config("default", env_config={"safety_filter": True, "shield_weight": 1.0},
+    cfg = train.make_config("shaped", env_config={"safety_filter": True, "shield_weight": 1.0},
                             eval_env_config={"safety_filter": False})
     env = Validator(cfg, pyrenees)._environment(2)
     assert env.config.safety_filter is False and env.config.shield_weight == 1.0
-    assert Validator(train.make_config("default", env_config={"safety_filter": True}), pyrenees)._environment(2).config.safety_filter
+    assert Validator(train.make_config("shaped", env_config={"safety_filter": True}), pyrenees)._environment(2).config.safety_filter
 
 
 def test_cli_errors_are_one_line(tmp_path):
@@ -290,7 +308,7 @@ def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyr
     import rfppo
     from rfppo.envs import TFTAVectorEnv
 
-    cfg = train.make_config("default", num_envs=2, num_steps=16, total_steps=2 * 2 * 16, eval_every=0,
+    cfg = train.make_config("shaped", num_envs=2, num_steps=16, total_steps=2 * 2 * 16, eval_every=0,
                             key_points=False, compile=False)
     train.Trainer(cfg, tmp_path).train(progress=False)
     controller = rfppo.PolicyController.load(tmp_path)
@@ -312,9 +330,11 @@ def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyr
 
 def test_training_restores_the_denormal_setting(tmp_path):
     # The trainer flushes denormals while it runs; the caller's processor state comes back.
-    assert not train._denormals_flushed()
+    from rfppo.train.trainer import denormals_flushed
+
+    assert not denormals_flushed()
     train.Trainer(tiny(total_steps=8 * 128), tmp_path).train(progress=False)
-    assert not train._denormals_flushed() and np.array([5e-324])[0] * 1.0 > 0.0
+    assert not denormals_flushed() and np.array([5e-324])[0] * 1.0 > 0.0
 
 
 def _rfppo_run(tmp_path, name, updates=3, **kw):
@@ -322,20 +342,25 @@ def _rfppo_run(tmp_path, name, updates=3, **kw):
     each update's rollout buffers."""
     kw.setdefault("env_config", {"max_steps": 20})
     kw.setdefault("checkpoint_every", 0)
-    cfg = train.make_config("default", num_envs=8, num_steps=32, total_steps=8 * 32 * updates, key_points=False,
+    cfg = train.make_config("shaped", num_envs=8, num_steps=32, total_steps=8 * 32 * updates, key_points=False,
                             eval_every=0, **kw)
     return train.Trainer(cfg, tmp_path / name)
 
 
+BATCH_FIELDS = ("obs", "actions", "log_probs", "rewards", "dones", "values", "next_values", "teacher_actions",
+                "teacher_mask")
+
+
 def _train_capturing(trainer):
+    """Trains; returns each update's rollout batch (copies of its arrays)."""
     seen = []
-    update = trainer._update
+    update = trainer.ppo
 
-    def capture(*buffers):
-        seen.append([np.array(b, copy=True) for b in buffers])
-        return update(*buffers)
+    def capture(batch):
+        seen.append([np.array(getattr(batch, name), copy=True) for name in BATCH_FIELDS])
+        return update(batch)
 
-    trainer._update = capture
+    trainer.ppo = capture
     trainer.train(progress=False)
     return seen
 
@@ -347,7 +372,7 @@ TAUGHT = {"max_steps": 20, "safety_filter": True, "safety_margin_m": 8000.0, "se
 
 @pytest.mark.parametrize("settings", [{}, {"distill_weight": 1.0, "env_config": TAUGHT},
                                       {"hard_replay_probability": 0.5}], ids=["bare", "taught", "hard-replay"])
-def test_native_rollout_matches_the_python_loop(tmp_path, settings):
+def test_native_rollout_matches_the_python_loop(tmp_path, settings, monkeypatch):
     """The C++ rollout collector and the step-by-step Python loop (used for foreign envs) give
     the same buffers (filter distillation's targets too), episodes and weights on the rfppo env
     (to float rounding)."""
@@ -355,12 +380,14 @@ def test_native_rollout_matches_the_python_loop(tmp_path, settings):
     a = _train_capturing(native)
     if "distill_weight" in settings:
         assert sum(update[-1].sum() for update in a) > 0  # some rows were taught
+    from rfppo.train import rollout
+
+    monkeypatch.setattr(rollout.NativeRollout, "supports", staticmethod(lambda envs: False))  # the Python loop
     python = _rfppo_run(tmp_path, "python", compile=False, **settings)  # (re)seeds numpy's global generator
-    python.force_python_rollout = True
     b = _train_capturing(python)
     assert len(a) == len(b) == 3
     for update_a, update_b in zip(a, b):
-        for x, y in zip(update_a, update_b):  # obs, actions, log probs, rewards, dones, values, next values, teacher
+        for x, y in zip(update_a, update_b):  # BATCH_FIELDS
             np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-4)
     assert native.episodes == python.episodes > 0  # truncations were bootstrapped on both sides
     if native.hard is not None:  # the same failures kept, and replayed
@@ -469,7 +496,7 @@ def test_the_terrain_following_preset_is_the_shipped_policys_recipe():
 
 
 def test_hard_scenario_list_keeps_recent_failures_once_and_drops_solved_ones():
-    from rfppo.hard_scenarios import HardScenarios
+    from rfppo.train.hard_scenarios import HardScenarios
 
     hard = HardScenarios(capacity=3)
     goal, threat, left = 1, 3, 4
@@ -519,14 +546,7 @@ def test_hard_scenario_replay_trains_on_the_failed_seeds_and_resumes_exactly(tmp
     assert set(whole.envs.native.hard_scenario_seeds) <= set(ended)
     assert whole.validator._environment(4).native.hard_scenario_seeds == []  # validation: its own seeds
     part = _rfppo_run(tmp_path, "part", hard_replay_probability=1.0, hard_replay_capacity=5, checkpoint_every=1)
-    part_update = part._update
-
-    def update_then_stop(*buffers):
-        if part.update == 1:
-            part._stop("SIGINT")
-        return part_update(*buffers)
-
-    part._update = update_then_stop
+    _stop_during_the_second_update(part)
     part.train(progress=False)
     payload = train.load_checkpoint(tmp_path / "part")
     resumed = train.Trainer(train.saved_config(payload["config"]), tmp_path / "part", resume=payload)
@@ -554,7 +574,7 @@ def test_init_from_fine_tunes_the_checkpoints_networks_with_a_fresh_optimiser(tm
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         _rfppo_run(tmp_path, "none", updates=1, init_from=str(tmp_path / "missing"))
     with pytest.raises(ValueError, match="init_from must be the path"):
-        train.make_config("default", init_from=3)
+        train.make_config("shaped", init_from=3)
 
 
 def test_init_from_a_policy_file_takes_its_actor_and_statistics_and_keeps_a_fresh_critic(tmp_path):

@@ -38,7 +38,7 @@ def main() -> None:
     total_updates = args.warmup + args.updates
     steps = total_updates * batch
 
-    cfg = train.make_config("default", num_envs=n_envs, num_steps=n_steps, update_epochs=epochs,
+    cfg = train.make_config("shaped", num_envs=n_envs, num_steps=n_steps, update_epochs=epochs,
                             num_minibatches=batch // minibatch, hidden=64, total_steps=steps, key_points=False,
                             eval_every=0, checkpoint_every=0, torch_threads=args.threads, compile=not args.no_compile)
     with tempfile.TemporaryDirectory() as out:

@@ -24,7 +24,7 @@ def evaluate(trainer: train.Trainer, episodes: int = 20, seed: int = 10_000) -> 
         total, done = 0.0, False
         while not done:
             a = trainer.deterministic_action(obs[None])
-            obs, r, term, trunc, _ = env.step(trainer._env_action(a)[0])
+            obs, r, term, trunc, _ = env.step(trainer.env_action(a)[0])
             total += float(r)
             done = term or trunc
         returns.append(total)

@@ -1,5 +1,6 @@
-"""Validation during training: deterministic actions, frozen normalisation, a fixed set of
-scenarios. For the rfppo env env k flies Scenario.paper(eval_seed + k) under the run's env
+"""The trainer's validation: deterministic actions, frozen normalisation, a fixed set of
+scenarios, flown every ``eval_every`` updates to choose best.safetensors (the test seeds are
+rfppo-eval's). For the rfppo env env k flies Scenario.paper(eval_seed + k) under the run's env
 settings (validation seeds, below the test seeds from 1 000 000); for other envs, episodes of
 the same env from seed eval_seed."""
 
@@ -10,7 +11,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rfppo.rollouts import make_envs
+from rfppo.envs import ENV_ID
+from rfppo.train.rollout import make_envs
 
 
 class Validator:
@@ -24,7 +26,7 @@ class Validator:
         if self._env is not None and self._episodes == episodes:
             return self._env
         cfg = self.cfg
-        if cfg.env_id == "rfppo/TFTA-v0":
+        if cfg.env_id == ENV_ID:
             from rfppo.envs import TFTAVectorEnv
 
             self._env = TFTAVectorEnv(episodes, self.terrain, **{
@@ -54,7 +56,7 @@ class Validator:
             if finished.all():
                 break
         out = {"eval/return_mean": float(returns.mean())}
-        if self.cfg.env_id == "rfppo/TFTA-v0":
+        if self.cfg.env_id == ENV_ID:
             from rfppo.envs import COLLISIONS, EpisodeStatus
 
             out["eval/success_rate"] = float(np.mean(statuses == EpisodeStatus.REACHED_GOAL))
