@@ -9,7 +9,7 @@ air-defence sites); every planner on the same routes in the same run. Prints one
   lowest_profile), the ratio of the two; height above ground median / p90;
 - exposure, median path and smoothness against IFDS's;
 - the limits as flown: every step's climb and dive angle against the preset's limit at its
-  altitude, load factor (n = sqrt(n_z^2 + n_y^2): n_z = cos(gamma) + V dgamma/dt / g, n_y = V cos(gamma)
+  start altitude (as the model applies them), load factor (n = sqrt(n_z^2 + n_y^2): n_z = cos(gamma) + V dgamma/dt / g, n_y = V cos(gamma)
   dchi/dt / g; the preset's n_z limits are Eq 9's, in the pitch plane: n_z is checked against them,
   the total n reported beside), roll rate (bank from the turn rate, tan(bank) = V dchi/dt / g), and the lowest
   clearance against the preset's minimum; the share of steps the filter replaced;
@@ -54,9 +54,9 @@ def flown_limits(flight, aircraft) -> dict:
     chi = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
     dt = float(flight.scenario.dt)
     v = aircraft.cruise_speed
-    top = np.maximum(p[:-1, 2], p[1:, 2])
-    climb_limit = np.array([aircraft.climb_limit_deg(z) for z in top])
-    dive_limit = np.array([aircraft.dive_limit_deg(z) for z in top])
+    start = p[:-1, 2]  # the model applies the limits of the step's start altitude (Eq 9, limitsAt)
+    climb_limit = np.array([aircraft.climb_limit_deg(z) for z in start])
+    dive_limit = np.array([aircraft.dive_limit_deg(z) for z in start])
     chi_rate = np.diff(chi) / dt
     gamma_rate = np.diff(gamma) / dt
     n_z = np.cos(gamma[1:]) + v * gamma_rate / GRAVITY
