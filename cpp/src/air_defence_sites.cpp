@@ -48,9 +48,10 @@ std::vector<Threat> airDefenceSites(const Terrain& terrain, const Eigen::Vector3
     for (int attempt = 0; attempt < 40 && !placed; ++attempt) {
       const Eigen::Vector2d centre = start.head<2>() + route * uniform(rng, 0.12, 0.92) +
                                      normal * uniform(rng, -c.lateral_spread_m, c.lateral_spread_m);
-      bool ok = (centre - start.head<2>()).norm() >= reach + gap && (centre - goal.head<2>()).norm() >= reach + gap &&
-                centre.x() - reach >= b.xmin && centre.x() + reach <= b.xmax && centre.y() - reach >= b.ymin &&
-                centre.y() + reach <= b.ymax;
+      const double room = reach + gap;  // to turn away on the side of the map's edge too
+      bool ok = (centre - start.head<2>()).norm() >= room && (centre - goal.head<2>()).norm() >= room &&
+                centre.x() - room >= b.xmin && centre.x() + room <= b.xmax && centre.y() - room >= b.ymin &&
+                centre.y() + room <= b.ymax;
       for (const Threat& other : sites)
         ok = ok && (centre - siteCentre(other)).norm() >= reach + siteReach(other) + gap;
       if (!ok) continue;

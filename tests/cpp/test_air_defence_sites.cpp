@@ -77,8 +77,9 @@ TEST(AirDefenceSites, EverySiteIsAvoidableWithinTheClassTurnRadius) {
         // room to turn away and back: around start and goal, between zones, inside the map
         EXPECT_GE((c - s.start.head<2>()).norm(), reach + gap - 1e-6) << preset << " seed " << seed;
         EXPECT_GE((c - s.goal.head<2>()).norm(), reach + gap - 1e-6) << preset << " seed " << seed;
-        EXPECT_TRUE(c.x() - reach >= box.xmin && c.x() + reach <= box.xmax && c.y() - reach >= box.ymin &&
-                    c.y() + reach <= box.ymax);
+        const double room = reach + gap - 1e-6;
+        EXPECT_TRUE(c.x() - room >= box.xmin && c.x() + room <= box.xmax && c.y() - room >= box.ymin &&
+                    c.y() + room <= box.ymax);
         for (std::size_t j = 0; j < i; ++j)
           EXPECT_GE((c - meanPosition(s.threats[j])).norm(), reach + siteReach(s.threats[j]) + gap - 1e-6);
         // seen early enough: an S-turn on the class's radius clears the whole zone (site on the route
