@@ -48,7 +48,7 @@ def terrain_main(argv: list[str] | None = None) -> int:
             terrain = Terrain.default()
         summary = terrain.summary()
         if args.png:
-            from rfppo.plots import hillshade_png
+            from rfppo.figure_helpers import hillshade_png
 
             summary["hillshade_png"] = hillshade_png(terrain, args.png)
     except (OSError, ValueError) as err:
@@ -109,7 +109,7 @@ def fly_main(argv: list[str] | None = None) -> int:
             write_text_atomically(args.save_scenario, scenario.to_json())
             out["scenario_file"] = args.save_scenario
         if args.png:
-            from rfppo.figures import flight_overview_png
+            from rfppo.paper_figures import flight_overview_png
 
             out["overview_png"] = flight_overview_png(flight, args.png)
     except (OSError, ValueError, RuntimeError) as err:

@@ -131,7 +131,7 @@ def _worker_controllers(key: str, planners: list[str], policy_box: list, options
     if ("controllers:" + key) not in _WORKER_CACHE:
         import ray
 
-        from rfppo.controllers import make_controllers
+        from rfppo.planner_registry import make_controllers
 
         policy = None
         if policy_box:
@@ -187,16 +187,12 @@ def default_batch_size(scenarios: int, cpus: int) -> int:
     return max(1, min(25, math.ceil(scenarios / max(4 * cpus, 1))))
 
 
-def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0,
-             aircraft: str | None = None, batch_size: int | None = None, progress: bool = True) -> tuple[dict, dict]:
-    """Flies every scenario with every planner on the connected Ray instance: ({planner: rows in
-    scenario order}, {"batches", "retried_batches", "batch_size", "workers"}). Rows are what
-    build_report takes (index, seed, status and Flight.metrics())."""
+def _payloads(scenarios: Sequence, planners: Sequence[str], policy: str | None, rrt_time_limit: float,
+              aircraft: str | None) -> tuple[dict, str, list, str]:
+    """What every task needs besides its scenarios: (the terrain's files, their digest, the policy
+    file's box or [], the key the workers cache their controllers under)."""
     ray = _ray()
-    if not ray.is_initialized():
-        raise RuntimeError("connect() to Ray first")
-    if not scenarios:
-        raise ValueError("no scenarios to fly")
+    from rfppo.planner_registry import flies_policy
     from rfppo.policy_file import resolve_policy_file
 
     terrain = scenarios[0].terrain
@@ -207,10 +203,9 @@ def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = 
         raise ValueError("the Ray engine sends terrain files; this terrain has none on disk "
                          "(save it with Terrain.save first)")
     terrain_files = _file_payload(sources)
-    terrain_digest = _digest(terrain_files)
     # the workers' controllers are cached under the planners, their settings and the policy's bytes
     policy_box, policy_digest = [], ""
-    if any(p in ("rfppo", "rfppo-unfiltered") for p in planners):
+    if flies_policy(planners):
         from rfppo.policy import shipped_policy_path
 
         path = resolve_policy_file(policy) if policy is not None else Path(shipped_policy_path(aircraft or "paper"))
@@ -218,21 +213,17 @@ def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = 
         policy_digest = _digest(files)
         policy_box = [ray.put(files)]
     key = hashlib.sha256(repr((list(planners), rrt_time_limit, aircraft, policy_digest)).encode()).hexdigest()
-    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-    size = batch_size or default_batch_size(len(scenarios), cpus)
-    items = [(k, s.to_dict()) for k, s in enumerate(scenarios)]
-    batches = [items[i:i + size] for i in range(0, len(items), size)]
-    tracker = ray.remote(num_cpus=0)(_AttemptTracker).remote()
-    task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(_fly_batch)
-    terrain_box = [ray.put(terrain_files)]
-    options = {"rrt_time_limit": rrt_time_limit, "aircraft": aircraft}
-    pending = [task.remote(b, batch, terrain_digest, terrain_box, list(planners), key, policy_box, options, tracker)
-               for b, batch in enumerate(batches)]
+    return terrain_files, _digest(terrain_files), policy_box, key
+
+
+def _gather(pending: list, batches: list, total: int, progress: bool) -> dict[int, dict]:
+    """{batch: rows} as the tasks finish (a progress bar over scenarios on stderr)."""
+    ray = _ray()
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(scenarios), desc="scenarios (ray)", unit="scn", file=sys.stderr)
+        bar = tqdm(total=total, desc="scenarios (ray)", unit="scn", file=sys.stderr)
     results: dict[int, dict] = {}
     try:
         while pending:
@@ -246,6 +237,31 @@ def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = 
     finally:
         if bar is not None:
             bar.close()
+    return results
+
+
+def fly_rows(scenarios: Sequence, planners: Sequence[str], policy: str | None = None, rrt_time_limit: float = 1.0,
+             aircraft: str | None = None, batch_size: int | None = None, progress: bool = True) -> tuple[dict, dict]:
+    """Flies every scenario with every planner on the connected Ray instance: ({planner: rows in
+    scenario order}, {"batches", "retried_batches", "batch_size", "workers"}). Rows are what
+    build_report takes (index, seed, status and Flight.metrics())."""
+    ray = _ray()
+    if not ray.is_initialized():
+        raise RuntimeError("connect() to Ray first")
+    if not scenarios:
+        raise ValueError("no scenarios to fly")
+    terrain_files, terrain_digest, policy_box, key = _payloads(scenarios, planners, policy, rrt_time_limit, aircraft)
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    size = batch_size or default_batch_size(len(scenarios), cpus)
+    items = [(k, s.to_dict()) for k, s in enumerate(scenarios)]
+    batches = [items[i:i + size] for i in range(0, len(items), size)]
+    tracker = ray.remote(num_cpus=0)(_AttemptTracker).remote()
+    task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(_fly_batch)
+    terrain_box = [ray.put(terrain_files)]
+    options = {"rrt_time_limit": rrt_time_limit, "aircraft": aircraft}
+    pending = [task.remote(b, batch, terrain_digest, terrain_box, list(planners), key, policy_box, options, tracker)
+               for b, batch in enumerate(batches)]
+    results = _gather(pending, batches, len(scenarios), progress)
     attempts, pids = ray.get(tracker.report.remote())
     ray.kill(tracker)
     out: dict[str, list[dict]] = {name: [] for name in planners}

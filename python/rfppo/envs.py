@@ -1,23 +1,9 @@
-"""The RL environment: ``rfppo/TFTA-v0`` as a gymnasium ``Env`` and as a native
+"""The RL environment ``ENV_ID`` (registered with gymnasium) as a gymnasium ``Env`` and as a native
 ``VectorEnv`` that steps all environments in one C++ call (GIL released, one shared terrain).
 
-Observation (float32, each component clipped to [-10, 10]), in the aircraft's heading frame
-(x along the track, y to the left, z up):
-
-- goal vector and start vector / ``distance_scale_m`` (6), distance to goal / initial distance (1)
-- height above ground / ``height_scale_m`` (1), sin and cos of the goal bearing relative to the
-  track (2), climb angle / climb limit (1), sin and cos of the track angle (2)
-- terrain profile: altitude above the terrain at ``profile_ahead_m`` ahead along the track (5)
-- the ``threat_slots`` nearest perceived threats (by Eq 1's F), 8 each: vector to the nearest
-  point of its field surface / ``threat_scale_m`` (3), its velocity / cruise speed (3),
-  R_obs / ``threat_scale_m`` (1), present mask (1) (32 for 4 slots)
-- the previous action (4)
-
-Action: four numbers in [-1, 1] (clipped; NaN/inf raise ``ValueError``) mapped to the field
-parameters: beta = action_beta * exp(a0 * action_beta_log_span), rho and sigma likewise,
-theta = action_theta + a3 * action_theta_span. a = 0 is the IFDS baseline (1, 0.6, 0.8, 1.1).
-
-Reward (Eq 10-13, terms in ``info``): see ``docs/model.md``.
+The observation's layout, the action's mapping to the field parameters (a = 0: the IFDS
+baseline) and the reward's terms (Eq 10-13 and ours, each in ``info``) are docs/model.md
+section 6's; the C++ BatchEnv (cpp/src/batch_env.cpp) builds them.
 """
 
 from __future__ import annotations
@@ -35,7 +21,7 @@ from rfppo import _core, settings
 from rfppo.scenario import Scenario
 from rfppo.terrain import Terrain
 
-ENV_ID = "rfppo/TFTA-v0"
+ENV_ID = "rfppo/TFTA-v0"  # the env id, written here only
 REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping", "r_band", "r_exposure", "r_margin", "r_shield")
 STATUS_NAMES = {int(code): str(name) for code, name in _core.EPISODE_STATUSES.items()}  # from C++
 EpisodeStatus = enum.IntEnum("EpisodeStatus", {name.upper(): code for code, name in STATUS_NAMES.items()})

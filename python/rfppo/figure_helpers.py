@@ -1,4 +1,6 @@
-"""Figures. matplotlib is imported lazily (Agg backend, no screen needed)."""
+"""What every figure needs (rfppo.paper_figures, rfppo-terrain's map, the 3-D view's window):
+matplotlib imported lazily (Agg backend, no screen needed), the shaded relief, the map window
+around a flight, atomic saving; and hillshade_png, the terrain map of rfppo-terrain."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ if TYPE_CHECKING:
     from rfppo.terrain import Terrain
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,12 +22,12 @@ def _pyplot():
     return plt
 
 
-def _shaded_relief(ax, terrain: Terrain, max_pixels: int = 1600, box=None):
+def shaded_relief(ax, terrain: Terrain, max_pixels: int = 1600, box=None):
     """Draws the terrain as shaded relief on ``ax`` (axes in km); returns the colour mapping.
     ``box`` = (xmin, xmax, ymin, ymax) in metres restricts the drawing to a window."""
     from matplotlib.colors import LightSource
 
-    plt = _pyplot()
+    plt = pyplot()
     if box is not None:
         terrain = terrain.crop(box)
     h = np.asarray(terrain.heights, dtype=np.float64)
@@ -49,8 +51,8 @@ def map_box(terrain: Terrain, points_xy: np.ndarray, margin_m: float = 8000.0) -
     return (max(lo[0], xmin), min(hi[0], xmax), max(lo[1], ymin), min(hi[1], ymax))
 
 
-def _save(fig, path) -> str:
-    plt = _pyplot()
+def save_figure(fig, path) -> str:
+    plt = pyplot()
     path = os.fspath(path)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.tight_layout()
@@ -68,11 +70,11 @@ def hillshade_png(terrain: Terrain, path: str | os.PathLike, title: str | None =
                   max_pixels: int = 1600) -> str:
     """Writes a shaded-relief map of the terrain (heights coloured, lit from the north-west)
     with metric axes in km. Large grids are subsampled to about ``max_pixels`` per side."""
-    plt = _pyplot()
+    plt = pyplot()
     xmin, xmax, ymin, ymax = terrain.bounds
     aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
     fig, ax = plt.subplots(figsize=(7.0, min(14.0, 6.0 * aspect + 1.0)), dpi=120)
-    sm = _shaded_relief(ax, terrain, max_pixels)
+    sm = shaded_relief(ax, terrain, max_pixels)
     fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.8)
     ax.set_title(title or repr(terrain), fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)

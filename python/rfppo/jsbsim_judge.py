@@ -14,13 +14,14 @@ sea level) is flown by JSBSim's model of the preset's aircraft (``B747`` for lar
 JSBSim flies over a flat sea-level earth at the equator; positions are mapped to the route's
 frame (x east, y north) and heights above the real terrain come from rfppo's own Terrain.
 
-JSBSim 1.3.3's ``C130`` drives its propellers from a turbine (Aero-Matic output) that gives
-them no power (36 lbf of thrust at full throttle); the judge flies a copy whose thrusters are
-JSBSim's ``direct`` thruster carrying the T56 turbine's thrust table, noted in docs/model.md.
+JSBSim 1.3.3's ``C130`` drives its propellers from a turbine (Aero-Matic output) that gives them
+no power (36 lbf of thrust at full throttle); the judge flies a copy whose thrusters are JSBSim's
+``direct`` thruster carrying the T56 turbine's thrust table (docs/model.md 9.1).
 """
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import shutil
@@ -48,35 +49,30 @@ def _require_jsbsim():
     return jsbsim
 
 
-_ROOT = None
-
-
+@functools.lru_cache(maxsize=None)
 def jsbsim_root() -> str:
     """JSBSim's data folder, with the C130 repaired (direct thrusters); made once per process."""
-    global _ROOT
-    if _ROOT is None:
-        jsbsim = _require_jsbsim()
-        installed = jsbsim.get_default_root_dir()
-        root = tempfile.mkdtemp(prefix="rfppo-jsbsim-")
-        for folder in ("engine", "systems"):
-            os.symlink(os.path.join(installed, folder), os.path.join(root, folder))
-        os.makedirs(os.path.join(root, "aircraft"))
-        for model in os.listdir(os.path.join(installed, "aircraft")):
-            source = os.path.join(installed, "aircraft", model)
-            target = os.path.join(root, "aircraft", model)
-            if model != "C130":
-                os.symlink(source, target)
-                continue
-            os.makedirs(target)
-            for name in os.listdir(source):
-                shutil.copy(os.path.join(source, name), target)
-            path = os.path.join(target, "C130.xml")
-            with open(path) as f:
-                text = f.read()
-            with open(path, "w") as f:
-                f.write(text.replace('thruster file="t56_prop"', 'thruster file="direct"'))
-        _ROOT = root
-    return _ROOT
+    jsbsim = _require_jsbsim()
+    installed = jsbsim.get_default_root_dir()
+    root = tempfile.mkdtemp(prefix="rfppo-jsbsim-")
+    for folder in ("engine", "systems"):
+        os.symlink(os.path.join(installed, folder), os.path.join(root, folder))
+    os.makedirs(os.path.join(root, "aircraft"))
+    for model in os.listdir(os.path.join(installed, "aircraft")):
+        source = os.path.join(installed, "aircraft", model)
+        target = os.path.join(root, "aircraft", model)
+        if model != "C130":
+            os.symlink(source, target)
+            continue
+        os.makedirs(target)
+        for name in os.listdir(source):
+            shutil.copy(os.path.join(source, name), target)
+        path = os.path.join(target, "C130.xml")
+        with open(path) as f:
+            text = f.read()
+        with open(path, "w") as f:
+            f.write(text.replace('thruster file="t56_prop"', 'thruster file="direct"'))
+    return root
 
 
 def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: float = 0.0,
@@ -188,6 +184,10 @@ def _indexed_count(fdm, prefix: str, leaf: str) -> int:
 
 def _engine_count(fdm) -> int:
     return _indexed_count(fdm, "propulsion/engine", "/thrust-lbs")
+
+
+def _tank_count(fdm) -> int:
+    return _indexed_count(fdm, "propulsion/tank", "/contents-lbs")
 
 
 def _clip(value: float) -> float:
@@ -447,7 +447,3 @@ class _FlightRecord:
             and result["altitude_error_max_m"] <= limits.altitude_m and self.stall_s == 0.0 and self.overspeed_s == 0.0
             and (lowest is None or lowest > limits.min_height_above_terrain_m))
         return result
-
-
-def _tank_count(fdm) -> int:
-    return _indexed_count(fdm, "propulsion/tank", "/contents-lbs")

@@ -15,13 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.plots import _pyplot, _save, _shaded_relief, map_box
-
-COLOURS = {"rfppo": "#d62728", "rfppo-unfiltered": "#ff9896", "ifds": "#1f77b4", "ifds-filtered": "#9edae5",
-           "ifds-lookahead": "#9467bd", "rrt": "#2ca02c"}
-LABELS = {"rfppo": "RFPPO", "rfppo-unfiltered": "RFPPO (no safety filter)", "ifds": "IFDS",
-          "ifds-filtered": "IFDS + safety filter", "ifds-lookahead": "IFDS, look-ahead ground field",
-          "rrt": "RRT* (global)"}
+from rfppo.figure_helpers import map_box, pyplot, save_figure, shaded_relief
+from rfppo.planner_registry import COLOURS, LABELS
 
 
 def _distance_km(flight) -> np.ndarray:
@@ -35,13 +30,13 @@ def _label(name: str, flight) -> str:
 
 def overview_png(path, scenario, flights: dict[str, Any], title: str | None = None) -> str:
     """Fig 3: the flights seen from above, the threats' tracks and their kill zones at the end."""
-    plt = _pyplot()
+    plt = pyplot()
     terrain = scenario.terrain
     box = map_box(terrain, np.vstack([f.positions[:, :2] for f in flights.values()] +
                                      [scenario.start[None, :2], scenario.goal[None, :2]]))
     aspect = (box[3] - box[2]) / max(box[1] - box[0], 1.0)
     fig, ax = plt.subplots(figsize=(6.5, min(13.0, 5.5 * aspect + 1.0)), dpi=120)
-    sm = _shaded_relief(ax, terrain, max_pixels=900, box=box)
+    sm = shaded_relief(ax, terrain, max_pixels=900, box=box)
     t_end = max(f.times[-1] for f in flights.values())
     times = np.linspace(0.0, t_end, 300)
     for k, th in enumerate(scenario.threats):
@@ -59,7 +54,7 @@ def overview_png(path, scenario, flights: dict[str, Any], title: str | None = No
     ax.legend(loc="lower right", fontsize=7)
     fig.colorbar(sm, ax=ax, label="terrain height (m)", shrink=0.7)
     ax.set_title(title or "Fig 3: flights over the terrain", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def flight_overview_png(flight, path: str | os.PathLike, title: str | None = None) -> str:
@@ -80,7 +75,7 @@ def _two_panels(plt, top_title, top_ylabel, bottom_title, bottom_ylabel, xlabel=
 
 def altitude_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 4a-b: altitude with the terrain under each flight; clearance with the band."""
-    fig, a, b = _two_panels(_pyplot(), "Fig 4a: altitude and terrain", "altitude (m)",
+    fig, a, b = _two_panels(pyplot(), "Fig 4a: altitude and terrain", "altitude (m)",
                             "Fig 4b: clearance and the terrain-following band", "ground clearance (m)")
     low, high = scenario.band
     for k, (name, f) in enumerate(flights.items()):
@@ -93,12 +88,12 @@ def altitude_png(path, scenario, flights: dict[str, Any]) -> str:
     b.axhspan(low, high, color="gold", alpha=0.3, label=f"band {low:.0f}-{high:.0f} m")
     a.legend(fontsize=7)
     b.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def angles_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 4c-d: climb angle and track angle along the flight."""
-    fig, c, d = _two_panels(_pyplot(), "Fig 4c: climb angle (dashed: the aircraft's limits)", "climb angle (°)",
+    fig, c, d = _two_panels(pyplot(), "Fig 4c: climb angle (dashed: the aircraft's limits)", "climb angle (°)",
                             "Fig 4d: track angle", "track angle (°, unwrapped)")
     for name, f in flights.items():
         x = _distance_km(f)
@@ -109,12 +104,12 @@ def angles_png(path, scenario, flights: dict[str, Any]) -> str:
         c.axhline(limit, color="0.4", ls="--", lw=0.8)
     c.legend(fontsize=7)
     d.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def actions_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 5a: the four field parameters (beta, rho, sigma, theta) along the flight."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(4, 1, figsize=(8, 7), dpi=120, sharex=True)
     names = ("β (ground)", "ρ (repulsion)", "σ (tangential)", "θ (direction)")
     for name, f in flights.items():
@@ -128,12 +123,12 @@ def actions_png(path, scenario, flights: dict[str, Any]) -> str:
     axes[0].legend(fontsize=7)
     axes[0].set_title("Fig 5a: action parameters", fontsize=9)
     axes[-1].set_xlabel("time (s)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def decision_time_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 5b: decision time per step (log scale; the RRT* baseline plans at the first step)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=120)
     for name, f in flights.items():
         ms = np.maximum(np.asarray(f.decision_times) * 1e3, 1e-5)
@@ -145,12 +140,12 @@ def decision_time_png(path, scenario, flights: dict[str, Any]) -> str:
     ax.set_ylabel("decision time (ms)")
     ax.set_title("Fig 5b: decision time per step", fontsize=9)
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def threat_distance_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 6b: distance from the aircraft to the nearest threat's kill zone (R_obs) over time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=120)
     r_obs = np.array([th.r_obs for th in scenario.threats])
     for name, f in flights.items():
@@ -164,7 +159,7 @@ def threat_distance_png(path, scenario, flights: dict[str, Any]) -> str:
     ax.set_ylabel("to nearest kill zone (km)")
     ax.set_title("Fig 6b: distance to the nearest threat", fontsize=9)
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def read_training_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -192,7 +187,7 @@ def read_training_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
 def training_curve_png(path, logs: dict[str, Path]) -> str:
     """Fig 8: validation return and success rate against training episodes, one line per log
     (e.g. with and without key points)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
     for label, p in logs.items():
         c = read_training_log(p)
@@ -204,7 +199,7 @@ def training_curve_png(path, logs: dict[str, Path]) -> str:
     a.legend(fontsize=7)
     b.set_ylabel("validation success rate")
     b.set_xlabel("training episodes")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 FIGURES = (("fig3_overview.png", overview_png), ("fig4ab_altitude_clearance.png", altitude_png),

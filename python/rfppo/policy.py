@@ -32,7 +32,7 @@ def shipped_training_log() -> str:
 
 
 class PolicyController:
-    """Flies ``rfppo.simulate`` with a policy trained by ``rfppo-train`` on rfppo/TFTA-v0.
+    """Flies ``rfppo.simulate`` with a policy trained by ``rfppo-train`` on the rfppo env (``rfppo.envs.ENV_ID``).
 
     ``policy``: an ``rfppo._core.PolicyFile`` (``load`` reads one from a policy file, a
     checkpoint or a run folder) or a checkpoint payload. ``safety_filter`` (default on):

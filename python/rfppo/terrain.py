@@ -275,37 +275,8 @@ class Terrain:
     # ------------------------------------------------------------------ reporting
     def summary(self) -> dict[str, Any]:
         """Facts about the map: size, resolution, extent in lon/lat, height statistics and
-        the highest point."""
-        xmin, xmax, ymin, ymax = self.bounds
-        rows, cols = self.shape
-        h = self.heights
-        top = int(np.argmax(h))
-        top_y = ymin + (top // cols) * self.resolution
-        top_x = xmin + (top % cols) * self.resolution
-        out: dict[str, Any] = {
-            "sources": [os.path.basename(s) for s in self.sources],
-            "shape": [rows, cols],
-            "resolution_m": round(self.resolution, 3),
-            "size_km": [round((xmax - xmin) / 1e3, 3), round((ymax - ymin) / 1e3, 3)],
-            "bounds_m": [round(v, 2) for v in self.bounds],
-            "height_m": {
-                "min": round(float(self._native.min_height), 1),
-                "max": round(float(self._native.max_height), 1),
-                "mean": round(float(self._native.mean_height), 1),
-            },
-            "void_cells_filled": self.void_cells_filled,
-            "highest_point": {"x_m": round(top_x, 1), "y_m": round(top_y, 1),
-                              "height_m": round(float(h.flat[top]), 1)},
-        }
-        if self._native.has_frame:
-            lon, lat = self.to_lonlat(np.array([xmin, xmax, xmin, xmax]), np.array([ymin, ymin, ymax, ymax]))
-            out["lonlat_extent_deg"] = {
-                "lon": [round(float(lon.min()), 5), round(float(lon.max()), 5)],
-                "lat": [round(float(lat.min()), 5), round(float(lat.max()), 5)],
-            }
-            tlon, tlat = self.to_lonlat(top_x, top_y)
-            out["highest_point"].update(lon_deg=round(tlon, 5), lat_deg=round(tlat, 5))
-        return out
+        the highest point (rfppo-terrain prints them)."""
+        return _summary(self)
 
     def __repr__(self) -> str:
         rows, cols = self.shape
@@ -314,6 +285,39 @@ class Terrain:
             f"Terrain({rows} x {cols} nodes at {self.resolution:.1f} m, "
             f"{(xmax - xmin) / 1e3:.1f} km x {(ymax - ymin) / 1e3:.1f} km)"
         )
+
+
+def _summary(terrain: Terrain) -> dict[str, Any]:
+    xmin, xmax, ymin, ymax = terrain.bounds
+    rows, cols = terrain.shape
+    h = terrain.heights
+    top = int(np.argmax(h))
+    top_y = ymin + (top // cols) * terrain.resolution
+    top_x = xmin + (top % cols) * terrain.resolution
+    out: dict[str, Any] = {
+        "sources": [os.path.basename(s) for s in terrain.sources],
+        "shape": [rows, cols],
+        "resolution_m": round(terrain.resolution, 3),
+        "size_km": [round((xmax - xmin) / 1e3, 3), round((ymax - ymin) / 1e3, 3)],
+        "bounds_m": [round(v, 2) for v in terrain.bounds],
+        "height_m": {
+            "min": round(float(terrain.native.min_height), 1),
+            "max": round(float(terrain.native.max_height), 1),
+            "mean": round(float(terrain.native.mean_height), 1),
+        },
+        "void_cells_filled": terrain.void_cells_filled,
+        "highest_point": {"x_m": round(top_x, 1), "y_m": round(top_y, 1),
+                          "height_m": round(float(h.flat[top]), 1)},
+    }
+    if terrain.native.has_frame:
+        lon, lat = terrain.to_lonlat(np.array([xmin, xmax, xmin, xmax]), np.array([ymin, ymin, ymax, ymax]))
+        out["lonlat_extent_deg"] = {
+            "lon": [round(float(lon.min()), 5), round(float(lon.max()), 5)],
+            "lat": [round(float(lat.min()), 5), round(float(lat.max()), 5)],
+        }
+        tlon, tlat = terrain.to_lonlat(top_x, top_y)
+        out["highest_point"].update(lon_deg=round(tlon, 5), lat_deg=round(tlat, 5))
+    return out
 
 
 def default_map_path() -> str:

@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from rfppo.figures import COLOURS, LABELS
-from rfppo.plots import map_box
+from rfppo.figure_helpers import map_box
+from rfppo.planner_registry import COLOURS, LABELS
 
 
 def _terrain_window(scenario, flights: dict[str, Any], margin_m: float = 8_000.0, max_nodes: int = 160):

@@ -1,51 +1,85 @@
-"""The shape the code is kept in (issue 17): no Python function over 80 lines, no class over
-300, and no import cycle among the modules of python/rfppo (imports inside functions count too;
-`from rfppo import _core` and `import rfppo` name the compiled core and the public API)."""
+"""The shape the code is kept in (issues 17 and 32), for every module of python/rfppo, those in its
+subpackages included: no file over 450 lines, no function over 60, no class over 250, and no
+import cycle (imports inside functions count too; `from rfppo import _core` and `import rfppo`
+name the compiled core and the public API, a package's own __init__ is the package)."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "rfppo"
+MAX_FILE_LINES, MAX_FUNCTION_LINES, MAX_CLASS_LINES = 450, 60, 250
 
 
-def _modules():
-    return {p.stem: ast.parse(p.read_text(encoding="utf-8")) for p in PACKAGE.glob("*.py") if p.stem != "__init__"}
+def _modules() -> dict[str, tuple[Path, ast.Module]]:
+    """{dotted name below rfppo ("train.config"; a package's __init__: "train"): (path, tree)}."""
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = path.relative_to(PACKAGE).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        if parts:  # rfppo/__init__.py re-exports the API: not a module of the graph
+            out[".".join(parts)] = (path, ast.parse(path.read_text(encoding="utf-8")))
+    return out
 
 
-def test_no_function_over_80_lines_and_no_class_over_300():
+def test_the_modules_include_the_subpackages():
+    names = set(_modules())
+    assert {"train", "train.trainer", "evaluation", "evaluation.cli"} <= names
+
+
+def test_no_file_over_450_lines_no_function_over_60_and_no_class_over_250():
     too_long = []
-    for name, tree in _modules().items():
+    for name, (path, tree) in _modules().items():
+        lines = len(path.read_text(encoding="utf-8").splitlines())
+        if lines > MAX_FILE_LINES:
+            too_long.append(f"{name}: {lines} lines")
         for node in ast.walk(tree):
-            lines = getattr(node, "end_lineno", 0) - getattr(node, "lineno", 0) + 1
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and lines > 80:
-                too_long.append(f"{name}.{node.name}: {lines} lines")
-            if isinstance(node, ast.ClassDef) and lines > 300:
-                too_long.append(f"class {name}.{node.name}: {lines} lines")
+            span = getattr(node, "end_lineno", 0) - getattr(node, "lineno", 0) + 1
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and span > MAX_FUNCTION_LINES:
+                too_long.append(f"{name}.{node.name}: {span} lines")
+            if isinstance(node, ast.ClassDef) and span > MAX_CLASS_LINES:
+                too_long.append(f"class {name}.{node.name}: {span} lines")
     assert too_long == []
+
+
+def _imports(tree: ast.Module, modules) -> set[str]:
+    """The modules of the package `tree` imports (`from rfppo.x import y`: the submodule x.y where
+    there is one, else x)."""
+    deps = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "rfppo":
+            base = node.module.split(".")[1:]
+            for alias in node.names:
+                sub = ".".join(base + [alias.name])
+                deps.add(sub if sub in modules else ".".join(base))
+        elif isinstance(node, ast.Import):
+            deps.update(".".join(a.name.split(".")[1:]) for a in node.names if a.name.startswith("rfppo."))
+    return {d for d in deps if d in modules}
 
 
 def test_no_import_cycle_among_the_modules():
     modules = _modules()
-    graph = {}
-    for name, tree in modules.items():
-        deps = set()
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("rfppo."):
-                deps.add(node.module.split(".")[1])
-            elif isinstance(node, ast.ImportFrom) and node.module == "rfppo":
-                deps.update(a.name for a in node.names)
-            elif isinstance(node, ast.Import):
-                deps.update(a.name.split(".")[1] for a in node.names if a.name.startswith("rfppo."))
-        graph[name] = {d for d in deps if d in modules and d != name}
-    cycles = []
+    graph = {name: _imports(tree, modules) - {name} for name, (_, tree) in modules.items()}
+    cycles, state = [], {}  # state: 1 on the current path, 2 done
 
     def visit(node, path):
-        for nxt in graph[node]:
-            if nxt in path:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
                 cycles.append(path[path.index(nxt):] + [nxt])
-            elif len(path) < len(graph):
+            elif nxt not in state:
                 visit(nxt, path + [nxt])
+        state[node] = 2
 
-    for m in graph:
-        visit(m, [m])
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
     assert cycles == []
+
+
+def test_the_import_graph_follows_the_subpackages():
+    """The check itself: imports between a subpackage's modules, inside functions too, are edges."""
+    a = ast.parse("from rfppo.train.b import x")
+    b = ast.parse("def f():\n    from rfppo.train import a")
+    modules = {"train.a": a, "train.b": b, "train": ast.parse("")}
+    assert _imports(a, modules) == {"train.b"} and _imports(b, modules) == {"train.a"}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rfppo
-from rfppo import evaluation, figures
+from rfppo import evaluation, paper_figures
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def test_filtered_and_unfiltered_planners(tmp_path, policy_path):
 
 
 def test_every_figure_and_the_html_are_written(two_scenario_run):
-    names = [n for n, _ in figures.FIGURES] + ["fig8_training.png", "flight.html"]
+    names = [n for n, _ in paper_figures.FIGURES] + ["fig8_training.png", "flight.html"]
     for name in names:
         path = two_scenario_run / name
         assert path.is_file() and path.stat().st_size > 5_000, name

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 import rfppo
-from rfppo import checkpoint, evaluation, figures, safe_io, suites, train
+from rfppo import checkpoint, evaluation, paper_figures, safe_io, suites, train
 
 SEEDS = (1_000_000, 1_000_001)
 
@@ -425,7 +425,7 @@ def test_a_killed_runs_staging_folder_is_marked_incomplete_and_the_next_run_remo
         seen["name"], seen["files"] = folder.name, sorted(p.name for p in folder.iterdir())
         return []
 
-    monkeypatch.setattr(figures, "write_all", write_all)
+    monkeypatch.setattr(paper_figures, "write_all", write_all)
     assert evaluation.main(["--planners", "ifds", "--scenarios", "1", "--out", str(out), "--quiet", "--no-html"]) == 0
     assert not stale.exists() and live.exists() and foreign.exists()
     assert seen["name"].startswith(f".out.incomplete.{host}.{os.getpid()}.")

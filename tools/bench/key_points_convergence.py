@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rfppo import figures
+from rfppo import paper_figures
 
 
 def summary(path: Path, thresholds=(0.93, 0.95)) -> dict:
-    c = figures.read_training_log(path)
+    c = paper_figures.read_training_log(path)
     out = {"log": str(path), "evaluations": int(len(c["success"])),
            "best_success": float(np.nanmax(c["success"])),
            "best_at_episodes": int(c["episodes"][int(np.nanargmax(c["success"]))]),
@@ -50,7 +50,7 @@ def main() -> None:
     result = {"benchmark": "key_points_convergence", "runs": {k: summary(v) for k, v in logs.items()}}
     if args.png:
         Path(args.png).parent.mkdir(parents=True, exist_ok=True)
-        result["png"] = figures.training_curve_png(args.png, logs)
+        result["png"] = paper_figures.training_curve_png(args.png, logs)
     print(json.dumps(result, indent=2))
 
 

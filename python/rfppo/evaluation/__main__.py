@@ -1,0 +1,7 @@
+"""``python -m rfppo.evaluation``: rfppo-eval."""
+
+import sys
+
+from rfppo.evaluation.cli import main
+
+sys.exit(main())
