@@ -33,7 +33,9 @@ def _parse(argv):
     parser.add_argument("--policy", metavar="PATH", help="checkpoint or run folder (default: the shipped policy)")
     parser.add_argument("--terrain", nargs="+", metavar="DEM", help="DEM files (default: the bundled map)")
     src = parser.add_mutually_exclusive_group()
-    src.add_argument("--scenarios", type=int, metavar="N", help="Scenario.paper seeds --seed .. --seed+N-1 (default 10)")
+    src.add_argument("--scenarios", type=int, metavar="N", help="the seeds --seed .. --seed+N-1 of the aircraft "
+                     "class's scenarios (Scenario.generate: the paper's for paper, the air-defence sites for a "
+                     "transport --aircraft; default 10)")
     src.add_argument("--scenario-file", metavar="JSON", help="a JSON list of scenarios (Scenario.to_dict)")
     src.add_argument("--scenario-set", choices=SCENARIO_SETS, help="a named set (paper-table: the paper's Table I)")
     src.add_argument("--suite", metavar="NAME", help="a named benchmark suite (" + ", ".join(suites.suite_names()) +
@@ -96,8 +98,12 @@ def _scenarios(args, terrain, suite=None) -> tuple[list, str]:
         n = 10 if args.scenarios is None else args.scenarios
         if not 1 <= n <= 100_000:
             raise ValueError(f"--scenarios must lie in [1, 100000], got {n}")
-        scenarios = [rfppo.Scenario.paper(args.seed + k, terrain) for k in range(n)]
-        source = f"Scenario.paper seeds {args.seed}..{args.seed + n - 1}"
+        # the aircraft class's scenarios: the paper's for paper, a transport's air-defence sites
+        # (Scenario.generate; docs/model.md 2.2)
+        aircraft = args.aircraft or "paper"
+        scenarios = [rfppo.Scenario.generate(args.seed + k, terrain, aircraft) for k in range(n)]
+        source = f"Scenario.generate seeds {args.seed}..{args.seed + n - 1} ({aircraft})"
+        return scenarios, source
     if args.aircraft:
         scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
     return scenarios, source
