@@ -146,7 +146,7 @@ class Trainer:
     def _validate(self, log: TrainingLog) -> None:
         """Validation, and best.safetensors: the checkpoint with the highest validation score so
         far. Model selection uses only the validation seeds, never the test seeds."""
-        result = self.evaluate(self.cfg.eval_episodes)
+        result = self.validation_result(self.cfg.eval_episodes)
         if not result:
             return
         self.history[-1].update(result)
@@ -166,9 +166,9 @@ class Trainer:
         normalisation: what PolicyController flies (the same C++ policy)."""
         return self.nets.gaussian_policy(with_critic=False).mean(self.normaliser(np.asarray(obs), update=False))
 
-    def evaluate(self, episodes: int) -> dict[str, float]:
-        """The validation episodes flown with the deterministic policy (eval/ keys)."""
-        return self.validator.evaluate(episodes, lambda obs: self.env_action(self.deterministic_action(obs)))
+    def validation_result(self, episodes: int) -> dict[str, float]:
+        """The first `episodes` validation episodes flown with the deterministic policy (eval/ keys)."""
+        return self.validator.fly(episodes, lambda obs: self.env_action(self.deterministic_action(obs)))
 
     # -- checkpoints
     def payload(self) -> dict[str, Any]:

@@ -16,6 +16,8 @@ from rfppo.train.rollout import make_envs
 
 
 class Validator:
+    """The validation envs of a run (built once) and flying them."""
+
     def __init__(self, cfg, terrain=None):
         self.cfg, self.terrain = cfg, terrain
         self._env = None
@@ -37,7 +39,7 @@ class Validator:
         self._episodes = episodes
         return self._env
 
-    def evaluate(self, episodes: int, act: Callable[[np.ndarray], np.ndarray]) -> dict[str, float]:
+    def fly(self, episodes: int, act: Callable[[np.ndarray], np.ndarray]) -> dict[str, float]:
         """Flies every validation episode once with `act` (raw observations -> env actions)."""
         if episodes <= 0:
             return {}
