@@ -23,6 +23,7 @@
 #include "rfppo/dem.hpp"
 #include "rfppo/errors.hpp"
 #include "rfppo/file_io.hpp"
+#include "rfppo/flight_metric_table.hpp"
 #include "rfppo/md_rrt_star.hpp"
 #include "rfppo/mission.hpp"
 #include "rfppo/policy_pilot.hpp"
@@ -279,18 +280,19 @@ json planMdRrt(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraf
           {"cost", planner.hasSolution() ? json(planner.bestCost()) : json(nullptr)}};
 }
 
+/// Every metric of the flight metric table (the keys of Flight.metrics()).
 json metricsJson(const FlightMetrics& m) {
-  auto finite = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-  return {{"reached_goal", m.reached_goal}, {"terrain_collision", m.terrain_collision},
-          {"threat_collision", m.threat_collision}, {"left_map", m.left_map}, {"path_length_km", m.path_length_km},
-          {"max_climb_deg", m.max_climb_deg}, {"smoothness", m.smoothness_rad2},
-          {"min_threat_distance_m", finite(m.min_threat_distance_m)},
-          {"clearance_in_band_frac", m.clearance_in_band_frac}, {"min_clearance_m", finite(m.min_clearance_m)},
-          {"decision_ms_median", m.decision_ms_median}, {"decision_ms_p99", m.decision_ms_p99},
-          {"flight_time_s", m.flight_time_s}, {"steps", m.steps}, {"safety_filter_steps", m.safety_filter_steps},
-          {"agl_median_m", m.agl_median_m}, {"agl_p90_m", m.agl_p90_m}, {"exposure_frac", m.exposure_frac},
-          {"exposure_s", m.exposure_s}, {"max_dive_deg", m.max_dive_deg}, {"climb_p99_deg", m.climb_p99_deg},
-          {"dive_p99_deg", m.dive_p99_deg}};
+  json out = json::object();
+  for (const FlightMetricField& f : flightMetricTable()) {
+    const double v = f.get(m);
+    switch (f.kind) {
+      case FlightMetricField::Kind::Flag: out[f.key] = v != 0.0; break;
+      case FlightMetricField::Kind::Count: out[f.key] = static_cast<long long>(v); break;
+      case FlightMetricField::Kind::Real: out[f.key] = v; break;
+      case FlightMetricField::Kind::RealOrNone: out[f.key] = std::isfinite(v) ? json(v) : json(nullptr); break;
+    }
+  }
+  return out;
 }
 
 /// rfppo / ifds: the closed loop over the scenario (perception, field, correction, filter).

@@ -5,9 +5,11 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "rfppo/flight.hpp"
+#include "rfppo/flight_metric_table.hpp"
 
 namespace rfppo::bindings {
 
@@ -22,34 +24,34 @@ py::array_t<double> toArray(const std::vector<T>& v) {
 
 inline py::dict metricsDict(const FlightMetrics& m) {
   py::dict d;
-  auto finiteOrNone = [](double v) -> py::object {
-    return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none());
-  };
-  d["reached_goal"] = m.reached_goal;
-  d["terrain_collision"] = m.terrain_collision;
-  d["threat_collision"] = m.threat_collision;
-  d["left_map"] = m.left_map;
-  d["path_length_km"] = m.path_length_km;
-  d["max_climb_deg"] = m.max_climb_deg;
-  d["smoothness"] = m.smoothness_rad2;
-  d["min_threat_distance_m"] = finiteOrNone(m.min_threat_distance_m);
-  d["clearance_in_band_frac"] = m.clearance_in_band_frac;
-  d["min_clearance_m"] = finiteOrNone(m.min_clearance_m);
-  d["steps"] = m.steps;
-  d["flight_time_s"] = m.flight_time_s;
-  d["decision_ms_median"] = m.decision_ms_median;
-  d["decision_ms_p99"] = m.decision_ms_p99;
-  d["max_turn_rate_deg_s"] = m.max_turn_rate_deg_s;
-  d["max_climb_rate_deg_s"] = m.max_climb_rate_deg_s;
-  d["safety_filter_steps"] = m.safety_filter_steps;
-  d["agl_median_m"] = m.agl_median_m;
-  d["agl_p90_m"] = m.agl_p90_m;
-  d["exposure_frac"] = m.exposure_frac;
-  d["exposure_s"] = m.exposure_s;
-  d["max_dive_deg"] = m.max_dive_deg;
-  d["climb_p99_deg"] = m.climb_p99_deg;
-  d["dive_p99_deg"] = m.dive_p99_deg;
+  for (const FlightMetricField& f : flightMetricTable()) {
+    const double v = f.get(m);
+    switch (f.kind) {
+      case FlightMetricField::Kind::Flag: d[f.key.c_str()] = py::bool_(v != 0.0); break;
+      case FlightMetricField::Kind::Count: d[f.key.c_str()] = py::int_(static_cast<long long>(v)); break;
+      case FlightMetricField::Kind::Real: d[f.key.c_str()] = py::float_(v); break;
+      case FlightMetricField::Kind::RealOrNone:
+        d[f.key.c_str()] = std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none());
+        break;
+    }
+  }
   return d;
+}
+
+/// The table for Python: [{key, kind, unit, doc, aggregated}, ...].
+inline py::list metricTableInfo() {
+  static const char* kinds[] = {"flag", "count", "real", "real_or_none"};
+  py::list out;
+  for (const FlightMetricField& f : flightMetricTable()) {
+    py::dict d;
+    d["key"] = f.key;
+    d["kind"] = kinds[static_cast<int>(f.kind)];
+    d["unit"] = f.unit;
+    d["doc"] = f.doc;
+    d["aggregated"] = f.aggregated;
+    out.append(d);
+  }
+  return out;
 }
 
 inline py::dict flightArrays(const Flight& f) {

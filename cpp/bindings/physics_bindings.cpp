@@ -168,6 +168,8 @@ void bindPhysics(py::module_& m) {
         [](const std::string& text, const Terrain* terrain) { return threatsFromJson(text, terrain); },
         py::arg("text"), py::arg("terrain") = nullptr, "A list of threats (or {\"threats\": [...]}) from JSON.");
   m.def("threat_to_json", &threatToJson, py::arg("threat"), "The threat's JSON object, read back exactly.");
+  m.def("flight_metric_table", &bindings::metricTableInfo,
+        "Every flight metric once (rfppo/flight_metric_table.hpp): [{key, kind, unit, doc, aggregated}, ...].");
 
   // ------------------------------------------------------------------ aircraft and field
   py::class_<AircraftConfig>(m, "Aircraft",

@@ -112,3 +112,16 @@ def test_ifds_flies_either_ground_field_and_reports_exposure():
         assert key in m_ahead
     bad = run(*args, "--ground-field", "ahead")
     assert bad.returncode == 2 and "unknown ground field 'ahead'" in bad.stderr
+
+
+def test_the_summary_carries_every_metric_of_a_flight(pyrenees):
+    """rfppo-plan's metrics and Flight.metrics() are one table (rfppo/flight_metric_table.hpp):
+    the summary had lost max_turn_rate_deg_s and max_climb_rate_deg_s."""
+    out = run(default_map_path(), "--metric", "--agl", "--start", "7375,833,500", "--goal", "-4919,100075,500",
+              "--planner", "ifds")
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    scenario = rfppo.Scenario.paper(1, pyrenees)
+    flight = rfppo.simulate(scenario, rfppo.IFDSController())
+    assert set(summary["metrics"]) == set(flight.metrics())  # (JSON objects: keys sorted)
+    assert [m["key"] for m in rfppo._core.flight_metric_table()] == list(flight.metrics())

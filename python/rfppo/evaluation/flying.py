@@ -9,10 +9,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-METRIC_KEYS = ("path_length_km", "max_climb_deg", "smoothness", "min_threat_distance_m", "clearance_in_band_frac",
-               "min_clearance_m", "decision_ms_median", "decision_ms_p99", "steps", "flight_time_s",
-               "safety_filter_steps", "agl_median_m", "agl_p90_m", "exposure_frac", "exposure_s", "max_dive_deg",
-               "climb_p99_deg", "dive_p99_deg")
+from rfppo import _core
+
+# The metrics summarised over flights: the flight metric table's (rfppo/flight_metric_table.hpp).
+METRIC_KEYS = tuple(m["key"] for m in _core.flight_metric_table() if m["aggregated"])
 
 
 def progress_bar(total: int, desc: str, unit: str, shown: bool):
