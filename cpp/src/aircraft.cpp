@@ -145,11 +145,24 @@ double climbFloor(const AircraftState& state, double dt, const AircraftConfig& a
 
 namespace {
 
-bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                   double min_clearance) {
+/// The segment keeps `min_clearance`: a bound from the max pyramid first, the exact test where
+/// it is not enough. `paper_bound`: the bound as the paper preset's rule has always taken it, with
+/// the box's corners unordered — for a segment heading west or south maxHeightInBox then reads
+/// one cell, so the bound can pass a segment the exact test would refuse (kept so that the paper
+/// preset's flights stay as they were; docs/model.md 4).
+bool segmentClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double min_clearance,
+                   bool paper_bound = false) {
   const double lowest = std::min(a.z(), b.z());
-  if (lowest - terrain.maxHeightInBox(a.x(), b.x(), a.y(), b.y()) >= min_clearance) return true;
+  const double highest = paper_bound ? terrain.maxHeightInBox(a.x(), b.x(), a.y(), b.y())
+                                     : terrain.maxHeightInBox(std::min(a.x(), b.x()), std::max(a.x(), b.x()),
+                                                              std::min(a.y(), b.y()), std::max(a.y(), b.y()));
+  if (lowest - highest >= min_clearance) return true;
   return terrain.clears(a, b, min_clearance);
+}
+
+/// A step keeps `min_clearance` (segmentClears), or it ends off the map (the flight's end there).
+bool stepClears(const Terrain& terrain, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double min_clearance) {
+  return !terrain.contains(b.x(), b.y()) || !terrain.contains(a.x(), a.y()) || segmentClears(terrain, a, b, min_clearance);
 }
 
 }  // namespace
@@ -165,22 +178,61 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, c
   return escapeClearsTerrain(state, ac, terrain, escapeLimits(state.position.z(), ac));
 }
 
-bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, const Terrain& terrain,
-                         const AltitudeLimits& top) {
-  if (!terrain.contains(state.position.x(), state.position.y())) return true;
-  constexpr double kSubStep = 2.5;  // s
-  constexpr int kMaxPoints = 256;   // horizon <= 600 s at 2.5 s sub-steps
-  const int n = std::min(kMaxPoints - 1, static_cast<int>(std::ceil(ac.safety_horizon_s / kSubStep)));
-  if (n <= 0) return true;
-  // The escape path: straight along the track, the climb angle rising at the largest rate to
-  // the climb limit. Its points first, then one cheap bound for the whole path, then exact
-  // clearances only where that bound is not enough.
-  std::array<Eigen::Vector3d, kMaxPoints> path;
-  int points = 0;
-  path[points++] = state.position;
+namespace {
+
+constexpr double kSubStep = 2.5;      // s, the straight escape's sub-step
+constexpr double kEscapeSlack = 0.1;  // with turning_escape, a new step's escape keeps 10 % more clearance
+constexpr int kMaxPoints = 256;       // horizon <= 600 s at 2.5 s sub-steps
+
+/// An escape's path: its points with the times they are reached, and their bounding box.
+struct EscapePath {
+  std::array<Eigen::Vector3d, kMaxPoints> point;
+  std::array<double, kMaxPoints> time;
+  int size = 0;
+  double zmin = INFINITY, xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+  void add(double x, double y, double z, double t) {
+    point[size] = Eigen::Vector3d(x, y, z);
+    time[size++] = t;
+    zmin = std::min(zmin, z);
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  }
+};
+
+/// How long `path` keeps `min_clearance` (infinity: all of it, or until it leaves the map): one
+/// cheap bound for the whole path, then exact clearances only where that bound is not enough
+/// (`paper_bound`: segmentClears's).
+double clearTime(const EscapePath& path, const Terrain& terrain, double min_clearance, bool paper_bound) {
+  if (path.zmin - terrain.maxHeightInBox(path.xmin, path.xmax, path.ymin, path.ymax) >= min_clearance) return INFINITY;
+  // Segment by segment: a bound from the max pyramid first, the exact test where it is not enough.
+  for (int k = 1; k < path.size; ++k) {
+    if (!terrain.contains(path.point[k].x(), path.point[k].y())) return INFINITY;  // flies off the map
+    if (!segmentClears(terrain, path.point[k - 1], path.point[k], min_clearance, paper_bound)) return path.time[k - 1];
+  }
+  return INFINITY;
+}
+
+/// The smallest clearance along `path` up to where it leaves the map (exact; a segment whose
+/// block-maximum bound cannot lower it is skipped).
+double pathMargin(const EscapePath& path, const Terrain& terrain) {
+  double margin = INFINITY;
+  for (int k = 1; k < path.size; ++k) {
+    const Eigen::Vector3d &a = path.point[k - 1], &b = path.point[k];
+    if (!terrain.contains(b.x(), b.y())) break;
+    const double bound = std::min(a.z(), b.z()) - terrain.maxHeightInBox(std::min(a.x(), b.x()), std::max(a.x(), b.x()),
+                                                                          std::min(a.y(), b.y()), std::max(a.y(), b.y()));
+    if (bound < margin) margin = std::min(margin, terrain.clearance(a, b).min_clearance_m);
+  }
+  return margin;
+}
+
+/// Appends to `path` (whose last point is `state`, reached at t0) the straight escape from
+/// `state` up to the horizon: straight along the track, the climb angle rising at the largest
+/// rate to the climb limit, in 2.5 s sub-steps.
+void appendStraightEscape(EscapePath& path, const AircraftState& state, double t0, const AircraftConfig& ac,
+                          const AltitudeLimits& top) {
+  const int n = std::min(kMaxPoints - path.size, static_cast<int>(std::ceil((ac.safety_horizon_s - t0) / kSubStep)));
   const double c = std::cos(state.track_rad), s = std::sin(state.track_rad);
   double climb = state.climb_rad, x = state.position.x(), y = state.position.y(), z = state.position.z();
-  double zmin = z, xmin = x, xmax = x, ymin = y, ymax = y;
   const double top_climb = top.climbRad();  // the paper's constant, or the climb where the escape ends
   const double top_horizontal = ac.cruise_speed_m_s * kSubStep * std::cos(top_climb);
   const double top_rise = top_horizontal * std::tan(top_climb);
@@ -199,18 +251,175 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, c
     x += c * horizontal;
     y += s * horizontal;
     z += rise;
-    path[points++] = Eigen::Vector3d(x, y, z);
-    zmin = std::min(zmin, z);
-    xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+    path.add(x, y, z, t0 + (k + 1) * kSubStep);
   }
-  if (zmin - terrain.maxHeightInBox(xmin, xmax, ymin, ymax) >= ac.min_clearance_m) return true;
-  // Segment by segment: a bound from the max pyramid first, the exact test where it is not enough.
-  for (int k = 1; k < points; ++k) {
-    if (!terrain.contains(path[k].x(), path[k].y())) return true;  // flies off the map
-    if (!segmentClears(terrain, path[k - 1], path[k], ac.min_clearance_m)) return false;
-  }
-  return true;
 }
+
+/// The climb angle after h seconds of an escape at bank phi: toward the climb limit at the load
+/// factor 1 / cos(phi), at most climbRateUpInBank up and Eq 9's push-over rate down.
+double escapeClimb(double gamma, double bank, double h, const AircraftConfig& ac, const AltitudeLimits& top) {
+  const double limit = top.climbRad(1.0 / std::cos(bank));
+  const double v = ac.cruise_speed_m_s;
+  if (gamma <= limit) return std::min(limit, gamma + climbRateUpInBank(top, gamma, bank, v) * h);
+  return std::max(limit, gamma + top.climbRateDown(gamma, v) * h);
+}
+
+/// The bank after h seconds of rolling from `bank` toward `target` (at once without a limit, or
+/// from an unknown bank).
+double rollToward(double bank, double target, double h, const AircraftConfig& ac) {
+  if (!(ac.max_roll_rate_rad_s > 0.0) || !std::isfinite(bank)) return target;
+  const double roll = ac.max_roll_rate_rad_s * h;
+  return std::clamp(target, bank - roll, bank + roll);
+}
+
+/// A step of h seconds of an escape rolling toward `target` (updates the bank).
+AircraftState escapeStepOf(const AircraftState& s, double& bank, double target, double h, const AircraftConfig& ac,
+                           const AltitudeLimits& top) {
+  bank = rollToward(bank, target, h, ac);
+  return integrateStep(s, kGravity * std::tan(bank) / ac.cruise_speed_m_s * h, escapeClimb(s.climb_rad, bank, h, ac, top),
+                       h, ac.cruise_speed_m_s);
+}
+
+/// The path of the escape from `state` (banked `bank`) toward the `target` bank over the
+/// horizon: rolling at the roll rate in the flight's own steps (each one the correction can fly,
+/// and the chords it flies: a 2.5 s chord cuts inside a turn's arc), at most kMaxPoints of them;
+/// a turn (target != 0) stays in those steps, the straight escape (target 0) goes on wings level
+/// in 2.5 s sub-steps — at once when the bank is 0, unknown or not rate-limited (the paper
+/// preset's escape). Empty when there is nothing to check (off the map, no horizon).
+void escapePath(EscapePath& path, const AircraftState& state, double bank, double target, double dt,
+                const AircraftConfig& ac, const Terrain& terrain, const AltitudeLimits& top) {
+  path.size = 0;
+  if (!terrain.contains(state.position.x(), state.position.y())) return;
+  const double horizon = ac.safety_horizon_s;
+  if (!(horizon > 0.0)) return;
+  path.add(state.position.x(), state.position.y(), state.position.z(), 0.0);
+  if (target == 0.0 && (bank == 0.0 || !(ac.max_roll_rate_rad_s > 0.0) || !std::isfinite(bank))) {
+    appendStraightEscape(path, state, 0.0, ac, top);  // wings level at once
+    return;
+  }
+  const double h = std::max(dt, horizon / (kMaxPoints - 1));
+  AircraftState s = state;
+  double t = 0.0;
+  while (t < horizon && path.size < kMaxPoints && (target != 0.0 || bank != 0.0)) {
+    s = escapeStepOf(s, bank, target, h, ac, top);
+    t += h;
+    path.add(s.position.x(), s.position.y(), s.position.z(), t);
+  }
+  if (target == 0.0 && t < horizon) appendStraightEscape(path, s, t, ac, top);
+}
+
+/// The straight escape's target bank and, with turning_escape, the turns' (the side the state
+/// banks to first).
+std::array<double, 3> escapeTargets(double bank, const AircraftConfig& ac) {
+  const double side = bank < 0.0 ? -1.0 : 1.0;
+  return {0.0, side * ac.max_bank_rad, -side * ac.max_bank_rad};
+}
+
+/// How long the escape toward `target` keeps `clearance` (infinity: over the horizon).
+double escapeClearTime(const AircraftState& state, double bank, double target, double dt, const AircraftConfig& ac,
+                       const Terrain& terrain, const AltitudeLimits& top, double clearance) {
+  EscapePath path;
+  escapePath(path, state, bank, target, dt, ac, terrain, top);
+  return path.size == 0 ? INFINITY : clearTime(path, terrain, clearance, !ac.turning_escape);
+}
+
+/// True when an escape from `state` (banked `bank`) keeps `clearance` over the horizon: the
+/// straight one (with turning_escape rolling wings level first), or with turning_escape a turn.
+bool anEscapeClears(const AircraftState& state, double bank, double dt, const AircraftConfig& ac,
+                    const Terrain& terrain, const AltitudeLimits& top, double clearance) {
+  const std::array<double, 3> targets = escapeTargets(bank, ac);
+  for (int k = 0; k < (ac.turning_escape ? 3 : 1); ++k)
+    if (std::isinf(escapeClearTime(state, bank, targets[k], dt, ac, terrain, top, clearance))) return true;
+  return false;
+}
+
+/// The smallest clearance of the step from `from` to `next` and then of the best of the escapes
+/// from `next` (banked `bank`): how far from the terrain the step keeps its way out.
+double stepEscapeMargin(const Eigen::Vector3d& from, const AircraftState& next, double bank, double dt,
+                        const AircraftConfig& ac, const Terrain& terrain, const AltitudeLimits& top) {
+  if (!terrain.contains(from.x(), from.y()) || !terrain.contains(next.position.x(), next.position.y())) return INFINITY;
+  double best = -INFINITY;
+  EscapePath path;
+  for (double target : escapeTargets(bank, ac)) {
+    escapePath(path, next, bank, target, dt, ac, terrain, top);
+    best = std::max(best, pathMargin(path, terrain));
+  }
+  return std::min(terrain.clearance(from, next.position).min_clearance_m, best);
+}
+
+}  // namespace
+
+bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, const Terrain& terrain,
+                         const AltitudeLimits& top) {
+  return std::isinf(escapeClearTime(state, 0.0, 0.0, 1.0, ac, terrain, top, ac.min_clearance_m));
+}
+
+double bankOfTurnRate(double turn_rate, double speed) { return std::atan(speed * turn_rate / kGravity); }
+
+double climbRateUpInBank(const AltitudeLimits& l, double gamma, double bank, double speed) {
+  const double rate = kGravity * (l.pull_up_load_factor * std::cos(bank) - std::cos(gamma)) / speed;
+  return std::clamp(rate, l.climbRateDown(gamma, speed), l.climbRateUp(gamma, speed));
+}
+
+EscapeStep escapeStep(const AircraftState& state, double bank, double target_bank, double dt, const AircraftConfig& ac,
+                      const AltitudeLimits& top) {
+  EscapeStep e;
+  e.bank_rad = bank;
+  e.next = escapeStepOf(state, e.bank_rad, target_bank, dt, ac, top);
+  e.turn_rad = wrapAngle(e.next.track_rad - state.track_rad);
+  return e;
+}
+
+bool turningEscapeClearsTerrain(const AircraftState& state, double bank, int side, double dt, const AircraftConfig& ac,
+                                const Terrain& terrain, const AltitudeLimits& top) {
+  return std::isinf(escapeClearTime(state, bank, side * ac.max_bank_rad, dt, ac, terrain, top, ac.min_clearance_m));
+}
+
+bool terrainEscapeAvailable(const AircraftState& state, double bank, double dt, const AircraftConfig& ac,
+                            const Terrain& terrain, const AltitudeLimits& top) {
+  return anEscapeClears(state, bank, dt, ac, terrain, top, ac.min_clearance_m);
+}
+
+namespace {
+
+/// The ground-safety rule's turn (turning_escape). Candidates: `out` (no straight escape left
+/// at any climb with its turn), then the first steps of the escapes from `state` — rolling wings
+/// level, toward the side the step turns to, toward the other. The first whose step keeps
+/// min_clearance and leaves an escape keeping min_clearance x (1 + kEscapeSlack); else the one
+/// that keeps its way out farthest from the terrain (stepEscapeMargin), which is the escape the
+/// last step left whenever it is still there: consecutive checks differ a little (limits, sub-
+/// steps), and a step that only just kept an escape would lose it at the next.
+void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, const AircraftConfig& ac,
+                  const Terrain& terrain, const AltitudeLimits& top, double previous_turn_rate) {
+  const double v = ac.cruise_speed_m_s;
+  const double bank_before = std::isfinite(previous_turn_rate) ? bankOfTurnRate(previous_turn_rate, v) : NAN;
+  const double side = out.turn_rad < 0.0 ? -1.0 : 1.0;
+  std::array<EscapeStep, 4> candidates;
+  candidates[0] = {out.next, out.turn_rad, bankOfTurnRate(out.turn_rad / dt, v)};
+  int n = 1;
+  for (double target : {0.0, side * ac.max_bank_rad, -side * ac.max_bank_rad})
+    candidates[n++] = escapeStep(state, bank_before, target, dt, ac, top);
+  auto take = [&](const EscapeStep& e) {
+    if (&e == &candidates[0]) return;
+    out.next = e.next;
+    out.turn_rad = e.turn_rad;
+    out.ground_safety = true;
+  };
+  const double slack_clearance = ac.min_clearance_m * (1.0 + kEscapeSlack);
+  for (const EscapeStep& e : candidates)
+    if (stepClears(terrain, state.position, e.next.position, ac.min_clearance_m) &&
+        anEscapeClears(e.next, e.bank_rad, dt, ac, terrain, top, slack_clearance))
+      return take(e);
+  const EscapeStep* best = &candidates[0];
+  double widest = -INFINITY;
+  for (const EscapeStep& e : candidates) {
+    const double margin = stepEscapeMargin(state.position, e.next, e.bank_rad, dt, ac, terrain, top);
+    if (margin > widest) widest = margin, best = &e;
+  }
+  take(*best);
+}
+
+}  // namespace
 
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt,
@@ -232,28 +441,43 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
 
   // Ground-safety rule: keep an escape manoeuvre available; otherwise climb harder (the least
-  // extra climb that restores it, or the most the limits allow).
+  // extra climb that restores it, or the most the limits allow), and with turning_escape, when
+  // no climb restores the straight escape, keep a turning one (steering into it if needed).
+  if (!terrain) return out;
   // The escape's limits from this step's altitude, for every check of the step (the next
   // state is within one step's climb of it).
-  const AltitudeLimits escape_top = terrain ? escapeLimits(state.position.z(), ac) : limits;
-  if (terrain && !escapeClearsTerrain(out.next, ac, *terrain, escape_top) && climb < climb_hi) {
+  const AltitudeLimits escape_top = escapeLimits(state.position.z(), ac);
+  // With turning_escape the step itself keeps min_clearance too (a crest between two checked
+  // points), its straight escape rolls wings level first (at the roll rate, from the step's
+  // bank) and keeps kEscapeSlack more than min_clearance, so that the next step can still fly it
+  // (its limits and sub-steps then differ a little; keepAnEscape judges with min_clearance).
+  // The paper's rule checks the straight escape at min_clearance only.
+  const double bank = bankOfTurnRate(out.turn_rad / dt, ac.cruise_speed_m_s);
+  const double clearance = ac.min_clearance_m * (ac.turning_escape ? 1.0 + kEscapeSlack : 1.0);
+  auto straightSafe = [&](const AircraftState& next) {
+    return (!ac.turning_escape || stepClears(*terrain, state.position, next.position, ac.min_clearance_m)) &&
+           std::isinf(escapeClearTime(next, bank, 0.0, dt, ac, *terrain, escape_top, clearance));
+  };
+  if (straightSafe(out.next)) return out;
+  if (climb < climb_hi) {
     out.ground_safety = true;
     const AircraftState steepest = integrateStep(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
-    if (!escapeClearsTerrain(steepest, ac, *terrain, escape_top)) {
+    if (!straightSafe(steepest)) {
       out.next = steepest;
     } else {
       double lo = climb, hi = climb_hi;
       for (int it = 0; it < 8; ++it) {  // climb to within 1/256 of the allowed range
         const double mid = 0.5 * (lo + hi);
-        if (escapeClearsTerrain(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s), ac, *terrain,
-                                escape_top))
+        if (straightSafe(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s)))
           hi = mid;
         else
           lo = mid;
       }
       out.next = integrateStep(state, out.turn_rad, hi, dt, ac.cruise_speed_m_s);
+      return out;
     }
   }
+  if (ac.turning_escape) keepAnEscape(state, out, dt, ac, *terrain, escape_top, previous_turn_rate);
   return out;
 }
 

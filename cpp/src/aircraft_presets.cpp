@@ -21,8 +21,9 @@ AircraftConfig largeTransport() {  // Boeing 747 class; JSBSim "B747" at its own
   a.max_load_factor = 1.3;  // +0.3 g pull-up: an airliner's comfort limit (1.1 deg/s at 150 m/s)
   a.min_load_factor = 0.7;  // -0.3 g push-over
   a.max_roll_rate_rad_s = 5.0 * kDegree;  // autopilot roll rate (the 747's full-aileron rate is ~15 deg/s)
+  a.turning_escape = true;  // its 10-14 deg climb cannot out-climb every ridge ahead: turn away too
   a.min_clearance_m = 150.0;
-  a.safety_horizon_s = 40.0;
+  a.safety_horizon_s = 60.0;  // 40 s let the 6-14 deg climbs meet ridges beyond it too late (docs/model.md 4)
   PerformanceModel& p = a.performance;
   p.enabled = true;
   p.mass_kg = 249974.0;        // JSBSim B747: 523 816 lb empty + 27 282 lb fuel
@@ -49,8 +50,9 @@ AircraftConfig mediumTransport() {  // Lockheed C-130 class; JSBSim "C130" (dire
   a.max_load_factor = 1.5;  // +-0.5 g: tactical low-level flying
   a.min_load_factor = 0.5;
   a.max_roll_rate_rad_s = 10.0 * kDegree;
+  a.turning_escape = true;  // its 6-7 deg climb cannot out-climb every ridge ahead: turn away too
   a.min_clearance_m = 150.0;
-  a.safety_horizon_s = 40.0;
+  a.safety_horizon_s = 60.0;  // 40 s let the 6-14 deg climbs meet ridges beyond it too late (docs/model.md 4)
   PerformanceModel& p = a.performance;
   p.enabled = true;
   p.mass_kg = 49832.0;        // JSBSim C130: 105 000 lb empty + 4 861 lb fuel

@@ -61,15 +61,18 @@ namespace {
 /// A candidate step's rank — 3: outside, with an obstacle escape and terrain clearance; 2: outside
 /// with an obstacle escape; 1: outside; 0: inside — and its score within the rank (closeness to
 /// the corrected step; inside: the largest F).
-std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, const AircraftState& corrected,
-                                     const std::vector<ThreatSample>& obstacles, double dt, const AircraftConfig& ac,
-                                     const Terrain* terrain) {
+std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, double turn,
+                                     const AircraftState& corrected, const std::vector<ThreatSample>& obstacles,
+                                     double dt, const AircraftConfig& ac, const Terrain* terrain) {
   const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
   if (f <= kOutside) return {0, f};
   const double closeness = -(next.position - corrected.position).norm();
   if (!escapeAvoidsObstacles(next, obstacles, dt, ac)) return {1, closeness};
-  const bool terrain_safe = !terrain || (terrain->clears(from.position, next.position, 0.0) &&
-                                         escapeClearsTerrain(next, ac, *terrain));
+  // a terrain escape: the straight one, or with turning_escape a turning one from the step's bank
+  const bool terrain_safe =
+      !terrain || (terrain->clears(from.position, next.position, 0.0) &&
+                   terrainEscapeAvailable(next, bankOfTurnRate(turn / dt, ac.cruise_speed_m_s), dt, ac, *terrain,
+                                          escapeLimits(next.position.z(), ac)));
   return {terrain_safe ? 3 : 2, closeness};
 }
 
@@ -102,7 +105,7 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
   } best;
   for (const auto& [turn, climb] : candidates) {
     const AircraftState next = integrateStep(from, turn, climb, dt, ac.cruise_speed_m_s);
-    const auto [rank, score] = rankCandidate(from, next, corrected, obstacles, dt, ac, terrain);
+    const auto [rank, score] = rankCandidate(from, next, turn, corrected, obstacles, dt, ac, terrain);
     if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
   }
   return {best.state, true};

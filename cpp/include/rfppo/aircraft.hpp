@@ -41,6 +41,10 @@ struct AircraftConfig {
   double safety_horizon_s = 30.0;  ///< how far ahead the ground-safety rule looks
   /// Bank-angle rate limit (rad/s) between consecutive steps of a flight; 0: none (the paper).
   double max_roll_rate_rad_s = 0.0;
+  /// The ground-safety rule also keeps a turning escape (climbing at the limit, turning at the
+  /// largest bank left or right) and steers into it when no straight escape is left
+  /// (docs/model.md 4); off: the straight escape only (the paper preset).
+  bool turning_escape = false;
   /// Thrust, drag and lift (docs/model.md 2b); disabled: the paper's kinematic limits above.
   PerformanceModel performance;
 
@@ -82,7 +86,7 @@ struct CorrectionResult {
   double turn_rad = 0.0;       ///< heading change applied this step
   bool climb_limited = false;  ///< the desired climb exceeded a limit
   bool turn_limited = false;   ///< the desired turn exceeded the turn-rate limit
-  bool ground_safety = false;  ///< the ground-safety rule raised the climb angle
+  bool ground_safety = false;  ///< the ground-safety rule raised the climb angle (or steered)
 };
 
 /// Eq 8 inverted: the track and climb angles that would take the aircraft from `state` straight
@@ -138,5 +142,37 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& aircr
                          const AltitudeLimits& escape_limits);
 /// The limits an escape from `altitude_m` climbs with: those at the top of its horizon.
 AltitudeLimits escapeLimits(double altitude_m, const AircraftConfig& aircraft);
+
+/// The bank of a coordinated turn at this heading rate: tan(bank) = V chi_dot / g.
+double bankOfTurnRate(double turn_rate_rad_s, double speed_m_s);
+
+/// The turning escape's climb-angle rate at bank phi: Eq 9 with the lift's vertical share,
+/// g (n_z,max cos(phi) - cos(gamma)) / V, within Eq 9's push-over and pull-up rates.
+double climbRateUpInBank(const AltitudeLimits& limits, double gamma, double bank_rad, double speed_m_s);
+
+/// One step of an escape from `state`, banked `bank_rad` now (NaN: unknown, rolls at once):
+/// the bank moves toward `target_bank_rad` (0: the straight escape rolling wings level; +/- max
+/// bank: a turning escape, + left) by at most max_roll_rate x dt (at once without a roll-rate
+/// limit), the turn is g tan(bank) / V x dt, and the climb angle moves at climbRateUpInBank
+/// toward the climb limit at the turn's load factor 1 / cos(bank) (limits: `escape_limits`).
+struct EscapeStep {
+  AircraftState next;
+  double turn_rad, bank_rad;
+};
+EscapeStep escapeStep(const AircraftState& state, double bank_rad, double target_bank_rad, double dt_s,
+                      const AircraftConfig& aircraft, const AltitudeLimits& escape_limits);
+
+/// True when the turning escape from `state`, banked `bank_rad` now, toward `side` (+1 left,
+/// -1 right) keeps `min_clearance_m` over the horizon: escapeStep toward side x max bank every
+/// dt, the roll-in and then the steady climbing turn at max bank (R = V^2 / (g tan(phi_max))).
+bool turningEscapeClearsTerrain(const AircraftState& state, double bank_rad, int side, double dt_s,
+                                const AircraftConfig& aircraft, const Terrain& terrain,
+                                const AltitudeLimits& escape_limits);
+
+/// The ground-safety rule's test: the straight escape clears, or (with turning_escape) a
+/// turning one does; `bank_rad` is the state's bank (the step's turn that led to it). With
+/// turning_escape the straight escape first rolls wings level at the roll rate (escapeStep).
+bool terrainEscapeAvailable(const AircraftState& state, double bank_rad, double dt_s, const AircraftConfig& aircraft,
+                            const Terrain& terrain, const AltitudeLimits& escape_limits);
 
 }  // namespace rfppo
