@@ -136,7 +136,7 @@ FlightStatus FlightSimulator::step(const FieldAction& action, double extra_decis
   FieldAction flown = action;
   if (safety_filter_) {
     predictThreats(predicted_);
-    const SafetyDecision d = filterAction(scenario_, state_, predicted_, action, *safety_filter_);
+    const SafetyDecision d = filterAction(scenario_, state_, predicted_, action, *safety_filter_, turn_rate_);
     last_filtered_ = d.intervened;
     flight_.safety_filter_steps += d.intervened;
     if (d.manoeuvre.kind == Manoeuvre::Kind::Heading) {
@@ -161,7 +161,7 @@ void FlightSimulator::predictThreats(std::vector<PredictedThreat>& out) const {
 double FlightSimulator::proposalMargin(const FieldAction& action, const SafetyFilterConfig& config) {
   action.validate();
   predictThreats(predicted_);
-  return rfppo::proposalMargin(scenario_, state_, predicted_, action, config);
+  return rfppo::proposalMargin(scenario_, state_, predicted_, action, config, turn_rate_);
 }
 
 void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& config) {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rfppo/angles.hpp"
 #include "rfppo/segment.hpp"
 #include "validate.hpp"
 
@@ -52,8 +53,12 @@ bool surelyClear(const Scenario& sc, const AircraftState& state, const std::vect
 
 }  // namespace
 
-double predictedThreatMargin(const Scenario& sc, const AircraftState& start, const std::vector<PredictedThreat>& threats,
-                             const Manoeuvre& manoeuvre, const SafetyFilterConfig& config) {
+namespace {
+
+/// The look-ahead of predictedThreatMargin; the flown states go to `path` when given.
+double lookAhead(const Scenario& sc, const AircraftState& start, const std::vector<PredictedThreat>& threats,
+                 const Manoeuvre& manoeuvre, const SafetyFilterConfig& config, double turn_rate,
+                 std::vector<AircraftState>* path) {
   const Terrain& terrain = *sc.terrain;
   const double dt = sc.dt_s;
   const double speed = sc.aircraft.cruise_speed_m_s;
@@ -66,7 +71,10 @@ double predictedThreatMargin(const Scenario& sc, const AircraftState& start, con
     const Eigen::Vector3d u = manoeuvre.kind == Manoeuvre::Kind::Field
                                   ? fieldVelocity(state.position, sc.goal, predicted, terrain, manoeuvre.action, sc.aircraft, sc.field)
                                   : Eigen::Vector3d(manoeuvre.heading * speed);
-    const AircraftState next = kinematicCorrection(state, state.position + u * dt, dt, sc.aircraft, &terrain).next;
+    // the roll-rate limit from the last step's bank, as the flight's own correction
+    const AircraftState next = kinematicCorrection(state, state.position + u * dt, dt, sc.aircraft, &terrain, turn_rate).next;
+    turn_rate = wrapAngle(next.track_rad - state.track_rad) / dt;
+    if (path) path->push_back(next);
     const Eigen::Vector3d& p = next.position;
     if (!terrain.contains(p.x(), p.y()) || p.z() <= terrain.heightClamped(p.x(), p.y())) return -INFINITY;
     const double keep_out = keepOut(config, static_cast<double>(step + 1) * dt);
@@ -83,43 +91,58 @@ double predictedThreatMargin(const Scenario& sc, const AircraftState& start, con
   return margin;
 }
 
+}  // namespace
+
+double predictedThreatMargin(const Scenario& sc, const AircraftState& start, const std::vector<PredictedThreat>& threats,
+                             const Manoeuvre& manoeuvre, const SafetyFilterConfig& config, double turn_rate) {
+  return lookAhead(sc, start, threats, manoeuvre, config, turn_rate, nullptr);
+}
+
+std::vector<AircraftState> lookAheadPath(const Scenario& sc, const AircraftState& start,
+                                         const std::vector<PredictedThreat>& threats, const Manoeuvre& manoeuvre,
+                                         const SafetyFilterConfig& config, double turn_rate) {
+  std::vector<AircraftState> path;
+  lookAhead(sc, start, threats, manoeuvre, config, turn_rate, &path);
+  return path;
+}
+
 double proposalMargin(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
-                      const FieldAction& proposed, const SafetyFilterConfig& config) {
+                      const FieldAction& proposed, const SafetyFilterConfig& config, double turn_rate) {
   if (threats.empty() || surelyClear(sc, state, threats, config)) return INFINITY;
   Manoeuvre m;
   m.action = proposed;
-  return predictedThreatMargin(sc, state, threats, m, config);
+  return predictedThreatMargin(sc, state, threats, m, config, turn_rate);
 }
 
 ForesightMargins foresightMargins(const Scenario& sc, const AircraftState& state,
                                   const std::vector<PredictedThreat>& threats, const FieldAction& previous,
-                                  const SafetyFilterConfig& config) {
+                                  const SafetyFilterConfig& config, double turn_rate) {
   ForesightMargins out{INFINITY, INFINITY, INFINITY};
   if (threats.empty() || surelyClear(sc, state, threats, config)) return out;
   Manoeuvre keep;
   keep.action = previous;
-  out.keep_m = predictedThreatMargin(sc, state, threats, keep, config);
+  out.keep_m = predictedThreatMargin(sc, state, threats, keep, config, turn_rate);
   Manoeuvre side;
   side.kind = Manoeuvre::Kind::Heading;
   for (double sign : {1.0, -1.0}) {  // left is +pi/2 from the track (x east, y north, angles counter-clockwise)
     const double heading = state.track_rad + sign * 0.5 * kPi;
     side.heading = Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
-    (sign > 0 ? out.left_m : out.right_m) = predictedThreatMargin(sc, state, threats, side, config);
+    (sign > 0 ? out.left_m : out.right_m) = predictedThreatMargin(sc, state, threats, side, config, turn_rate);
   }
   return out;
 }
 
 SafetyDecision filterAction(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
-                            const FieldAction& proposed, const SafetyFilterConfig& config) {
+                            const FieldAction& proposed, const SafetyFilterConfig& config, double turn_rate) {
   proposed.validate();
   config.validate();
   Manoeuvre m;
   m.action = proposed;
-  SafetyDecision best{m, false, proposalMargin(sc, state, threats, proposed, config)};
+  SafetyDecision best{m, false, proposalMargin(sc, state, threats, proposed, config, turn_rate)};
   if (best.predicted_margin_m >= 0.0) return best;
 
   auto consider = [&](const Manoeuvre& candidate) {
-    const double margin = predictedThreatMargin(sc, state, threats, candidate, config);
+    const double margin = predictedThreatMargin(sc, state, threats, candidate, config, turn_rate);
     if (margin > best.predicted_margin_m) best = SafetyDecision{candidate, true, margin};
     return margin >= 0.0;
   };

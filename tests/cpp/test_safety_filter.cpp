@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "rfppo/angles.hpp"
 #include "rfppo/flight.hpp"
 #include "rfppo/safety_filter.hpp"
 #include "test_terrains.hpp"
@@ -179,4 +180,36 @@ TEST(SafetyFilter, ForesightProbesSeeTheSideTheThreatIsOn) {
   EXPECT_EQ(none.keep_m, INFINITY);
   EXPECT_EQ(none.left_m, INFINITY);
   EXPECT_EQ(none.right_m, INFINITY);
+}
+
+TEST(SafetyFilter, TheLookAheadRollsNoFasterThanThePresetsRollRate) {
+  // The 747 class banked hard left (25 deg) and told to break right: the look-ahead, given the
+  // aircraft's last turn rate, reverses the bank at 5 deg/s at most; without it (NaN: unknown)
+  // its first step banks right at once, as a step without a known bank may.
+  Scenario s = corridor({});
+  s.aircraft = aircraftPreset("large-transport");
+  const AircraftConfig& ac = s.aircraft;
+  AircraftState st;
+  st.position = {0, 0, 1300};
+  const double left_turn_rate = ac.maxTurnRate();  // banked at max_bank to the left
+  SafetyFilterConfig cfg;
+  cfg.horizon_steps = 20;
+  const Manoeuvre right = heading(-0.5 * M_PI);
+  for (bool known : {true, false}) {
+    const double rate = known ? left_turn_rate : NAN;
+    const std::vector<AircraftState> path = lookAheadPath(s, st, {}, right, cfg, rate);
+    ASSERT_EQ(path.size(), cfg.horizon_steps);
+    double bank = bankOfTurnRate(left_turn_rate, ac.cruise_speed_m_s), most_roll = 0.0;
+    AircraftState before = st;
+    for (const AircraftState& next : path) {
+      const double b = bankOfTurnRate(wrapAngle(next.track_rad - before.track_rad) / s.dt_s, ac.cruise_speed_m_s);
+      if (known || &next != &path.front()) most_roll = std::max(most_roll, std::abs(b - bank));
+      if (!known && &next == &path.front()) EXPECT_LT(b, 0.0);  // right at once
+      bank = b;
+      before = next;
+    }
+    EXPECT_LE(most_roll, ac.max_roll_rate_rad_s * s.dt_s + 1e-9) << known;
+  }
+  // The filter's margin and the look-ahead agree: the same path flown.
+  EXPECT_EQ(predictedThreatMargin(s, st, {}, right, cfg, left_turn_rate), INFINITY);
 }

@@ -71,6 +71,9 @@ class FlightSimulator {
   FlightStatus status() const { return flight_.status; }
   /// Exact minimum clearance of the last step's segment (infinity before the first step).
   double lastStepClearance() const { return last_clearance_; }
+  /// The last step's heading rate (rad/s; 0 before the first step, wings level): the roll-rate
+  /// limit of the next step and of the safety filter's look-ahead start from its bank.
+  double lastTurnRate() const { return turn_rate_; }
 
   /// Threats the aircraft perceives now (within sensor range, not dropped out this step).
   const std::vector<int>& perceivedThreats() const { return perceived_; }

@@ -7,6 +7,7 @@
 // stays farthest out.
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "rfppo/aircraft.hpp"
@@ -52,15 +53,26 @@ struct SafetyDecision {
 /// Smallest predicted (distance to a centre - R_obs - margin) while flying `manoeuvre` for the
 /// horizon from `state` (the same field, kinematic correction and ground-safety rule as a
 /// step); -infinity when the look-ahead goes into the ground or off the map; it stops early
-/// at the goal.
+/// at the goal. `turn_rate_rad_s` is the aircraft's last step's (the roll-rate limit starts
+/// from its bank, then from each look-ahead step's; NaN: unknown, no roll limit on the first
+/// step, as kinematicCorrection).
 double predictedThreatMargin(const Scenario& scenario, const AircraftState& state,
                              const std::vector<PredictedThreat>& threats, const Manoeuvre& manoeuvre,
-                             const SafetyFilterConfig& config);
+                             const SafetyFilterConfig& config,
+                             double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
+
+/// The states the look-ahead of predictedThreatMargin flies (without the threats), from the
+/// state after the first step to the last: to test and show it.
+std::vector<AircraftState> lookAheadPath(const Scenario& scenario, const AircraftState& state,
+                                         const std::vector<PredictedThreat>& threats, const Manoeuvre& manoeuvre,
+                                         const SafetyFilterConfig& config,
+                                         double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// The proposal's margin as the filter judges it: +infinity when no threat is perceived or
 /// none can be reached within the horizon, else predictedThreatMargin of the field action.
 double proposalMargin(const Scenario& scenario, const AircraftState& state, const std::vector<PredictedThreat>& threats,
-                      const FieldAction& proposed, const SafetyFilterConfig& config);
+                      const FieldAction& proposed, const SafetyFilterConfig& config,
+                      double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// The foresight observation (docs/model.md 6.4): the filter's look-ahead margin of three probe
 /// manoeuvres from `state` — keep flying the field with the `previous` action, break left and
@@ -71,14 +83,17 @@ struct ForesightMargins {
 };
 ForesightMargins foresightMargins(const Scenario& scenario, const AircraftState& state,
                                   const std::vector<PredictedThreat>& threats, const FieldAction& previous,
-                                  const SafetyFilterConfig& config);
+                                  const SafetyFilterConfig& config,
+                                  double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// The filter (see the file comment). Candidates after the proposal: repulsion and tangential
 /// strengths raised to at least 1, 2, 4 times the IFDS values, each with the proposed, the IFDS
 /// and the two lateral tangent angles; then 16 horizontal headings x 3 climb angles (level,
 /// the climb limit, half the dive limit), nearest to the aircraft's track first.
+/// `turn_rate_rad_s`: the last step's, for the look-aheads' roll-rate limit (NaN: unknown).
 SafetyDecision filterAction(const Scenario& scenario, const AircraftState& state,
                             const std::vector<PredictedThreat>& threats, const FieldAction& proposed,
-                            const SafetyFilterConfig& config);
+                            const SafetyFilterConfig& config,
+                            double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace rfppo
