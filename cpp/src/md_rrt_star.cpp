@@ -155,12 +155,15 @@ MdRrtStar::MdRrtStar(std::shared_ptr<const Terrain> terrain, AircraftConfig airc
 }
 
 void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const Eigen::Vector3d& goal,
-                         std::vector<Threat> threats) {
+                         std::vector<Threat> threats, double start_turn_rate_rad_s) {
   detail::requireFinite(start.position, "planner start");
   detail::requireFinite(goal, "planner goal");
   detail::requireFinite(start.track_rad, "start track");
   detail::requireFinite(start.climb_rad, "start climb");
   detail::requireFinite(start_time_s, "start time");
+  if (std::isinf(start_turn_rate_rad_s))
+    throw std::invalid_argument("start turn rate must be finite or NaN (unknown), got " +
+                                detail::str(start_turn_rate_rad_s));
   // Found by fuzzing: a goal far above the state space gave an infinite fail step, and start ==
   // goal made OMPL's informed sampler throw (a zero transverse diameter).
   for (const auto& [p, name] : {std::pair{start.position, "planner start"}, std::pair{goal, "planner goal"}}) {
@@ -183,6 +186,7 @@ void MdRrtStar::setQuery(const AircraftState& start, double start_time_s, const 
   start_ = start;
   start_.climb_rad = std::clamp(start.climb_rad, -aircraft_.max_dive_rad, aircraft_.max_climb_rad);
   start_time_ = start_time_s;
+  start_turn_rate_ = start_turn_rate_rad_s;
   goal_ = goal;
   threats_ = std::move(threats);
   auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
@@ -323,9 +327,11 @@ MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& t
       break;
     }
     const Eigen::Vector3d unrestricted = s.position + d * (step_length / dist);
-    const CorrectionResult c =
-        kinematicCorrection({s.position, s.track_rad, s.climb_rad}, unrestricted, config_.dt_s, aircraft_, nullptr);
-    const PathPoint next{c.next.position, c.next.track_rad, c.next.climb_rad, s.time_s + config_.dt_s};
+    // the roll-rate limit from the bank of the step that led to s (as the flight's correction)
+    const CorrectionResult c = kinematicCorrection({s.position, s.track_rad, s.climb_rad}, unrestricted, config_.dt_s,
+                                                   aircraft_, nullptr, s.turn_rate_rad_s);
+    const PathPoint next{c.next.position, c.next.track_rad, c.next.climb_rad, s.time_s + config_.dt_s,
+                         c.turn_rad / config_.dt_s};
     if (!stepValid(s, next)) break;
     e.cost += segmentCost(s, next);
     e.states.push_back(next);
@@ -409,7 +415,7 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   const auto t0 = std::chrono::steady_clock::now();
   if (live_ == 0) {
     Node* root = newNode();
-    root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_};
+    root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_, start_turn_rate_};
     root->key = root->state.position;
     nn_->add(root);
     updateSolution(root);
@@ -635,7 +641,7 @@ void MdRrtStar::getPlannerData(ob::PlannerData& data) const {
 Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,
                                const MdRrtStarConfig& config, const AircraftState& state, double time_s,
                                const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
-                               std::size_t max_iterations, double time_limit_s) {
+                               std::size_t max_iterations, double time_limit_s, double turn_rate_rad_s) {
   if (max_iterations == 0) throw std::invalid_argument("max_iterations must be > 0");
   detail::requirePositive(time_limit_s, "time limit");
   if (state.position.allFinite() && goal.allFinite() &&
@@ -647,7 +653,7 @@ Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const Air
   MdRrtStarConfig reach = config;
   reach.altitude_span_m = config.reachability_altitude_span_m;
   MdRrtStar planner(std::move(terrain), aircraft, reach);
-  planner.setQuery(state, time_s, goal, threats);
+  planner.setQuery(state, time_s, goal, threats, turn_rate_rad_s);
   Reachability r;
   // Stop at the first solution (reachable), or after the iteration budget (deterministic), or
   // at the time limit (a safety cap).

@@ -74,6 +74,42 @@ TEST_F(MdRrtStarTest, EveryEdgeOfThePathIsFlyable) {
   }
 }
 
+TEST_F(MdRrtStarTest, EdgesNeverRollFasterThanThePresetsRollRate) {
+  // Under the 747 class (5 deg/s roll rate, 25 deg bank) every step of the planned path, the
+  // tree's and the shortcut one, banks within max_roll_rate x dt of the step before it (the bank
+  // of a step: tan(bank) = V chi_dot / g), starting wings level; without the limit in the edges
+  // the pure pursuit reverses a 25 deg bank in one step.
+  const auto t = hills();
+  const AircraftConfig ac = aircraftPreset("large-transport");
+  MdRrtStarConfig cfg;
+  cfg.min_clearance_m = 150.0;
+  const Eigen::Vector3d goal(20000, 18000, t->height(20000, 18000) + 500);
+  double most_roll_without = 0.0;
+  for (bool limited : {true, false}) {
+    AircraftConfig a = ac;
+    if (!limited) a.max_roll_rate_rad_s = 0.0;
+    MdRrtStar planner(t, a, cfg);
+    planner.setQuery(above(*t, -22000, -20000, 0.8), 0.0, goal, {}, 0.0);
+    planner.setup();
+    ASSERT_EQ(planner.solve(iterations(planner, 3000)), ob::PlannerStatus::EXACT_SOLUTION) << limited;
+    const auto path = planner.path();
+    ASSERT_GT(path.size(), 10u);
+    double bank = 0.0, most_roll = 0.0;
+    for (std::size_t k = 1; k < path.size(); ++k) {
+      const double turn = std::remainder(path[k].track_rad - path[k - 1].track_rad, 2 * M_PI);
+      const double next_bank = bankOfTurnRate(turn / cfg.dt_s, ac.cruise_speed_m_s);
+      most_roll = std::max(most_roll, std::abs(next_bank - bank));
+      if (limited) {
+        EXPECT_LE(std::abs(next_bank - bank), ac.max_roll_rate_rad_s * cfg.dt_s + 1e-9) << k;
+        EXPECT_NEAR(path[k].turn_rate_rad_s, turn / cfg.dt_s, 1e-9) << k;
+      }
+      bank = next_bank;
+    }
+    if (!limited) most_roll_without = most_roll;
+  }
+  EXPECT_GT(most_roll_without, 2.0 * ac.max_roll_rate_rad_s * cfg.dt_s);  // the test can fail
+}
+
 TEST_F(MdRrtStarTest, SameSeedSamePathAndSolveClearSolveRepeats) {
   const auto t = hills();
   const Eigen::Vector3d goal(15000, 15000, t->height(15000, 15000) + 500);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -71,6 +72,9 @@ const SettingTable<MdRrtStarConfig>& mdRrtStarSettings();
 struct PathPoint {
   Eigen::Vector3d position;
   double track_rad, climb_rad, time_s;
+  /// the heading rate of the step that led here (rad/s; NaN: unknown): the next step's bank
+  /// moves at most max_roll_rate x dt from its bank
+  double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 class MdRrtStar : public ompl::base::Planner {
@@ -83,8 +87,11 @@ class MdRrtStar : public ompl::base::Planner {
 
   /// The query: from `start` (position, track, climb) at time `start_time_s` to within
   /// goal_radius of `goal`, avoiding `threats`. Sets the OMPL problem definition too.
+  /// `start_turn_rate_rad_s`: the heading rate the aircraft turns at (0: wings level; NaN:
+  /// unknown, the first step of each edge from the start is not roll-rate limited).
   void setQuery(const AircraftState& start, double start_time_s, const Eigen::Vector3d& goal,
-                std::vector<Threat> threats = {});
+                std::vector<Threat> threats = {},
+                double start_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
   ompl::base::PlannerStatus solve(const ompl::base::PlannerTerminationCondition& ptc) override;
   /// Solves until `time_limit_s` seconds (0: no time limit), `max_iterations` iterations of this
@@ -147,8 +154,9 @@ class MdRrtStar : public ompl::base::Planner {
     double cost = 0.0;
     bool reached = false;  ///< ended within the arrival tolerance of the target
   };
-  /// Flies from `from` toward `target` for up to `steps` steps; stops before the first invalid
-  /// step (terrain, threat, off the map).
+  /// Flies from `from` toward `target` for up to `steps` steps (the kinematic correction with
+  /// the roll-rate limit from each state's turn rate); stops before the first invalid step
+  /// (terrain, threat, off the map).
   Edge steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const;
   bool stepValid(const PathPoint& a, const PathPoint& b) const;
   double segmentCost(const PathPoint& a, const PathPoint& b) const;
@@ -170,6 +178,7 @@ class MdRrtStar : public ompl::base::Planner {
   MdRrtStarConfig config_;
   AircraftState start_;
   double start_time_ = 0.0;
+  double start_turn_rate_ = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   std::vector<Threat> threats_;
   std::deque<Node> nodes_;      ///< every slot (alive or pruned); pointers into it stay valid
@@ -203,6 +212,7 @@ struct Reachability {
 Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,
                                const MdRrtStarConfig& config, const AircraftState& state, double time_s,
                                const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
-                               std::size_t max_iterations, double time_limit_s);
+                               std::size_t max_iterations, double time_limit_s,
+                               double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace rfppo
