@@ -212,10 +212,11 @@ double clearTime(const EscapePath& path, const Terrain& terrain, double min_clea
 }
 
 /// The smallest clearance along `path` up to where it leaves the map (exact; a segment whose
-/// block-maximum bound cannot lower it is skipped).
-double pathMargin(const EscapePath& path, const Terrain& terrain) {
+/// block-maximum bound cannot lower it is skipped), or any value <= `floor` once it is known to
+/// be below it (the caller needs no more).
+double pathMargin(const EscapePath& path, const Terrain& terrain, double floor) {
   double margin = INFINITY;
-  for (int k = 1; k < path.size; ++k) {
+  for (int k = 1; k < path.size && margin > floor; ++k) {
     const Eigen::Vector3d &a = path.point[k - 1], &b = path.point[k];
     if (!terrain.contains(b.x(), b.y())) break;
     const double bound = std::min(a.z(), b.z()) - terrain.maxHeightInBox(std::min(a.x(), b.x()), std::max(a.x(), b.x()),
@@ -298,14 +299,29 @@ void escapePath(EscapePath& path, const AircraftState& state, double bank, doubl
     return;
   }
   const double h = std::max(dt, horizon / (kMaxPoints - 1));
+  const double steady_climb = top.climbRad(1.0 / std::cos(target));  // at the target bank
   AircraftState s = state;
   double t = 0.0;
   while (t < horizon && path.size < kMaxPoints && (target != 0.0 || bank != 0.0)) {
+    if (target != 0.0 && bank == target && s.climb_rad == steady_climb) break;  // the steady turn
     s = escapeStepOf(s, bank, target, h, ac, top);
     t += h;
     path.add(s.position.x(), s.position.y(), s.position.z(), t);
   }
-  if (target == 0.0 && t < horizon) appendStraightEscape(path, s, t, ac, top);
+  if (target == 0.0) {
+    if (t < horizon) appendStraightEscape(path, s, t, ac, top);
+    return;
+  }
+  // The steady climbing turn: every step the same one, turned by the step's heading change.
+  const double turn = kGravity * std::tan(target) / ac.cruise_speed_m_s * h;
+  Eigen::Vector3d p = s.position, d = integrateStep(s, turn, steady_climb, h, ac.cruise_speed_m_s).position - p;
+  const double c = std::cos(turn), sn = std::sin(turn);
+  while (t < horizon && path.size < kMaxPoints) {
+    p += d;
+    d = Eigen::Vector3d(c * d.x() - sn * d.y(), sn * d.x() + c * d.y(), d.z());
+    t += h;
+    path.add(p.x(), p.y(), p.z(), t);
+  }
 }
 
 /// The straight escape's target bank and, with turning_escape, the turns' (the side the state
@@ -334,17 +350,21 @@ bool anEscapeClears(const AircraftState& state, double bank, double dt, const Ai
 }
 
 /// The smallest clearance of the step from `from` to `next` and then of the best of the escapes
-/// from `next` (banked `bank`): how far from the terrain the step keeps its way out.
+/// from `next` (banked `bank`): how far from the terrain the step keeps its way out (or any
+/// value <= `floor` once it is known to be below it).
 double stepEscapeMargin(const Eigen::Vector3d& from, const AircraftState& next, double bank, double dt,
-                        const AircraftConfig& ac, const Terrain& terrain, const AltitudeLimits& top) {
+                        const AircraftConfig& ac, const Terrain& terrain, const AltitudeLimits& top, double floor) {
   if (!terrain.contains(from.x(), from.y()) || !terrain.contains(next.position.x(), next.position.y())) return INFINITY;
+  const double step = terrain.clearance(from, next.position).min_clearance_m;
+  if (step <= floor) return step;
   double best = -INFINITY;
   EscapePath path;
   for (double target : escapeTargets(bank, ac)) {
     escapePath(path, next, bank, target, dt, ac, terrain, top);
-    best = std::max(best, pathMargin(path, terrain));
+    best = std::max(best, pathMargin(path, terrain, std::max(floor, best)));
+    if (best >= step) break;  // the step itself bounds it
   }
-  return std::min(terrain.clearance(from, next.position).min_clearance_m, best);
+  return std::min(step, best);
 }
 
 }  // namespace
@@ -413,7 +433,7 @@ void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, 
   const EscapeStep* best = &candidates[0];
   double widest = -INFINITY;
   for (const EscapeStep& e : candidates) {
-    const double margin = stepEscapeMargin(state.position, e.next, e.bank_rad, dt, ac, terrain, top);
+    const double margin = stepEscapeMargin(state.position, e.next, e.bank_rad, dt, ac, terrain, top, widest);
     if (margin > widest) widest = margin, best = &e;
   }
   take(*best);
