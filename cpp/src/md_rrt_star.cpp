@@ -16,6 +16,7 @@
 #include <ompl/datastructures/NearestNeighborsGNATNoThreadSafety.h>
 #include <ompl/geometric/PathGeometric.h>
 
+#include "rfppo/angles.hpp"
 #include "rfppo/segment.hpp"
 #include "validate.hpp"
 
@@ -24,6 +25,38 @@ namespace ob = ompl::base;
 namespace rfppo {
 
 namespace {
+
+/// The heading change while rolling wings level from `bank` at max_roll_rate (a coordinated turn
+/// each step: g tan(bank) / V x dt).
+double rollOutTurn(double bank, double dt, const AircraftConfig& ac) {
+  const double roll = ac.max_roll_rate_rad_s * dt;
+  double turn = 0.0;
+  while (bank != 0.0) {
+    bank = bank > 0.0 ? std::max(0.0, bank - roll) : std::min(0.0, bank + roll);
+    turn += kGravity * std::tan(bank) / ac.cruise_speed_m_s * dt;
+  }
+  return turn;
+}
+
+/// The track a pursuit toward `bearing` asks for when the bank moves at most max_roll_rate x dt
+/// a step (from the bank of `turn_rate`): rolling out once the heading left is what the roll-out
+/// turns (rollOutTurn), else rolling toward the largest bank on the bearing's side; never past
+/// the bearing within the step.
+double pursuitTrack(double track, double bearing, double turn_rate, double dt, const AircraftConfig& ac) {
+  const double v = ac.cruise_speed_m_s;
+  const double bank = std::atan(v * turn_rate / kGravity);
+  const double roll = ac.max_roll_rate_rad_s * dt;
+  const double left = wrapAngle(bearing - track);
+  const double out = rollOutTurn(bank, dt, ac);
+  double next_bank;
+  if (left * bank > 0.0 && std::abs(left) <= std::abs(out))
+    next_bank = bank > 0.0 ? std::max(0.0, bank - roll) : std::min(0.0, bank + roll);
+  else
+    next_bank = bank + std::clamp(std::copysign(ac.max_bank_rad, left) - bank, -roll, roll);
+  double turn = kGravity * std::tan(next_bank) / v * dt;
+  if (turn * left > 0.0 && std::abs(turn) > std::abs(left)) turn = left;
+  return track + turn;
+}
 
 /// States on the map at least `min_clearance_m` above the terrain.
 ob::StateValidityCheckerFn clearanceChecker(std::shared_ptr<const Terrain> terrain, double min_clearance_m) {
@@ -326,7 +359,14 @@ MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& t
       e.reached = true;
       break;
     }
-    const Eigen::Vector3d unrestricted = s.position + d * (step_length / dist);
+    Eigen::Vector3d unrestricted = s.position + d * (step_length / dist);
+    if (aircraft_.max_roll_rate_rad_s > 0.0 && std::isfinite(s.turn_rate_rad_s)) {
+      // with a roll-rate limit, toward the heading that rolls out in time (no overshoot)
+      const double chi = pursuitTrack(s.track_rad, std::atan2(d.y(), d.x()), s.turn_rate_rad_s, config_.dt_s, aircraft_);
+      const double gamma = std::atan2(d.z(), d.head<2>().norm());
+      unrestricted = s.position + step_length * Eigen::Vector3d(std::cos(gamma) * std::cos(chi),
+                                                                std::cos(gamma) * std::sin(chi), std::sin(gamma));
+    }
     // the roll-rate limit from the bank of the step that led to s (as the flight's correction)
     const CorrectionResult c = kinematicCorrection({s.position, s.track_rad, s.climb_rad}, unrestricted, config_.dt_s,
                                                    aircraft_, nullptr, s.turn_rate_rad_s);
