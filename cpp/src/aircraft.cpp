@@ -107,19 +107,22 @@ DesiredAngles desiredAngles(const AircraftState& state, const Eigen::Vector3d& u
 }
 
 // Eq 8 (turn limit)
-LimitedAngle limitTurn(const AircraftState& state, double desired_track, double dt, const AircraftConfig& ac,
-                       double previous_turn_rate) {
+TurnRange turnRange(double dt, const AircraftConfig& ac, double previous_turn_rate) {
   const double max_turn = ac.maxTurnRate() * dt;
-  const double wanted_turn = wrapAngle(desired_track - state.track_rad);
-  if (!(ac.max_roll_rate_rad_s > 0.0) || !std::isfinite(previous_turn_rate))
-    return {std::clamp(wanted_turn, -max_turn, max_turn), std::abs(wanted_turn) > max_turn};
+  if (!(ac.max_roll_rate_rad_s > 0.0) || !std::isfinite(previous_turn_rate)) return {-max_turn, max_turn};
   // the bank may move by max_roll_rate x dt from the last step's
   const double v = ac.cruise_speed_m_s;
   const double bank = std::atan(v * previous_turn_rate / kGravity);
   const double roll = ac.max_roll_rate_rad_s * dt;
   auto turnAt = [&](double b) { return kGravity * std::tan(std::clamp(b, -ac.max_bank_rad, ac.max_bank_rad)) / v * dt; };
-  const double lo = std::max(-max_turn, turnAt(bank - roll)), hi = std::min(max_turn, turnAt(bank + roll));
-  return {std::clamp(wanted_turn, lo, hi), wanted_turn < lo || wanted_turn > hi};
+  return {std::max(-max_turn, turnAt(bank - roll)), std::min(max_turn, turnAt(bank + roll))};
+}
+
+LimitedAngle limitTurn(const AircraftState& state, double desired_track, double dt, const AircraftConfig& ac,
+                       double previous_turn_rate) {
+  const double wanted_turn = wrapAngle(desired_track - state.track_rad);
+  const TurnRange range = turnRange(dt, ac, previous_turn_rate);
+  return {std::clamp(wanted_turn, range.lo_rad, range.hi_rad), wanted_turn < range.lo_rad || wanted_turn > range.hi_rad};
 }
 
 // Eq 9 (climb limits)

@@ -183,7 +183,7 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
     if (scenario_.threats[k].motion.kind == MotionKind::Static && threatFunction(threats_now_[k], state_.position) > 1.01)
       guard_obstacles_.push_back(threats_now_[k]);
   const GuardedStep guarded =
-      keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain);
+      keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain, turn_rate_);
   if (guarded.intervened) {
     c.next = guarded.next;
     ++flight_.obstacle_guard_steps;

@@ -6,6 +6,8 @@
 #include <limits>
 #include <utility>
 
+#include "rfppo/angles.hpp"
+
 namespace rfppo {
 
 namespace {
@@ -38,18 +40,21 @@ double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vecto
 }
 
 bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatSample>& obstacles, double dt,
-                           const AircraftConfig& ac) {
-  const double max_turn = ac.maxTurnRate() * dt;
+                           const AircraftConfig& ac, double turn_rate) {
   const double horizon = std::min(kLongestEscape_s, kTwoPi / ac.maxTurnRate());  // one full circle
   const int steps = static_cast<int>(std::ceil(horizon / dt));
   if (!anyWithin(state.position, ac.cruise_speed_m_s * horizon, obstacles)) return true;
   for (double side : {1.0, -1.0, 0.0}) {  // hard left, hard right, straight; levelling off
     AircraftState s = state;
+    double rate = turn_rate;  // rolling into the turn (or out of it) at the roll rate
     bool clear = true;
     for (int k = 0; k < steps && clear; ++k) {
-      const AircraftState next = integrateStep(s, side * max_turn, levelOffClimb(s, dt, ac), dt, ac.cruise_speed_m_s);
+      const TurnRange range = turnRange(dt, ac, rate);
+      const double turn = side > 0 ? range.hi_rad : side < 0 ? range.lo_rad : std::clamp(0.0, range.lo_rad, range.hi_rad);
+      const AircraftState next = integrateStep(s, turn, levelOffClimb(s, dt, ac), dt, ac.cruise_speed_m_s);
       clear = obstacleFunctionAlongStep(s.position, next.position, obstacles) > kOutside;
       s = next;
+      rate = turn / dt;
     }
     if (clear) return true;
   }
@@ -67,7 +72,7 @@ std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftSt
   const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
   if (f <= kOutside) return {0, f};
   const double closeness = -(next.position - corrected.position).norm();
-  if (!escapeAvoidsObstacles(next, obstacles, dt, ac)) return {1, closeness};
+  if (!escapeAvoidsObstacles(next, obstacles, dt, ac, turn / dt)) return {1, closeness};
   // a terrain escape: the straight one, or with turning_escape a turning one from the step's bank
   const bool terrain_safe =
       !terrain || (terrain->clears(from.position, next.position, 0.0) &&
@@ -80,12 +85,15 @@ std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftSt
 
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt,
-                               const AircraftConfig& ac, const Terrain* terrain) {
+                               const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
   if (obstacles.empty()) return {corrected, false};
+  const double corrected_rate = wrapAngle(corrected.track_rad - from.track_rad) / dt;
   if (obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kOutside &&
-      escapeAvoidsObstacles(corrected, obstacles, dt, ac))
+      escapeAvoidsObstacles(corrected, obstacles, dt, ac, corrected_rate))
     return {corrected, false};
-  const double max_turn = ac.maxTurnRate() * dt;
+  // the turns of this step: within the turn-rate limit and the roll rate from the last step's bank
+  const TurnRange turns = turnRange(dt, ac, previous_turn_rate);
+  const double mid = 0.5 * (turns.lo_rad + turns.hi_rad), half = 0.5 * (turns.hi_rad - turns.lo_rad);
   const double floor = climbFloor(from, dt, ac);
   const double ceiling = std::max(floor, climbCeiling(from, dt, ac));
   // Candidates: a grid of turns and climbs, plus the escape manoeuvres' own first steps (turn
@@ -94,10 +102,11 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
   std::array<std::pair<double, double>, kTurns * kClimbs + 3> candidates;
   std::size_t n = 0;
   const double level_off = levelOffClimb(from, dt, ac);
-  for (double side : {1.0, -1.0, 0.0}) candidates[n++] = {side * max_turn, level_off};
+  for (double turn : {turns.hi_rad, turns.lo_rad, std::clamp(0.0, turns.lo_rad, turns.hi_rad)})
+    candidates[n++] = {turn, level_off};
   for (int i = 0; i < kTurns; ++i)
     for (int j = 0; j < kClimbs; ++j)
-      candidates[n++] = {max_turn * (2.0 * i / (kTurns - 1) - 1.0), floor + (ceiling - floor) * j / (kClimbs - 1)};
+      candidates[n++] = {mid + half * (2.0 * i / (kTurns - 1) - 1.0), floor + (ceiling - floor) * j / (kClimbs - 1)};
   struct Best {
     int rank = -1;
     double score = -std::numeric_limits<double>::infinity();

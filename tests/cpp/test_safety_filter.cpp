@@ -8,6 +8,7 @@
 
 #include "rfppo/angles.hpp"
 #include "rfppo/flight.hpp"
+#include "rfppo/obstacle_guard.hpp"
 #include "rfppo/safety_filter.hpp"
 #include "test_terrains.hpp"
 
@@ -212,4 +213,35 @@ TEST(SafetyFilter, TheLookAheadRollsNoFasterThanThePresetsRollRate) {
   }
   // The filter's margin and the look-ahead agree: the same path flown.
   EXPECT_EQ(predictedThreatMargin(s, st, {}, right, cfg, left_turn_rate), INFINITY);
+}
+
+TEST(ObstacleGuard, ItsStepsAndEscapesRollNoFasterThanThePresetsRollRate) {
+  // A C-130-class aircraft banked hard right flies at a static site ahead and to its left: the guard
+  // steps in, and its step may reverse the bank only by the roll rate (it reversed it at once).
+  const AircraftConfig ac = aircraftPreset("medium-transport");
+  const double dt = 1.0, v = ac.cruise_speed_m_s;
+  const double right_rate = -ac.maxTurnRate();  // banked at the limit, turning right
+  AircraftState from;
+  from.position = Eigen::Vector3d(0.0, 0.0, 1000.0);
+  from.track_rad = 0.0;
+  Threat site = Threat::make(Eigen::Vector3d(3500.0, -1500.0, 0.0), Eigen::Vector3d(2500.0, 2500.0, 8000.0),
+                             Eigen::Vector3d(1.0, 1.0, 2.0), 2000.0, 500.0, Motion::still(), 0.0, NAN);
+  const std::vector<ThreatSample> obstacles = {sampleThreat(site, 0.0)};
+  const AircraftState corrected = integrateStep(from, right_rate * dt, 0.0, dt, v);  // into the site
+  const GuardedStep g = keepOutOfObstacles(from, corrected, obstacles, dt, ac, nullptr, right_rate);
+  ASSERT_TRUE(g.intervened);
+  // what it did before it knew the last turn rate: the hard left turn at once, a bank change of 80 deg
+  const GuardedStep unlimited = keepOutOfObstacles(from, corrected, obstacles, dt, ac, nullptr);
+  ASSERT_TRUE(unlimited.intervened);
+  EXPECT_GT(wrapAngle(unlimited.next.track_rad - from.track_rad), turnRange(dt, ac, right_rate).hi_rad + 1e-6);
+  const double turn = wrapAngle(g.next.track_rad - from.track_rad);
+  const double bank_before = std::atan(v * right_rate / 9.80665), bank_after = std::atan(v * turn / dt / 9.80665);
+  EXPECT_LE(std::abs(bank_after - bank_before), ac.max_roll_rate_rad_s * dt + 1e-9);
+  const TurnRange range = turnRange(dt, ac, right_rate);
+  EXPECT_GE(turn, range.lo_rad - 1e-12);
+  EXPECT_LE(turn, range.hi_rad + 1e-12);
+  // without the last turn rate (unknown) the whole turn-rate range is open, as before
+  const TurnRange open = turnRange(dt, ac);
+  EXPECT_DOUBLE_EQ(open.hi_rad, ac.maxTurnRate() * dt);
+  EXPECT_LT(range.hi_rad, open.hi_rad);
 }

@@ -102,6 +102,16 @@ struct LimitedAngle {
   double value_rad;
   bool limited;
 };
+/// The heading changes one step may make: within the turn-rate limit and, with
+/// `previous_turn_rate_rad_s` (the last step's; NaN: unknown) and a max_roll_rate, a bank within
+/// max_roll_rate x dt of the last step's (tan(bank) = V chi_dot / g). Every manoeuvre of a step
+/// takes its turn from here (the correction, the obstacle guard).
+struct TurnRange {
+  double lo_rad, hi_rad;
+};
+TurnRange turnRange(double dt_s, const AircraftConfig& aircraft,
+                    double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
+
 /// With `previous_turn_rate_rad_s` (the last step's) and a max_roll_rate, the bank of the turn
 /// moves at most max_roll_rate x dt from the last step's bank (tan(bank) = V chi_dot / g).
 LimitedAngle limitTurn(const AircraftState& state, double desired_track_rad, double dt_s, const AircraftConfig& aircraft,

@@ -3,6 +3,7 @@
 // enter a static threat's obstacle (Eq 1's F < 1), but the aircraft lags them where its turn and climb
 // limits bind. When the corrected step would end inside an obstacle the aircraft perceives, or
 // cross one, the guard picks another step within the same limits. docs/model.md 2c.
+#include <limits>
 #include <vector>
 
 #include "rfppo/aircraft.hpp"
@@ -24,17 +25,22 @@ double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vecto
 double levelOffClimb(const AircraftState& state, double dt_s, const AircraftConfig& aircraft);
 
 /// True when one of the escape manoeuvres from `state` (turn hard left, hard right or fly
-/// straight, levelling off, for one full turning circle) keeps out of every obstacle.
+/// straight, levelling off, for one full turning circle; rolling from the bank of `turn_rate_rad_s`
+/// at the roll rate, NaN: unknown) keeps out of every obstacle.
 bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatSample>& obstacles, double dt_s,
-                           const AircraftConfig& aircraft);
+                           const AircraftConfig& aircraft,
+                           double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// `corrected` when it keeps out of every obstacle (`obstacles`: the perceived static threats)
 /// and keeps an escape (escapeAvoidsObstacles); else, of the steps within the turn and climb
 /// limits (a grid, and the escapes' own first steps), the one outside every obstacle that keeps
 /// an obstacle escape and a terrain escape, closest to `corrected` (dropping the terrain, then
 /// the escape condition when no candidate meets them; when none is outside, the largest F).
+/// The candidates' turns lie in turnRange (the roll rate from `previous_turn_rate_rad_s`, the last
+/// step's; NaN: unknown).
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt_s,
-                               const AircraftConfig& aircraft, const Terrain* terrain);
+                               const AircraftConfig& aircraft, const Terrain* terrain,
+                               double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace rfppo
