@@ -36,3 +36,15 @@ def test_the_env_draws_the_class_scenario_of_its_seed(pyrenees, preset):
     np.testing.assert_array_equal(flown.start, expected.start)
     assert [t.center.tolist() for t in flown.threats] == [t.center.tolist() for t in expected.threats]
     assert flown.sensor_range == expected.sensor_range and flown.aircraft.name == preset
+
+
+@pytest.mark.parametrize("preset", ["large-transport", "medium-transport"])
+def test_the_transport_training_presets_train_on_the_class_scenarios(preset):
+    from rfppo import train
+
+    cfg = train.make_config(f"terrain-following-{preset}")
+    settings = rfppo.Scenario.class_settings(preset)
+    assert cfg.env_config["aircraft"] == preset and cfg.env_config["threat_set"] == "air-defence"
+    assert cfg.env_config["site_turn_radius_m"] == settings["site_turn_radius_m"]
+    assert cfg.env_config["sensor_range_m"] == settings["site_sensor_range_m"]
+    assert cfg.init_from.endswith("policy.safetensors")  # fine-tuned from the paper preset's policy

@@ -172,6 +172,25 @@ PRESETS: dict[str, dict[str, Any]] = {
                  "num_minibatches": 64, "hidden": 64, "init_log_std": 0.0, "reward_scale": 0.1,
                  "key_points": False, "eval_every": 0, "ent_coef": 0.0, "anneal_lr": True},
 }
+
+
+def _transport_recipe(aircraft: str, total_steps: int) -> dict[str, Any]:
+    """The terrain-following recipe for a transport (issue 30, docs/model.md 2.2): its air-defence
+    sites (Scenario.generate's settings, spaced for its turn radius, perceived at 25 km), fine-tuned
+    from the paper preset's shipped policy (the same observation; a curriculum from the agile point)."""
+    from rfppo import _core
+    from rfppo.policy import shipped_policy_path
+
+    sites = _core.class_scenario_settings(_core.Aircraft.preset(aircraft))
+    recipe = {**PRESETS["terrain-following"], "total_steps": total_steps, "init_from": str(shipped_policy_path("paper"))}
+    recipe["env_config"] = {**PRESETS["terrain-following"]["env_config"], "aircraft": aircraft,
+                            "threat_set": sites["threat_set"], "site_turn_radius_m": sites["site_turn_radius_m"],
+                            "sensor_range_m": sites["site_sensor_range_m"]}
+    return recipe
+
+
+PRESETS["terrain-following-medium-transport"] = _transport_recipe("medium-transport", 4_000_000)
+PRESETS["terrain-following-large-transport"] = _transport_recipe("large-transport", 4_000_000)
 DEFAULT_PRESET = "shaped"
 PRESET_ALIASES = {"default": "shaped"}  # the name "shaped" had before: accepted on the command line and in code
 
