@@ -479,7 +479,7 @@ void bindPhysics(py::module_& m) {
            const AircraftConfig& aircraft) { return lowestProfile(ground, distance, clearance, aircraft); },
         py::arg("ground"), py::arg("distance"), py::arg("clearance"), py::arg("aircraft"),
         "The slope-limited lowest profile along a track under the aircraft's own climb and dive limits at each "
-        "altitude (rfppo/lowest_profile.hpp, docs/model.md 7.3).");
+        "altitude (rfppo/lowest_profile.hpp, docs/model.md 9.2).");
   m.def("class_scenario",
         [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const AircraftConfig& aircraft) {
           py::gil_scoped_release release;

@@ -1,5 +1,5 @@
 #pragma once
-// The achievable bound of terrain following (docs/model.md 7.3): the lowest altitude profile along
+// The achievable bound of terrain following (docs/model.md 9.2): the lowest altitude profile along
 // a horizontal track that keeps a clearance above the ground everywhere and climbs and descends
 // within the aircraft's own limits at each altitude. No planner flying that track can hold a band
 // around that clearance longer; the benchmark reads the fraction of the track it holds.
