@@ -262,7 +262,8 @@ struct Route {
 json planMdRrt(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
                const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const std::vector<Threat>& threats, Route& route) {
   MdRrtStar planner(terrain, aircraft, o.config);
-  planner.setQuery({start, std::atan2(goal.y() - start.y(), goal.x() - start.x()), 0.0}, 0.0, goal, threats);
+  // the start: straight and level (wings level: the first steps roll in at the roll rate)
+  planner.setQuery({start, std::atan2(goal.y() - start.y(), goal.x() - start.x()), 0.0}, 0.0, goal, threats, 0.0);
   double planning_time = 0.0;
   const auto status = planner.solveWithin(o.time_limit, 0, false, planning_time);
   if (status == ompl::base::PlannerStatus::INVALID_START) throw std::invalid_argument("the start is under the ground");

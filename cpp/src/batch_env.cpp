@@ -391,7 +391,8 @@ void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, doub
   if (config_.foresight_observation) {  // only the perceived threats, as the filter sees them
     std::vector<PredictedThreat> seen;
     sim.predictThreats(seen);
-    const ForesightMargins m = foresightMargins(sc, st, seen, config_.action.map(previous_action), config_.safety);
+    const ForesightMargins m =
+        foresightMargins(sc, st, seen, config_.action.map(previous_action), config_.safety, sim.lastTurnRate());
     put(m.keep_m / kForesightScaleM);  // +-infinity: clipped to the observation limit
     put(m.left_m / kForesightScaleM);
     put(m.right_m / kForesightScaleM);

@@ -209,8 +209,11 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
   } else {
     // Exact minimum clearance of the step; without a record, a cheap bound that proves the
     // step clear is enough.
+    // (the box's corners ordered: a westward or southward step read one cell and could pass a crest)
     const bool surely_clear =
-        !record_ && std::min(from.z(), to.z()) - terrain.maxHeightInBox(from.x(), to.x(), from.y(), to.y()) > 0.0;
+        !record_ && std::min(from.z(), to.z()) - terrain.maxHeightInBox(std::min(from.x(), to.x()), std::max(from.x(), to.x()),
+                                                                         std::min(from.y(), to.y()), std::max(from.y(), to.y())) >
+                        0.0;
     step_clearance = surely_clear ? INFINITY : terrain.clearance(from, to).min_clearance_m;
     if (step_clearance < 0.0) {
       flight_.status = FlightStatus::TerrainCollision;

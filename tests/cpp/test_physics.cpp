@@ -421,3 +421,29 @@ TEST(Flight, SameScenarioSameFlight) {
   EXPECT_THROW(three.step(FieldAction{NAN, 1, 1, 1}), std::invalid_argument);
   EXPECT_THROW(three.step(FieldAction{1, 0, 1, 1}), std::invalid_argument);
 }
+
+TEST(Flight, WithoutARecordAWestwardCollisionIsStillACollision) {
+  // The env's flights keep no record and prove a step clear by a box bound; the box's corners came
+  // in flight order, so a westward (or southward) step read one cell and flew through a crest
+  // narrower than a step. A crest one node wide on a 50 m grid, flown at from several start points.
+  const double res = 50.0;
+  const std::size_t n = 801;
+  std::vector<float> h(n * n, 0.0f);
+  for (std::size_t r = 0; r < n; ++r) h[r * n + 300] = 3000.0f;  // x = -5 km
+  const auto terrain = std::make_shared<Terrain>(GridSpec{-20000, -20000, res, n, n}, h, nullptr);
+  for (double direction : {-1.0, 1.0}) {  // west through the crest, and east from the other side
+    for (int offset = 0; offset < 8; ++offset) {
+      Scenario s;
+      s.terrain = terrain;
+      const double x0 = -5000.0 - direction * (1500.0 + 17.5 * offset);
+      s.start = Eigen::Vector3d(x0, 0.0, 1000.0);
+      s.goal = Eigen::Vector3d(x0 + direction * 12000.0, 0.0, 1000.0);
+      FlightSimulator recorded(s, true), unrecorded(s, false);
+      recorded.run({}, 200);
+      unrecorded.run({}, 200);
+      ASSERT_EQ(recorded.status(), FlightStatus::TerrainCollision) << direction << " " << offset;
+      EXPECT_EQ(unrecorded.status(), recorded.status()) << direction << " " << offset;
+      EXPECT_EQ(unrecorded.steps(), recorded.steps()) << direction << " " << offset;  // the same step
+    }
+  }
+}
