@@ -146,6 +146,8 @@ def main() -> int:
     parser.add_argument("--suites", default="pyrenees,maritime-alps,atacama-coast")
     parser.add_argument("--planners", default=",".join(PLANNERS))
     parser.add_argument("--jsbsim", type=int, default=0, metavar="N", help="fly the first N routes in JSBSim")
+    parser.add_argument("--jsbsim-planners", default="rfppo", help="the planners JSBSim flies (default: the flown "
+                        "system, the policy behind its filter)")
     parser.add_argument("--validation", type=int, metavar="SEED",
                         help="instead of the suites (test seeds), Scenario.generate on the bundled map from this "
                              "seed (validation seeds 900100-: for choosing a recipe, never the test seeds)")
@@ -174,8 +176,8 @@ def main() -> int:
                     for s in scenarios]
         r["straight_line_bound_in_band"] = float(np.mean(straight))
         if args.jsbsim:
-            for name, fl in flights.items():
-                r[name]["jsbsim"] = judge(fl, args.jsbsim)
+            for name in [p for p in args.jsbsim_planners.split(",") if p in flights]:
+                r[name]["jsbsim"] = judge(flights[name], args.jsbsim)
         r["must_show"] = must_show(args.aircraft, r)
         r["wall_time_s"] = round(time.perf_counter() - t0, 1)
         result["suites"][name] = r
