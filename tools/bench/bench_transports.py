@@ -131,6 +131,8 @@ def must_show(aircraft: str, r: dict) -> dict:
             out["exposure_le_ifds"] = p["exposure"] <= ifds["exposure"]
             out["path_le_1.10_ifds"] = (p.get("path_median_vs_ifds") or 9.0) <= 1.10
             out["smoothness_le_ifds"] = p["smoothness"] <= ifds["smoothness"]
+    if p and "jsbsim" in p:
+        out["jsbsim_flyable_ge_95pct"] = p["jsbsim"]["flyable"] >= 0.95
     if "ifds-filtered" in r:
         out["ifds_filtered_no_terrain_collisions"] = r["ifds-filtered"]["terrain_collisions"] == 0
     if bare:
