@@ -150,8 +150,19 @@ Eigen::Vector3d toMetric(const Terrain& t, const std::vector<double>& v, bool me
   return p;
 }
 
-std::vector<Threat> readThreats(const std::string& path, const Terrain& t) {
+/// The threats file's text, read within its bound and checked as far as it can be without the
+/// terrain: a bad file is refused before the DEM is loaded.
+std::string readThreatsText(const std::string& path) {
   const std::string text = readBoundedFile(path, kMaxThreatsFileBytes, "threats file");
+  try {
+    checkThreatsJson(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("'" + path + "': " + e.what());
+  }
+  return text;
+}
+
+std::vector<Threat> readThreats(const std::string& path, const std::string& text, const Terrain& t) {
   try {
     return threatsFromJson(text, &t);
   } catch (const std::invalid_argument& e) {
@@ -456,6 +467,7 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
                                     pilot->policy().aircraft + "', not --aircraft " + o.aircraft);
     }
+    const std::string threats_text = o.threats_path.empty() ? "" : readThreatsText(o.threats_path);
     DemLoadConfig dc;
     dc.resolution_m = o.resolution;
     auto terrain = std::make_shared<Terrain>(loadDem(o.dems, dc));
@@ -465,7 +477,8 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("geographic outputs need a DEM with a geographic frame");
     const Eigen::Vector3d start = toMetric(*terrain, numbers(o.start_text, 3, "--start"), o.metric, o.agl, "start");
     const Eigen::Vector3d goal = toMetric(*terrain, numbers(o.goal_text, 3, "--goal"), o.metric, o.agl, "goal");
-    const std::vector<Threat> threats = o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, *terrain);
+    const std::vector<Threat> threats =
+        o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, threats_text, *terrain);
     AircraftConfig aircraft = aircraftPreset(o.aircraft);
     if (o.speed && *o.speed != aircraft.cruise_speed_m_s) aircraft.cruise_speed_m_s = *o.speed, aircraft.preset = "custom";
     aircraft.min_clearance_m = o.config.min_clearance_m;

@@ -101,14 +101,28 @@ Threat threatFromJson(const std::string& text, const Terrain* terrain, std::size
   return fromJson(detail::parseJson(text, "threat " + std::to_string(index)), terrain, index);
 }
 
-std::vector<Threat> threatsFromJson(const std::string& text, const Terrain* terrain) {
+namespace {
+
+/// The threats' list of the document (moved out, not copied: a copy recurses through the value).
+json threatList(const std::string& text) {
   json j = detail::parseJson(text, "the threats JSON");
   if (j.is_object() && j.contains("threats")) {
-    json list = std::move(j["threats"]);  // moved, not copied: a copy recurses through the value
+    json list = std::move(j["threats"]);
     j = std::move(list);
   }
   if (!j.is_array()) throw std::invalid_argument("threats must be a list (or an object with \"threats\")");
   if (j.size() > 10000) throw std::invalid_argument("more than 10000 threats");
+  for (std::size_t k = 0; k < j.size(); ++k)
+    if (!j[k].is_object()) throw std::invalid_argument("threat " + std::to_string(k) + " must be an object");
+  return j;
+}
+
+}  // namespace
+
+void checkThreatsJson(const std::string& text) { threatList(text); }
+
+std::vector<Threat> threatsFromJson(const std::string& text, const Terrain* terrain) {
+  const json j = threatList(text);
   std::vector<Threat> out;
   for (std::size_t k = 0; k < j.size(); ++k) out.push_back(fromJson(j[k], terrain, k));
   return out;

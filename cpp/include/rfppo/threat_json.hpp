@@ -20,6 +20,11 @@ namespace rfppo {
 Threat threatFromJson(const std::string& text, const Terrain* terrain, std::size_t index = 0);
 /// A list of threats (or an object with "threats": [...]), at most 10000.
 std::vector<Threat> threatsFromJson(const std::string& text, const Terrain* terrain);
+
+/// The checks of threatsFromJson that need no terrain — valid JSON within the nesting bound, a
+/// list (or an object with "threats") of at most 10 000 objects — so that a reader can refuse a
+/// bad file before loading a DEM. Throws std::invalid_argument like threatsFromJson.
+void checkThreatsJson(const std::string& text);
 /// The JSON object of a threat (metric centre), read back exactly by threatFromJson.
 std::string threatToJson(const Threat& threat);
 
