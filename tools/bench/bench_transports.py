@@ -51,7 +51,7 @@ def flown_limits(flight, aircraft) -> dict:
     d = np.diff(p, axis=0)
     horizontal = np.linalg.norm(d[:, :2], axis=1)
     gamma = np.arctan2(d[:, 2], horizontal)
-    chi = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    chi = np.unwrap(np.asarray(flight.track_angles, dtype=np.float64))[: len(gamma)]  # the state's track (exact)
     dt = float(flight.scenario.dt)
     v = aircraft.cruise_speed
     start = p[:-1, 2]  # the model applies the limits of the step's start altitude (Eq 9, limitsAt)
