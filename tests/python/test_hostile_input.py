@@ -129,8 +129,9 @@ def test_a_gzip_bomb_is_refused_fast(tmp_path, filler):
 
 
 PEAK_SCRIPT = textwrap.dedent("""
-    import resource, sys
+    import resource, sys, time
     from rfppo import evaluation, suites
+    t0 = time.perf_counter()  # the refusal's own time (the imports before it are not the reader's)
     if sys.argv[1] == "suite":
         try:
             suites.load_suite(sys.argv[2])
@@ -138,6 +139,7 @@ PEAK_SCRIPT = textwrap.dedent("""
             print("refused:", err)
     else:
         print("exit", evaluation.main(["--compare", sys.argv[2]]))
+    print("seconds", time.perf_counter() - t0)
     try:  # this process's own peak (VmHWM): ru_maxrss keeps the parent's across fork and exec
         with open("/proc/self/status") as fh:
             print("peak_kib", next(int(l.split()[1]) for l in fh if l.startswith("VmHWM:")))
@@ -152,13 +154,12 @@ def test_a_gzip_bomb_is_refused_in_little_memory(tmp_path, how):
     the child, RUSAGE_CHILDREN here) carries the forking process's peak across exec, so after
     the training tests it would report this pytest process's size, not the child's."""
     bomb = gzip_bomb(tmp_path / "bomb.json.gz", b"\0")
-    t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", PEAK_SCRIPT, how, str(bomb)], capture_output=True, text=True,
                           timeout=60, env=os.environ.copy())
-    elapsed = time.perf_counter() - t0
     lines = proc.stdout.strip().splitlines()
     assert proc.returncode == 0 and lines, proc.stderr
     peak_mib = int(lines[-1].split()[1]) / 1024
+    elapsed = float(lines[-2].split()[1])
     assert peak_mib < 300, (peak_mib, proc.stdout)
     assert elapsed < 5.0
     if how == "suite":

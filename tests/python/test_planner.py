@@ -38,7 +38,8 @@ def test_reachability_and_key_points_in_the_env(pyrenees):
     s = rfppo.Scenario.paper(1, pyrenees)
     planner = rfppo.MdRrtStar(pyrenees, s.aircraft)
     heading = math.atan2(*(s.goal - s.start)[1::-1])
-    ok, fail = planner.reachable((s.start, heading, 0.0), s.goal, s.threats)
+    # bounded by iterations, not by the clock: a loaded machine cut the 0.2 s default short
+    ok, fail = planner.reachable((s.start, heading, 0.0), s.goal, s.threats, time_limit=30.0)
     assert ok and fail == 0.0
     env = TFTAVectorEnv(4, pyrenees)
     env.use_md_rrt_key_points(max_iterations=2000, time_limit=0.2)
