@@ -79,8 +79,9 @@ def test_the_shipped_policies_are_picked_by_aircraft():
     large = PolicyController.load(aircraft="large-transport")
     assert large.aircraft == "large-transport" and large.source.endswith("policy-large-transport.safetensors")
     assert large.env_config.aircraft == "large-transport"
-    with pytest.raises(FileNotFoundError, match="no shipped policy for aircraft 'medium-transport'"):
-        PolicyController.load(aircraft="medium-transport")
+    medium = PolicyController.load(aircraft="medium-transport")
+    assert medium.aircraft == "medium-transport" and medium.source.endswith("policy-medium-transport.safetensors")
+    assert medium.policy.env_config["threat_set"] == "air-defence"  # trained among its class's sites
     with pytest.raises(ValueError, match="unknown aircraft preset 'b52'"):
         PolicyController.load(aircraft="b52")
     flight = simulate(Scenario.paper(1000001, aircraft="large-transport"), large)
