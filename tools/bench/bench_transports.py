@@ -178,8 +178,8 @@ def main() -> int:
                     for s in scenarios]
         r["straight_line_bound_in_band"] = float(np.mean(straight))
         if args.jsbsim:
-            for name in [p for p in args.jsbsim_planners.split(",") if p in flights]:
-                r[name]["jsbsim"] = judge(flights[name], args.jsbsim)
+            for planner in [p for p in args.jsbsim_planners.split(",") if p in flights]:
+                r[planner]["jsbsim"] = judge(flights[planner], args.jsbsim)
         r["must_show"] = must_show(args.aircraft, r)
         r["wall_time_s"] = round(time.perf_counter() - t0, 1)
         result["suites"][name] = r
