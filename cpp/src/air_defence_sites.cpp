@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "uniform_draw.hpp"
+
 namespace rfppo {
 
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {  // 53 random bits: the same on every library
-  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
+using detail::uniform;
 
 /// The site's mean position: its patrol circle's centre, or where it stands.
 Eigen::Vector2d siteCentre(const Threat& site) {

@@ -5,6 +5,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "uniform_draw.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -75,14 +76,7 @@ std::size_t Scenario::stepLimit() const {
   return std::min<std::size_t>(kMaxSteps, static_cast<std::size_t>(std::ceil(3.0 * straight_time / dt_s)) + 10);
 }
 
-namespace {
-
-/// Uniform double in [lo, hi) from 53 random bits (the same on every standard library).
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
-
-}  // namespace
+using detail::uniform;
 
 const SettingTable<PaperScenarioConfig>& paperScenarioSettings() {
   using C = PaperScenarioConfig;

@@ -27,5 +27,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def write_text_atomically(path: str | os.PathLike, text: str) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    """A text file written as checkpoints are (checkpoint.atomic_write_bytes)."""
+    from rfppo.checkpoint import atomic_write_bytes
+
+    if Path(path).is_dir():
+        raise ValueError(f"cannot write '{path}': it is a directory")
+    atomic_write_bytes(path, text.encode("utf-8"))

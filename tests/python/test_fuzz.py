@@ -494,3 +494,42 @@ def test_found_goal_above_the_ceiling(planner):
 def test_found_absurd_cruise_speed(flat):
     with pytest.raises(ValueError, match="cruise speed"):
         rfppo.Aircraft(cruise_speed=1.3407807929942597e154)
+
+
+# ---------------------------------------------------------------------- suite and result files
+
+
+def _suite_bytes() -> bytes:
+    from rfppo import suites
+
+    return (suites.DATA_DIR / "pyrenees-medium-transport.json.gz").read_bytes()
+
+
+@given(edits=st.lists(st.tuples(st.integers(0, 10**9), st.integers(0, 255), st.sampled_from(["set", "cut", "dup"])),
+                      min_size=1, max_size=6),
+       layer=st.sampled_from(["compressed", "json"]))
+def test_suite_and_result_readers_load_or_refuse_any_corruption(tmp_path_factory, edits, layer):
+    """A suite (or a result file: the same bounded reader) with bytes changed, cut or repeated,
+    in the gzip stream or in its JSON: it loads, or is refused with a ValueError naming the file."""
+    import gzip
+
+    from rfppo import suites
+
+    raw = _suite_bytes() if layer == "compressed" else bytearray(gzip.decompress(_suite_bytes()))
+    data = bytearray(raw)
+    for at, value, how in edits:
+        k = at % max(len(data), 1)
+        if how == "set" and data:
+            data[k] = value
+        elif how == "cut":
+            del data[k:k + 1 + value]
+        else:
+            data[k:k] = data[k:k + 1 + value]
+    folder = tmp_path_factory.mktemp("suite")
+    path = folder / "corrupt.json.gz"
+    path.write_bytes(bytes(data) if layer == "compressed" else gzip.compress(bytes(data)))
+    for reader in (suites.load_suite, suites.load_result):
+        try:
+            reader(str(path))
+        except ValueError as err:
+            assert "corrupt.json.gz" in str(err), err
