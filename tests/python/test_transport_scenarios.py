@@ -48,3 +48,17 @@ def test_the_transport_training_presets_train_on_the_class_scenarios(preset):
     assert cfg.env_config["site_turn_radius_m"] == settings["site_turn_radius_m"]
     assert cfg.env_config["sensor_range_m"] == settings["site_sensor_range_m"]
     assert cfg.init_from.endswith("policy.safetensors")  # fine-tuned from the paper preset's policy
+
+
+def test_bad_input_to_the_class_generator_and_the_bound_is_refused_by_name(pyrenees):
+    with pytest.raises(ValueError, match="seed must be >= 0"):
+        rfppo.Scenario.generate(-1, pyrenees, "medium-transport")
+    with pytest.raises(ValueError, match="b52"):
+        rfppo.Scenario.generate(1, pyrenees, "b52")
+    with pytest.raises(ValueError, match="site_engagement_max_m"):
+        rfppo.Scenario.paper(1, pyrenees, threat_set="air-defence", site_engagement_min_m=3000.0,
+                             site_engagement_max_m=2000.0)
+    with pytest.raises(ValueError, match="threat_set"):
+        rfppo.Scenario.paper(1, pyrenees, threat_set="sam")
+    with pytest.raises(ValueError, match="distances must not decrease"):
+        rfppo._core.lowest_profile([0.0, 0.0], [10.0, 0.0], 500.0, rfppo.Aircraft())
