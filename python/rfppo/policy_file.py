@@ -48,13 +48,13 @@ def _actor_layers(actor_state: dict[str, Any]) -> list[tuple[np.ndarray, np.ndar
 
 def policy_from_checkpoint(payload: dict[str, Any], source: str = "<checkpoint>") -> _core.PolicyFile:
     """The policy of a training checkpoint of the rfppo env (its actor, statistics, env settings)."""
-    from rfppo.envs import EnvConfig
+    from rfppo.envs import ENV_ID, EnvConfig
 
     cfg = payload["config"]
     if not isinstance(cfg, dict):
         raise ValueError(f"'{source}': the field 'config' is a {type(cfg).__name__}, not a mapping of settings")
-    if cfg.get("env_id") != "rfppo/TFTA-v0":
-        raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r:.80}, not rfppo/TFTA-v0")
+    if cfg.get("env_id") != ENV_ID:
+        raise ValueError(f"'{source}' was trained on {cfg.get('env_id')!r:.80}, not {ENV_ID}")
     try:
         env = EnvConfig.from_kwargs(**cfg.get("env_config", {}))
         rms = payload["obs_rms"]

@@ -13,6 +13,7 @@ import pytest
 
 import rfppo
 from rfppo import checkpoint, train
+from rfppo.envs import ENV_ID
 
 DATA = Path(__file__).parent.parent / "data"
 
@@ -37,7 +38,7 @@ def _hostile_files(tmp_path: Path) -> list[tuple[Path, Path]]:
         marker = tmp_path / f"ran_{kind}"
         path = tmp_path / f"hostile_{kind}" / "checkpoint.pt"
         path.parent.mkdir()
-        payload = {"format": "rfppo-checkpoint/2", "config": {"env_id": "rfppo/TFTA-v0"}, "code": _RunsCode(marker)}
+        payload = {"format": "rfppo-checkpoint/2", "config": {"env_id": ENV_ID}, "code": _RunsCode(marker)}
         if kind == "torch":
             torch.save(payload, path)
         else:

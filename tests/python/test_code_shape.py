@@ -83,3 +83,14 @@ def test_the_import_graph_follows_the_subpackages():
     b = ast.parse("def f():\n    from rfppo.train import a")
     modules = {"train.a": a, "train.b": b, "train": ast.parse("")}
     assert _imports(a, modules) == {"train.b"} and _imports(b, modules) == {"train.a"}
+
+
+REPO = PACKAGE.parents[1]
+
+
+def test_the_env_id_is_written_once():
+    """Every Python file of the repository names the env by rfppo.envs.ENV_ID, not by its literal."""
+    literal = "rfppo/" + "TFTA-v0"  # (split, so that this file does not hold it)
+    holders = [str(p.relative_to(REPO)) for folder in ("python", "tools", "tests", "examples")
+               for p in sorted((REPO / folder).rglob("*.py")) if literal in p.read_text(encoding="utf-8")]
+    assert holders == ["python/rfppo/envs.py"]

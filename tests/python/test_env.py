@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 import rfppo
-from rfppo.envs import TFTAEnv, TFTAVectorEnv
+from rfppo.envs import ENV_ID, TFTAEnv, TFTAVectorEnv
 
 
 @pytest.fixture(scope="module")
@@ -28,9 +28,9 @@ def test_check_env_passes(pyrenees):
 
 
 def test_make_and_make_vec(pyrenees):
-    env = gym.make("rfppo/TFTA-v0", terrain=pyrenees, threat_slots=2)
+    env = gym.make(ENV_ID, terrain=pyrenees, threat_slots=2)
     assert env.observation_space.shape == (13 + 5 + 2 * 8 + 4,)
-    venv = gym.make_vec("rfppo/TFTA-v0", num_envs=3, vectorization_mode="vector_entry_point", terrain=pyrenees)
+    venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", terrain=pyrenees)
     assert isinstance(venv, gym.vector.VectorEnv) and isinstance(venv.unwrapped, TFTAVectorEnv)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     obs, _ = venv.reset(seed=0)

@@ -19,6 +19,7 @@ import pytest
 
 import rfppo
 from rfppo import checkpoint, evaluation, paper_figures, safe_io, suites, train
+from rfppo.envs import ENV_ID
 
 SEEDS = (1_000_000, 1_000_001)
 
@@ -312,10 +313,10 @@ def test_a_corrupt_checkpoint_says_what_is_wrong_and_only_a_pickle_is_called_one
 
 @pytest.mark.parametrize("payload, words", [
     ({"config": []}, ["the field 'config' is a list"]),
-    ({"config": {"env_id": "rfppo/TFTA-v0"}}, ["the policy lacks the field 'obs_rms'"]),
-    ({"config": {"env_id": "rfppo/TFTA-v0"}, "obs_rms": {"mean": [0.0], "var": [1.0]}, "actor": {"body.x.weight": 1}},
+    ({"config": {"env_id": ENV_ID}}, ["the policy lacks the field 'obs_rms'"]),
+    ({"config": {"env_id": ENV_ID}, "obs_rms": {"mean": [0.0], "var": [1.0]}, "actor": {"body.x.weight": 1}},
      ["the policy's fields do not fit"]),
-    ({"config": {"env_id": "rfppo/TFTA-v0", "env_config": {"bogus": 1}}, "obs_rms": {}, "actor": {}}, ["bogus"]),
+    ({"config": {"env_id": ENV_ID, "env_config": {"bogus": 1}}, "obs_rms": {}, "actor": {}}, ["bogus"]),
 ])
 def test_a_checkpoint_whose_policy_does_not_fit_is_one_value_error(payload, words):
     from rfppo.policy_file import policy_from_checkpoint
