@@ -52,7 +52,12 @@ add_library(rfppo_core STATIC
   cpp/src/flight.cpp
   cpp/src/safety_filter.cpp
   cpp/src/reward.cpp
+  cpp/src/action_map.cpp
+  cpp/src/env_config.cpp
+  cpp/src/observation.cpp
+  cpp/src/reward_assembly.cpp
   cpp/src/batch_env.cpp
+  cpp/src/episode_replay.cpp
   cpp/src/dense_network.cpp
   cpp/src/gaussian_policy.cpp
   cpp/src/policy_file.cpp

@@ -31,7 +31,7 @@ COLLISIONS = (EpisodeStatus.TERRAIN_COLLISION, EpisodeStatus.THREAT_COLLISION)
 
 EnvConfig = settings.make_dataclass(
     "EnvConfig", _core.env_config_settings(), "Every setting of the environment, with SI defaults (degrees where "
-    "the name says so); made from the C++ table (envConfigSettings in cpp/src/batch_env.cpp).", __name__, "env config")
+    "the name says so); made from the C++ table (envConfigSettings in cpp/src/env_config.cpp).", __name__, "env config")
 
 
 def _terrain(terrain: Terrain | str | Sequence[str] | None) -> Terrain:

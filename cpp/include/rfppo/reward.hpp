@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 
 #include "rfppo/flight.hpp"
+#include "rfppo/reward_terms.hpp"
 
 namespace rfppo {
 
@@ -93,12 +94,6 @@ double threatVolumeDistance(double F, double r_obs_m, double r_threaten_m);
 /// The terminal reward of an episode that ended with `status`: goal_reward, crash_reward for a
 /// collision or leaving the map, else 0.
 double terminalReward(FlightStatus status, const RewardConfig& config);
-
-/// The unweighted terms of one step.
-struct RewardTerms {
-  double r_h = 0, r_obs = 0, r_p = 0, r_rrt = 0, r_terminal = 0, r_shaping = 0, r_band = 0, r_exposure = 0, r_margin = 0,
-         r_shield = 0;
-};
 
 /// Shielded training (ours, docs/model.md 6.5): -1 on a step the safety filter replaced, else 0.
 double shieldPenalty(bool filter_intervened);
