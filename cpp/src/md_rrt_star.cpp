@@ -58,15 +58,29 @@ double pursuitTrack(double track, double bearing, double turn_rate, double dt, c
   return track + turn;
 }
 
-/// States on the map at least `min_clearance_m` above the terrain.
+/// OMPL's state validity: the motion validator's, at `min_clearance_m`.
 ob::StateValidityCheckerFn clearanceChecker(std::shared_ptr<const Terrain> terrain, double min_clearance_m) {
   return [terrain, min_clearance_m](const ob::State* s) {
     const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
-    const double x = v->values[0], y = v->values[1], z = v->values[2];
-    return terrain->contains(x, y) && z - terrain->heightClamped(x, y) >= min_clearance_m;
+    return MdRrtMotionValidator::stateValid(*terrain, {v->values[0], v->values[1], v->values[2]}, min_clearance_m);
   };
 }
 }  // namespace
+
+bool MdRrtMotionValidator::stateValid(const Terrain& terrain, const Eigen::Vector3d& p, double clearance_m) {
+  return terrain.contains(p.x(), p.y()) && p.z() - terrain.heightClamped(p.x(), p.y()) >= clearance_m;
+}
+
+bool MdRrtMotionValidator::stepValid(const PathPoint& a, const PathPoint& b) const {
+  if (!terrain_.contains(b.position.x(), b.position.y())) return false;
+  if (!terrain_.clears(a.position, b.position, config_.min_clearance_m)) return false;
+  for (const Threat& th : threats_) {
+    // At the predicted position mid-step, or where the threat was when planning began.
+    const Eigen::Vector3d c = th.centerAt(config_.predict_threats ? 0.5 * (a.time_s + b.time_s) : start_time_s_);
+    if (segmentPointDistance(a.position, b.position, c) < th.r_obs_m + config_.threat_margin_m) return false;
+  }
+  return true;
+}
 
 
 const SettingTable<MdRrtStarConfig>& mdRrtStarSettings() {
@@ -335,22 +349,11 @@ void MdRrtStar::prune() {
   }
 }
 
-bool MdRrtStar::stepValid(const PathPoint& a, const PathPoint& b) const {
-  const Terrain& t = *terrain_;
-  if (!t.contains(b.position.x(), b.position.y())) return false;
-  if (!t.clears(a.position, b.position, config_.min_clearance_m)) return false;
-  for (const Threat& th : threats_) {
-    // At the predicted position mid-step, or where the threat was when planning began.
-    const Eigen::Vector3d c = th.centerAt(config_.predict_threats ? 0.5 * (a.time_s + b.time_s) : start_time_);
-    if (segmentPointDistance(a.position, b.position, c) < th.r_obs_m + config_.threat_margin_m) return false;
-  }
-  return true;
-}
-
 MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const {
   Edge e;
   const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
   const double tolerance = 0.75 * step_length;
+  const MdRrtMotionValidator valid = validator();
   PathPoint s = from;
   for (int k = 0; k < steps; ++k) {
     const Eigen::Vector3d d = target - s.position;
@@ -372,7 +375,7 @@ MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& t
                                                    aircraft_, nullptr, s.turn_rate_rad_s);
     const PathPoint next{c.next.position, c.next.track_rad, c.next.climb_rad, s.time_s + config_.dt_s,
                          c.turn_rad / config_.dt_s};
-    if (!stepValid(s, next)) break;
+    if (!valid.stepValid(s, next)) break;
     e.cost += segmentCost(s, next);
     e.states.push_back(next);
     s = next;
@@ -446,115 +449,23 @@ ob::PlannerStatus MdRrtStar::solveWithin(double time_limit_s, std::size_t max_it
 ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
   if (!query_set_) throw std::logic_error("MdRrtStar::solve before setQuery");
   checkValidity();
-  const Terrain& t = *terrain_;
-  if (!t.contains(start_.position.x(), start_.position.y()) ||
-      start_.position.z() - t.heightClamped(start_.position.x(), start_.position.y()) < 0.0)
-    return ob::PlannerStatus::INVALID_START;
-  if (!t.contains(goal_.x(), goal_.y()) || goal_.z() < t.heightClamped(goal_.x(), goal_.y()))
-    return ob::PlannerStatus::INVALID_GOAL;
+  const ob::PlannerStatus ends = checkQueryEnds();
+  if (ends != ob::PlannerStatus::UNKNOWN) return ends;
   const auto t0 = std::chrono::steady_clock::now();
-  if (live_ == 0) {
-    Node* root = newNode();
-    root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_, start_turn_rate_};
-    root->key = root->state.position;
-    nn_->add(root);
-    updateSolution(root);
-  }
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
-  // extension length: steer_steps, or a share of the start-goal distance on long routes
-  const int steer_steps = std::max(config_.steer_steps,
-      static_cast<int>(std::ceil(config_.steer_route_fraction * (goal_ - start_.position).head<2>().norm() / step_length)));
-  const double range = steer_steps * step_length;
+  if (live_ == 0) plantRoot();
+  const int steer_steps = extensionSteps();
+  const double range = steer_steps * (aircraft_.cruise_speed_m_s * config_.dt_s);
   const double near_radius = config_.rewire_radius_factor * range;
-  Node query;
-  std::vector<Node*> near;
-  std::vector<const Node*> ancestors;
-  std::vector<Refly> refly;
+  GrowScratch scratch;
   while (!ptc) {
     if (live_ >= config_.max_nodes) {  // full: make room by pruning, else stop
       if (config_.prune && best_goal_) prune();
       if (live_ >= config_.max_nodes) break;
     }
     ++iterations_;
-    query.key = sample();
-    Node* nearest = nn_->nearest(&query);
-    Edge edge = steer(nearest->state, query.key, steer_steps);
-    if (edge.states.empty()) continue;
-    const PathPoint end = edge.states.back();
-    // A state the tree already holds (the same node flown the same way again) adds nothing, and
-    // piles of identical points make the GNAT's splits recurse without end: skip it.
-    if (occupied(end.position, nullptr)) continue;
-
-    // ChooseParent: the cheapest near node whose flown edge reaches the new state (from the
-    // first solution on when rewire_after_first: plain RRT finds a first path fastest).
-    Node* parent = nearest;
-    double best = nearest->cost + edge.cost;
-    query.key = end.position;
-    near.clear();
-    if (!config_.rewire_after_first || best_goal_) nn_->nearestR(&query, near_radius, near);
-    std::sort(near.begin(), near.end(), [&](Node* a, Node* b) {
-      return a->cost + (a->state.position - end.position).norm() < b->cost + (b->state.position - end.position).norm();
-    });
-    int tried = 0;
-    for (Node* x : near) {
-      if (x == nearest) continue;
-      if (tried >= config_.max_parent_candidates) break;
-      const double dist = (x->state.position - end.position).head<2>().norm();
-      if (x->cost + dist >= best) continue;
-      ++tried;
-      Edge alt = steer(x->state, end.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
-      if (alt.reached && !alt.states.empty() && x->cost + alt.cost < best) {
-        best = x->cost + alt.cost;
-        parent = x;
-        edge = std::move(alt);
-      }
-    }
-    // ChooseParent's edge may end elsewhere
-    if (parent != nearest && occupied(edge.states.back().position, nullptr))
-      continue;
-    Node* node = newNode();
-    node->state = edge.states.back();
-    node->cost = best;
-    node->parent = parent;
-    node->edge = std::move(edge.states);
-    parent->children.push_back(node);
-    node->key = node->state.position;
-    nn_->add(node);
-
-    // Rewire: a near node gets the new node as its parent when the flown edge reaching it is
-    // cheaper; it then becomes the edge's arrival state (within the arrival tolerance of its old
-    // position). A node with children is rewired only when its whole subtree (at most
-    // rewire_subtree_limit nodes) can be flown again from the new states — each child edge
-    // re-flown toward the child's old position, re-timed and re-checked — with no node's cost
-    // rising; an edge that cannot be flown is never used.
-    if (!near.empty()) {
-      ancestors.clear();
-      for (const Node* a = node->parent; a; a = a->parent) ancestors.push_back(a);
-      std::sort(ancestors.begin(), ancestors.end());
-    }
-    for (Node* x : near) {
-      if (x == parent || x == node || !x->parent) continue;
-      if (!x->children.empty() && (config_.rewire_subtree_limit == 0 ||
-                                   std::binary_search(ancestors.begin(), ancestors.end(), x)))
-        continue;  // (an ancestor of the new node cannot become its child)
-      const double dist = (x->state.position - node->state.position).head<2>().norm();
-      if (node->cost + dist >= x->cost) continue;
-      Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
-      if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
-      if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
-      if (occupied(alt.states.back().position, x)) continue;  // never onto another node
-      if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), refly)) continue;
-      auto& siblings = x->parent->children;
-      siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
-      x->parent = node;
-      node->children.push_back(x);
-      for (Refly& r : refly) {  // (the nodes keep their keys in the nearest-neighbour structure)
-        r.node->state = r.edge.back();
-        r.node->cost = r.cost;
-        r.node->edge = std::move(r.edge);
-        updateSolution(r.node);
-      }
-    }
+    Node* node = growTree(steer_steps, near_radius, scratch);
+    if (!node) continue;
+    rewire(node, scratch);
     updateSolution(node);
     if (config_.prune && best_goal_ && best_goal_->cost < 0.99 * pruned_at_cost_) prune();
     if (best_goal_ && first_solution_s_ < 0) {
@@ -562,6 +473,123 @@ ob::PlannerStatus MdRrtStar::solve(const ob::PlannerTerminationCondition& ptc) {
       first_solution_iterations_ = iterations_;
     }
   }
+  return reportSolution();
+}
+
+ob::PlannerStatus MdRrtStar::checkQueryEnds() const {
+  const MdRrtMotionValidator valid = validator();
+  if (!valid.endpointValid(start_.position)) return ob::PlannerStatus::INVALID_START;
+  if (!valid.endpointValid(goal_)) return ob::PlannerStatus::INVALID_GOAL;
+  return ob::PlannerStatus::UNKNOWN;
+}
+
+void MdRrtStar::plantRoot() {
+  Node* root = newNode();
+  root->state = {start_.position, start_.track_rad, start_.climb_rad, start_time_, start_turn_rate_};
+  root->key = root->state.position;
+  nn_->add(root);
+  updateSolution(root);
+}
+
+int MdRrtStar::extensionSteps() const {
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  return std::max(config_.steer_steps,
+                  static_cast<int>(std::ceil(config_.steer_route_fraction *
+                                             (goal_ - start_.position).head<2>().norm() / step_length)));
+}
+
+MdRrtStar::Node* MdRrtStar::growTree(int steer_steps, double near_radius, GrowScratch& w) {
+  w.query.key = sample();
+  Node* nearest = nn_->nearest(&w.query);
+  Edge edge = steer(nearest->state, w.query.key, steer_steps);
+  w.near.clear();
+  if (edge.states.empty()) return nullptr;
+  const PathPoint end = edge.states.back();
+  // A state the tree already holds (the same node flown the same way again) adds nothing, and
+  // piles of identical points make the GNAT's splits recurse without end: skip it.
+  if (occupied(end.position, nullptr)) return nullptr;
+  // ChooseParent among the near nodes (from the first solution on when rewire_after_first: plain
+  // RRT finds a first path fastest).
+  Node* parent = nearest;
+  double cost = nearest->cost + edge.cost;
+  w.query.key = end.position;
+  if (!config_.rewire_after_first || best_goal_) nn_->nearestR(&w.query, near_radius, w.near);
+  chooseParent(w.near, end, parent, cost, edge);
+  // ChooseParent's edge may end elsewhere
+  if (parent != nearest && occupied(edge.states.back().position, nullptr)) return nullptr;
+  Node* node = newNode();
+  node->state = edge.states.back();
+  node->cost = cost;
+  node->parent = parent;
+  node->edge = std::move(edge.states);
+  parent->children.push_back(node);
+  node->key = node->state.position;
+  nn_->add(node);
+  return node;
+}
+
+void MdRrtStar::chooseParent(std::vector<Node*>& near, const PathPoint& end, Node*& parent, double& cost,
+                             Edge& edge) const {
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  std::sort(near.begin(), near.end(), [&](Node* a, Node* b) {
+    return a->cost + (a->state.position - end.position).norm() < b->cost + (b->state.position - end.position).norm();
+  });
+  const Node* nearest = parent;
+  int tried = 0;
+  for (Node* x : near) {
+    if (x == nearest) continue;
+    if (tried >= config_.max_parent_candidates) break;
+    const double dist = (x->state.position - end.position).head<2>().norm();
+    if (x->cost + dist >= cost) continue;
+    ++tried;
+    Edge alt = steer(x->state, end.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
+    if (alt.reached && !alt.states.empty() && x->cost + alt.cost < cost) {
+      cost = x->cost + alt.cost;
+      parent = x;
+      edge = std::move(alt);
+    }
+  }
+}
+
+// A near node gets the new node as its parent when the flown edge reaching it is cheaper; it then
+// becomes the edge's arrival state (within the arrival tolerance of its old position). A node with
+// children is rewired only when its whole subtree (at most rewire_subtree_limit nodes) can be flown
+// again from the new states — each child edge re-flown toward the child's old position, re-timed
+// and re-checked — with no node's cost rising; an edge that cannot be flown is never used.
+void MdRrtStar::rewire(Node* node, GrowScratch& w) {
+  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const Node* parent = node->parent;
+  if (!w.near.empty()) {
+    w.ancestors.clear();
+    for (const Node* a = node->parent; a; a = a->parent) w.ancestors.push_back(a);
+    std::sort(w.ancestors.begin(), w.ancestors.end());
+  }
+  for (Node* x : w.near) {
+    if (x == parent || x == node || !x->parent) continue;
+    if (!x->children.empty() && (config_.rewire_subtree_limit == 0 ||
+                                 std::binary_search(w.ancestors.begin(), w.ancestors.end(), x)))
+      continue;  // (an ancestor of the new node cannot become its child)
+    const double dist = (x->state.position - node->state.position).head<2>().norm();
+    if (node->cost + dist >= x->cost) continue;
+    Edge alt = steer(node->state, x->state.position, static_cast<int>(std::ceil(dist / step_length)) + 3);
+    if (!alt.reached || alt.states.empty() || node->cost + alt.cost >= x->cost) continue;
+    if (x == best_goal_ && (alt.states.back().position - goal_).norm() > config_.goal_radius_m) continue;
+    if (occupied(alt.states.back().position, x)) continue;  // never onto another node
+    if (!reflySubtree(x, node->cost + alt.cost, std::move(alt.states), w.refly)) continue;
+    auto& siblings = x->parent->children;
+    siblings.erase(std::remove(siblings.begin(), siblings.end(), x), siblings.end());
+    x->parent = node;
+    node->children.push_back(x);
+    for (Refly& r : w.refly) {  // (the nodes keep their keys in the nearest-neighbour structure)
+      r.node->state = r.edge.back();
+      r.node->cost = r.cost;
+      r.node->edge = std::move(r.edge);
+      updateSolution(r.node);
+    }
+  }
+}
+
+ob::PlannerStatus MdRrtStar::reportSolution() {
   const Node* end = best_goal_ ? best_goal_ : closest_;
   if (!end) return ob::PlannerStatus::TIMEOUT;
   if (best_goal_ && (smoothed_for_ != best_goal_ || smoothed_for_cost_ != best_goal_->cost)) {

@@ -249,6 +249,56 @@ TEST_F(MdRrtStarTest, ThreatsAreAvoidedAtTheirPredictedPositions) {
   for (const PathPoint& q : p.path()) EXPECT_GE((q.position - th.centerAt(q.time_s)).norm(), th.r_obs_m - 200.0);
 }
 
+TEST_F(MdRrtStarTest, TheMotionValidatorIsTheOneDefinitionOfValidity) {
+  const auto t = hills();
+  MdRrtStarConfig cfg;
+  MdRrtStar planner(t, AircraftConfig{}, cfg);
+  // OMPL's state validity checker is the validator's, at min_clearance_m.
+  const auto si = planner.getSpaceInformation();
+  ob::ScopedState<ob::RealVectorStateSpace> s(si->getStateSpace());
+  int valid = 0, invalid = 0;
+  for (double x = -29000; x <= 31000; x += 3700)
+    for (double y = -29000; y <= 31000; y += 4100)
+      for (double above_ground : {-1.0, 99.0, 100.0, 101.0, 600.0}) {
+        const Eigen::Vector3d p(x, y, t->heightClamped(x, y) + above_ground);
+        s[0] = p.x(), s[1] = p.y(), s[2] = p.z();
+        const bool v = MdRrtMotionValidator::stateValid(*t, p, cfg.min_clearance_m);
+        EXPECT_EQ(si->isValid(s.get()), v) << p.transpose();
+        (v ? valid : invalid) += 1;
+      }
+  EXPECT_GT(valid, 0);
+  EXPECT_GT(invalid, 0);
+  // A step through a threat's R_obs (+ margin) is refused, the same step without it is not.
+  Threat th;
+  th.center_m = {0, 0, 1500};
+  th.r_obs_m = 800;
+  const std::vector<Threat> none, one{th};
+  const PathPoint a{{-100, 0, 1500}, 0.0, 0.0, 0.0}, b{{100, 0, 1500}, 0.0, 0.0, 1.0};
+  const double ground = std::max(t->heightClamped(-100, 0), t->heightClamped(100, 0));
+  ASSERT_GT(1500.0 - ground, cfg.min_clearance_m);
+  EXPECT_TRUE(MdRrtMotionValidator(*t, cfg, none, 0.0).stepValid(a, b));
+  EXPECT_FALSE(MdRrtMotionValidator(*t, cfg, one, 0.0).stepValid(a, b));
+  th.center_m = {0, 900, 1500};
+  const std::vector<Threat> beside{th};
+  EXPECT_TRUE(MdRrtMotionValidator(*t, cfg, beside, 0.0).stepValid(a, b));
+  cfg.threat_margin_m = 200;
+  EXPECT_FALSE(MdRrtMotionValidator(*t, cfg, beside, 0.0).stepValid(a, b));
+  // A step off the map or into the ground is refused.
+  const PathPoint off{{40000, 0, 1500}, 0.0, 0.0, 1.0}, low{{100, 0, t->heightClamped(100, 0) + 10}, 0.0, 0.0, 1.0};
+  EXPECT_FALSE(MdRrtMotionValidator(*t, cfg, none, 0.0).stepValid(a, off));
+  EXPECT_FALSE(MdRrtMotionValidator(*t, cfg, none, 0.0).stepValid(a, low));
+  // The query's start and goal: on the map, on or above the ground (not min_clearance_m).
+  const Eigen::Vector3d goal(20000, 18000, t->height(20000, 18000) + 500);
+  planner.setQuery(above(*t, -22000, -20000, 0.8, -5.0), 0.0, goal);
+  EXPECT_EQ(planner.solve(iterations(planner, 10)), ob::PlannerStatus::INVALID_START);
+  planner.setQuery(above(*t, -22000, -20000, 0.8), 0.0, {goal.x(), goal.y(), t->height(goal.x(), goal.y()) - 5.0});
+  EXPECT_EQ(planner.solve(iterations(planner, 10)), ob::PlannerStatus::INVALID_GOAL);
+  planner.setQuery(above(*t, -22000, -20000, 0.8, 50.0), 0.0, goal);
+  const ob::PlannerStatus low_start = planner.solve(iterations(planner, 10));
+  EXPECT_NE(low_start, ob::PlannerStatus::INVALID_START);
+  EXPECT_NE(low_start, ob::PlannerStatus::INVALID_GOAL);
+}
+
 TEST_F(MdRrtStarTest, EverySettingIsAnOmplParameterThatRefusesAValueOutOfItsRange) {
   MdRrtStar planner(hills(), AircraftConfig{});
   std::vector<std::string> names;

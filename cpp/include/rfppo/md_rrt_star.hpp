@@ -77,6 +77,32 @@ struct PathPoint {
   double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// MD-RRT*'s motion validator, its one definition of validity (docs/model.md 7): the OMPL state
+/// validity checker, every flown step of an edge (steer) and solve()'s start and goal ask it.
+class MdRrtMotionValidator {
+ public:
+  /// Steps of a query among `threats` planned from `start_time_s`, under `config`'s clearance,
+  /// threat margin and threat prediction (read when a step is checked).
+  MdRrtMotionValidator(const Terrain& terrain, const MdRrtStarConfig& config, const std::vector<Threat>& threats,
+                       double start_time_s)
+      : terrain_(terrain), config_(config), threats_(threats), start_time_s_(start_time_s) {}
+  /// A state: on the map and at least `clearance_m` above the terrain (OMPL's states:
+  /// min_clearance_m; a query's start and goal: 0, on or above the ground).
+  static bool stateValid(const Terrain& terrain, const Eigen::Vector3d& p, double clearance_m);
+  /// A query's start or goal: on the map, on or above the ground.
+  bool endpointValid(const Eigen::Vector3d& p) const { return stateValid(terrain_, p, 0.0); }
+  /// The flown step a -> b: b on the map, the segment min_clearance_m clear of the terrain, and
+  /// every threat farther than R_obs + threat_margin_m from it (at its predicted position
+  /// mid-step with predict_threats, else where it was when planning began).
+  bool stepValid(const PathPoint& a, const PathPoint& b) const;
+
+ private:
+  const Terrain& terrain_;
+  const MdRrtStarConfig& config_;
+  const std::vector<Threat>& threats_;
+  double start_time_s_;
+};
+
 class MdRrtStar : public ompl::base::Planner {
  public:
   /// The OMPL space of positions over the terrain (x, y within the map, z in [min, max + 5 km]).
@@ -158,7 +184,31 @@ class MdRrtStar : public ompl::base::Planner {
   /// the roll-rate limit from each state's turn rate); stops before the first invalid step
   /// (terrain, threat, off the map).
   Edge steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const;
-  bool stepValid(const PathPoint& a, const PathPoint& b) const;
+  MdRrtMotionValidator validator() const { return {*terrain_, config_, threats_, start_time_}; }
+  /// solve()'s steps. The scratch space of one iteration, reused across iterations:
+  struct GrowScratch {
+    Node query;
+    std::vector<Node*> near;
+    std::vector<const Node*> ancestors;
+    std::vector<Refly> refly;
+  };
+  /// INVALID_START / INVALID_GOAL when the motion validator refuses the query's start or goal,
+  /// else UNKNOWN.
+  ompl::base::PlannerStatus checkQueryEnds() const;
+  void plantRoot();
+  /// Steps per extension: steer_steps, or a share of the start-goal distance on long routes.
+  int extensionSteps() const;
+  /// One iteration's new node: a sample steered toward from its nearest node, its parent chosen
+  /// among the near nodes (`w.near` holds them); nullptr when the iteration adds nothing.
+  Node* growTree(int steer_steps, double near_radius, GrowScratch& w);
+  /// ChooseParent: the cheapest node of `near` (sorted here by cost plus distance to `end`) whose
+  /// flown edge reaches `end`; `parent` (the nearest node on entry), `cost` and `edge` are replaced
+  /// when one is cheaper.
+  void chooseParent(std::vector<Node*>& near, const PathPoint& end, Node*& parent, double& cost, Edge& edge) const;
+  /// Rewire: the near nodes `w.near` that get `node` as their parent (see solve()).
+  void rewire(Node* node, GrowScratch& w);
+  /// The solution path (exact, or approximate to the closest node) into the problem definition.
+  ompl::base::PlannerStatus reportSolution();
   double segmentCost(const PathPoint& a, const PathPoint& b) const;
   Eigen::Vector3d sample();
   double sampleAltitude(double x, double y);
