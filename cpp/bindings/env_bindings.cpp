@@ -23,6 +23,14 @@ namespace {
 /// An EnvConfig from a dict of Python values (names, kinds and ranges from envConfigSettings()).
 EnvConfig configFromDict(const py::dict& d) { return bindings::configFromDict(envConfigSettings(), d, "env config"); }
 
+py::list observationLayoutList(const EnvConfig& config) {
+  py::list out;
+  for (const ObservationBlock& b : observationLayout(config))
+    out.append(py::dict(py::arg("name") = b.name, py::arg("start") = b.start, py::arg("size") = b.size,
+                        py::arg("scale") = b.scale, py::arg("doc") = b.doc));
+  return out;
+}
+
 template <typename T>
 py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py::handle owner) {
   return py::array_t<T>(shape, v.data(), owner);
@@ -61,6 +69,13 @@ void bindEnv(py::module_& m) {
     const FieldAction paper;
     m.attr("PAPER_IFDS") = py::make_tuple(paper.beta, paper.rho, paper.sigma, paper.theta);
   }
+  m.attr("OBSERVATION_LIMIT") = kObservationLimit;
+  m.def("reward_terms", [] {
+    py::list out;
+    for (const RewardTermField& term : kRewardTermTable)
+      out.append(py::dict(py::arg("name") = term.name, py::arg("doc") = term.doc));
+    return out;
+  }, "The reward terms in the order the env reports them (BatchEnv.reward_terms() columns): [{name, doc}].");
   m.def("env_config_settings", [] { return bindings::settingsInfo(envConfigSettings()); },
         "The schema of the env config: [{name, kind, unit, default, min, max, max_entries, doc}].");
   m.def("safety_filter_settings", [] { return bindings::settingsInfo(safetyFilterSettings()); },
@@ -68,6 +83,7 @@ void bindEnv(py::module_& m) {
   py::class_<EnvConfig>(m, "NativeEnvConfig", "An env config (observation layout, action map, rewards).")
       .def(py::init([](const py::dict& d) { return configFromDict(d); }), py::arg("config") = py::dict())
       .def_property_readonly("observation_size", &EnvConfig::observationSize)
+      .def("observation_layout", &observationLayoutList, "The observation's blocks (rfppo._core.observation_layout).")
       .def("settings", [](const EnvConfig& c) { return bindings::settingsDict(envConfigSettings(), c); },
            "Every setting by name, as the C++ config holds it.")
       .def("map_action", [](const EnvConfig& c, const std::vector<float>& a) {
@@ -84,6 +100,9 @@ void bindEnv(py::module_& m) {
       .def("trained_field", [](const EnvConfig& c, const FluidFieldConfig& field) { return trainedField(c, field); },
            py::arg("field"), "`field` with this env's ground field and look-ahead constants (what a policy "
            "trained in it flies).");
+  m.def("observation_layout", &observationLayoutList, py::arg("config"),
+        "The observation's blocks for an env config, in order, every block listed (size 0 where the config has "
+        "none of it): [{name, start, size, scale, doc}].");
   m.def("observation", [](const FlightSimulator& sim, const EnvConfig& config, const std::vector<float>& previous_action) {
     if (previous_action.size() != 4) throw std::invalid_argument("previous_action has 4 components");
     const Scenario& sc = sim.scenario();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <vector>
 
 #include "rfppo/angles.hpp"
@@ -9,105 +10,210 @@
 namespace rfppo {
 
 namespace {
-constexpr int kThreatFeatures = 8;
-constexpr int kBaseFeatures = 13;  // goal(3) start(3) progress(1) height(1) bearing(2) climb(1) track(2)
-constexpr int kForesightFeatures = 3;       // foresight margins: keep, left, right
-constexpr double kForesightScaleM = 1000.0;  // ... in km
-constexpr int kEdgeFeatures = 3;             // the map's edge: ahead, left, right
-constexpr double kEdgeScaleM = 10000.0;      // ... in units of 10 km
-constexpr float kObsLimit = 10.0f;
-}  // namespace
+constexpr std::size_t kThreatFeatures = 8;   // per threat slot: surface vector (3), velocity (3), R_obs, present
+constexpr double kForesightScaleM = 1000.0;  // the foresight margins, in km
+constexpr double kEdgeScaleM = 10000.0;      // the map's edge, in units of 10 km
 
-std::size_t EnvConfig::observationSize() const {
-  return kBaseFeatures + profile_ahead_m.size() + static_cast<std::size_t>(threat_slots) * kThreatFeatures + 4 +
-         (foresight_observation ? kForesightFeatures : 0) + (edge_observation ? kEdgeFeatures : 0);
-}
-
-void buildObservation(const FlightSimulator& sim, const EnvConfig& config_, double initial_distance,
-                      const float previous_action[4], float* out) {
+/// What every block's writer reads: the flight, the env's settings and the heading frame.
+struct ObservationInput {
+  const FlightSimulator& sim;
+  const EnvConfig& config;
+  double initial_distance;
+  const float* previous_action;
   const Scenario& sc = sim.scenario();
-  const Terrain& t = *sc.terrain;
   const AircraftState& st = sim.state();
   const Eigen::Vector3d& p = st.position;
   const double c = std::cos(st.track_rad), sn = std::sin(st.track_rad);
-  // World -> heading frame (x along the track, y to the left, z up).
-  auto toBody = [&](const Eigen::Vector3d& v) {
+  /// World -> heading frame (x along the track, y to the left, z up).
+  Eigen::Vector3d toBody(const Eigen::Vector3d& v) const {
     return Eigen::Vector3d(c * v.x() + sn * v.y(), -sn * v.x() + c * v.y(), v.z());
-  };
+  }
+};
+
+/// Writes the observation's floats in order, each clipped to +-kObservationLimit.
+struct ObservationWriter {
+  float* out;
   std::size_t k = 0;
-  auto put = [&](double v) {
-    out[k++] = static_cast<float>(std::clamp(v, -static_cast<double>(kObsLimit), static_cast<double>(kObsLimit)));
-  };
-  const Eigen::Vector3d to_goal = toBody(sc.goal - p), to_start = toBody(sc.start - p);
-  for (int a = 0; a < 3; ++a) put(to_goal[a] / config_.distance_scale_m);
-  for (int a = 0; a < 3; ++a) put(to_start[a] / config_.distance_scale_m);
-  put((sc.goal - p).norm() / initial_distance);
-  const double ground = t.heightClamped(p.x(), p.y());
-  put((p.z() - ground) / config_.height_scale_m);
-  const double bearing = std::atan2(sc.goal.y() - p.y(), sc.goal.x() - p.x());
-  put(std::sin(wrapAngle(bearing - st.track_rad)));
-  put(std::cos(wrapAngle(bearing - st.track_rad)));
-  put(st.climb_rad / sc.aircraft.max_climb_rad);
-  put(sn);
-  put(c);
-  // Terrain profile ahead along the track: altitude above the terrain there.
-  for (double d : config_.profile_ahead_m)
-    put((p.z() - t.heightClamped(p.x() + c * d, p.y() + sn * d)) / config_.height_scale_m);
-  // The nearest perceived threats (by Eq 1's F), nearest first.
-  const int slots = config_.threat_slots;
-  if (slots > 0) {
-    struct Seen {
-      double F;
-      int index;
-    };
-    Seen nearest[64];
-    int count = 0;
-    const std::vector<ThreatSample>& now = sim.threatStates();
-    for (int idx : sim.perceivedThreats()) {
-      const double F = threatFunction(now[static_cast<std::size_t>(idx)], p);
-      int pos = std::min(count, slots);
-      while (pos > 0 && nearest[pos - 1].F > F) {
-        if (pos < slots) nearest[pos] = nearest[pos - 1];
-        --pos;
-      }
-      if (pos < slots) {
-        nearest[pos] = {F, idx};
-        count = std::min(count + 1, slots);
-      }
+  void put(double v) {
+    out[k++] = static_cast<float>(
+        std::clamp(v, -static_cast<double>(kObservationLimit), static_cast<double>(kObservationLimit)));
+  }
+};
+
+void putGoalVector(const ObservationInput& in, ObservationWriter& w) {
+  const Eigen::Vector3d to_goal = in.toBody(in.sc.goal - in.p);
+  for (int a = 0; a < 3; ++a) w.put(to_goal[a] / in.config.distance_scale_m);
+}
+
+void putStartVector(const ObservationInput& in, ObservationWriter& w) {
+  const Eigen::Vector3d to_start = in.toBody(in.sc.start - in.p);
+  for (int a = 0; a < 3; ++a) w.put(to_start[a] / in.config.distance_scale_m);
+}
+
+void putGoalDistance(const ObservationInput& in, ObservationWriter& w) {
+  w.put((in.sc.goal - in.p).norm() / in.initial_distance);
+}
+
+void putHeight(const ObservationInput& in, ObservationWriter& w) {
+  const double ground = in.sc.terrain->heightClamped(in.p.x(), in.p.y());
+  w.put((in.p.z() - ground) / in.config.height_scale_m);
+}
+
+void putGoalBearing(const ObservationInput& in, ObservationWriter& w) {
+  const double bearing = std::atan2(in.sc.goal.y() - in.p.y(), in.sc.goal.x() - in.p.x());
+  w.put(std::sin(wrapAngle(bearing - in.st.track_rad)));
+  w.put(std::cos(wrapAngle(bearing - in.st.track_rad)));
+}
+
+void putClimb(const ObservationInput& in, ObservationWriter& w) { w.put(in.st.climb_rad / in.sc.aircraft.max_climb_rad); }
+
+void putTrack(const ObservationInput& in, ObservationWriter& w) {
+  w.put(in.sn);
+  w.put(in.c);
+}
+
+/// Altitude above the terrain at each profile distance ahead along the track.
+void putTerrainProfile(const ObservationInput& in, ObservationWriter& w) {
+  const Terrain& t = *in.sc.terrain;
+  for (double d : in.config.profile_ahead_m)
+    w.put((in.p.z() - t.heightClamped(in.p.x() + in.c * d, in.p.y() + in.sn * d)) / in.config.height_scale_m);
+}
+
+struct SeenThreat {
+  double F;
+  int index;
+};
+
+/// The nearest `slots` perceived threats by Eq 1's F, nearest first, into `nearest`; their count.
+int nearestPerceivedThreats(const ObservationInput& in, int slots, SeenThreat* nearest) {
+  int count = 0;
+  const std::vector<ThreatSample>& now = in.sim.threatStates();
+  for (int idx : in.sim.perceivedThreats()) {
+    const double F = threatFunction(now[static_cast<std::size_t>(idx)], in.p);
+    int pos = std::min(count, slots);
+    while (pos > 0 && nearest[pos - 1].F > F) {
+      if (pos < slots) nearest[pos] = nearest[pos - 1];
+      --pos;
     }
-    for (int j = 0; j < slots; ++j) {
-      if (j < count) {
-        const Threat& th = sc.threats[static_cast<std::size_t>(nearest[j].index)];
-        const ThreatSample& ks = now[static_cast<std::size_t>(nearest[j].index)];
-        // Vector to the nearest point of the threat's surface (exact for spheres).
-        const double F = std::max(nearest[j].F, 1e-12);
-        const Eigen::Vector3d v = toBody((ks.center - p) * (1.0 - 1.0 / std::sqrt(F)));
-        const Eigen::Vector3d rel = toBody(ks.velocity) / sc.aircraft.cruise_speed_m_s;
-        for (int a = 0; a < 3; ++a) put(v[a] / config_.threat_scale_m);
-        for (int a = 0; a < 3; ++a) put(rel[a]);
-        put(th.r_obs_m / config_.threat_scale_m);
-        put(1.0);
-      } else {
-        for (int a = 0; a < kThreatFeatures; ++a) put(0.0);
-      }
+    if (pos < slots) {
+      nearest[pos] = {F, idx};
+      count = std::min(count + 1, slots);
     }
   }
-  for (int a = 0; a < 4; ++a) put(previous_action[a]);
-  if (config_.foresight_observation) {  // only the perceived threats, as the filter sees them
-    std::vector<PredictedThreat> seen;
-    sim.predictThreats(seen);
-    const ForesightMargins m =
-        foresightMargins(sc, st, seen, config_.action.map(previous_action), config_.safety, sim.lastTurnRate());
-    put(m.keep_m / kForesightScaleM);  // +-infinity: clipped to the observation limit
-    put(m.left_m / kForesightScaleM);
-    put(m.right_m / kForesightScaleM);
+  return count;
+}
+
+void putThreats(const ObservationInput& in, ObservationWriter& w) {
+  const int slots = in.config.threat_slots;
+  if (slots <= 0) return;
+  SeenThreat nearest[64];
+  const int count = nearestPerceivedThreats(in, slots, nearest);
+  const std::vector<ThreatSample>& now = in.sim.threatStates();
+  for (int j = 0; j < slots; ++j) {
+    if (j >= count) {
+      for (std::size_t a = 0; a < kThreatFeatures; ++a) w.put(0.0);
+      continue;
+    }
+    const Threat& th = in.sc.threats[static_cast<std::size_t>(nearest[j].index)];
+    const ThreatSample& ks = now[static_cast<std::size_t>(nearest[j].index)];
+    // Vector to the nearest point of the threat's surface (exact for spheres).
+    const double F = std::max(nearest[j].F, 1e-12);
+    const Eigen::Vector3d v = in.toBody((ks.center - in.p) * (1.0 - 1.0 / std::sqrt(F)));
+    const Eigen::Vector3d rel = in.toBody(ks.velocity) / in.sc.aircraft.cruise_speed_m_s;
+    for (int a = 0; a < 3; ++a) w.put(v[a] / in.config.threat_scale_m);
+    for (int a = 0; a < 3; ++a) w.put(rel[a]);
+    w.put(th.r_obs_m / in.config.threat_scale_m);
+    w.put(1.0);
   }
-  if (config_.edge_observation) {  // the aircraft's own map: where it ends, along the track and across it
-    const Bounds box = t.bounds();
-    put(distanceToEdge(box, p.x(), p.y(), c, sn) / kEdgeScaleM);
-    put(distanceToEdge(box, p.x(), p.y(), -sn, c) / kEdgeScaleM);  // left: the track + 90 degrees
-    put(distanceToEdge(box, p.x(), p.y(), sn, -c) / kEdgeScaleM);
+}
+
+void putPreviousAction(const ObservationInput& in, ObservationWriter& w) {
+  for (int a = 0; a < 4; ++a) w.put(in.previous_action[a]);
+}
+
+/// Only the perceived threats, as the safety filter sees them.
+void putForesightMargins(const ObservationInput& in, ObservationWriter& w) {
+  if (!in.config.foresight_observation) return;
+  std::vector<PredictedThreat> seen;
+  in.sim.predictThreats(seen);
+  const ForesightMargins m = foresightMargins(in.sc, in.st, seen, in.config.action.map(in.previous_action),
+                                              in.config.safety, in.sim.lastTurnRate());
+  w.put(m.keep_m / kForesightScaleM);  // +-infinity: clipped to the observation limit
+  w.put(m.left_m / kForesightScaleM);
+  w.put(m.right_m / kForesightScaleM);
+}
+
+/// The aircraft's own map: where it ends, along the track and across it.
+void putMapEdge(const ObservationInput& in, ObservationWriter& w) {
+  if (!in.config.edge_observation) return;
+  const Bounds box = in.sc.terrain->bounds();
+  w.put(distanceToEdge(box, in.p.x(), in.p.y(), in.c, in.sn) / kEdgeScaleM);
+  w.put(distanceToEdge(box, in.p.x(), in.p.y(), -in.sn, in.c) / kEdgeScaleM);  // left: the track + 90 degrees
+  w.put(distanceToEdge(box, in.p.x(), in.p.y(), in.sn, -in.c) / kEdgeScaleM);
+}
+
+struct BlockSpec {
+  const char* name;
+  const char* scale;
+  const char* doc;
+  std::size_t (*size)(const EnvConfig&);
+  void (*write)(const ObservationInput&, ObservationWriter&);
+};
+
+/// The blocks in the order of the observation: the one definition of its layout.
+const BlockSpec kBlocks[] = {
+    {"goal_vector", "distance_scale_m", "the vector to the goal in the heading frame (x along the track, y left, z up)",
+     [](const EnvConfig&) -> std::size_t { return 3; }, putGoalVector},
+    {"start_vector", "distance_scale_m", "the vector to the start in the heading frame",
+     [](const EnvConfig&) -> std::size_t { return 3; }, putStartVector},
+    {"goal_distance", "the initial distance", "the distance to the goal",
+     [](const EnvConfig&) -> std::size_t { return 1; }, putGoalDistance},
+    {"height", "height_scale_m", "the height above the ground", [](const EnvConfig&) -> std::size_t { return 1; },
+     putHeight},
+    {"goal_bearing", "1", "sin and cos of (the goal bearing - the track), the difference wrapped (wrapAngle)",
+     [](const EnvConfig&) -> std::size_t { return 2; }, putGoalBearing},
+    {"climb", "the climb limit", "the climb angle", [](const EnvConfig&) -> std::size_t { return 1; }, putClimb},
+    {"track", "1", "sin and cos of the track angle", [](const EnvConfig&) -> std::size_t { return 2; }, putTrack},
+    {"terrain_profile", "height_scale_m", "the altitude above the terrain at each profile_ahead_m distance ahead "
+     "along the track", [](const EnvConfig& c) -> std::size_t { return c.profile_ahead_m.size(); }, putTerrainProfile},
+    {"threats", "threat_scale_m; the cruise speed", "threat_slots nearest perceived threats (by F of Eq 1), nearest "
+     "first, 8 each: the vector to the nearest point of the field surface / threat_scale_m (3), the velocity / the "
+     "cruise speed (3), R_obs / threat_scale_m (1), present (1); empty slots all 0",
+     [](const EnvConfig& c) -> std::size_t { return static_cast<std::size_t>(c.threat_slots) * kThreatFeatures; },
+     putThreats},
+    {"previous_action", "1", "the previous step's action, clipped to [-1, 1]",
+     [](const EnvConfig&) -> std::size_t { return 4; }, putPreviousAction},
+    {"foresight_margins", "1 km", "with foresight_observation: the safety filter's look-ahead margins of keeping the "
+     "previous action, of breaking left and of breaking right (foresightMargins)",
+     [](const EnvConfig& c) -> std::size_t { return c.foresight_observation ? 3 : 0; }, putForesightMargins},
+    {"map_edge", "10 km", "with edge_observation: how far the map reaches straight ahead, to the left and to the "
+     "right of the track (distanceToEdge)", [](const EnvConfig& c) -> std::size_t { return c.edge_observation ? 3 : 0; },
+     putMapEdge},
+};
+
+}  // namespace
+
+std::vector<ObservationBlock> observationLayout(const EnvConfig& config) {
+  std::vector<ObservationBlock> out;
+  std::size_t start = 0;
+  for (const BlockSpec& b : kBlocks) {
+    out.push_back({b.name, start, b.size(config), b.scale, b.doc});
+    start += out.back().size;
   }
+  return out;
+}
+
+std::size_t EnvConfig::observationSize() const {
+  std::size_t size = 0;
+  for (const BlockSpec& b : kBlocks) size += b.size(*this);
+  return size;
+}
+
+void buildObservation(const FlightSimulator& sim, const EnvConfig& config, double initial_distance,
+                      const float previous_action[4], float* out) {
+  const ObservationInput in{sim, config, initial_distance, previous_action};
+  ObservationWriter writer{out};
+  for (const BlockSpec& b : kBlocks) b.write(in, writer);
 }
 
 }  // namespace rfppo

@@ -1,9 +1,10 @@
 """The RL environment ``ENV_ID`` (registered with gymnasium) as a gymnasium ``Env`` and as a native
 ``VectorEnv`` that steps all environments in one C++ call (GIL released, one shared terrain).
 
-The observation's layout, the action's mapping to the field parameters (a = 0: the IFDS
-baseline) and the reward's terms (Eq 10-13 and ours, each in ``info``) are docs/model.md
-section 6's; the C++ BatchEnv (cpp/src/batch_env.cpp) builds them.
+The observation's layout (``observation_layout``), the action's mapping to the field parameters
+(a = 0: the IFDS baseline) and the reward's terms (``REWARD_TERMS``, Eq 10-13 and ours, each in
+``info``) are docs/model.md section 6's; the C++ BatchEnv builds them and publishes both lists
+(``_core.observation_layout``, ``_core.reward_terms``).
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from rfppo.scenario import Scenario
 from rfppo.terrain import Terrain
 
 ENV_ID = "rfppo/TFTA-v0"  # the env id, written here only
-REWARD_TERMS = ("r_h", "r_obs", "r_p", "r_rrt", "r_terminal", "r_shaping", "r_band", "r_exposure", "r_margin", "r_shield")
+REWARD_TERMS = tuple(term["name"] for term in _core.reward_terms())  # from C++ (reward_terms.hpp)
+OBSERVATION_LIMIT = float(_core.OBSERVATION_LIMIT)  # every observation component lies in [-limit, limit]
 STATUS_NAMES = {int(code): str(name) for code, name in _core.EPISODE_STATUSES.items()}  # from C++
 EpisodeStatus = enum.IntEnum("EpisodeStatus", {name.upper(): code for code, name in STATUS_NAMES.items()})
 EpisodeStatus.__doc__ = "Episode outcome codes of the env (info['status']): FlightStatus values and Alg 2's UNREACHABLE."
@@ -32,6 +34,13 @@ COLLISIONS = (EpisodeStatus.TERRAIN_COLLISION, EpisodeStatus.THREAT_COLLISION)
 EnvConfig = settings.make_dataclass(
     "EnvConfig", _core.env_config_settings(), "Every setting of the environment, with SI defaults (degrees where "
     "the name says so); made from the C++ table (envConfigSettings in cpp/src/env_config.cpp).", __name__, "env config")
+
+
+def observation_layout(config: EnvConfig | None = None) -> list[dict[str, Any]]:
+    """The observation's blocks for `config` (default: the default EnvConfig), in order, from C++
+    (observation.cpp): [{name, start, size, scale, doc}], every block listed, size 0 where the
+    config has none of it."""
+    return _core.observation_layout(_core.NativeEnvConfig((config or EnvConfig()).to_native()))
 
 
 def _terrain(terrain: Terrain | str | Sequence[str] | None) -> Terrain:
@@ -57,7 +66,7 @@ def _native_env(terrain, num_envs: int, scenarios, config: dict[str, Any]):
 
 
 def _spaces(obs_dim: int):
-    obs = gym.spaces.Box(-10.0, 10.0, (obs_dim,), np.float32)
+    obs = gym.spaces.Box(-OBSERVATION_LIMIT, OBSERVATION_LIMIT, (obs_dim,), np.float32)
     act = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
     return obs, act
 

@@ -1,6 +1,7 @@
 """The RL environment: gymnasium contract, determinism, autoreset, rewards, key points."""
 
 import math
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -366,3 +367,51 @@ def test_env_safety_filter_setting(pyrenees):
     assert outcome == {False: "threat_collision", True: "reached_goal"}
     with pytest.raises(ValueError, match="horizon_steps"):
         TFTAEnv(pyrenees, scenarios=[scenario], safety_filter=True, safety_horizon_steps=0)
+
+
+def _model_md() -> str:
+    from pathlib import Path
+    return (Path(__file__).resolve().parents[2] / "docs" / "model.md").read_text(encoding="utf-8")
+
+
+def test_the_reward_terms_are_cores_and_model_md_names_each(flat):
+    from rfppo import _core
+    from rfppo.envs import REWARD_TERMS
+
+    assert REWARD_TERMS == tuple(t["name"] for t in _core.reward_terms())
+    assert "r_shield" in REWARD_TERMS and len(set(REWARD_TERMS)) == len(REWARD_TERMS)
+    env = TFTAEnv(flat, scenarios=[short_scenario(flat)], key_points=False)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(4, np.float32))
+    assert env.native.reward_terms().shape == (1, len(REWARD_TERMS))
+    assert set(REWARD_TERMS) <= set(info)
+    model = _model_md()
+    assert [name for name in REWARD_TERMS if f"`{name}`" not in model] == []
+
+
+def test_the_observation_layout_is_cores_fits_the_builder_and_model_md_names_each_block(flat):
+    from rfppo.envs import EnvConfig, observation_layout
+
+    full = EnvConfig(foresight_observation=True, edge_observation=True, threat_slots=3)
+    for cfg in (EnvConfig(), full, EnvConfig(threat_slots=0, profile_ahead_m=())):
+        layout = observation_layout(cfg)
+        starts = np.cumsum([0] + [b["size"] for b in layout])
+        assert [b["start"] for b in layout] == list(starts[:-1])
+        env = TFTAEnv(flat, scenarios=[short_scenario(flat)], key_points=False, **{
+            k: v for k, v in cfg.to_native().items() if k in ("foresight_observation", "edge_observation",
+                                                               "threat_slots", "profile_ahead_m")})
+        assert env.observation_space.shape == (starts[-1],)
+        # the blocks hold what their names say: the track's sin and cos, the action just flown
+        action = np.array([0.5, -2.0, 0.25, 0.1], np.float32)
+        env.reset(seed=0)
+        obs, *_ = env.step(action)
+        block = {b["name"]: obs[b["start"]:b["start"] + b["size"]] for b in layout}
+        track = env.native.state(0)[1]
+        np.testing.assert_allclose(block["track"], [math.sin(track), math.cos(track)], atol=1e-6)
+        np.testing.assert_array_equal(block["previous_action"], np.clip(action, -1, 1))
+        assert env.observation_space.high[0] == rfppo.envs.OBSERVATION_LIMIT
+    names = [b["name"] for b in observation_layout(full)]
+    assert all(b["size"] > 0 for b in observation_layout(full))
+    table = _model_md().split("**Observation (paper II.A)**")[1].split("**Action (paper II.B)**")[0]
+    documented = [n for row in table.splitlines() if row.startswith("| `") for n in re.findall(r"`(\w+)`", row.split("|")[1])]
+    assert documented == names
