@@ -183,7 +183,7 @@ void bindEnv(py::module_& m) {
                  py::object out = (*fn)(q.state.position, q.state.track_rad, q.state.climb_rad, q.time_s,
                                         *q.scenario);
                  auto pair = out.cast<std::pair<bool, double>>();
-                 return ReachabilityAnswer{pair.first, pair.second};
+                 return Reachability{pair.first, pair.second};
                } catch (py::error_already_set& e) {
                  throw std::runtime_error(std::string("key-point judge failed: ") + e.what());
                } catch (const py::cast_error&) {

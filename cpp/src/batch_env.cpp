@@ -131,22 +131,17 @@ void BatchEnv::observe(std::size_t i, float* out) const {
   buildObservation(*s.sim, config_, s.reward.initial_distance, s.previous_action, out);
 }
 
-BatchEnv::KeyPointVerdict BatchEnv::judgeKeyPoints(Slot& s, const AircraftState& st, const FlightSimulator& sim,
-                                                   double d_now, FlightStatus status) {
-  KeyPointVerdict out;
-  if (status != FlightStatus::Flying || !config_.key_points || !(judge_ || replaying_)) return out;
+Reachability BatchEnv::judgeKeyPoints(Slot& s, const AircraftState& st, const FlightSimulator& sim, double d_now,
+                                      FlightStatus status) {
+  if (status != FlightStatus::Flying || !config_.key_points || !(judge_ || replaying_)) return {};
   while (s.next_key < config_.key_distances_m.size() && d_now <= config_.key_distances_m[s.next_key]) {
     ++s.next_key;
     if (replaying_) continue;  // judged reachable when first flown: the episode went on
     key_checks_.fetch_add(1, std::memory_order_relaxed);
-    const ReachabilityAnswer answer = judge_({st, sim.time(), &sim.scenario()});
-    if (!answer.reachable) {
-      out.unreachable = true;
-      out.r_rrt = -std::max(0.0, answer.fail_step);
-      break;
-    }
+    const Reachability answer = judge_({st, sim.time(), &sim.scenario()});
+    if (!answer.reachable) return answer;
   }
-  return out;
+  return {};
 }
 
 void BatchEnv::stepOne(std::size_t i, const float* action) {
@@ -159,13 +154,13 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   const double margin = rw.margin_weight > 0.0 ? sim.proposalMargin(fa, config_.safety) : INFINITY;
   const FlightStatus status = sim.step(fa);
   recordAction(i, action);
-  const KeyPointVerdict key = judgeKeyPoints(s, sim.state(), sim, (sc.goal - sim.state().position).norm(), status);
+  const Reachability key = judgeKeyPoints(s, sim.state(), sim, (sc.goal - sim.state().position).norm(), status);
   RewardTerms t = stepRewardTerms(sim, status, margin, rw, s.reward);
-  t.r_rrt = key.r_rrt;  // Alg 2
+  t.r_rrt = key.reachable ? 0.0 : -std::max(0.0, key.fail_step);  // Alg 2
   const double reward = totalReward(t, rw);  // Eq 10
   float* terms = &terms_[i * kTermCount];
   for (int k = 0; k < kTermCount; ++k) terms[k] = static_cast<float>(t.*kRewardTermTable[k].member);
-  endStep(i, status, key.unreachable, reward);
+  endStep(i, status, !key.reachable, reward);
 }
 
 void BatchEnv::recordAction(std::size_t i, const float* action) {

@@ -14,11 +14,10 @@ ReachabilityJudge mdRrtStarJudge(std::shared_ptr<const Terrain> terrain, const M
   detail::requirePositive(time_limit_s, "time_limit");
   return [terrain, config, max_iterations, time_limit_s](const ReachabilityQuery& q) {
     try {
-      const Reachability r = checkReachability(terrain, q.scenario->aircraft, config, q.state, q.time_s,
-                                               q.scenario->goal, q.scenario->threats, max_iterations, time_limit_s);
-      return ReachabilityAnswer{r.reachable, r.fail_step};
+      return checkReachability(terrain, q.scenario->aircraft, config, q.state, q.time_s, q.scenario->goal,
+                               q.scenario->threats, max_iterations, time_limit_s);
     } catch (const std::invalid_argument&) {
-      return ReachabilityAnswer{true, 0.0};
+      return Reachability{};  // reachable: no evidence against it
     }
   };
 }

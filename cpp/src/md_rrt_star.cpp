@@ -714,9 +714,7 @@ Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const Air
   detail::requirePositive(time_limit_s, "time limit");
   if (state.position.allFinite() && goal.allFinite() &&
       (goal - state.position).norm() <= config.goal_radius_m) {
-    Reachability at_goal;
-    at_goal.reachable = true;  // already within the goal radius
-    return at_goal;
+    return Reachability{};  // already within the goal radius: reachable
   }
   MdRrtStarConfig reach = config;
   reach.altitude_span_m = config.reachability_altitude_span_m;

@@ -67,7 +67,7 @@ TEST(BatchEnv, KeyPointJudgeEndsEpisodes) {
   config.generator.route_length_m = 40000;
   config.key_distances_m = {39000.0};
   BatchEnv env(hills(), 2, config);
-  env.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{false, 12.0}; });
+  env.setJudge([](const ReachabilityQuery&) { return Reachability{false, 12.0}; });
   env.reset(1);
   std::vector<float> actions(8, 0.0f);
   bool seen = false;
@@ -89,8 +89,8 @@ TEST(BatchEnv, EpisodeReplaysRebuildTheRunningEpisodesAndTheStepsAfter) {
   config.key_distances_m = {39500.0, 20000.0};
   BatchEnv original(hills(), 6, config), rebuilt(hills(), 6, config);
   int judged = 0;
-  original.setJudge([&](const ReachabilityQuery&) { ++judged; return ReachabilityAnswer{true, 0.0}; });
-  rebuilt.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{false, 5.0}; });  // must not be asked
+  original.setJudge([&](const ReachabilityQuery&) { ++judged; return Reachability{true, 0.0}; });
+  rebuilt.setJudge([](const ReachabilityQuery&) { return Reachability{false, 5.0}; });  // must not be asked
   original.reset(21);
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> u(-1.2f, 1.2f);
@@ -110,7 +110,7 @@ TEST(BatchEnv, EpisodeReplaysRebuildTheRunningEpisodesAndTheStepsAfter) {
   EXPECT_EQ(rebuilt.observations(), original.observations());
   EXPECT_EQ(rebuilt.keyPointChecks(), 0u);
   // the next steps, episode ends and new episodes included, are the same
-  rebuilt.setJudge([](const ReachabilityQuery&) { return ReachabilityAnswer{true, 0.0}; });
+  rebuilt.setJudge([](const ReachabilityQuery&) { return Reachability{true, 0.0}; });
   for (int step = 0; step < 300; ++step) {
     random_actions();
     original.step(actions.data());

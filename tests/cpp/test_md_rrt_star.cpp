@@ -231,6 +231,13 @@ TEST_F(MdRrtStarTest, AWallOfTerrainMakesTheGoalUnreachable) {
                                             above(*open, -20000, 0, 0.0), 0.0, goal, {}, 3000, 5.0);
   EXPECT_TRUE(ok.reachable);
   EXPECT_EQ(ok.fail_step, 0.0);
+  // Within the goal radius already: reachable with nothing planned (every field of the one answer set).
+  const AircraftState near_goal{{goal.x() - 100.0, goal.y(), goal.z()}, 0.0, 0.0};
+  const Reachability there = checkReachability(open, AircraftConfig{}, MdRrtStarConfig{}, near_goal, 0.0, goal, {}, 10, 1.0);
+  EXPECT_TRUE(there.reachable);
+  EXPECT_EQ(there.fail_step, 0.0);
+  EXPECT_EQ(there.iterations, 0u);
+  EXPECT_EQ(there.planning_time_s, 0.0);
 }
 
 TEST_F(MdRrtStarTest, ThreatsAreAvoidedAtTheirPredictedPositions) {

@@ -15,24 +15,12 @@
 #include "rfppo/episode_replay.hpp"
 #include "rfppo/flight.hpp"
 #include "rfppo/observation.hpp"
+#include "rfppo/reachability.hpp"
 #include "rfppo/reward.hpp"
 #include "rfppo/reward_assembly.hpp"
 #include "rfppo/scenario.hpp"
 
 namespace rfppo {
-
-/// Key-point reachability check (Alg 2): from the state, can the goal be reached? When not,
-/// `fail_step` is the predicted number of steps until failure (the reward is -fail_step).
-struct ReachabilityQuery {
-  AircraftState state;
-  double time_s;
-  const Scenario* scenario;
-};
-struct ReachabilityAnswer {
-  bool reachable = true;
-  double fail_step = 0.0;
-};
-using ReachabilityJudge = std::function<ReachabilityAnswer(const ReachabilityQuery&)>;
 
 /// Episode outcome codes (FlightStatus values, plus one for Alg 2).
 constexpr int kStatusUnreachable = 100;
@@ -125,13 +113,10 @@ class BatchEnv {
   /// the step's reward, ending and autoreset.
   void recordAction(std::size_t i, const float* action);
   void endStep(std::size_t i, FlightStatus status, bool unreachable, double reward);
-  struct KeyPointVerdict {
-    bool unreachable = false;
-    double r_rrt = 0.0;  ///< -fail_step when unreachable
-  };
-  /// Alg 2: asks the judge at every key distance passed this step (none once the episode ended).
-  KeyPointVerdict judgeKeyPoints(Slot& slot, const AircraftState& state, const FlightSimulator& sim, double d_now,
-                                 FlightStatus status);
+  /// Alg 2: asks the judge at every key distance passed this step (none once the episode ended);
+  /// the first answer that the goal is unreachable, else reachable.
+  Reachability judgeKeyPoints(Slot& slot, const AircraftState& state, const FlightSimulator& sim, double d_now,
+                              FlightStatus status);
 
   std::shared_ptr<const Terrain> terrain_;
   EnvConfig config_;

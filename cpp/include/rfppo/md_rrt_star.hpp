@@ -19,6 +19,7 @@
 
 #include "rfppo/aircraft.hpp"
 #include "rfppo/config_table.hpp"
+#include "rfppo/reachability.hpp"
 #include "rfppo/terrain.hpp"
 #include "rfppo/threat.hpp"
 
@@ -253,12 +254,6 @@ class MdRrtStar : public ompl::base::Planner {
 /// planner iterations, deterministic for a seed)? When not, fail_step is the predicted number
 /// of steps that cannot be flown: the remaining distance from the closest reachable state to
 /// the goal, over the distance of one step.
-struct Reachability {
-  bool reachable;
-  double fail_step;
-  std::size_t iterations;
-  double planning_time_s;
-};
 Reachability checkReachability(std::shared_ptr<const Terrain> terrain, const AircraftConfig& aircraft,
                                const MdRrtStarConfig& config, const AircraftState& state, double time_s,
                                const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
