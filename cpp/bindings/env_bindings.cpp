@@ -37,6 +37,14 @@ py::array_t<T> view(const std::vector<T>& v, std::vector<py::ssize_t> shape, py:
 }
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// The rows of a 2-D array of `dim` columns; throws naming `what` for another shape.
+std::size_t rows(const FloatArray& x, std::size_t dim, const char* what) {
+  if (x.ndim() != 2 || static_cast<std::size_t>(x.shape(1)) != dim)
+    throw std::invalid_argument(std::string(what) + " must have shape (rows, " + std::to_string(dim) + ")");
+  return static_cast<std::size_t>(x.shape(0));
+}
 
 }  // namespace
 
@@ -57,7 +65,9 @@ DenseNetwork networkFromLayers(const py::list& layers, const char* name) {
   return net;
 }
 
-void bindEnv(py::module_& m) {
+namespace {
+
+void bindEnvConfig(py::module_& m) {
   m.attr("STATUS_UNREACHABLE") = kStatusUnreachable;
   {
     py::dict statuses;  // every episode outcome code and its name (FlightStatus, plus Alg 2's)
@@ -111,6 +121,9 @@ void bindEnv(py::module_& m) {
     return out;
   }, py::arg("simulator"), py::arg("config"), py::arg("previous_action"),
      "The env's observation of a flight in progress (the same code as the env).");
+}
+
+void bindBatchEnv(py::module_& m) {
   py::class_<BatchEnv>(m, "BatchEnv")
       .def(py::init([](std::shared_ptr<Terrain> terrain, std::size_t n, const py::dict& config,
                        const std::vector<Scenario>& scenarios) {
@@ -197,7 +210,13 @@ void bindEnv(py::module_& m) {
            [](BatchEnv& env, std::shared_ptr<Terrain> terrain, const MdRrtStarConfig& config, std::size_t max_iterations,
               double time_limit) { env.setJudge(mdRrtStarJudge(terrain, config, max_iterations, time_limit)); },
            py::arg("terrain"), py::arg("config"), py::arg("max_iterations"), py::arg("time_limit"),
-           "Alg 2 with MD-RRT* in C++ (no Python in the loop).")
+           "Alg 2 with MD-RRT* in C++ (no Python in the loop).");
+}
+
+/// The env's buffers: numpy views of the C++ arrays (no copies).
+void bindBatchEnvBuffers(py::module_& m) {
+  auto env = py::reinterpret_borrow<py::class_<BatchEnv>>(m.attr("BatchEnv"));
+  env
       .def("observations", [](py::object self) {
         const BatchEnv& e = self.cast<const BatchEnv&>();
         return view(e.observations(), {static_cast<py::ssize_t>(e.size()), static_cast<py::ssize_t>(e.observationSize())}, self);
@@ -245,12 +264,9 @@ void bindEnv(py::module_& m) {
         return py::make_tuple(f.beta, f.rho, f.sigma, f.theta);
       }, py::arg("action"), "(beta, rho, sigma, theta) of an action in [-1, 1]^4 (clipped).");
 
-  using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-  auto rows = [](const FloatArray& x, std::size_t dim, const char* what) {
-    if (x.ndim() != 2 || static_cast<std::size_t>(x.shape(1)) != dim)
-      throw std::invalid_argument(std::string(what) + " must have shape (rows, " + std::to_string(dim) + ")");
-    return static_cast<std::size_t>(x.shape(0));
-  };
+}
+
+void bindGaussianPolicy(py::module_& m) {
   py::class_<GaussianPolicy>(m, "GaussianPolicy", "The policy outside autograd (rfppo/gaussian_policy.hpp).")
       .def(py::init([](const py::list& actor, const py::list& critic, const FloatArray& log_std, std::size_t dim) {
              return GaussianPolicy(networkFromLayers(actor, "actor"),
@@ -259,21 +275,21 @@ void bindEnv(py::module_& m) {
            }),
            py::arg("actor"), py::arg("critic"), py::arg("log_std"), py::arg("observation_size"),
            "actor/critic: [(W [inputs, outputs], b), ...] float32, ReLU between layers (critic [] to act only).")
-      .def("mean", [rows](const GaussianPolicy& p, const FloatArray& x) {
+      .def("mean", [](const GaussianPolicy& p, const FloatArray& x) {
              const std::size_t n = rows(x, p.observationSize(), "observations");
              py::array_t<float> out({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(p.actionSize())});
              std::vector<float> scratch;
              p.mean(x.data(), n, out.mutable_data(), scratch);
              return out;
            }, py::arg("normalized"), "tanh(actor(x)) for normalised observations [rows, D]: the deterministic action.")
-      .def("value", [rows](const GaussianPolicy& p, const FloatArray& x) {
+      .def("value", [](const GaussianPolicy& p, const FloatArray& x) {
              const std::size_t n = rows(x, p.observationSize(), "observations");
              py::array_t<float> out(static_cast<py::ssize_t>(n));
              std::vector<float> scratch;
              p.value(x.data(), n, out.mutable_data(), scratch);
              return out;
            }, py::arg("normalized"))
-      .def("sample", [rows](const GaussianPolicy& p, const FloatArray& x, const FloatArray& noise) {
+      .def("sample", [](const GaussianPolicy& p, const FloatArray& x, const FloatArray& noise) {
              const std::size_t n = rows(x, p.observationSize(), "observations");
              if (rows(noise, p.actionSize(), "noise") != n) throw std::invalid_argument("noise needs one row per observation");
              py::array_t<float> raw({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(p.actionSize())}),
@@ -284,7 +300,7 @@ void bindEnv(py::module_& m) {
              return py::make_tuple(raw, logp, values);
            }, py::arg("normalized"), py::arg("noise"), "(raw actions, log probabilities, values) for given noise.");
   m.def("normalize_observations",
-        [rows](const FloatArray& x, const DoubleArray& mean, const DoubleArray& var, double clip) {
+        [](const FloatArray& x, const DoubleArray& mean, const DoubleArray& var, double clip) {
           const std::size_t dim = static_cast<std::size_t>(mean.size());
           if (var.size() != mean.size()) throw std::invalid_argument("mean and var differ in length");
           const std::size_t n = rows(x, dim, "observations");
@@ -296,7 +312,7 @@ void bindEnv(py::module_& m) {
         }, py::arg("observations"), py::arg("mean"), py::arg("var"), py::arg("clip"),
         "clip((x - mean) / sqrt(var + 1e-8), -clip, clip) as float32 (the rollouts' normalisation).");
   m.def("update_observation_statistics",
-        [rows](const FloatArray& x, py::array_t<double, py::array::c_style> mean, py::array_t<double, py::array::c_style> var,
+        [](const FloatArray& x, py::array_t<double, py::array::c_style> mean, py::array_t<double, py::array::c_style> var,
                double count) {
           const std::size_t dim = static_cast<std::size_t>(mean.size());
           if (var.size() != mean.size() || !mean.writeable() || !var.writeable())
@@ -310,6 +326,9 @@ void bindEnv(py::module_& m) {
           return stats.count;
         }, py::arg("observations"), py::arg("mean"), py::arg("var"), py::arg("count"),
         "Adds a batch to running statistics (mean, var updated in place); returns the new count.");
+}
+
+void bindRolloutCollector(py::module_& m) {
   py::class_<RolloutCollector>(m, "RolloutCollector",
                                "Collects a PPO rollout from a BatchEnv in one call (see rfppo/rollout.hpp).")
       .def(py::init([](BatchEnv& env, std::size_t steps, double gamma, double reward_scale, bool normalize,
@@ -378,4 +397,14 @@ void bindEnv(py::module_& m) {
         out["teacher_mask"] = view(c.teacherMask(), {T, N}, self);
         return out;
       }, "Views (no copies) of the buffers the next collect() overwrites.");
+}
+
+}  // namespace
+
+void bindEnv(py::module_& m) {
+  bindEnvConfig(m);
+  bindBatchEnv(m);
+  bindBatchEnvBuffers(m);
+  bindGaussianPolicy(m);
+  bindRolloutCollector(m);
 }

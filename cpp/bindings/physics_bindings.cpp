@@ -83,8 +83,9 @@ void addKeywordFallback(py::module_& m, const char* type, std::vector<std::strin
   }));
 }
 
-void bindPhysics(py::module_& m) {
-  // ------------------------------------------------------------------ motion and threats
+namespace {
+
+void bindMotion(py::module_& m) {
   py::class_<Motion> motion(m, "Motion", "How a threat's centre moves (analytic in time).");
   motion.def_static("static", &Motion::still, "A threat that does not move.")
       .def_static("straight", [](const std::vector<double>& v) { return Motion::straight(vec3(v, "velocity")); },
@@ -119,6 +120,9 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("max_angle", [](const Motion& mo) { return mo.max_angle_rad; })
       .def("__repr__", [](const Motion& mo) { return std::string("Motion.") + mo.name() + "(...)"; });
 
+}
+
+void bindThreats(py::module_& m) {
   py::class_<Threat>(m, "Threat", "A super-ellipsoid threat (Eq 1) with radii and motion.")
       .def(py::init([](const std::vector<double>& center, const std::vector<double>& semi_axes,
                        const std::vector<double>& exponents, std::optional<double> r_obs,
@@ -171,7 +175,9 @@ void bindPhysics(py::module_& m) {
   m.def("flight_metric_table", &bindings::metricTableInfo,
         "Every flight metric once (rfppo/flight_metric_table.hpp): [{key, kind, unit, doc, aggregated}, ...].");
 
-  // ------------------------------------------------------------------ aircraft and field
+}
+
+void bindAircraft(py::module_& m) {
   py::class_<AircraftConfig>(m, "Aircraft",
                              "Aircraft limits (paper defaults: climb and dive within 25 deg); Aircraft.preset(name) "
                              "for the large and medium transports with their performance model.")
@@ -259,6 +265,9 @@ void bindPhysics(py::module_& m) {
                                    a.maxClimbRateUp(gamma_deg * kDeg, altitude) / kDeg);
            }, py::arg("climb_deg"), py::arg("altitude_m"), "The same at an altitude (the lift limit).");
 
+}
+
+void bindFieldConfig(py::module_& m) {
   const FluidFieldConfig field_defaults;
   py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
       .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min,
@@ -308,6 +317,9 @@ void bindPhysics(py::module_& m) {
                                                           "lookahead_step", "lookahead_climb_share",
                                                           "lookahead_slope_baseline", "lookahead_ground_gain",
                                                           "edge_margin"});
+}
+
+void bindFieldFunctions(py::module_& m) {
   m.def("look_ahead_floor",
         [](const Terrain& terrain, const Eigen::Vector2d& p, const Eigen::Vector2d& direction, double range,
            double step, double climb_gradient, double slope_baseline) {
@@ -375,6 +387,9 @@ void bindPhysics(py::module_& m) {
         },
         py::arg("height_above_ground"), py::arg("normal"), py::arg("beta"), py::arg("cruise_speed"),
         py::arg("config"), "Eq 3 as interpreted (docs/model.md).");
+}
+
+void bindKinematics(py::module_& m) {
   m.def("kinematic_correction",
         [](const Eigen::Vector3d& position, double track, double climb, const Eigen::Vector3d& unrestricted,
            double dt, const AircraftConfig& aircraft, const Terrain* terrain) {
@@ -413,7 +428,9 @@ void bindPhysics(py::module_& m) {
         py::arg("samples") = 31, py::arg("repeats") = 2000,
         "Benchmark harness: median seconds of one field + kinematics step, timed in C++.");
 
-  // ------------------------------------------------------------------ scenarios
+}
+
+void bindScenarios(py::module_& m) {
   py::class_<Scenario>(m, "Scenario")
       .def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                        const std::vector<Threat>& threats, const AircraftConfig& aircraft,
@@ -494,7 +511,9 @@ void bindPhysics(py::module_& m) {
   m.def("paper_scenario_settings", [] { return bindings::settingsInfo(paperScenarioSettings()); },
         "The schema of the paper scenario generator's settings.");
 
-  // ------------------------------------------------------------------ simulator
+}
+
+void bindSimulator(py::module_& m) {
   py::class_<FlightSimulator>(m, "FlightSimulator")
       .def(py::init([](Scenario scenario, const py::object& safety_filter) {
              auto sim = std::make_unique<FlightSimulator>(std::move(scenario));
@@ -551,4 +570,17 @@ void bindPhysics(py::module_& m) {
       .def_property_readonly("perceived_threats", &FlightSimulator::perceivedThreats)
       .def("arrays", [](const FlightSimulator& sim) { return bindings::flightArrays(sim.flight()); })
       .def("metrics", [](const FlightSimulator& sim) { return bindings::metricsDict(computeMetrics(sim.flight(), sim.scenario())); });
+}
+
+}  // namespace
+
+void bindPhysics(py::module_& m) {
+  bindMotion(m);
+  bindThreats(m);
+  bindAircraft(m);
+  bindFieldConfig(m);
+  bindFieldFunctions(m);
+  bindKinematics(m);
+  bindScenarios(m);
+  bindSimulator(m);
 }

@@ -45,7 +45,9 @@ py::dict pathDict(const std::vector<PathPoint>& path) {
 
 }  // namespace
 
-void bindPlanner(py::module_& m) {
+namespace {
+
+void bindOmplBaseline(py::module_& m) {
   m.def("ompl_informed_rrtstar",
         [](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
            double min_clearance, double goal_radius, double range, double time_limit) {
@@ -67,6 +69,9 @@ void bindPlanner(py::module_& m) {
         py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("min_clearance"), py::arg("goal_radius"),
         py::arg("range"), py::arg("time_limit"),
         "OMPL's InformedRRTstar with the same clearance checks: the planner benchmark's peer (rfppo/ompl_baseline.hpp).");
+}
+
+void bindMdRrtStar(py::module_& m) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);  // no "Info:" lines from OMPL on stderr
   m.def("md_rrt_star_settings", [] { return bindings::settingsInfo(mdRrtStarSettings()); },
         "The schema of MD-RRT*'s parameters (each one an OMPL parameter of the planner).");
@@ -145,4 +150,11 @@ void bindPlanner(py::module_& m) {
         py::arg("terrain"), py::arg("aircraft"), py::arg("params"), py::arg("position"), py::arg("track"),
         py::arg("climb"), py::arg("time"), py::arg("goal"), py::arg("threats"), py::arg("max_iterations"),
         py::arg("time_limit"));
+}
+
+}  // namespace
+
+void bindPlanner(py::module_& m) {
+  bindOmplBaseline(m);
+  bindMdRrtStar(m);
 }

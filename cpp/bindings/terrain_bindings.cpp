@@ -47,7 +47,10 @@ const rfppo::GeoFrame& requireFrame(const Terrain& t) {
 
 }  // namespace
 
-void bindTerrain(py::module_& m) {
+namespace {
+
+/// Terrain's constructors, loaders and properties.
+void bindTerrainMaking(py::module_& m) {
   py::class_<Terrain, std::shared_ptr<Terrain>> cls(m, "Terrain");
   cls.def(py::init([](const py::array_t<float, py::array::c_style | py::array::forcecast>& h,
                       double x0, double y0, double resolution) {
@@ -117,6 +120,11 @@ void bindTerrain(py::module_& m) {
     return view;
   });
 
+}
+
+/// Terrain's vectorised queries, projections and derived terrains.
+void bindTerrainQueries(py::module_& m) {
+  auto cls = py::reinterpret_borrow<py::class_<Terrain, std::shared_ptr<Terrain>>>(m.attr("Terrain"));
   cls.def("height", [](const Terrain& t, const Array& x, const Array& y) {
     const std::size_t n = requireSameLength(x, y, "x", "y");
     Array out(static_cast<py::ssize_t>(n));
@@ -200,4 +208,11 @@ void bindTerrain(py::module_& m) {
     py::gil_scoped_release release;
     rfppo::saveGeoTiff(t, path);
   });
+}
+
+}  // namespace
+
+void bindTerrain(py::module_& m) {
+  bindTerrainMaking(m);
+  bindTerrainQueries(m);
 }

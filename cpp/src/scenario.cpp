@@ -179,20 +179,129 @@ Scenario paperScenario(std::shared_ptr<const Terrain> terrain, std::uint64_t see
   return PaperScenarioGenerator(std::move(terrain), config).sample(seed);
 }
 
+namespace {
+
+/// Where a threat group of the route gathers: along 15-90 % of the route, within 6 km of its
+/// line, on the map, and (after at most 50 attempts) more than 8 km from the start and the goal.
+Eigen::Vector2d groupCentre(const Scenario& s, const Bounds& b, std::mt19937_64& rng) {
+  const Eigen::Vector2d route = (s.goal - s.start).head<2>();
+  const Eigen::Vector2d route_dir = route.normalized();
+  const Eigen::Vector2d route_normal(-route_dir.y(), route_dir.x());
+  Eigen::Vector2d group_xy;
+  for (int attempt = 0;; ++attempt) {
+    group_xy = s.start.head<2>() + route * uniform(rng, 0.15, 0.9) +
+               route_normal * uniform(rng, -6000.0, 6000.0);
+    group_xy.x() = std::clamp(group_xy.x(), b.xmin + 1000.0, b.xmax - 1000.0);
+    group_xy.y() = std::clamp(group_xy.y(), b.ymin + 1000.0, b.ymax - 1000.0);
+    const double d_start = (group_xy - s.start.head<2>()).norm();
+    const double d_goal = (group_xy - s.goal.head<2>()).norm();
+    if ((d_start > 8000.0 && d_goal > 8000.0) || attempt > 50) break;
+  }
+  return group_xy;
+}
+
+/// The group's motion pattern `kind` for a threat at `xy` of a group heading along `dir`.
+void setGroupMotion(Threat& th, MotionKind kind, const Eigen::Vector2d& xy, const Eigen::Vector2d& dir,
+                    std::mt19937_64& rng) {
+  switch (kind) {
+    case MotionKind::Straight:
+      th.motion = Motion::straight(Eigen::Vector3d(dir.x(), dir.y(), 0.0) * uniform(rng, 10.0, 30.0));
+      break;
+    case MotionKind::Circular: {
+      const double r = uniform(rng, 2000.0, 4000.0);
+      const double sense = (rng() & 1) ? 1.0 : -1.0;
+      th.motion = Motion::circular(xy - dir * r, r, sense * uniform(rng, 10.0, 30.0) / r);
+      break;
+    }
+    case MotionKind::Sine:
+      th.motion = Motion::sine(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
+                               uniform(rng, 5.0, 15.0));
+      break;
+    case MotionKind::Tangent:
+      th.motion = Motion::tangent(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
+                                  uniform(rng, 5.0, 15.0), 1.2);
+      break;
+    case MotionKind::Static: break;
+  }
+}
+
+/// One threat of a group gathered at `group_xy`: within 2 km of it, up to 800 m above the terrain.
+Threat groupThreat(const Terrain& t, const PaperScenarioConfig& config, MotionKind kind,
+                   const Eigen::Vector2d& group_xy, const Eigen::Vector2d& dir, std::mt19937_64& rng,
+                   std::mt19937_64& radar_rng) {
+  const Bounds b = t.bounds();
+  Threat th;
+  // Kill zone R_obs inside a warning band of the same width: the field's super-ellipsoid
+  // (Eq 1) is the whole warning zone, R_obs + R_threaten, so the field steers clear of it.
+  const double r_obs = uniform(rng, 1500.0, 2500.0);
+  Eigen::Vector2d xy = group_xy + Eigen::Vector2d(uniform(rng, -2000.0, 2000.0), uniform(rng, -2000.0, 2000.0));
+  xy.x() = std::clamp(xy.x(), b.xmin, b.xmax);
+  xy.y() = std::clamp(xy.y(), b.ymin, b.ymax);
+  th.center_m = Eigen::Vector3d(xy.x(), xy.y(), t.height(xy.x(), xy.y()) + uniform(rng, 0.0, 800.0));
+  th.r_obs_m = r_obs;
+  th.r_threaten_m = r_obs;
+  th.semi_axes_m = Eigen::Vector3d::Constant(th.r_obs_m + th.r_threaten_m);
+  th.exponents = Eigen::Vector3d::Ones();
+  if (config.threat_volume == "column") {
+    th.semi_axes_m.z() = config.column_height_m;
+    th.exponents.z() = 2.0;
+  }
+  th.radar_range_m = uniform(radar_rng, config.radar_range_min_m, config.radar_range_max_m);
+  th.radar_height_m = config.radar_height_m >= 0.0 ? config.radar_height_m : std::numeric_limits<double>::quiet_NaN();
+  setGroupMotion(th, kind, xy, dir, rng);
+  return th;
+}
+
+/// Threat groups along the route, each with one motion pattern; the four patterns cycle.
+void addThreatGroups(Scenario& s, const PaperScenarioConfig& config, std::mt19937_64& rng,
+                     std::mt19937_64& radar_rng) {
+  const Terrain& t = *s.terrain;
+  const MotionKind patterns[4] = {MotionKind::Sine, MotionKind::Circular, MotionKind::Tangent,
+                                  MotionKind::Straight};
+  const int first_pattern = static_cast<int>(rng() % 4);
+  for (int group = 0; group < config.threat_groups; ++group) {
+    const MotionKind kind = patterns[(first_pattern + group) % 4];
+    const int count = config.min_threats_per_group +
+                      static_cast<int>(rng() % static_cast<std::uint64_t>(
+                                                   config.max_threats_per_group - config.min_threats_per_group + 1));
+    const Eigen::Vector2d group_xy = groupCentre(s, t.bounds(), rng);
+    const double heading = uniform(rng, -M_PI, M_PI);
+    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+    for (int k = 0; k < count; ++k) s.threats.push_back(groupThreat(t, config, kind, group_xy, dir, rng, radar_rng));
+  }
+}
+
+}  // namespace
+
 Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
   const PaperScenarioConfig& config = config_;
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
   std::mt19937_64 radar_rng(seed * 0xBF58476D1CE4E5B9ULL + 0x94D049BB133111EBULL);  // radars: a stream of their own
-  const bool columns = config.threat_volume == "column";
-  const std::shared_ptr<const Terrain>& terrain = terrain_;
-  const Terrain& t = *terrain;
+  Scenario s = routeEnds(seed, rng);
+  if (config.threat_set == "air-defence") {
+    AirDefenceSiteConfig sites;
+    sites.sites = config.sites;
+    sites.turn_radius_m = config.site_turn_radius_m;
+    sites.engagement_min_m = config.site_engagement_min_m;
+    sites.engagement_max_m = config.site_engagement_max_m;
+    sites.lateral_spread_m = config.site_lateral_spread_m;
+    s.threats = airDefenceSites(*terrain_, s.start, s.goal, sites, rng, radar_rng);
+    s.perception.sensor_range_m = config.site_sensor_range_m;
+  } else {
+    addThreatGroups(s, config, rng, radar_rng);
+  }
+  s.validate();
+  return s;
+}
+
+Scenario PaperScenarioGenerator::routeEnds(std::uint64_t seed, std::mt19937_64& rng) const {
+  const Terrain& t = *terrain_;
   const Bounds b = t.bounds();
   const bool along_y = along_y_;
   const double lat_lo = along_y ? b.xmin : b.ymin, lat_hi = along_y ? b.xmax : b.ymax;
   const double lat_extent = lat_hi - lat_lo;
   const double length = length_;
   const double centre = std::clamp(best_centre_ + uniform(rng, -5000.0, 5000.0), lo_centre_, hi_centre_);
-
   auto point = [&](double along, double lateral) {
     return along_y ? Eigen::Vector2d(lateral, along) : Eigen::Vector2d(along, lateral);
   };
@@ -208,90 +317,10 @@ Scenario PaperScenarioGenerator::sample(std::uint64_t seed) const {
                                      lat_hi - lat_margin);
   const double along = std::sqrt(std::max(0.0, length * length - (goal_lat - start_lat) * (goal_lat - start_lat)));
   Scenario s;
-  s.terrain = terrain;
+  s.terrain = terrain_;
   s.seed = seed;
-  s.start = withClearance(point(centre - 0.5 * along, start_lat), config.start_clearance_m);
-  s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config.start_clearance_m);
-
-  if (config.threat_set == "air-defence") {
-    AirDefenceSiteConfig sites;
-    sites.sites = config.sites;
-    sites.turn_radius_m = config.site_turn_radius_m;
-    sites.engagement_min_m = config.site_engagement_min_m;
-    sites.engagement_max_m = config.site_engagement_max_m;
-    sites.lateral_spread_m = config.site_lateral_spread_m;
-    s.threats = airDefenceSites(t, s.start, s.goal, sites, rng, radar_rng);
-    s.perception.sensor_range_m = config.site_sensor_range_m;
-    s.validate();
-    return s;
-  }
-  // Threat groups along the route, each with one motion pattern; the four patterns cycle.
-  const Eigen::Vector2d route = (s.goal - s.start).head<2>();
-  const Eigen::Vector2d route_dir = route.normalized();
-  const Eigen::Vector2d route_normal(-route_dir.y(), route_dir.x());
-  const MotionKind patterns[4] = {MotionKind::Sine, MotionKind::Circular, MotionKind::Tangent,
-                                  MotionKind::Straight};
-  const int first_pattern = static_cast<int>(rng() % 4);
-  for (int group = 0; group < config.threat_groups; ++group) {
-    const MotionKind kind = patterns[(first_pattern + group) % 4];
-    const int count = config.min_threats_per_group +
-                      static_cast<int>(rng() % static_cast<std::uint64_t>(
-                                                   config.max_threats_per_group - config.min_threats_per_group + 1));
-    Eigen::Vector2d group_xy;
-    for (int attempt = 0;; ++attempt) {
-      group_xy = s.start.head<2>() + route * uniform(rng, 0.15, 0.9) +
-                 route_normal * uniform(rng, -6000.0, 6000.0);
-      group_xy.x() = std::clamp(group_xy.x(), b.xmin + 1000.0, b.xmax - 1000.0);
-      group_xy.y() = std::clamp(group_xy.y(), b.ymin + 1000.0, b.ymax - 1000.0);
-      const double d_start = (group_xy - s.start.head<2>()).norm();
-      const double d_goal = (group_xy - s.goal.head<2>()).norm();
-      if ((d_start > 8000.0 && d_goal > 8000.0) || attempt > 50) break;
-    }
-    const double heading = uniform(rng, -M_PI, M_PI);
-    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
-    for (int k = 0; k < count; ++k) {
-      Threat th;
-      // Kill zone R_obs inside a warning band of the same width: the field's super-ellipsoid
-      // (Eq 1) is the whole warning zone, R_obs + R_threaten, so the field steers clear of it.
-      const double r_obs = uniform(rng, 1500.0, 2500.0);
-      Eigen::Vector2d xy = group_xy + Eigen::Vector2d(uniform(rng, -2000.0, 2000.0), uniform(rng, -2000.0, 2000.0));
-      xy.x() = std::clamp(xy.x(), b.xmin, b.xmax);
-      xy.y() = std::clamp(xy.y(), b.ymin, b.ymax);
-      th.center_m = withClearance(xy, uniform(rng, 0.0, 800.0));
-      th.r_obs_m = r_obs;
-      th.r_threaten_m = r_obs;
-      th.semi_axes_m = Eigen::Vector3d::Constant(th.r_obs_m + th.r_threaten_m);
-      th.exponents = Eigen::Vector3d::Ones();
-      if (columns) {
-        th.semi_axes_m.z() = config.column_height_m;
-        th.exponents.z() = 2.0;
-      }
-      th.radar_range_m = uniform(radar_rng, config.radar_range_min_m, config.radar_range_max_m);
-      th.radar_height_m = config.radar_height_m >= 0.0 ? config.radar_height_m : std::numeric_limits<double>::quiet_NaN();
-      switch (kind) {
-        case MotionKind::Straight:
-          th.motion = Motion::straight(Eigen::Vector3d(dir.x(), dir.y(), 0.0) * uniform(rng, 10.0, 30.0));
-          break;
-        case MotionKind::Circular: {
-          const double r = uniform(rng, 2000.0, 4000.0);
-          const double sense = (rng() & 1) ? 1.0 : -1.0;
-          th.motion = Motion::circular(xy - dir * r, r, sense * uniform(rng, 10.0, 30.0) / r);
-          break;
-        }
-        case MotionKind::Sine:
-          th.motion = Motion::sine(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
-                                   uniform(rng, 5.0, 15.0));
-          break;
-        case MotionKind::Tangent:
-          th.motion = Motion::tangent(dir, uniform(rng, 1500.0, 3000.0), uniform(rng, 150.0, 300.0),
-                                      uniform(rng, 5.0, 15.0), 1.2);
-          break;
-        case MotionKind::Static: break;
-      }
-      s.threats.push_back(th);
-    }
-  }
-  s.validate();
+  s.start = withClearance(point(centre - 0.5 * along, start_lat), config_.start_clearance_m);
+  s.goal = withClearance(point(centre + 0.5 * along, goal_lat), config_.start_clearance_m);
   return s;
 }
 

@@ -4,6 +4,7 @@ import cycle (imports inside functions count too; `from rfppo import _core` and 
 name the compiled core and the public API, a package's own __init__ is the package)."""
 
 import ast
+import re
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "rfppo"
@@ -94,3 +95,81 @@ def test_the_env_id_is_written_once():
     holders = [str(p.relative_to(REPO)) for folder in ("python", "tools", "tests", "examples")
                for p in sorted((REPO / folder).rglob("*.py")) if literal in p.read_text(encoding="utf-8")]
     assert holders == ["python/rfppo/envs.py"]
+
+
+# C++: no function over 100 lines in cpp/src, cpp/apps and cpp/bindings (setting tables excepted:
+# a function returning a SettingTable is one entry per setting). A simple brace matcher: comments
+# and literals blanked, a top-level `{` after `)` (and qualifiers) opens a function; lambdas and
+# blocks inside it count toward it.
+CPP_FOLDERS, MAX_CPP_FUNCTION_LINES = ("cpp/src", "cpp/apps", "cpp/bindings"), 100
+_CONTROL = {"if", "for", "while", "switch", "catch", "do", "else", "return"}
+
+
+def _blank_cpp(text: str) -> str:
+    """`text` with comments and string and character literals blanked (line breaks kept)."""
+    out, i, n = [], 0, len(text)
+    blank = lambda s: "".join(c if c == "\n" else " " for c in s)  # noqa: E731
+    while i < n:
+        if text.startswith("//", i) or text.startswith("/*", i):
+            end = text.find("\n" if text[i + 1] == "/" else "*/", i + 2)
+            j = n if end < 0 else (end if text[i + 1] == "/" else end + 2)
+        elif text.startswith('R"', i) and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
+            delimiter = text[i + 2:text.index("(", i)]
+            j = text.index(")" + delimiter + '"', i) + len(delimiter) + 2
+        elif text[i] == '"' or (text[i] == "'" and not (i > 0 and text[i - 1].isalnum())):  # 1'000: a separator
+            j = i + 1
+            while j < n and text[j] != text[i]:
+                j += 2 if text[j] == "\\" else 1
+            j += 1
+        else:
+            out.append(text[i])
+            i += 1
+            continue
+        out.append(blank(text[i:j]))
+        i = j
+    return "".join(out)
+
+
+def _cpp_functions(text: str) -> list[tuple[str, int, int]]:
+    """(head, first line, lines) of every function defined outside another function in C++ `text`."""
+    code = _blank_cpp(text)
+    found, stack = [], []  # stack: (is a function, first line, head)
+    for m in re.finditer(r"[{}]", code):
+        k = m.start()
+        line = code.count("\n", 0, k) + 1
+        if code[k] == "}":
+            if stack:
+                is_function, first, head = stack.pop()
+                if is_function:
+                    found.append((head, first, line - first + 1))
+            continue
+        head = " ".join(code[max(code.rfind(c, 0, k) for c in ";{}") + 1:k].split())
+        words = head.split("(")[0].split()
+        is_function = (not any(f for f, _, _ in stack) and bool(re.search(r"\)[\w\s:&*<>,\->]*$", head))
+                       and bool(words) and words[-1] not in _CONTROL)
+        stack.append((is_function, line, head))
+    return found
+
+
+def _long_cpp_functions(text: str) -> list[str]:
+    return [f"{head[:80]} ({lines} lines)" for head, _, lines in _cpp_functions(text)
+            if lines > MAX_CPP_FUNCTION_LINES and "SettingTable<" not in head]
+
+
+def test_no_cpp_function_over_100_lines_setting_tables_excepted():
+    too_long = [f"{path.relative_to(REPO)}:{line}" for folder in CPP_FOLDERS
+                for path in sorted((REPO / folder).rglob("*")) if path.suffix in (".cpp", ".hpp")
+                for line in _long_cpp_functions(path.read_text(encoding="utf-8"))]
+    assert too_long == []
+
+
+def test_the_cpp_function_counter_sees_functions_and_nothing_else():
+    body = "\n".join(f"  x += {k};" for k in range(101))
+    text = (f"namespace a {{\nstruct S {{ int f() const {{ return 1; }} }};\n"
+            f"int g(int x) {{\n  auto h = [](int y) {{ return y; }};\n  if (x) {{ x = 1'000; }}\n"
+            f"  const char* s = \"}}\"; // }}\n{body}\n  return x;\n}}\n"
+            f"const SettingTable<S>& table() {{\n{body}\n  return t;\n}}\n}}  // namespace a\n")
+    functions = _cpp_functions(text)
+    assert [(head.split("(")[0].split()[-1], lines) for head, _, lines in functions] == \
+        [("f", 1), ("g", 107), ("table", 104)]
+    assert _long_cpp_functions(text) == ["int g(int x) (107 lines)"]

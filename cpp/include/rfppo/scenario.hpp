@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -92,6 +93,9 @@ class PaperScenarioGenerator {
   const std::shared_ptr<const Terrain>& terrain() const { return terrain_; }
 
  private:
+  /// The scenario's start and goal, route_length_m apart in the corridor (the seed's first draws).
+  Scenario routeEnds(std::uint64_t seed, std::mt19937_64& rng) const;
+
   std::shared_ptr<const Terrain> terrain_;
   PaperScenarioConfig config_;
   bool along_y_ = true;
