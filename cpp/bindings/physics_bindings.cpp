@@ -51,37 +51,17 @@ FieldAction makeAction(double beta, double rho, double sigma, double theta) {
 
 using bindings::toArray;
 
+/// The earlier Python names (without their unit) of the settings, read from the tables.
+const bindings::SettingAliases kAircraftAliases = bindings::earlierNames(aircraftSettings());
+const bindings::SettingAliases kFieldAliases = bindings::earlierNames(fluidFieldSettings());
+const bindings::SettingAliases kScenarioAliases = bindings::earlierNames(scenarioSettings());
+
 
 SafetyFilterConfig safetyFilterFromDict(const py::dict& d) {
   return bindings::configFromDict(safetyFilterSettings(), d, "safety filter setting");
 }
 
 }  // namespace
-
-/// The fallback constructor of a config class bound with keyword arguments: reached only when the
-/// typed constructor did not match, it names the unknown keys or the values of the wrong type
-/// (instead of pybind's dump of the constructor signature).
-template <class Config>
-void addKeywordFallback(py::module_& m, const char* type, std::vector<std::string> known) {
-  auto cls = py::reinterpret_borrow<py::class_<Config>>(m.attr(type));
-  cls.def(py::init([type, known](const py::args& args, const py::kwargs& kwargs) -> Config {
-    if (!args.empty())
-      throw std::invalid_argument(std::string(type) + " takes its settings by name (got " + std::to_string(args.size()) +
-                                  " positional arguments of which some do not fit)");
-    std::string unknown, given;
-    for (const auto& item : kwargs) {
-      const std::string key = py::str(item.first);
-      if (std::find(known.begin(), known.end(), key) == known.end()) unknown += (unknown.empty() ? "'" : ", '") + key + "'";
-      given += " " + key + "=" + std::string(py::repr(item.second));
-    }
-    if (!unknown.empty()) {
-      std::string names;
-      for (const std::string& k : known) names += (names.empty() ? "" : ", ") + k;
-      throw std::invalid_argument("unknown " + std::string(type) + " setting " + unknown + " (one of " + names + ")");
-    }
-    throw std::invalid_argument(std::string(type) + " settings of the wrong type:" + given);
-  }));
-}
 
 namespace {
 
@@ -178,41 +158,20 @@ void bindThreats(py::module_& m) {
 }
 
 void bindAircraft(py::module_& m) {
-  py::class_<AircraftConfig>(m, "Aircraft",
-                             "Aircraft limits (paper defaults: climb and dive within 25 deg); Aircraft.preset(name) "
-                             "for the large and medium transports with their performance model.")
-      .def(py::init([](double v, double bank, double climb, double dive, double nz_max, double nz_min,
-                       double min_clearance, double horizon) {
-             AircraftConfig a;
-             a.cruise_speed_m_s = v;
-             a.max_bank_rad = bank * kDeg;
-             a.max_climb_rad = climb * kDeg;
-             a.max_dive_rad = dive * kDeg;
-             a.max_load_factor = nz_max;
-             a.min_load_factor = nz_min;
-             a.min_clearance_m = min_clearance;
-             a.safety_horizon_s = horizon;
-             a.validate();
-             const AircraftConfig paper;
-             const bool is_paper = v == paper.cruise_speed_m_s && a.max_bank_rad == paper.max_bank_rad &&
-                                   a.max_climb_rad == paper.max_climb_rad && a.max_dive_rad == paper.max_dive_rad &&
-                                   nz_max == paper.max_load_factor && nz_min == paper.min_load_factor &&
-                                   min_clearance == paper.min_clearance_m && horizon == paper.safety_horizon_s;
-             a.preset = is_paper ? "paper" : "custom";
-             return a;
-           }),
-           // the defaults are AircraftConfig's own (one definition)
-           py::arg("cruise_speed") = AircraftConfig{}.cruise_speed_m_s,
-           py::arg("max_bank_deg") = AircraftConfig{}.max_bank_rad / kDeg,
-           py::arg("max_climb_deg") = AircraftConfig{}.max_climb_rad / kDeg,
-           py::arg("max_dive_deg") = AircraftConfig{}.max_dive_rad / kDeg,
-           py::arg("max_load_factor") = AircraftConfig{}.max_load_factor,
-           py::arg("min_load_factor") = AircraftConfig{}.min_load_factor,
-           py::arg("min_clearance") = AircraftConfig{}.min_clearance_m,
-           py::arg("safety_horizon") = AircraftConfig{}.safety_horizon_s)
-      .def_static("preset", &aircraftPreset, py::arg("name"),
-                  "The named aircraft: 'paper', 'large-transport' (Boeing 747 class) or 'medium-transport' "
-                  "(C-130 class).")
+  py::class_<AircraftConfig> cls(m, "Aircraft",
+                                 "Aircraft limits (paper defaults: climb and dive within 25 deg); Aircraft.preset(name) "
+                                 "for the large and medium transports with their performance model.");
+  cls.def(py::init([](const py::kwargs& settings) {
+            AircraftConfig a = bindings::configFromKeywords(aircraftSettings(), settings, "Aircraft", kAircraftAliases);
+            a.preset = presetNameOf(a);
+            return a;
+          }),
+          bindings::settingsDoc(aircraftSettings(), "An aircraft from its limits (the rest: the paper's).",
+                                kAircraftAliases).c_str());
+  bindings::addSettingProperties(cls, aircraftSettings(), kAircraftAliases);
+  cls.def_static("preset", &aircraftPreset, py::arg("name"),
+                 "The named aircraft: 'paper', 'large-transport' (Boeing 747 class) or 'medium-transport' "
+                 "(C-130 class).")
       .def_static("presets", &aircraftPresetNames, "The preset names.")
       .def_property_readonly("name", [](const AircraftConfig& a) { return a.preset; },
                              "The preset it was made from, or 'custom'.")
@@ -238,23 +197,12 @@ void bindAircraft(py::module_& m) {
            }, py::arg("altitude_m"), py::arg("speed") = py::none(),
            "Climb rate (m/s) at full thrust with the speed held (default: cruise speed), from the "
            "performance model; the planner uses planning_margin of it (climb_limit_deg).")
-      .def("turn_radius", [](const AircraftConfig& a, double speed, double bank_deg) {
-             if (!(speed > 0) || !std::isfinite(speed) || !(bank_deg > 0 && bank_deg < 90))
-               throw std::invalid_argument("turn_radius needs speed > 0 and 0 < bank < 90 deg, got " +
-                                           std::to_string(speed) + ", " + std::to_string(bank_deg));
-             return speed * speed / (kGravity * std::tan(bank_deg * kDeg));
+      .def("turn_radius", [](const AircraftConfig&, double speed, double bank_deg) {
+             return levelTurnRadius(speed, bank_deg * kDeg);
            }, py::arg("speed"), py::arg("bank_deg"), "Level-turn radius v^2 / (g tan bank) (m).")
       .def("__repr__", [](const AircraftConfig& a) {
         return "Aircraft('" + a.preset + "', cruise_speed=" + std::to_string(a.cruise_speed_m_s) + ")";
       })
-      .def_property_readonly("cruise_speed", [](const AircraftConfig& a) { return a.cruise_speed_m_s; })
-      .def_property_readonly("max_bank_deg", [](const AircraftConfig& a) { return a.max_bank_rad / kDeg; })
-      .def_property_readonly("max_climb_deg", [](const AircraftConfig& a) { return a.max_climb_rad / kDeg; })
-      .def_property_readonly("max_dive_deg", [](const AircraftConfig& a) { return a.max_dive_rad / kDeg; })
-      .def_property_readonly("max_load_factor", [](const AircraftConfig& a) { return a.max_load_factor; })
-      .def_property_readonly("min_load_factor", [](const AircraftConfig& a) { return a.min_load_factor; })
-      .def_property_readonly("min_clearance", [](const AircraftConfig& a) { return a.min_clearance_m; })
-      .def_property_readonly("safety_horizon", [](const AircraftConfig& a) { return a.safety_horizon_s; })
       .def_property_readonly("min_turn_radius", &AircraftConfig::minTurnRadius)
       .def_property_readonly("max_turn_rate_deg_s", [](const AircraftConfig& a) { return a.maxTurnRate() / kDeg; })
       .def("max_climb_rate_deg_s", [](const AircraftConfig& a, double gamma_deg) {
@@ -268,55 +216,17 @@ void bindAircraft(py::module_& m) {
 }
 
 void bindFieldConfig(py::module_& m) {
-  const FluidFieldConfig field_defaults;
-  py::class_<FluidFieldConfig>(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).")
-      .def(py::init([](double r_conf, double lambda, double h_safe, double gain, double h_min,
-                       const std::string& ground_field, double lookahead, double lookahead_step,
-                       double lookahead_climb_share, double lookahead_slope_baseline, double lookahead_ground_gain,
-                       double edge_margin) {
-             FluidFieldConfig c{r_conf, lambda, h_safe, gain, h_min};
-             c.ground_field = parseGroundField(ground_field);
-             c.lookahead_m = lookahead;
-             c.lookahead_step_m = lookahead_step;
-             c.lookahead_climb_share = lookahead_climb_share;
-             c.lookahead_slope_baseline_m = lookahead_slope_baseline;
-             c.lookahead_ground_gain = lookahead_ground_gain;
-             c.edge_margin_m = edge_margin;
-             c.validate();
-             return c;
-           }),
-           py::arg("influence_radius") = field_defaults.influence_radius_m,
-           py::arg("moving_lambda") = field_defaults.moving_lambda, py::arg("safe_height") = field_defaults.safe_height_m,
-           py::arg("ground_gain") = field_defaults.ground_gain, py::arg("min_height") = field_defaults.min_height_m,
-           py::arg("ground_field") = groundFieldName(field_defaults.ground_field),
-           py::arg("lookahead") = field_defaults.lookahead_m, py::arg("lookahead_step") = field_defaults.lookahead_step_m,
-           py::arg("lookahead_climb_share") = field_defaults.lookahead_climb_share,
-           py::arg("lookahead_slope_baseline") = field_defaults.lookahead_slope_baseline_m,
-           py::arg("lookahead_ground_gain") = field_defaults.lookahead_ground_gain,
-           py::arg("edge_margin") = field_defaults.edge_margin_m,
-           "ground_field: 'paper' (Eq 3 on the height above the terrain below) or 'look-ahead' (Eq 3 on the "
-           "height above the climb-limited floor of the terrain `lookahead` m ahead, docs/model.md 3.2); "
-           "edge_margin > 0: within it of the map's edge the flow turns along the edge (docs/model.md 3.3).")
-      .def_readonly("influence_radius", &FluidFieldConfig::influence_radius_m)
-      .def_readonly("moving_lambda", &FluidFieldConfig::moving_lambda)
-      .def_readonly("safe_height", &FluidFieldConfig::safe_height_m)
-      .def_readonly("ground_gain", &FluidFieldConfig::ground_gain)
-      .def_readonly("min_height", &FluidFieldConfig::min_height_m)
-      .def_property_readonly("ground_field", [](const FluidFieldConfig& c) { return groundFieldName(c.ground_field); })
-      .def_readonly("lookahead", &FluidFieldConfig::lookahead_m)
-      .def_readonly("lookahead_step", &FluidFieldConfig::lookahead_step_m)
-      .def_readonly("lookahead_climb_share", &FluidFieldConfig::lookahead_climb_share)
-      .def_readonly("lookahead_slope_baseline", &FluidFieldConfig::lookahead_slope_baseline_m)
-      .def_readonly("lookahead_ground_gain", &FluidFieldConfig::lookahead_ground_gain)
-      .def_readonly("edge_margin", &FluidFieldConfig::edge_margin_m);
-  addKeywordFallback<AircraftConfig>(m, "Aircraft", {"cruise_speed", "max_bank_deg", "max_climb_deg", "max_dive_deg",
-                                                     "max_load_factor", "min_load_factor", "min_clearance",
-                                                     "safety_horizon"});
-  addKeywordFallback<FluidFieldConfig>(m, "FieldConfig", {"influence_radius", "moving_lambda", "safe_height",
-                                                          "ground_gain", "min_height", "ground_field", "lookahead",
-                                                          "lookahead_step", "lookahead_climb_share",
-                                                          "lookahead_slope_baseline", "lookahead_ground_gain",
-                                                          "edge_margin"});
+  py::class_<FluidFieldConfig> cls(m, "FieldConfig", "Constants of the fluid field (Eq 3, 6, 7).");
+  cls.def(py::init([](const py::kwargs& settings) {
+            return bindings::configFromKeywords(fluidFieldSettings(), settings, "FieldConfig", kFieldAliases);
+          }),
+          bindings::settingsDoc(fluidFieldSettings(), "A field configuration (the rest: the paper's).", kFieldAliases)
+              .c_str());
+  bindings::addSettingProperties(cls, fluidFieldSettings(), kFieldAliases);
+  m.def("field_settings", [] { return bindings::settingsInfo(fluidFieldSettings()); },
+        "The schema of FieldConfig (fluidFieldSettings).");
+  m.def("aircraft_settings", [] { return bindings::settingsInfo(aircraftSettings()); },
+        "The schema of Aircraft's limits (aircraftSettings).");
 }
 
 void bindFieldFunctions(py::module_& m) {
@@ -431,45 +341,37 @@ void bindKinematics(py::module_& m) {
 }
 
 void bindScenarios(py::module_& m) {
-  py::class_<Scenario>(m, "Scenario")
-      .def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+  py::class_<Scenario> cls(m, "Scenario");
+  cls.def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                        const std::vector<Threat>& threats, const AircraftConfig& aircraft,
-                       const FluidFieldConfig& field, double dt, double sensor_range, double dropout,
-                       double goal_radius, double band_low, double band_high, std::size_t max_steps,
-                       std::uint64_t seed) {
-             Scenario s;
-             s.terrain = terrain;
-             s.start = start;
-             s.goal = goal;
-             s.threats = threats;
-             s.aircraft = aircraft;
-             s.field = field;
-             s.dt_s = dt;
-             s.perception.sensor_range_m = sensor_range;
-             s.perception.dropout_probability = dropout;
-             s.goal_radius_m = goal_radius;
-             s.band_low_m = band_low;
-             s.band_high_m = band_high;
-             s.max_steps = max_steps;
-             s.seed = seed;
-             s.validate();
-             return s;
-           }),
-           py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("threats"), py::arg("aircraft"),
-           py::arg("field"), py::arg("dt"), py::arg("sensor_range"), py::arg("dropout"), py::arg("goal_radius"),
-           py::arg("band_low"), py::arg("band_high"), py::arg("max_steps"), py::arg("seed"))
-      .def_property_readonly("terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.terrain); })
+                       const FluidFieldConfig& field, const py::dict& settings, std::uint64_t seed) {
+            Scenario s;
+            s.terrain = terrain;
+            s.start = start;
+            s.goal = goal;
+            s.threats = threats;
+            s.aircraft = aircraft;
+            s.field = field;
+            s.seed = seed;
+            return bindings::configFromKeywords(scenarioSettings(), settings, "scenario", kScenarioAliases, s);
+          }),
+          py::arg("terrain"), py::arg("start"), py::arg("goal"), py::arg("threats"), py::arg("aircraft"),
+          py::arg("field"), py::arg("settings"), py::arg("seed"),
+          bindings::settingsDoc(scenarioSettings(), "A scenario; settings: by name (the rest: the defaults).",
+                                kScenarioAliases).c_str());
+  bindings::addSettingProperties(cls, scenarioSettings(), kScenarioAliases);
+  m.def("scenario_settings", [] { return bindings::settingsInfo(scenarioSettings()); },
+        "The schema of a scenario's settings (scenarioSettings).");
+  cls.def_property_readonly("terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.terrain); })
       .def_property_readonly("start", [](const Scenario& s) { return s.start; })
       .def_property_readonly("goal", [](const Scenario& s) { return s.goal; })
       .def_property_readonly("threats", [](const Scenario& s) { return s.threats; })
       .def_property_readonly("aircraft", [](const Scenario& s) { return s.aircraft; })
       .def_property_readonly("field", [](const Scenario& s) { return s.field; })
-      .def_property_readonly("dt", [](const Scenario& s) { return s.dt_s; })
-      .def_property_readonly("sensor_range", [](const Scenario& s) { return s.perception.sensor_range_m; })
-      .def_property_readonly("dropout", [](const Scenario& s) { return s.perception.dropout_probability; })
-      .def_property_readonly("goal_radius", [](const Scenario& s) { return s.goal_radius_m; })
-      .def_property_readonly("band", [](const Scenario& s) { return py::make_tuple(s.band_low_m, s.band_high_m); })
-      .def_property_readonly("max_steps", [](const Scenario& s) { return s.max_steps; })
+      .def_property_readonly("band_m", [](const Scenario& s) { return py::make_tuple(s.band_low_m, s.band_high_m); },
+                             "(band_low_m, band_high_m).")
+      .def_property_readonly("band", [](const Scenario& s) { return py::make_tuple(s.band_low_m, s.band_high_m); },
+                             "Earlier name of band_m.")
       .def_property_readonly("step_limit", &Scenario::stepLimit)
       .def_property_readonly("seed", [](const Scenario& s) { return s.seed; })
       .def("with_aircraft", [](Scenario s, const AircraftConfig& aircraft) {

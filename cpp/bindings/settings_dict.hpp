@@ -9,6 +9,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "rfppo/config_table.hpp"
 
@@ -74,6 +76,65 @@ Config configFromDict(const SettingTable<Config>& table, const py::dict& d, cons
   return base;
 }
 
+/// The earlier Python names of a table's settings (Setting::earlier_name): {earlier name, name}.
+using SettingAliases = std::vector<std::pair<std::string, std::string>>;
+template <class Config>
+SettingAliases earlierNames(const SettingTable<Config>& table) {
+  SettingAliases out;
+  for (const Setting<Config>& s : table)
+    if (!s.earlier_name.empty()) out.emplace_back(s.earlier_name, s.name);
+  return out;
+}
+
+/// `base` with the keyword settings `kwargs` (table names, or the earlier names of `aliases`) put
+/// in unchecked, then validated by Config::validate() (its ranges and messages). An unknown name,
+/// a setting given twice or values of the wrong type raise ValueError naming them.
+template <class Config>
+Config configFromKeywords(const SettingTable<Config>& table, const py::dict& kwargs, const std::string& type,
+                          const SettingAliases& aliases, Config base = {}) {
+  struct Given {
+    const Setting<Config>* setting;
+    py::handle value;
+    std::string key;  ///< as given (a name or an earlier name)
+  };
+  std::vector<Given> given;
+  std::string unknown, wrong;
+  for (const auto& item : kwargs) {
+    const std::string as_given = py::str(item.first);
+    std::string key = as_given;
+    for (const auto& [old_name, name] : aliases)
+      if (key == old_name) key = name;
+    const Setting<Config>* s = nullptr;
+    for (const Setting<Config>& candidate : table)
+      if (candidate.name == key) s = &candidate;
+    if (!s) {
+      unknown += (unknown.empty() ? "'" : ", '") + as_given + "'";
+      continue;
+    }
+    for (const Given& earlier : given)
+      if (earlier.setting == s)
+        throw std::invalid_argument(type + " setting '" + key + "' is given twice (once by its earlier name)");
+    given.push_back({s, item.second, as_given});
+  }
+  if (!unknown.empty()) {
+    std::string names;
+    for (const Setting<Config>& s : table) names += (names.empty() ? "" : ", ") + s.name;
+    throw std::invalid_argument("unknown " + type + " setting " + unknown + " (one of " + names + ")");
+  }
+  std::vector<SettingValue> values;
+  for (const Given& g : given) {
+    try {
+      values.push_back(settingValue(*g.setting, g.value, type + " setting"));
+    } catch (const std::invalid_argument&) {
+      wrong += " " + g.key + "=" + std::string(py::repr(g.value));
+    }
+  }
+  if (!wrong.empty()) throw std::invalid_argument(type + " settings of the wrong type:" + wrong);
+  for (std::size_t k = 0; k < given.size(); ++k) given[k].setting->put(base, values[k]);
+  base.validate();
+  return base;
+}
+
 inline py::object toPython(const SettingValue& v) {
   if (const auto* b = std::get_if<bool>(&v)) return py::bool_(*b);
   if (const auto* i = std::get_if<std::int64_t>(&v)) return py::int_(*i);
@@ -98,7 +159,36 @@ py::list settingsInfo(const SettingTable<Config>& table) {
     d["max_entries"] = s.max_entries;
     d["doc"] = s.doc;
     d["choices"] = s.choices;
+    d["earlier_name"] = s.earlier_name;
     out.append(d);
+  }
+  return out;
+}
+
+/// A read-only property for every setting of `table` (its name, and each earlier name of
+/// `aliases`), as the config holds it.
+template <class Config, class Class>
+void addSettingProperties(Class& cls, const SettingTable<Config>& table, const SettingAliases& aliases) {
+  for (const Setting<Config>& s : table)
+    cls.def_property_readonly(s.name.c_str(), [get = s.get](const Config& c) { return toPython(get(c)); }, s.doc.c_str());
+  for (const auto& [old_name, name] : aliases) {
+    const Setting<Config>& s = findSetting(table, name, "setting");
+    cls.def_property_readonly(old_name.c_str(), [get = s.get](const Config& c) { return toPython(get(c)); },
+                              ("Earlier name of " + name + ".").c_str());
+  }
+}
+
+/// The keyword constructor's docstring: every setting with its unit, default and meaning.
+template <class Config>
+std::string settingsDoc(const SettingTable<Config>& table, const std::string& summary, const SettingAliases& aliases) {
+  const Config defaults{};
+  std::string out = summary + "\n\nSettings (by name):\n";
+  for (const Setting<Config>& s : table)
+    out += "  " + s.name + (s.unit.empty() ? "" : " [" + s.unit + "]") + " = " + settings::show(s.get(defaults)) + ": " +
+           s.doc + "\n";
+  if (!aliases.empty()) {
+    out += "Earlier names, still accepted:";
+    for (const auto& [old_name, name] : aliases) out += " " + old_name + " (" + name + ")";
   }
   return out;
 }

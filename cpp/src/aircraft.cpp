@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "rfppo/angles.hpp"
 #include "validate.hpp"
@@ -55,8 +57,53 @@ double AircraftConfig::climbAngleLimit(double altitude, double load_factor) cons
 
 double AircraftConfig::diveAngleLimit(double altitude) const { return limitsAt(altitude).dive_rad; }
 
-double AircraftConfig::minTurnRadius() const {
-  return cruise_speed_m_s * cruise_speed_m_s / (kGravity * std::tan(max_bank_rad));
+namespace {
+/// The level-turn radius v^2 / (g tan bank): its one formula.
+double turnRadius(double speed_m_s, double bank_rad) { return speed_m_s * speed_m_s / (kGravity * std::tan(bank_rad)); }
+}  // namespace
+
+double AircraftConfig::minTurnRadius() const { return turnRadius(cruise_speed_m_s, max_bank_rad); }
+
+double levelTurnRadius(double speed_m_s, double bank_rad) {
+  constexpr double kDeg = M_PI / 180.0;
+  if (!(speed_m_s > 0) || !std::isfinite(speed_m_s) || !(bank_rad > 0 && bank_rad < 90 * kDeg))
+    throw std::invalid_argument("turn_radius needs speed > 0 and 0 < bank < 90 deg, got " + std::to_string(speed_m_s) +
+                                ", " + std::to_string(bank_rad / kDeg));
+  return turnRadius(speed_m_s, bank_rad);
+}
+
+const SettingTable<AircraftConfig>& aircraftSettings() {
+  using C = AircraftConfig;
+  namespace st = settings;
+  constexpr double kDeg = M_PI / 180.0;
+  static const SettingTable<C> table = {
+      st::earlierName(st::real<C>("cruise_speed_m_s", "m/s", 1.0, 1000.0, "airspeed, held constant",
+                                  [](C& c) -> double& { return c.cruise_speed_m_s; }), "cruise_speed"),
+      st::real<C>("max_bank_deg", "deg", 1e-3 / kDeg, 1.4 / kDeg, "bank limit: the turn radius v^2 / (g tan bank)",
+                  [](C& c) -> double& { return c.max_bank_rad; }, kDeg),
+      st::real<C>("max_climb_deg", "deg", 1e-3 / kDeg, 1.4 / kDeg, "climb-angle limit (Eq 9)",
+                  [](C& c) -> double& { return c.max_climb_rad; }, kDeg),
+      st::real<C>("max_dive_deg", "deg", 1e-3 / kDeg, 1.4 / kDeg, "dive-angle limit (Eq 9, positive)",
+                  [](C& c) -> double& { return c.max_dive_rad; }, kDeg),
+      st::real<C>("max_load_factor", "", 1.0 + 1e-6, 20.0, "n_z upper bound of Eq 9 (pull-up)",
+                  [](C& c) -> double& { return c.max_load_factor; }),
+      st::real<C>("min_load_factor", "", -10.0, 1.0 - 1e-6, "n_z lower bound of Eq 9 (push-over; below the cosine "
+                  "of the larger of the climb and dive limits)", [](C& c) -> double& { return c.min_load_factor; }),
+      st::earlierName(st::real<C>("min_clearance_m", "m", 0.0, 10000.0, "the ground-safety rule keeps at least this "
+                                  "above the ground", [](C& c) -> double& { return c.min_clearance_m; }), "min_clearance"),
+      st::earlierName(st::real<C>("safety_horizon_s", "s", 0.0, 600.0, "how far ahead the ground-safety rule looks",
+                                  [](C& c) -> double& { return c.safety_horizon_s; }), "safety_horizon"),
+  };
+  return table;
+}
+
+std::string presetNameOf(const AircraftConfig& a) {
+  const AircraftConfig paper;
+  const bool is_paper = a.cruise_speed_m_s == paper.cruise_speed_m_s && a.max_bank_rad == paper.max_bank_rad &&
+                        a.max_climb_rad == paper.max_climb_rad && a.max_dive_rad == paper.max_dive_rad &&
+                        a.max_load_factor == paper.max_load_factor && a.min_load_factor == paper.min_load_factor &&
+                        a.min_clearance_m == paper.min_clearance_m && a.safety_horizon_s == paper.safety_horizon_s;
+  return is_paper ? "paper" : "custom";
 }
 
 double AircraftConfig::maxTurnRate() const { return cruise_speed_m_s / minTurnRadius(); }

@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
+#include <string>
 #include <stdexcept>
 
 #include "validate.hpp"
@@ -23,6 +25,47 @@ GroundField parseGroundField(const std::string& name) {
   if (name == "paper") return GroundField::Paper;
   if (name == "look-ahead") return GroundField::LookAhead;
   throw std::invalid_argument("unknown ground field '" + name + "' (one of look-ahead, paper)");
+}
+
+const SettingTable<FluidFieldConfig>& fluidFieldSettings() {
+  using C = FluidFieldConfig;
+  namespace st = settings;
+  constexpr double kPositive = std::numeric_limits<double>::denorm_min();  // validate(): > 0
+  constexpr double kFinite = std::numeric_limits<double>::max();  // validate(): finite
+  static const SettingTable<C> table = [] {
+    SettingTable<C> t = {
+        st::earlierName(st::real<C>("influence_radius_m", "m", kPositive, kFinite, "R_conf: threats farther than this are ignored",
+                    [](C& c) -> double& { return c.influence_radius_m; }), "influence_radius"),
+        st::real<C>("moving_lambda", "", kPositive, kFinite, "lambda_k of Eq 7 (the same for every threat)",
+                    [](C& c) -> double& { return c.moving_lambda; }),
+        st::earlierName(st::real<C>("safe_height_m", "m", kPositive, kFinite, "height_safe of Eq 3: the equilibrium clearance at beta = 1",
+                    [](C& c) -> double& { return c.safe_height_m; }), "safe_height"),
+        st::real<C>("ground_gain", "", 0.0, kFinite, "scale of the ground disturbance velocity",
+                    [](C& c) -> double& { return c.ground_gain; }),
+        st::earlierName(st::real<C>("min_height_m", "m", kPositive, kFinite, "heights below this count as this in Eq 3",
+                    [](C& c) -> double& { return c.min_height_m; }), "min_height"),
+    };
+    Setting<C> ground{"ground_field", SettingKind::Text, "", "paper (Eq 3 on the height above the terrain below) or "
+                      "look-ahead (on the height above the climb-limited floor of the terrain ahead, docs/model.md 3.2)",
+                      0, 0, 0, {}, {}, {groundFieldName(GroundField::Paper), groundFieldName(GroundField::LookAhead)}};
+    ground.get = [](const C& c) { return SettingValue(std::string(groundFieldName(c.ground_field))); };
+    ground.put = [](C& c, const SettingValue& v) { c.ground_field = parseGroundField(std::get<std::string>(v)); };
+    t.push_back(std::move(ground));
+    t.push_back(st::earlierName(st::real<C>("lookahead_m", "m", 0.0, 1e6, "look-ahead: how far ahead the terrain is read",
+                            [](C& c) -> double& { return c.lookahead_m; }), "lookahead"));
+    t.push_back(st::earlierName(st::real<C>("lookahead_step_m", "m", 1.0, 1e5, "look-ahead: spacing of the terrain samples",
+                            [](C& c) -> double& { return c.lookahead_step_m; }), "lookahead_step"));
+    t.push_back(st::real<C>("lookahead_climb_share", "", 1e-3, 1.0, "look-ahead: the floor assumes this share of the "
+                            "climb-angle limit", [](C& c) -> double& { return c.lookahead_climb_share; }));
+    t.push_back(st::earlierName(st::real<C>("lookahead_slope_baseline_m", "m", 1.0, 1e5, "look-ahead: the floor's slope is taken "
+                            "over this", [](C& c) -> double& { return c.lookahead_slope_baseline_m; }), "lookahead_slope_baseline"));
+    t.push_back(st::real<C>("lookahead_ground_gain", "", 0.0, 1e3, "look-ahead: Eq 3's strength times this",
+                            [](C& c) -> double& { return c.lookahead_ground_gain; }));
+    t.push_back(st::earlierName(st::real<C>("edge_margin_m", "m", 0.0, 1e6, "within this distance of the map's edge the flow turns "
+                            "along it (0: off; docs/model.md 3.3)", [](C& c) -> double& { return c.edge_margin_m; }), "edge_margin"));
+    return t;
+  }();
+  return table;
 }
 
 void FluidFieldConfig::validate() const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -68,6 +69,29 @@ void Scenario::validate() const {
   aircraft.validate();
   field.validate();
   perception.validate();
+}
+
+const SettingTable<Scenario>& scenarioSettings() {
+  using C = Scenario;
+  namespace st = settings;
+  constexpr double kPositive = std::numeric_limits<double>::denorm_min();  // validate(): > 0
+  constexpr double kFinite = std::numeric_limits<double>::max();  // validate(): finite
+  static const SettingTable<C> table = {
+      st::earlierName(st::real<C>("dt_s", "s", 1e-3, 60.0, "the decision step", [](C& c) -> double& { return c.dt_s; }), "dt"),
+      st::earlierName(st::real<C>("sensor_range_m", "m", 0.0, kFinite, "threats are perceived within this range",
+                  [](C& c) -> double& { return c.perception.sensor_range_m; }), "sensor_range"),
+      st::real<C>("dropout", "", 0.0, 1.0, "probability that a perceived threat is lost for a step",
+                  [](C& c) -> double& { return c.perception.dropout_probability; }),
+      st::earlierName(st::real<C>("goal_radius_m", "m", kPositive, kFinite, "the goal is reached within this distance",
+                  [](C& c) -> double& { return c.goal_radius_m; }), "goal_radius"),
+      st::real<C>("band_low_m", "m", -kFinite, kFinite, "clearance band, lower edge (below band_high_m)",
+                  [](C& c) -> double& { return c.band_low_m; }),
+      st::real<C>("band_high_m", "m", -kFinite, kFinite, "clearance band, upper edge",
+                  [](C& c) -> double& { return c.band_high_m; }),
+      st::integer<C>("max_steps", "steps", 0, static_cast<double>(kMaxSteps), "episode step limit (0: 3x the "
+                     "straight-line time to the goal)", [](C& c) -> std::size_t& { return c.max_steps; }),
+  };
+  return table;
 }
 
 std::size_t Scenario::stepLimit() const {

@@ -93,8 +93,8 @@ class GlobalRRTController:
     def plan(self, scenario: Scenario):
         from rfppo.planner import MdRrtStar
 
-        params = {"dt": scenario.dt, "goal_radius_m": scenario.goal_radius, "band_low_m": scenario.band[0],
-                  "band_high_m": scenario.band[1], "predict_threats": False, **self.planner_params}
+        params = {"dt": scenario.dt_s, "goal_radius_m": scenario.goal_radius_m, "band_low_m": scenario.band_m[0],
+                  "band_high_m": scenario.band_m[1], "predict_threats": False, **self.planner_params}
         planner = MdRrtStar(scenario.terrain, scenario.aircraft, **params)
         self.last_plan = planner.plan(scenario.start, scenario.goal, scenario.threats, time_limit=self.time_limit)
         return self.last_plan

@@ -349,7 +349,7 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
     route = np.asarray(route_xyz, dtype=np.float64)
     if route.ndim != 2 or route.shape[1] != 3 or len(route) < 2 or not np.all(np.isfinite(route)):
         raise ValueError(f"a route is N >= 2 finite points (x, y, z), got shape {route.shape}")
-    speed = aircraft.cruise_speed
+    speed = aircraft.cruise_speed_m_s
     origin = route[0].copy()
     follower = _RouteFollower(route - np.array([origin[0], origin[1], 0.0]), speed, lookahead_s, lead_s,
                               height_time_s)

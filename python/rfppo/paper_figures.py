@@ -77,7 +77,7 @@ def altitude_png(path, scenario, flights: dict[str, Any]) -> str:
     """Fig 4a-b: altitude with the terrain under each flight; clearance with the band."""
     fig, a, b = _two_panels(pyplot(), "Fig 4a: altitude and terrain", "altitude (m)",
                             "Fig 4b: clearance and the terrain-following band", "ground clearance (m)")
-    low, high = scenario.band
+    low, high = scenario.band_m
     for k, (name, f) in enumerate(flights.items()):
         d = _distance_km(f)
         if k == 0:

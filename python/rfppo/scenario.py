@@ -52,14 +52,30 @@ def as_field(field: FieldConfig | str | None) -> FieldConfig:
     raise TypeError(f"field must be a ground-field name or an rfppo.FieldConfig, got {type(field).__name__}")
 
 
-_FIELD_SETTINGS = ("influence_radius", "moving_lambda", "safe_height", "ground_gain", "min_height", "ground_field",
-                   "lookahead", "lookahead_step", "lookahead_climb_share", "lookahead_slope_baseline",
-                   "lookahead_ground_gain", "edge_margin")
+_FIELD_SETTINGS = tuple(setting["name"] for setting in _core.field_settings())  # from C++ (fluidFieldSettings)
+# The scenario file (rfppo-scenario/1) keeps the names the settings had before they carried their unit.
+_FIELD_FILE_NAMES = {setting["name"]: setting["earlier_name"] or setting["name"] for setting in _core.field_settings()}
 
 
 def field_to_dict(field: FieldConfig) -> dict[str, Any]:
-    """Every setting of a FieldConfig by its keyword name (``FieldConfig(**d)`` rebuilds it)."""
+    """Every setting of a FieldConfig by its name (``FieldConfig(**d)`` rebuilds it)."""
     return {name: getattr(field, name) for name in _FIELD_SETTINGS}
+
+
+_EARLIER_NAMES = {"dt": "dt_s", "sensor_range": "sensor_range_m", "goal_radius": "goal_radius_m", "band": "band_m"}
+_DEFAULTS = {"dt_s": 1.0, "sensor_range_m": 10_000.0, "goal_radius_m": 1_500.0, "band_m": (450.0, 550.0)}
+
+
+def _with_earlier_names(named: dict[str, Any], earlier: dict[str, Any]) -> dict[str, Any]:
+    """`named` with the settings given by their earlier names (without the unit) taken over."""
+    for old, value in earlier.items():
+        if old not in _EARLIER_NAMES:
+            raise TypeError(f"Scenario() got an unexpected keyword argument {old!r}")
+        new = _EARLIER_NAMES[old]
+        if named[new] != _DEFAULTS[new]:
+            raise ValueError(f"scenario setting {new!r} is given twice (once as {old!r})")
+        named[new] = value
+    return named
 
 
 class Scenario:
@@ -75,18 +91,23 @@ class Scenario:
         goal: Sequence[float],
         threats: Sequence[Threat] = (),
         aircraft: Aircraft | str | None = None,
-        dt: float = 1.0,
+        dt_s: float = 1.0,
         *,
         field: FieldConfig | None = None,
-        sensor_range: float = 10_000.0,
+        sensor_range_m: float = 10_000.0,
         dropout: float = 0.05,
-        goal_radius: float = 1_500.0,
-        band: tuple[float, float] = (450.0, 550.0),
+        goal_radius_m: float = 1_500.0,
+        band_m: tuple[float, float] = (450.0, 550.0),
         max_steps: int = 0,
         seed: int = 0,
+        **earlier_names: Any,
     ):
+        """Settings as ``_core.scenario_settings()`` names them (units in the names); the earlier
+        names dt, sensor_range, goal_radius and band are still accepted."""
         if not isinstance(terrain, Terrain):
             raise TypeError(f"terrain must be an rfppo.Terrain, got {type(terrain).__name__}")
+        named = _with_earlier_names(dict(dt_s=dt_s, sensor_range_m=sensor_range_m, goal_radius_m=goal_radius_m,
+                                         band_m=band_m), earlier_names)
         threats = list(threats)
         for k, th in enumerate(threats):
             if not isinstance(th, Threat):
@@ -95,14 +116,15 @@ class Scenario:
             raise ValueError(f"max_steps must be >= 0 (0 = automatic), got {max_steps}")
         if int(seed) < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
-        band = tuple(float(b) for b in band)
+        band = tuple(float(b) for b in named["band_m"])
         if len(band) != 2:
             raise ValueError(f"band must be (low, high) in metres, got {band!r}")
         self.terrain = terrain
-        self._native = _core.Scenario(
-            terrain.native, _vec(start, 3, "start"), _vec(goal, 3, "goal"), threats,
-            as_aircraft(aircraft), field or FieldConfig(), float(dt), float(sensor_range),
-            float(dropout), float(goal_radius), band[0], band[1], int(max_steps), int(seed))
+        settings = {"dt_s": float(named["dt_s"]), "sensor_range_m": float(named["sensor_range_m"]),
+                    "dropout": float(dropout), "goal_radius_m": float(named["goal_radius_m"]),
+                    "band_low_m": band[0], "band_high_m": band[1], "max_steps": int(max_steps)}
+        self._native = _core.Scenario(terrain.native, _vec(start, 3, "start"), _vec(goal, 3, "goal"), threats,
+                                      as_aircraft(aircraft), field or FieldConfig(), settings, int(seed))
 
     @classmethod
     def _wrap(cls, native: _core.Scenario, terrain: Terrain) -> Scenario:
@@ -170,11 +192,12 @@ class Scenario:
     threats = property(lambda self: list(self._native.threats))
     aircraft = property(lambda self: self._native.aircraft)
     field = property(lambda self: self._native.field)
-    dt = property(lambda self: self._native.dt)
-    sensor_range = property(lambda self: self._native.sensor_range)
+    dt_s = property(lambda self: self._native.dt_s)
+    sensor_range_m = property(lambda self: self._native.sensor_range_m)
     dropout = property(lambda self: self._native.dropout)
-    goal_radius = property(lambda self: self._native.goal_radius)
-    band = property(lambda self: self._native.band)
+    goal_radius_m = property(lambda self: self._native.goal_radius_m)
+    band_m = property(lambda self: self._native.band_m)
+    dt, sensor_range, goal_radius, band = dt_s, sensor_range_m, goal_radius_m, band_m  # the earlier names
     max_steps = property(lambda self: self._native.max_steps)
     step_limit = property(lambda self: self._native.step_limit, doc="Steps before truncation.")
     seed = property(lambda self: self._native.seed)
@@ -191,7 +214,7 @@ class Scenario:
         return _core.radar_coverage(self.terrain.native, list(self.threats), float(t), pts.reshape(-1, 3) if pts.ndim == 1 else pts)
 
     def __repr__(self) -> str:
-        return (f"Scenario({self.distance_km:.1f} km, {len(self.threats)} threats, dt={self.dt} s, "
+        return (f"Scenario({self.distance_km:.1f} km, {len(self.threats)} threats, dt={self.dt_s} s, "
                 f"seed={self.seed})")
 
     # ------------------------------------------------------------------ JSON
@@ -203,14 +226,14 @@ class Scenario:
                         "resolution_m": self.terrain.resolution},
             "start": self.start.tolist(), "goal": self.goal.tolist(),
             "start_lonlat": _lonlat(self.terrain, self.start), "goal_lonlat": _lonlat(self.terrain, self.goal),
-            "dt": self.dt, "sensor_range": self.sensor_range, "dropout": self.dropout,
-            "goal_radius": self.goal_radius, "band": list(self.band), "max_steps": self.max_steps,
+            "dt": self.dt_s, "sensor_range": self.sensor_range_m, "dropout": self.dropout,
+            "goal_radius": self.goal_radius_m, "band": list(self.band_m), "max_steps": self.max_steps,
             "seed": self.seed,
-            "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed, "max_bank_deg": a.max_bank_deg,
+            "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed_m_s, "max_bank_deg": a.max_bank_deg,
                          "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
                          "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
-                         "min_clearance": a.min_clearance, "safety_horizon": a.safety_horizon},
-            "field": field_to_dict(self.field),
+                         "min_clearance": a.min_clearance_m, "safety_horizon": a.safety_horizon_s},
+            "field": {_FIELD_FILE_NAMES[name]: value for name, value in field_to_dict(self.field).items()},
             "threats": [threat_to_dict(t) for t in self.threats],
         }
 
@@ -236,10 +259,10 @@ class Scenario:
             threats = [threat_from_dict(t, k, terrain) for k, t in enumerate(_list(data.get("threats", []), "threats"))]
             return cls(terrain, data["start"], data["goal"], threats, aircraft,
                        float(data.get("dt", 1.0)), field=field,
-                       sensor_range=float(data.get("sensor_range", 10_000.0)),
+                       sensor_range_m=float(data.get("sensor_range", 10_000.0)),
                        dropout=float(data.get("dropout", 0.05)),
-                       goal_radius=float(data.get("goal_radius", 1_500.0)),
-                       band=tuple(data.get("band", (450.0, 550.0))),
+                       goal_radius_m=float(data.get("goal_radius", 1_500.0)),
+                       band_m=tuple(data.get("band", (450.0, 550.0))),
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)))
         except KeyError as err:
             raise ValueError(f"scenario is missing the key {err.args[0]!r}") from None

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -446,4 +447,66 @@ TEST(Flight, WithoutARecordAWestwardCollisionIsStillACollision) {
       EXPECT_EQ(unrecorded.steps(), recorded.steps()) << direction << " " << offset;  // the same step
     }
   }
+}
+
+// ---------------------------------------------------------------- setting tables
+
+namespace {
+
+/// Every real setting of `table`: validate() accepts `config` with the setting at each end of the
+/// table's range and refuses it just outside (the table and validate() name one range; the ends
+/// that other settings bound are left out).
+template <class Config>
+void expectTableRangesAreValidates(const SettingTable<Config>& table, const Config& base) {
+  for (const Setting<Config>& s : table) {
+    if (s.kind != SettingKind::Real) continue;
+    for (const double end : {s.min, s.max}) {
+      // (a relative step: the degree settings' conversion to radians would round one ulp back in)
+      const double outside = end + (end == s.min ? -1e-9 : 1e-9) * std::max(1.0, std::abs(end));
+      Config c = base;
+      s.put(c, SettingValue(end));
+      if (s.name == "min_load_factor" && end == s.max) continue;  // its bound is the climb limits' cosine
+      if (s.name == "band_low_m" && end == s.max) continue;       // (below band_high_m)
+      if (s.name == "band_high_m" && end == s.min) continue;
+      if (s.name == "goal_radius_m" && end == s.max) continue;     // (below the start's distance to the goal)
+      EXPECT_NO_THROW(c.validate()) << s.name << " = " << end;
+      s.put(c, SettingValue(outside));
+      EXPECT_THROW(c.validate(), std::invalid_argument) << s.name << " = " << outside;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(SettingTables, TheAircraftFieldAndScenarioTablesNameTheRangesValidateChecks) {
+  expectTableRangesAreValidates(aircraftSettings(), AircraftConfig{});
+  expectTableRangesAreValidates(fluidFieldSettings(), FluidFieldConfig{});
+  Scenario s;
+  s.terrain = flat();
+  s.start = {-50000, 0, 500};
+  s.goal = {50000, 0, 500};
+  expectTableRangesAreValidates(scenarioSettings(), s);
+}
+
+TEST(SettingTables, EveryNameCarriesItsUnitAndEveryDefaultIsTheStructs) {
+  auto check = [](const auto& table, const auto& defaults) {
+    for (const auto& s : table) {
+      if (s.unit == "m") EXPECT_TRUE(s.name.size() > 2 && s.name.substr(s.name.size() - 2) == "_m") << s.name;
+      if (s.unit == "s") EXPECT_TRUE(s.name.size() > 2 && s.name.substr(s.name.size() - 2) == "_s") << s.name;
+      if (s.unit == "deg") EXPECT_NE(s.name.find("_deg"), std::string::npos) << s.name;
+      auto c = defaults;
+      s.put(c, s.get(defaults));  // a round trip through the table leaves the struct as it was
+      EXPECT_EQ(settings::show(s.get(c)), settings::show(s.get(defaults))) << s.name;
+    }
+  };
+  check(aircraftSettings(), AircraftConfig{});
+  check(fluidFieldSettings(), FluidFieldConfig{});
+  check(scenarioSettings(), Scenario{});
+  EXPECT_EQ(presetNameOf(AircraftConfig{}), "paper");
+  AircraftConfig slower;
+  slower.cruise_speed_m_s = 120.0;
+  EXPECT_EQ(presetNameOf(slower), "custom");
+  EXPECT_DOUBLE_EQ(levelTurnRadius(150.0, M_PI / 4), AircraftConfig{}.minTurnRadius());
+  EXPECT_THROW(levelTurnRadius(150.0, M_PI / 2), std::invalid_argument);
+  EXPECT_THROW(levelTurnRadius(0.0, 0.5), std::invalid_argument);
 }

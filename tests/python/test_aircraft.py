@@ -15,7 +15,7 @@ TRANSPORTS = ("large-transport", "medium-transport")
 def test_presets_are_named_and_unknown_ones_are_refused():
     assert Aircraft.presets() == ["paper", "large-transport", "medium-transport"]
     assert Aircraft.preset("paper").name == "paper" and Aircraft().name == "paper"
-    assert Aircraft(cruise_speed=120.0).name == "custom"
+    assert Aircraft(cruise_speed_m_s=120.0).name == "custom"
     with pytest.raises(ValueError, match="unknown aircraft preset 'b52'.*large-transport"):
         Aircraft.preset("b52")
     with pytest.raises(ValueError, match="no performance model"):
@@ -37,7 +37,7 @@ def test_transport_climb_falls_with_altitude_and_stays_below_the_paper_limit(nam
     assert all(x > y for x, y in zip(climbs, climbs[1:])), climbs
     assert 3.0 < climbs[-1] and climbs[0] < 20.0
     # the planned climb keeps a margin below the full-thrust one
-    full = math.degrees(math.asin(a.sustained_climb_rate(1000.0) / a.cruise_speed))
+    full = math.degrees(math.asin(a.sustained_climb_rate(1000.0) / a.cruise_speed_m_s))
     assert a.climb_limit_deg(1000.0) < full
     # a turn costs climb (induced drag of 1 / cos(bank))
     assert a.climb_limit_deg(1000.0, 1.2) < a.climb_limit_deg(1000.0)
@@ -69,7 +69,7 @@ def test_generated_scenarios_fly_the_env_configs_aircraft():
     scenario = Scenario.paper(5, aircraft="large-transport")
     assert scenario.aircraft.name == "large-transport"
     back = Scenario.from_json(scenario.to_json(), scenario.terrain)
-    assert back.aircraft.name == "large-transport" and back.aircraft.cruise_speed == scenario.aircraft.cruise_speed
+    assert back.aircraft.name == "large-transport" and back.aircraft.cruise_speed_m_s == scenario.aircraft.cruise_speed_m_s
 
 
 def test_the_shipped_policies_are_picked_by_aircraft():

@@ -123,7 +123,7 @@ def hand_reward_terms(env, cfg):
     scenario = env.native.scenario(0)
     goal, start = np.asarray(scenario.goal), np.asarray(scenario.start)
     h = position[2] - 0.0  # flat terrain at 0 m
-    low, high = scenario.band
+    low, high = scenario.band_m
     hs = max(h, 1.0)
     r_h = -cfg.chi * max(0.0, (low - h) / hs) - cfg.delta * max(0.0, (h - high) / hs) \
         - cfg.progress_weight * np.linalg.norm(goal - position) / np.linalg.norm(goal - start)
@@ -164,7 +164,7 @@ def test_reward_terms_match_hand_computation(flat):
 
 def test_a_hand_computed_reward_value(flat):
     # Level flight at 700 m over flat ground toward a goal straight ahead: only Eq 11 acts.
-    scenario = rfppo.Scenario(flat, [0.0, 0.0, 700.0], [30000.0, 0.0, 700.0], band=(450.0, 550.0))
+    scenario = rfppo.Scenario(flat, [0.0, 0.0, 700.0], [30000.0, 0.0, 700.0], band_m=(450.0, 550.0))
     env = TFTAEnv(flat, scenarios=[scenario], key_points=False, delta=2.0, progress_weight=1.0,
                   action_beta=1.4)  # beta = 1.4: ground equilibrium at 700 m, so it stays level
     env.reset(seed=0)
@@ -299,7 +299,7 @@ def test_sb3_ppo_runs_on_the_single_and_the_vector_env(pyrenees):
 
 def test_shaping_terms_by_hand(flat):
     # Potential-based progress, a step cost and the squared turn between flown directions.
-    scenario = rfppo.Scenario(flat, [0.0, 0.0, 500.0], [20000.0, 15000.0, 500.0], band=(400.0, 600.0))
+    scenario = rfppo.Scenario(flat, [0.0, 0.0, 500.0], [20000.0, 15000.0, 500.0], band_m=(400.0, 600.0))
     kwargs = dict(progress_gain=100.0, step_cost=0.05, turn_weight=30.0, key_points=False)
     env = TFTAEnv(flat, scenarios=[scenario], **kwargs)
     env.reset(seed=0)

@@ -493,7 +493,7 @@ def test_found_goal_above_the_ceiling(planner):
 
 def test_found_absurd_cruise_speed(flat):
     with pytest.raises(ValueError, match="cruise speed"):
-        rfppo.Aircraft(cruise_speed=1.3407807929942597e154)
+        rfppo.Aircraft(cruise_speed_m_s=1.3407807929942597e154)
 
 
 # ---------------------------------------------------------------------- suite and result files

@@ -256,7 +256,9 @@ def test_an_unknown_field_or_aircraft_key_is_named_not_a_signature_dump(pyrenees
         rfppo.Aircraft(cruise_speed=200.0, wings=2)
     with pytest.raises(ValueError, match="FieldConfig settings of the wrong type: influence_radius='far'"):
         rfppo.FieldConfig(influence_radius="far")
-    assert rfppo.FieldConfig(influence_radius=5000.0).influence_radius == 5000.0  # the typed constructor still first
+    with pytest.raises(ValueError, match="FieldConfig settings of the wrong type: influence_radius_m='far'"):
+        rfppo.FieldConfig(influence_radius_m="far")
+    assert rfppo.FieldConfig(influence_radius_m=5000.0).influence_radius_m == 5000.0
 
 
 # ---------------------------------------------------------------------- Python outputs

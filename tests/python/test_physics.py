@@ -83,7 +83,7 @@ def test_kinematic_limits_hold_through_python():
         down, up = ac.max_climb_rate_deg_s(math.degrees(climb))
         assert math.radians(down) - 1e-12 <= r["climb"] - climb <= math.radians(up) + 1e-12
     # R_min = v^2 / (g tan(phi))
-    assert ac.min_turn_radius == pytest.approx(ac.cruise_speed**2 / (9.80665 * math.tan(math.radians(ac.max_bank_deg))))
+    assert ac.min_turn_radius == pytest.approx(ac.cruise_speed_m_s**2 / (9.80665 * math.tan(math.radians(ac.max_bank_deg))))
 
 
 def test_ifds_baseline_on_20_paper_seeds(pyrenees):
@@ -114,7 +114,7 @@ def test_flight_record_and_metrics(pyrenees):
     assert flight.actions.shape == (steps, 4) and flight.decision_times.shape == (steps,)
     assert flight.threat_distances.shape == (n, len(scenario.threats))
     np.testing.assert_allclose(flight.actions[0], [1.0, 0.6, 0.8, 1.1])
-    np.testing.assert_allclose(np.diff(flight.times), scenario.dt)
+    np.testing.assert_allclose(np.diff(flight.times), scenario.dt_s)
     hag = flight.positions[:, 2] - pyrenees.height(flight.positions[:, 0], flight.positions[:, 1])
     np.testing.assert_allclose(flight.heights_above_ground, hag, atol=1e-6)
     m = flight.metrics()
@@ -126,7 +126,7 @@ def test_flight_record_and_metrics(pyrenees):
     assert m["path_length_km"] == pytest.approx(np.linalg.norm(seg, axis=1).sum() / 1e3)
     cosang = np.sum(seg[1:] * seg[:-1], axis=1) / np.linalg.norm(seg[1:], axis=1) / np.linalg.norm(seg[:-1], axis=1)
     assert m["smoothness"] == pytest.approx(np.mean(np.arccos(np.clip(cosang, -1, 1)) ** 2), rel=1e-6, abs=1e-12)
-    low, high = scenario.band
+    low, high = scenario.band_m
     in_band = (flight.heights_above_ground[1:] > low) & (flight.heights_above_ground[1:] < high)
     assert m["clearance_in_band_frac"] == pytest.approx(in_band.mean())
     assert m["min_threat_distance_m"] == pytest.approx(flight.threat_distances.min())
@@ -167,7 +167,7 @@ def test_paper_scenario_crosses_the_mountains(pyrenees):
     x = np.linspace(s.start[0], s.goal[0], 200)
     y = np.linspace(s.start[1], s.goal[1], 200)
     assert pyrenees.height(x, y).max() > 2000.0  # the straight line meets high terrain
-    assert len(s.threats) >= 10 and s.sensor_range == 10000.0 and s.dropout == 0.05
+    assert len(s.threats) >= 10 and s.sensor_range_m == 10000.0 and s.dropout == 0.05
 
 
 # ---------------------------------------------------------------------- bad input
@@ -192,7 +192,7 @@ def test_bad_threats(kwargs, word):
     (lambda: rfppo.Motion.circular([0, 0], 0.0, 0.1), "radius"),
     (lambda: rfppo.Motion.straight([np.inf, 0, 0]), "finite"),
     (lambda: rfppo.Motion.tangent([1, 0], 100, 10, 5, max_angle=2.0), "max_angle"),
-    (lambda: rfppo.Aircraft(cruise_speed=0.0), "cruise speed"),
+    (lambda: rfppo.Aircraft(cruise_speed_m_s=0.0), "cruise speed"),
     (lambda: rfppo.Aircraft(max_climb_deg=float("nan")), "climb"),
     (lambda: rfppo.IFDSController(rho=-0.6), "rho"),
     (lambda: rfppo.IFDSController(theta=float("inf")), "theta"),
@@ -212,7 +212,7 @@ def test_bad_scenarios(pyrenees):
     with pytest.raises(ValueError, match="finite"):
         rfppo.Scenario(pyrenees, [np.nan, 0, 1000], s.goal)
     with pytest.raises(ValueError, match="dt"):
-        rfppo.Scenario(pyrenees, s.start, s.goal, dt=-1.0)
+        rfppo.Scenario(pyrenees, s.start, s.goal, dt_s=-1.0)
     with pytest.raises(ValueError, match="dropout"):
         rfppo.Scenario(pyrenees, s.start, s.goal, dropout=1.5)
     with pytest.raises(ValueError, match="missing the key 'goal'"):

@@ -86,7 +86,7 @@ def test_a_large_transport_route_keeps_its_limits(tmp_path, pyrenees):
     aircraft = rfppo.Aircraft.preset("large-transport")
     assert summary["found"] and summary["aircraft"] == "large-transport"
     assert summary["max_climb_deg"] <= aircraft.climb_limit_deg(0.0) + 1e-6 < 25.0
-    assert summary["min_clearance_m"] >= aircraft.min_clearance - 1e-6
+    assert summary["min_clearance_m"] >= aircraft.min_clearance_m - 1e-6
     bad = run(default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--aircraft", "b52")
     assert bad.returncode == 2 and "unknown aircraft preset 'b52'" in bad.stderr
 

@@ -17,7 +17,7 @@ def check_flyable(plan, terrain, aircraft, min_clearance):
     assert turn.max() <= math.radians(aircraft.max_turn_rate_deg_s) * dt[0] + 1e-9
     assert np.degrees(np.abs(plan.climbs)).max() <= max(aircraft.max_climb_deg, aircraft.max_dive_deg) + 1e-9
     seg = np.diff(p, axis=0)
-    assert np.linalg.norm(seg, axis=1).max() <= aircraft.cruise_speed * dt[0] + 1e-6
+    assert np.linalg.norm(seg, axis=1).max() <= aircraft.cruise_speed_m_s * dt[0] + 1e-6
     clearance = terrain.clearance(p[:-1], p[1:])  # re-sampled from the terrain
     assert clearance.min() >= min_clearance - 1e-6
 

@@ -72,3 +72,48 @@ def test_every_md_rrt_star_parameter_is_an_ompl_parameter_that_refuses_a_bad_val
         planner.set_param("nope", 1)
     with pytest.raises(ValueError, match="unknown planner parameter 'nope'"):
         rfppo.MdRrtStar(pyrenees, nope=1)
+
+
+_UNIT_SUFFIX = {"m": "_m", "s": "_s", "m/s": "_m_s", "deg": "_deg"}
+
+
+@pytest.mark.parametrize("table, cls", [(_core.aircraft_settings, rfppo.Aircraft), (_core.field_settings, rfppo.FieldConfig)])
+def test_aircraft_and_field_take_their_tables_names_each_with_its_unit_and_the_earlier_names(table, cls):
+    settings = table()
+    default = cls()
+    for s in settings:
+        if s["unit"] in _UNIT_SUFFIX:
+            assert s["name"].endswith(_UNIT_SUFFIX[s["unit"]]) or f"{_UNIT_SUFFIX[s['unit']]}_" in s["name"], s["name"]
+        value = getattr(default, s["name"])
+        assert value == s["default"], s["name"]
+        if s["kind"] == "float":
+            other = 1.5 * s["default"] if s["default"] else 0.5
+            changed = cls(**{s["name"]: other})  # set by its name, read back by its name
+            assert getattr(changed, s["name"]) == pytest.approx(other, rel=1e-12)
+            if s["earlier_name"]:  # the earlier name (without the unit) sets and reads the same setting
+                assert getattr(cls(**{s["earlier_name"]: other}), s["name"]) == getattr(changed, s["name"])
+                assert getattr(changed, s["earlier_name"]) == getattr(changed, s["name"])
+                with pytest.raises(ValueError, match="given twice"):
+                    cls(**{s["name"]: other, s["earlier_name"]: other})
+    assert any(s["earlier_name"] for s in settings)
+
+
+def test_scenario_settings_by_their_names_the_earlier_names_and_the_file_keeps_its_keys(pyrenees):
+    names = {s["name"] for s in _core.scenario_settings()}
+    assert {"dt_s", "sensor_range_m", "goal_radius_m", "band_low_m", "band_high_m", "dropout", "max_steps"} == names
+    s = rfppo.Scenario.paper(3, pyrenees)
+    new = rfppo.Scenario(pyrenees, s.start, s.goal, dt_s=2.0, sensor_range_m=5000.0, goal_radius_m=900.0,
+                         band_m=(300.0, 700.0))
+    old = rfppo.Scenario(pyrenees, s.start, s.goal, dt=2.0, sensor_range=5000.0, goal_radius=900.0, band=(300.0, 700.0))
+    assert old.to_json() == new.to_json()
+    assert (new.dt_s, new.sensor_range_m, new.goal_radius_m, tuple(new.band_m)) == (2.0, 5000.0, 900.0, (300.0, 700.0))
+    assert (new.dt, new.sensor_range, new.goal_radius) == (new.dt_s, new.sensor_range_m, new.goal_radius_m)
+    assert (new.native.band_low_m, new.native.band_high_m) == (300.0, 700.0)
+    with pytest.raises(ValueError, match="given twice"):
+        rfppo.Scenario(pyrenees, s.start, s.goal, dt_s=2.0, dt=3.0)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'dtt'"):
+        rfppo.Scenario(pyrenees, s.start, s.goal, dtt=2.0)
+    data = new.to_dict()  # the file format (rfppo-scenario/1) keeps its keys
+    assert {"dt", "sensor_range", "goal_radius", "band"} <= set(data) and "influence_radius" in data["field"]
+    assert "cruise_speed" in data["aircraft"] and "min_clearance" in data["aircraft"]
+    assert rfppo.Scenario.from_dict(data, pyrenees).to_json() == new.to_json()

@@ -34,7 +34,7 @@ def _oncoming(pyrenees):
     direction = (s.goal - s.start) / np.linalg.norm(s.goal - s.start)
     oncoming = Threat((s.start + 9_000.0 * direction).tolist(), [2000.0] * 3, r_obs=2000.0, r_threat=500.0,
                       motion=rfppo.Motion.straight((-30.0 * direction[:2]).tolist() + [0.0]))
-    return s, Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range=10_000.0, dropout=0.0)
+    return s, Scenario(pyrenees, s.start, s.goal, [oncoming], sensor_range_m=10_000.0, dropout=0.0)
 
 
 def _fly_weak(pyrenees, scenario, steps, **settings):
@@ -61,7 +61,7 @@ def ridge():
 
 def test_a_ridge_masks_a_ground_radar_and_the_exposure_metrics_come_from_the_record(ridge):
     radar = Threat([-12000.0, 15000.0, 15.0], [100.0] * 3, r_obs=50.0, r_threat=0.0, radar_range=20000.0)
-    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range=0.0)
+    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range_m=0.0)
     flight = simulate(scenario, IFDSController())
     seen = np.asarray(flight.detections)
     pos = np.asarray(flight.positions)
@@ -70,12 +70,12 @@ def test_a_ridge_masks_a_ground_radar_and_the_exposure_metrics_come_from_the_rec
     assert not np.any(seen[(pos[:, 0] > 2000.0) & (pos[:, 2] < 1500.0)])  # masked behind it, low
     m = flight.metrics()
     assert m["exposure_frac"] == pytest.approx(np.mean(seen[1:] > 0))
-    assert m["exposure_s"] == pytest.approx(np.sum(seen[1:] > 0) * scenario.dt)
+    assert m["exposure_s"] == pytest.approx(np.sum(seen[1:] > 0) * scenario.dt_s)
 
 
 def test_radar_coverage_is_what_the_flight_records_and_refuses_bad_points(ridge, pyrenees):
     radar = Threat([-12000.0, 15000.0, 15.0], [100.0] * 3, r_obs=50.0, r_threat=0.0, radar_range=20000.0)
-    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range=0.0)
+    scenario = Scenario(ridge, [-15000.0, 0.0, 500.0], [15000.0, 0.0, 500.0], [radar], sensor_range_m=0.0)
     # open ground on the radar's side, masked low behind the ridge, seen high above it, out of range
     np.testing.assert_array_equal(scenario.radars_seeing([[-8000.0, 0.0, 500.0], [8000.0, 0.0, 500.0],
                                                           [2000.0, 10000.0, 9000.0], [-12000.0, -15000.0, 500.0]]),
@@ -154,7 +154,7 @@ def test_the_observation_never_carries_what_the_aircraft_has_not_perceived(pyren
     # a threat far beyond the sensor range fills no slot
     far = Threat([0.0, 60_000.0, 1000.0], [3000.0] * 3, radar_range=100_000.0)
     s = Scenario.paper(1_000_000, pyrenees)
-    lonely = Scenario(pyrenees, s.start, s.goal, [far], sensor_range=10_000.0)
+    lonely = Scenario(pyrenees, s.start, s.goal, [far], sensor_range_m=10_000.0)
     obs, _ = TFTAEnv(pyrenees, scenarios=[lonely], key_points=False).reset(seed=0)
     assert not np.any(obs[18:50])
 
@@ -203,7 +203,7 @@ def test_the_foresight_observation_is_the_filters_look_ahead_of_what_was_perceiv
     np.testing.assert_allclose(np.clip(keep, -1.0, 0.0), r_margin[1:], atol=1e-6)
     assert keep.min() < 0.0 and np.isfinite(seen[:, -3:]).all()
     far = Threat([0.0, 60_000.0, 1000.0], [3000.0] * 3)
-    lonely, _ = rollout(Scenario(pyrenees, s.start, s.goal, [far], sensor_range=10_000.0), foresight_observation=True)
+    lonely, _ = rollout(Scenario(pyrenees, s.start, s.goal, [far], sensor_range_m=10_000.0), foresight_observation=True)
     assert np.all(lonely[:, -3:] == 10.0)
 
 
@@ -280,9 +280,9 @@ def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):
     equals one flown on a scenario that already carries the trained field."""
     controller = rfppo.PolicyController.load(safety_filter=False)
     paper = FieldConfig()
-    assert (paper.ground_field, paper.lookahead_slope_baseline, paper.lookahead_ground_gain) == ("paper", 500.0, 1.0)
+    assert (paper.ground_field, paper.lookahead_slope_baseline_m, paper.lookahead_ground_gain) == ("paper", 500.0, 1.0)
     trained = controller.trained_field(paper)
-    assert (trained.ground_field, trained.lookahead_slope_baseline, trained.lookahead_ground_gain) == \
+    assert (trained.ground_field, trained.lookahead_slope_baseline_m, trained.lookahead_ground_gain) == \
         ("look-ahead", 750.0, 2.0)
     scenario = Scenario.paper(1_000_003, pyrenees)
     a = simulate(scenario, controller, max_steps=150)
@@ -313,22 +313,22 @@ def test_ground_field_settings_round_trip_and_bad_names(pyrenees):
     assert back.field.ground_field == "look-ahead"
     assert [t.radar_range for t in back.threats] == [t.radar_range for t in s.threats]
     assert [t.radar_height for t in back.threats] == [t.radar_height for t in s.threats]
-    assert s.with_ground_field("paper").field.lookahead == s.field.lookahead
+    assert s.with_ground_field("paper").field.lookahead_m == s.field.lookahead_m
     with pytest.raises(ValueError, match="unknown ground field 'ahead'"):
         FieldConfig(ground_field="ahead")
     with pytest.raises(ValueError, match="unknown ground field"):
         IFDSController(ground_field="ahead")
     with pytest.raises(ValueError, match="lookahead_step_m"):
-        FieldConfig(lookahead_step=0.0)
+        FieldConfig(lookahead_step_m=0.0)
     with pytest.raises(ValueError, match="lookahead_ground_gain must lie in .*got -1"):
         FieldConfig(lookahead_ground_gain=-1.0)
     with pytest.raises(ValueError, match="lookahead_slope_baseline_m must lie in"):
-        FieldConfig(lookahead_slope_baseline=0.0)
+        FieldConfig(lookahead_slope_baseline_m=0.0)
     # the look-ahead constants survive the scenario's JSON
-    tuned = s.with_field(FieldConfig(ground_field="look-ahead", lookahead_slope_baseline=1000.0,
+    tuned = s.with_field(FieldConfig(ground_field="look-ahead", lookahead_slope_baseline_m=1000.0,
                                      lookahead_ground_gain=3.0))
     back = Scenario.from_json(tuned.to_json(), pyrenees).field
-    assert (back.lookahead_slope_baseline, back.lookahead_ground_gain) == (1000.0, 3.0)
+    assert (back.lookahead_slope_baseline_m, back.lookahead_ground_gain) == (1000.0, 3.0)
     with pytest.raises(ValueError, match="radar_range_max_m"):
         Scenario.paper(1, pyrenees, radar_range_min_m=30_000.0, radar_range_max_m=15_000.0)
     with pytest.raises(ValueError, match="threat_volume"):
@@ -406,15 +406,15 @@ def test_the_teacher_action_is_the_field_the_filter_flew(pyrenees):
 
 
 def test_the_map_edge_deflection_is_a_field_setting_the_env_passes_to_its_scenarios(pyrenees):
-    """FieldConfig(edge_margin) round-trips through field_to_dict, a negative one is refused by
+    """FieldConfig(edge_margin_m) round-trips through field_to_dict, a negative one is refused by
     name, and an env's edge_margin_m is the field its policy flies (trained_field)."""
     from rfppo.scenario import field_to_dict
 
-    field = FieldConfig(ground_field="look-ahead", edge_margin=6000.0)
-    assert FieldConfig(**field_to_dict(field)).edge_margin == 6000.0 and FieldConfig().edge_margin == 0.0
+    field = FieldConfig(ground_field="look-ahead", edge_margin_m=6000.0)
+    assert FieldConfig(**field_to_dict(field)).edge_margin_m == 6000.0 and FieldConfig().edge_margin_m == 0.0
     with pytest.raises(ValueError, match="edge_margin_m"):
-        FieldConfig(edge_margin=-1.0)
+        FieldConfig(edge_margin_m=-1.0)
     _, info = TFTAEnv(pyrenees, key_points=False, edge_margin_m=6000.0).reset(seed=0)
-    assert info["scenario"].field.edge_margin == 6000.0
+    assert info["scenario"].field.edge_margin_m == 6000.0
     native = rfppo._core.NativeEnvConfig(rfppo.envs.EnvConfig(edge_margin_m=6000.0).to_native())
-    assert native.trained_field(FieldConfig()).edge_margin == 6000.0
+    assert native.trained_field(FieldConfig()).edge_margin_m == 6000.0

@@ -15,7 +15,7 @@ def test_generate_is_the_paper_scenario_for_the_paper_preset(pyrenees):
 @pytest.mark.parametrize("preset", ["large-transport", "medium-transport"])
 def test_a_transport_scenario_is_reproducible_and_round_trips(pyrenees, preset):
     a, b = rfppo.Scenario.generate(7, pyrenees, preset), rfppo.Scenario.generate(7, pyrenees, preset)
-    assert a.to_json() == b.to_json() and a.aircraft.name == preset and a.sensor_range == 25000.0
+    assert a.to_json() == b.to_json() and a.aircraft.name == preset and a.sensor_range_m == 25000.0
     assert rfppo.Scenario.from_json(a.to_json(), pyrenees).to_json() == a.to_json()
     kinds = {t.motion.kind for s in range(20) for t in rfppo.Scenario.generate(s, pyrenees, preset).threats}
     assert kinds == {"static", "circular"}
@@ -35,7 +35,7 @@ def test_the_env_draws_the_class_scenario_of_its_seed(pyrenees, preset):
     flown = info["scenario"]
     np.testing.assert_array_equal(flown.start, expected.start)
     assert [t.center.tolist() for t in flown.threats] == [t.center.tolist() for t in expected.threats]
-    assert flown.sensor_range == expected.sensor_range and flown.aircraft.name == preset
+    assert flown.sensor_range_m == expected.sensor_range_m and flown.aircraft.name == preset
 
 
 @pytest.mark.parametrize("preset", ["large-transport", "medium-transport"])

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "rfppo/config_table.hpp"
 #include "rfppo/performance.hpp"
 #include "rfppo/terrain.hpp"
 
@@ -73,6 +74,17 @@ struct AircraftConfig {
 /// Throws std::invalid_argument naming an unknown preset and listing the known ones.
 AircraftConfig aircraftPreset(const std::string& name);
 const std::vector<std::string>& aircraftPresetNames();
+
+/// The schema of the limits an aircraft is built from by name (Python's Aircraft(...)): each
+/// name with its unit (degrees where it says so), range (the one AircraftConfig::validate()
+/// checks; a test keeps them equal) and meaning. The presets set the rest.
+const SettingTable<AircraftConfig>& aircraftSettings();
+/// The preset name of an aircraft built from aircraftSettings(): "paper" when every one of them
+/// holds the paper's value (AircraftConfig{}), else "custom".
+std::string presetNameOf(const AircraftConfig& aircraft);
+/// The level-turn radius v^2 / (g tan bank) (m); throws std::invalid_argument unless speed > 0
+/// and 0 < bank < 90 deg.
+double levelTurnRadius(double speed_m_s, double bank_rad);
 
 /// Kinematic state: position, track angle chi (rad, from +x toward +y) and climb angle gamma.
 struct AircraftState {

@@ -32,6 +32,7 @@ struct Setting {
   std::function<SettingValue(const Config&)> get;
   std::function<void(Config&, const SettingValue&)> put;  ///< unchecked; use setSetting()
   std::vector<std::string> choices;  ///< text settings: the allowed values
+  std::string earlier_name;          ///< the name Python used before (without the unit), still read; "" if none
 };
 
 template <class Config>
@@ -124,6 +125,13 @@ Setting<Config> text(std::string name, std::string doc, std::vector<std::string>
   Setting<Config> s{std::move(name), SettingKind::Text, "", std::move(doc), 0, 0, 0, {}, {}, std::move(choices)};
   s.get = [ref](const Config& c) { return SettingValue(ref(const_cast<Config&>(c))); };
   s.put = [ref](Config& c, const SettingValue& v) { ref(c) = std::get<std::string>(v); };
+  return s;
+}
+
+/// `s`, also read under the name Python gave it before it carried its unit.
+template <class Config>
+Setting<Config> earlierName(Setting<Config> s, std::string name) {
+  s.earlier_name = std::move(name);
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "rfppo/aircraft.hpp"
+#include "rfppo/config_table.hpp"
 #include "rfppo/terrain.hpp"
 #include "rfppo/threat.hpp"
 
@@ -50,6 +51,10 @@ struct FluidFieldConfig {
   double edge_margin_m = 0.0;
   void validate() const;
 };
+
+/// The schema of FluidFieldConfig (Python's FieldConfig(...)): each setting's name with its unit,
+/// range (the one FluidFieldConfig::validate() checks; a test keeps them equal) and meaning.
+const SettingTable<FluidFieldConfig>& fluidFieldSettings();
 
 /// One threat as the field sees it at time t: centre, velocity, shape.
 struct ThreatSample {

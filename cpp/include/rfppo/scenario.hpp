@@ -47,6 +47,12 @@ struct Scenario {
   std::size_t stepLimit() const;
 };
 
+/// The schema of a scenario's settings (Python's Scenario(...) keywords, the bindings' dict): the
+/// step, the goal radius, the band, the step limit and the perception, each name with its unit and
+/// the range Scenario::validate() checks (a test keeps them equal). Terrain, start, goal, threats,
+/// aircraft, field and seed are the scenario's data, given apart.
+const SettingTable<Scenario>& scenarioSettings();
+
 struct PaperScenarioConfig {
   double route_length_m = 100000.0;  ///< start-goal distance (shortened on small maps)
   int threat_groups = 10;
