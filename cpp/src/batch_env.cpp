@@ -1,12 +1,9 @@
 #include "rfppo/batch_env.hpp"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
-#include "rfppo/angles.hpp"
 #include "rfppo/parallel.hpp"
 #include "validate.hpp"
 

@@ -4,7 +4,6 @@
 // FlightSimulator: the same physics as rfppo.simulate.
 #include <atomic>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
