@@ -136,6 +136,7 @@ if(BUILD_TESTING)
     tests/cpp/test_geo_frame.cpp
     tests/cpp/test_dem.cpp
     tests/cpp/test_physics.cpp
+    tests/cpp/test_action_smoothing.cpp
     tests/cpp/test_batch_env.cpp
     tests/cpp/test_reward.cpp
     tests/cpp/test_performance.cpp

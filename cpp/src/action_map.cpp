@@ -29,4 +29,11 @@ void ActionMap::unmap(const FieldAction& field, float out[4]) const {
   for (int i = 0; i < 4; ++i) out[i] = static_cast<float>(std::clamp(c[i], -1.0, 1.0));
 }
 
+void ActionMap::smoothed(const float previous[4], const float* proposed, float out[4]) const {
+  for (int i = 0; i < 4; ++i) {
+    const double asked = std::isfinite(proposed[i]) ? std::clamp(static_cast<double>(proposed[i]), -1.0, 1.0) : proposed[i];
+    out[i] = static_cast<float>(previous[i] + smoothing * (asked - previous[i]));
+  }
+}
+
 }  // namespace rfppo

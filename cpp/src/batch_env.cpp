@@ -146,11 +146,17 @@ void BatchEnv::stepOne(std::size_t i, const float* action) {
   FlightSimulator& sim = *s.sim;
   const Scenario& sc = sim.scenario();
   const RewardConfig& rw = config_.reward;
-  const FieldAction fa = config_.action.map(action);
+  // The low-pass of the action (action_smoothing < 1), from the second step on; an episode replay
+  // steps with the recorded actions, which are the flown (already smoothed) ones.
+  float smoothed[4];
+  const bool smooth = config_.action.smoothing < 1.0 && sim.steps() > 0 && !replaying_;
+  if (smooth) config_.action.smoothed(s.previous_action, action, smoothed);
+  const float* flown = smooth ? smoothed : action;
+  const FieldAction fa = config_.action.map(flown);
   // Foresight: the proposal judged by the safety filter's look-ahead before it is flown (only when weighted).
   const double margin = rw.margin_weight > 0.0 ? sim.proposalMargin(fa, config_.safety) : INFINITY;
   const FlightStatus status = sim.step(fa);
-  recordAction(i, action);
+  recordAction(i, flown);
   const Reachability key = judgeKeyPoints(s, sim.state(), sim, (sc.goal - sim.state().position).norm(), status);
   RewardTerms t = stepRewardTerms(sim, status, margin, rw, s.reward);
   t.r_rrt = key.reachable ? 0.0 : -std::max(0.0, key.fail_step);  // Alg 2

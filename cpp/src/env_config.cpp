@@ -73,6 +73,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                             [](C& c) -> double& { return c.action.sigma_log_span; }));
     t.push_back(st::real<C>("action_theta_span", "rad", 0, 2 * M_PI, "theta = centre + a3 x span",
                             [](C& c) -> double& { return c.action.theta_span; }));
+    t.push_back(st::real<C>("action_smoothing", "", 0.01, 1, "ours: a step flies this share of the way from the last "
+                            "flown action to the proposed one (a first-order low-pass); 1: the proposal",
+                            [](C& c) -> double& { return c.action.smoothing; }));
     t.push_back(st::integer<C>("threat_slots", "", 0, 64, "nearest perceived threats in the observation",
                                [](C& c) -> int& { return c.threat_slots; }));
     t.push_back(st::real<C>("threat_scale_m", "m", kTiny, kBig, "normalisation of threat vectors",

@@ -15,8 +15,14 @@ void PolicyPilot::reset() { previous_.fill(0.0f); }
 FieldAction PolicyPilot::act(const FlightSimulator& sim) {
   const Scenario& sc = sim.scenario();
   buildObservation(sim, policy_.env, std::max(1.0, (sc.goal - sc.start).norm()), previous_.data(), raw_.data());
+  const std::array<float, 4> before = previous_;
   meanActions(policy_, raw_.data(), 1, previous_.data(), normalized_, scratch_);
-  return policy_.env.action.map(previous_.data());
+  const ActionMap& map = policy_.env.action;
+  if (map.smoothing < 1.0 && sim.steps() > 0) {  // the env's low-pass (action_smoothing), as trained
+    map.smoothed(before.data(), previous_.data(), previous_.data());
+    for (float& a : previous_) a = std::clamp(a, -1.0f, 1.0f);
+  }
+  return map.map(previous_.data());
 }
 
 Flight flyPolicy(const Scenario& scenario, PolicyPilot& pilot, const PolicyFlightOptions& options) {

@@ -22,6 +22,10 @@ const SettingTable<SafetyFilterConfig>& safetyFilterSettings() {
       settings::real<C>("threat_acceleration_m_s2", "m/s^2", 0, 1e3,
                         "drift allowed from a threat's straight line: 0.5 a t^2 is added to the keep-out radius",
                         [](C& c) -> double& { return c.threat_acceleration_m_s2; }),
+      settings::integer<C>("map_edge_guard", "", 0, 1,
+                           "1: also look ahead whenever the map's edge is within the horizon's reach (turn back "
+                           "from it); 0: only near threats",
+                           [](C& c) -> std::size_t& { return c.map_edge_guard; }),
   };
   return table;
 }
@@ -49,6 +53,15 @@ bool surelyClear(const Scenario& sc, const AircraftState& state, const std::vect
     if ((th.now.center - state.position).norm() <= reach) return false;
   }
   return true;
+}
+
+/// True when the look-ahead can reach the map's edge: it lies within the horizon's flown
+/// distance of the aircraft.
+bool mapEdgeWithinReach(const Scenario& sc, const AircraftState& state, const SafetyFilterConfig& config) {
+  const double reach = static_cast<double>(config.horizon_steps) * sc.dt_s * sc.aircraft.cruise_speed_m_s;
+  const Bounds b = sc.terrain->bounds();
+  const Eigen::Vector3d& p = state.position;
+  return std::min({p.x() - b.xmin, b.xmax - p.x(), p.y() - b.ymin, b.ymax - p.y()}) <= reach;
 }
 
 }  // namespace
@@ -108,7 +121,8 @@ std::vector<AircraftState> lookAheadPath(const Scenario& sc, const AircraftState
 
 double proposalMargin(const Scenario& sc, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                       const FieldAction& proposed, const SafetyFilterConfig& config, double turn_rate) {
-  if (threats.empty() || surelyClear(sc, state, threats, config)) return INFINITY;
+  const bool threat_near = !threats.empty() && !surelyClear(sc, state, threats, config);
+  if (!threat_near && !(config.map_edge_guard && mapEdgeWithinReach(sc, state, config))) return INFINITY;
   Manoeuvre m;
   m.action = proposed;
   return predictedThreatMargin(sc, state, threats, m, config, turn_rate);

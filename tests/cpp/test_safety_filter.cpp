@@ -245,3 +245,21 @@ TEST(ObstacleGuard, ItsStepsAndEscapesRollNoFasterThanThePresetsRollRate) {
   EXPECT_DOUBLE_EQ(open.hi_rad, ac.maxTurnRate() * dt);
   EXPECT_LT(range.hi_rad, open.hi_rad);
 }
+
+TEST(SafetyFilter, TheMapEdgeGuardJudgesTheProposalNearTheMapsEdgeOnly) {
+  // No threat at all; the map ends at x = 100 km. Heading east 1.5 km from the edge with the goal
+  // far behind, the field's turn toward the goal (2.3 km radius) runs off the map first.
+  const Scenario s = corridor({});
+  AircraftState near_edge;
+  near_edge.position = {98500, 0, 800};
+  near_edge.track_rad = 0.0;
+  const FieldAction ifds{};
+  SafetyFilterConfig off, on;
+  on.map_edge_guard = 1;
+  EXPECT_EQ(proposalMargin(s, near_edge, {}, ifds, off), INFINITY);  // without the guard: never judged
+  EXPECT_EQ(proposalMargin(s, near_edge, {}, ifds, on), -INFINITY);  // the look-ahead leaves the map
+  // Far from every edge the guard does not look ahead (the edge is beyond the horizon's reach).
+  AircraftState centre = near_edge;
+  centre.position = {0, 0, 800};
+  EXPECT_EQ(proposalMargin(s, centre, {}, ifds, on), INFINITY);
+}

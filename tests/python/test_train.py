@@ -319,7 +319,8 @@ def test_policy_controller_flies_simulate_with_the_env_observation(tmp_path, pyr
     sim = rfppo._core.FlightSimulator(scenario.native)
     np.testing.assert_array_equal(rfppo._core.observation(sim, controller.native_config, [0, 0, 0, 0]), obs[0])
     # on unless asked otherwise, with the settings of the policy's env config
-    assert controller.safety_filter == {"horizon_steps": 30, "margin_m": 300.0, "threat_acceleration_m_s2": 2.0}
+    assert controller.safety_filter == {"horizon_steps": 30, "margin_m": 300.0, "threat_acceleration_m_s2": 2.0,
+                                        "map_edge_guard": 0}
     flight = rfppo.simulate(scenario, controller, max_steps=200, safety_filter=False)
     assert flight.metrics()["steps"] > 0 and np.all(np.isfinite(flight.actions))
     assert flight.metrics()["safety_filter_steps"] == 0

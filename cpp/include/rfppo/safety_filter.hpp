@@ -23,6 +23,10 @@ struct SafetyFilterConfig {
   /// How far a threat may leave its straight line: 0.5 a t^2 after t seconds is added to the
   /// keep-out radius (0: trust the straight line; 2 m/s^2 chosen on training seeds 0-3999).
   double threat_acceleration_m_s2 = 2.0;
+  /// 1: the look-ahead also runs, with no threat near, whenever the map's edge is within its
+  /// reach (horizon x speed), so that a flight heading off the map turns back (a geofence);
+  /// 0: only near threats (the paper preset's flights as before).
+  std::size_t map_edge_guard = 0;
   /// Throws std::invalid_argument for a setting outside its range (safetyFilterSettings()).
   void validate() const;
 };
@@ -69,7 +73,8 @@ std::vector<AircraftState> lookAheadPath(const Scenario& scenario, const Aircraf
                                          double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// The proposal's margin as the filter judges it: +infinity when no threat is perceived or
-/// none can be reached within the horizon, else predictedThreatMargin of the field action.
+/// none can be reached within the horizon (and, with map_edge_guard, the map's edge is out of
+/// reach too), else predictedThreatMargin of the field action.
 double proposalMargin(const Scenario& scenario, const AircraftState& state, const std::vector<PredictedThreat>& threats,
                       const FieldAction& proposed, const SafetyFilterConfig& config,
                       double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());

@@ -1,0 +1,63 @@
+"""The action low-pass (EnvConfig action_smoothing, docs/model.md 6.9) as a policy flies it: the
+policy file's env config carries it, and PolicyController flies it as the env trained it."""
+import json
+import os
+
+import numpy as np
+import pytest
+from safetensors import safe_open
+from safetensors.numpy import save_file
+
+import rfppo
+
+SHIPPED = os.path.join(os.path.dirname(rfppo.__file__), "data", "policy.safetensors")
+
+
+def _with_env_settings(path, **settings):
+    """A copy of the shipped paper policy whose env config has `settings`."""
+    f = safe_open(SHIPPED, "np")
+    meta = f.metadata()
+    policy = json.loads(meta["policy"])
+    policy["env_config"].update(settings)
+    meta["policy"] = json.dumps(policy)
+    save_file({k: f.get_tensor(k) for k in f.keys()}, str(path), metadata=meta)
+    return path
+
+
+def _unmapped(actions, env_config):
+    """The flown field actions back in [-1, 1]^4 (the action map's inverse)."""
+    c = rfppo.EnvConfig.from_kwargs(**env_config)
+    a = np.asarray(actions, dtype=np.float64)
+    return np.column_stack([np.log(a[:, 0] / c.action_beta) / c.action_beta_log_span,
+                            np.log(a[:, 1] / c.action_rho) / c.action_rho_log_span,
+                            np.log(a[:, 2] / c.action_sigma) / c.action_sigma_log_span,
+                            (a[:, 3] - c.action_theta) / c.action_theta_span])
+
+
+@pytest.mark.parametrize("kappa", [0.05, 0.3])
+def test_a_smoothed_policy_moves_its_action_at_most_its_share_of_the_range_per_step(tmp_path, pyrenees, kappa):
+    controller = rfppo.PolicyController.load(_with_env_settings(tmp_path / "p.policy.safetensors",
+                                                                action_smoothing=kappa), safety_filter=False)
+    flight = rfppo.simulate(rfppo.Scenario.paper(11, pyrenees), controller, max_steps=300, safety_filter=False)
+    a = _unmapped(flight.actions, controller.policy.env_config)
+    steps = np.abs(np.diff(a, axis=0))
+    assert len(steps) > 100
+    # each step moves kappa of the way to a clipped proposal: at most kappa x 2 (the range)
+    assert steps.max() <= 2.0 * kappa + 1e-5
+    # and it does move: the policy's proposals are not constant
+    assert steps.max() > 0.1 * kappa
+
+
+def test_the_unsmoothed_policy_jumps_further_than_a_smoothed_one(tmp_path, pyrenees):
+    scenario = rfppo.Scenario.paper(11, pyrenees)
+    plain = rfppo.PolicyController.load(SHIPPED, safety_filter=False)
+    a = _unmapped(rfppo.simulate(scenario, plain, max_steps=300, safety_filter=False).actions, plain.policy.env_config)
+    assert np.abs(np.diff(a, axis=0)).max() > 2.0 * 0.05 + 1e-3  # so the bound above is not vacuous
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.5, float("nan")])
+def test_a_smoothing_outside_its_range_is_refused_by_name(pyrenees, bad):
+    from rfppo.envs import TFTAEnv
+
+    with pytest.raises(ValueError, match="'action_smoothing' must lie in"):
+        TFTAEnv(pyrenees, action_smoothing=bad)
