@@ -183,10 +183,20 @@ double floorWithin(const AircraftState& state, double dt, double speed, const Al
   return std::max(-l.dive_rad, state.climb_rad + l.climbRateDown(state.climb_rad, speed) * dt);
 }
 
+/// The limits a step's climb ceiling is taken at (`here`: the start altitude's): those of the
+/// highest altitude the step can reach. Under the performance model the climb limit falls with
+/// altitude and the step's end flies its climb there; with the start's limit every climbing step
+/// ended a little above its own altitude's limit (0.02 deg for the large transport; docs/model.md 4).
+AltitudeLimits ceilingLimits(const AircraftState& state, double dt, const AircraftConfig& ac, const AltitudeLimits& here) {
+  if (!here.performance) return here;
+  return ac.limitsAt(state.position.z() + ac.cruise_speed_m_s * dt * std::sin(here.climbRad()));
+}
+
 }  // namespace
 
 double climbCeiling(const AircraftState& state, double dt, const AircraftConfig& ac, double load_factor) {
-  return ceilingWithin(state, dt, ac.cruise_speed_m_s, ac.limitsAt(state.position.z()), load_factor);
+  const AltitudeLimits here = ac.limitsAt(state.position.z());
+  return ceilingWithin(state, dt, ac.cruise_speed_m_s, ceilingLimits(state, dt, ac, here), load_factor);
 }
 
 double climbFloor(const AircraftState& state, double dt, const AircraftConfig& ac) {
@@ -504,8 +514,9 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
                                       ? std::hypot(1.0, ac.cruise_speed_m_s * out.turn_rad / (dt * kGravity))
                                       : 1.0;
   const AltitudeLimits limits = ac.limitsAt(state.position.z());
+  const AltitudeLimits top = ceilingLimits(state, dt, ac, limits);
   const double climb_lo = floorWithin(state, dt, ac.cruise_speed_m_s, limits);
-  const double climb_hi = std::max(climb_lo, ceilingWithin(state, dt, ac.cruise_speed_m_s, limits, turn_load_factor));
+  const double climb_hi = std::max(climb_lo, ceilingWithin(state, dt, ac.cruise_speed_m_s, top, turn_load_factor));
   const double climb = std::clamp(desired.climb_rad, climb_lo, climb_hi);
   out.climb_limited = climb != desired.climb_rad;
   out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
