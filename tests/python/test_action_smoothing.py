@@ -61,3 +61,17 @@ def test_a_smoothing_outside_its_range_is_refused_by_name(pyrenees, bad):
 
     with pytest.raises(ValueError, match="'action_smoothing' must lie in"):
         TFTAEnv(pyrenees, action_smoothing=bad)
+
+
+def test_the_c130_recipe_flies_the_low_pass_and_the_edge_guard_and_the_paper_recipe_does_not():
+    from rfppo import _core, train
+
+    for preset, smoothing, guard in (("terrain-following-medium-transport", 0.12, 1), ("terrain-following", 1.0, 0),
+                                     ("terrain-following-large-transport", 1.0, 0)):
+        env = rfppo.EnvConfig.from_kwargs(**train.make_config(preset).env_config)
+        _core.NativeEnvConfig(env.to_native())  # every setting known and in its range
+        assert (env.action_smoothing, env.safety_map_edge_guard) == (smoothing, guard), preset
+    # the shipped C-130 policy flies what its recipe says
+    shipped = rfppo.PolicyController.load(aircraft="medium-transport")
+    assert shipped.policy.env_config["action_smoothing"] == 0.12
+    assert shipped.safety_filter["map_edge_guard"] == 1

@@ -145,8 +145,14 @@ def main() -> int:
     parser.add_argument("--aircraft", required=True, choices=("large-transport", "medium-transport"))
     parser.add_argument("--policy", help="policy file (default: the class's shipped one)")
     parser.add_argument("--routes", type=int, default=100)
+    parser.add_argument("--from-route", type=int, default=0, metavar="K",
+                        help="skip each suite's first K routes (routes K .. K + ROUTES - 1): to report routes "
+                             "that were never looked at while a recipe was chosen")
     parser.add_argument("--suites", default="pyrenees,maritime-alps,atacama-coast")
     parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--apart-from", type=int, default=0, metavar="K",
+                        help="also summarise the flights of routes K and later apart (key 'from_route_K'): the "
+                             "routes not looked at while a recipe was chosen on the first K")
     parser.add_argument("--jsbsim", type=int, default=0, metavar="N", help="fly the first N routes in JSBSim")
     parser.add_argument("--jsbsim-planners", default="rfppo", help="the planners JSBSim flies (default: the flown "
                         "system, the policy behind its filter)")
@@ -157,7 +163,7 @@ def main() -> int:
     planners = [p for p in args.planners.split(",") if p]
     controllers = evaluation.make_controllers(planners, args.policy, aircraft=args.aircraft)
     result = {"benchmark": "transports", "aircraft": args.aircraft, "policy": args.policy or "shipped",
-              "routes": args.routes, "suites": {},
+              "routes": args.routes, "from_route": args.from_route, "suites": {},
               "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                           "python": sys.version.split()[0]}, "rfppo": rfppo.__version__}
     sources = ([("validation", None)] if args.validation is not None
@@ -169,7 +175,7 @@ def main() -> int:
             name = f"validation seeds {args.validation}-{args.validation + args.routes - 1}"
         else:
             terrain = suite.terrain()
-            scenarios = suite.scenarios(terrain)[: args.routes]
+            scenarios = suite.scenarios(terrain)[args.from_route: args.from_route + args.routes]
             name = suite.name
         t0 = time.perf_counter()
         flights = evaluation.fly_all(scenarios, controllers, progress=False)
@@ -177,6 +183,10 @@ def main() -> int:
         straight = [band_bound(terrain, np.linspace(s.start[:2], s.goal[:2], 700), s.aircraft, s.band)
                     for s in scenarios]
         r["straight_line_bound_in_band"] = float(np.mean(straight))
+        if 0 < args.apart_from < len(scenarios):
+            k = args.apart_from
+            r[f"from_route_{k}"] = {name: planner_summary(terrain, fl[k:], flights["ifds"][k:] if "ifds" in flights else None)
+                                    for name, fl in flights.items()}
         if args.jsbsim:
             for planner in [p for p in args.jsbsim_planners.split(",") if p in flights]:
                 r[planner]["jsbsim"] = judge(flights[planner], args.jsbsim)

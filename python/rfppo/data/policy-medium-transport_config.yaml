@@ -1,7 +1,7 @@
 env_id: rfppo/TFTA-v0
 num_envs: 32
 num_steps: 64
-total_steps: 4000000
+total_steps: 2000000
 seed: 0
 hidden: 64
 lr_actor: 0.0003
@@ -15,11 +15,11 @@ clip_coef: 0.2
 ent_coef: 0.0
 max_grad_norm: 0.5
 distill_weight: 0.0
-smooth_weight: 0.0
+smooth_weight: 2.0
 hard_replay_probability: 0.0
 hard_replay_capacity: 1000
 init_log_std: -1.5
-init_from: python/rfppo/data/policy.safetensors
+init_from: /tmp/c130_e5best.safetensors
 norm_obs: true
 obs_clip: 10.0
 reward_scale: 1.0
@@ -31,11 +31,11 @@ env_config:
   progress_weight: 0.0
   progress_gain: 100.0
   step_cost: 0.1
-  track_turn_weight: 40.0
-  climb_turn_weight: 5.0
+  track_turn_weight: 400.0
+  climb_turn_weight: 600.0
   w_h: 0.0
-  band_weight: 0.3
-  in_band_weight: 0.05
+  band_weight: 1.0
+  in_band_weight: 0.3
   exposure_weight: 0.1
   threat_on_volume: true
   w_p: 0.1
@@ -53,6 +53,8 @@ env_config:
   threat_set: air-defence
   site_turn_radius_m: 1470.4530568940406
   sensor_range_m: 25000.0
+  action_smoothing: 0.12
+  safety_map_edge_guard: 1
 eval_env_config:
   safety_filter: false
 eval_every: 40

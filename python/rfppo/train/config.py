@@ -174,18 +174,36 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
+# The C-130 class's smoothing stage (docs/model.md 6.9, 5.1; data/README.md): the action low-pass,
+# the filter's map-edge guard, the band held from below, and the flown path's turns charged until
+# the flights are about as smooth as IFDS's. Measured stage by stage in docs/lab-notes.md 6.9; for
+# the 747 class the same stages flew below the band's floor on gentle terrain, so its recipe (and
+# its shipped policy) stays without them.
+TRANSPORT_SMOOTHING = {
+    "medium-transport": {"smooth_weight": 2.0, "env_config": {
+        "action_smoothing": 0.12, "in_band_weight": 0.3, "band_weight": 1.0, "safety_map_edge_guard": 1,
+        "track_turn_weight": 400.0, "climb_turn_weight": 600.0}},
+    "large-transport": {"smooth_weight": 0.0, "env_config": {}},
+}
+
+
 def _transport_recipe(aircraft: str, total_steps: int) -> dict[str, Any]:
     """The terrain-following recipe for a transport (issue 30, docs/model.md 2.2): its air-defence
     sites (Scenario.generate's settings, spaced for its turn radius, perceived at 25 km), fine-tuned
-    from the paper preset's shipped policy (the same observation; a curriculum from the agile point)."""
+    from the paper preset's shipped policy (the same observation; a curriculum from the agile point),
+    with the class's smoothing stage (TRANSPORT_SMOOTHING). The shipped policies were trained in
+    stages, each from the last one's best checkpoint (data/README.md); this is the last stage's
+    settings in one run from the paper policy, not what was run."""
     from rfppo import _core
     from rfppo.policy import shipped_policy_path
 
     sites = _core.class_scenario_settings(_core.Aircraft.preset(aircraft))
-    recipe = {**PRESETS["terrain-following"], "total_steps": total_steps, "init_from": str(shipped_policy_path("paper"))}
+    stage = TRANSPORT_SMOOTHING[aircraft]
+    recipe = {**PRESETS["terrain-following"], "total_steps": total_steps, "init_from": str(shipped_policy_path("paper")),
+              "smooth_weight": stage["smooth_weight"]}
     recipe["env_config"] = {**PRESETS["terrain-following"]["env_config"], "aircraft": aircraft,
                             "threat_set": sites["threat_set"], "site_turn_radius_m": sites["site_turn_radius_m"],
-                            "sensor_range_m": sites["site_sensor_range_m"]}
+                            "sensor_range_m": sites["site_sensor_range_m"], **stage["env_config"]}
     return recipe
 
 
