@@ -46,6 +46,8 @@ add_library(rfppo_core STATIC
   cpp/src/radar_site_network.cpp
   cpp/src/site_corridor.cpp
   cpp/src/acmi.cpp
+  cpp/src/route_plan.cpp
+  cpp/src/route_file.cpp
   cpp/src/fluid_field.cpp
   cpp/src/aircraft.cpp
   cpp/src/aircraft_presets.cpp

@@ -31,6 +31,8 @@
 #include "rfppo/policy_pilot.hpp"
 #include "rfppo/radar_coverage.hpp"
 #include "rfppo/radar_site_file.hpp"
+#include "rfppo/route_file.hpp"
+#include "rfppo/route_plan.hpp"
 #include "rfppo/threat_json.hpp"
 
 using json = nlohmann::json;
@@ -189,6 +191,9 @@ std::vector<Threat> readThreats(const std::string& path, const std::string& text
 struct Options {
   std::vector<std::string> dems;
   std::string start_text, goal_text, threats_path, out_prefix, planner = "md-rrt", policy_path, radars_path;
+  std::vector<std::string> via_texts;  ///< --via, in order
+  std::string route_path;              ///< --route FILE
+  MissionAltitudeFrame altitude_frame = MissionAltitudeFrame::Absolute;
   bool exposure_weight_given = false, compare_without_radars = false;
   bool metric = false, agl = false, safety_filter = true, help = false;
   double time_limit = 2.0, resolution = 0.0;
@@ -223,6 +228,14 @@ Options parse(int argc, char** argv) {
     if (a == "-h" || a == "--help") o.help = true;
     else if (a == "--start") o.start_text = value();
     else if (a == "--goal") o.goal_text = value();
+    else if (a == "--via") o.via_texts.push_back(value());
+    else if (a == "--route") o.route_path = value();
+    else if (a == "--altitude-frame") {
+      const std::string f = value();
+      if (f == "absolute") o.altitude_frame = MissionAltitudeFrame::Absolute;
+      else if (f == "terrain") o.altitude_frame = MissionAltitudeFrame::Terrain;
+      else throw UsageError("--altitude-frame is absolute or terrain, got '" + f + "'");
+    }
     else if (a == "--metric") o.metric = true;
     else if (a == "--agl") o.agl = true;
     else if (a == "--threats") o.threats_path = value();
@@ -270,7 +283,14 @@ Options parse(int argc, char** argv) {
   if (!o.policy_path.empty() && o.planner != "rfppo") throw UsageError("--policy goes with --planner rfppo");
   if (o.compare_without_radars && o.radars_path.empty()) throw UsageError("--compare-without-radars goes with --radars");
   if (o.dems.empty()) throw UsageError("give at least one DEM file (see --help)");
-  if (o.start_text.empty() || o.goal_text.empty()) throw UsageError("--start and --goal are required (see --help)");
+  if (!o.route_path.empty()) {
+    if (!o.start_text.empty() || !o.goal_text.empty() || !o.via_texts.empty())
+      throw UsageError("--route gives every turn point: it goes without --start, --via and --goal");
+  } else if (o.start_text.empty() || o.goal_text.empty()) {
+    throw UsageError("--start and --goal (or --route FILE) are required (see --help)");
+  }
+  if (o.via_texts.size() + 2 > kMaxTurnPoints)
+    throw UsageError("more than " + std::to_string(kMaxTurnPoints) + " turn points");
   try {
     aircraftPreset(o.aircraft);
     if (!o.ground_field.empty()) parseGroundField(o.ground_field);
@@ -281,6 +301,7 @@ Options parse(int argc, char** argv) {
   o.config.band_low_m = o.band_low, o.config.band_high_m = o.band_high;
   o.config.seed = static_cast<std::uint32_t>(o.seed);
   o.mission.min_clearance_m = o.config.min_clearance_m;
+  o.mission.altitude_frame = o.altitude_frame;
   return o;
 }
 
@@ -289,32 +310,6 @@ struct Route {
   std::vector<Eigen::Vector3d> positions;
   std::vector<double> times, tracks, climbs;
 };
-
-json planMdRrt(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
-               const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
-               const std::vector<RadarSite>& sites, Route& route) {
-  MdRrtStarConfig config = o.config;
-  if (!sites.empty() && !o.exposure_weight_given) config.exposure_weight = 2.0;
-  MdRrtStar planner(terrain, aircraft, config);
-  planner.setRadarSites(sites);
-  // the start: straight and level (wings level: the first steps roll in at the roll rate)
-  planner.setQuery({start, std::atan2(goal.y() - start.y(), goal.x() - start.x()), 0.0}, 0.0, goal, threats, 0.0);
-  double planning_time = 0.0;
-  const auto status = planner.solveWithin(o.time_limit, 0, false, planning_time);
-  if (status == ompl::base::PlannerStatus::INVALID_START) throw std::invalid_argument("the start is under the ground");
-  if (status == ompl::base::PlannerStatus::INVALID_GOAL) throw std::invalid_argument("the goal is under the ground");
-  for (const PathPoint& p : planner.hasSolution() ? planner.path() : planner.closestPath()) {
-    route.positions.push_back(p.position);
-    route.times.push_back(p.time_s), route.tracks.push_back(p.track_rad), route.climbs.push_back(p.climb_rad);
-  }
-  return {{"planner", "md-rrt"},
-          {"found", planner.hasSolution()},
-          {"planning_time_s", planning_time},
-          {"first_solution_time_s", planner.firstSolutionTime() >= 0 ? json(planner.firstSolutionTime()) : json(nullptr)},
-          {"nodes", planner.nodeCount()},
-          {"iterations", planner.iterations()},
-          {"cost", planner.hasSolution() ? json(planner.bestCost()) : json(nullptr)}};
-}
 
 /// Every metric of the flight metric table (the keys of Flight.metrics()).
 json metricsJson(const FlightMetrics& m) {
@@ -331,52 +326,74 @@ json metricsJson(const FlightMetrics& m) {
   return out;
 }
 
-/// rfppo / ifds: the closed loop over the scenario (perception, field, correction, filter).
-json flyField(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
-              const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const std::vector<Threat>& threats,
-              const std::vector<RadarSite>& sites, std::unique_ptr<PolicyPilot>& pilot, Route& route) {
-  Scenario s;
-  s.terrain = terrain;
-  s.start = start;
-  s.goal = goal;
-  s.threats = threats;
-  s.radar_sites = sites;
-  // The policy flies the corridor through the known sites (docs/model.md 2.4); IFDS knows no sites.
-  s.site_corridor = pilot != nullptr && std::any_of(sites.begin(), sites.end(), [](const RadarSite& r) { return r.known; });
-  s.aircraft = aircraft;
-  const PerceptionConfig paper;
-  s.perception.sensor_range_m = o.sensor_range.value_or(pilot ? pilot->policy().env.sensor_range_m : paper.sensor_range_m);
-  s.perception.dropout_probability =
-      o.dropout.value_or(pilot ? pilot->policy().env.dropout_probability : paper.dropout_probability);
-  s.band_low_m = o.band_low, s.band_high_m = o.band_high;
-  s.max_steps = o.max_steps;
-  s.seed = o.seed;
-  if (pilot) s.goal_radius_m = pilot->policy().env.goal_radius_m;
-  // A policy flies the ground field it was trained with (and its look-ahead constants); IFDS the
-  // paper's Eq 3 unless told.
-  if (pilot) s.field = trainedField(pilot->policy().env, s.field);
-  if (!o.ground_field.empty() || !pilot)
-    s.field.ground_field = parseGroundField(o.ground_field.empty() ? "paper" : o.ground_field);
-  s.validate();
-  Flight flight;
-  json out = {{"planner", o.planner}};
-  if (pilot) {
-    PolicyFlightOptions options;
-    if (o.safety_filter) options.safety_filter = pilot->policy().env.safety;
-    flight = flyPolicy(s, *pilot, options);
-    out["policy"] = pilot->policy().source;
-    out["safety_filter"] = o.safety_filter;
-  } else {
-    FlightSimulator sim(s);
-    sim.run(FieldAction{}, s.stepLimit());
-    flight = sim.flight();
-    out["safety_filter"] = false;
+RoutePlanConfig routeConfig(const Options& o) {
+  RoutePlanConfig c;
+  c.planner = parseRoutePlanner(o.planner);
+  c.safety_filter = o.planner == "rfppo" && o.safety_filter;
+  c.sensor_range_m = o.sensor_range, c.dropout_probability = o.dropout;
+  c.ground_field = o.ground_field;
+  c.max_steps_per_leg = o.max_steps;
+  c.time_limit_s = o.time_limit;
+  c.md_rrt = o.config;
+  if (o.exposure_weight_given) c.exposure_weight = o.config.exposure_weight;
+  c.band_low_m = o.band_low, c.band_high_m = o.band_high;
+  c.seed = o.seed;
+  return c;
+}
+
+json lonLatJson(const Terrain& t, const Eigen::Vector3d& p) {
+  double lon = NAN, lat = NAN;
+  if (t.frame()) t.frame()->toLonLat(&p.x(), &p.y(), &lon, &lat, 1);
+  return {{"lon", lon}, {"lat", lat}, {"x_m", p.x()}, {"y_m", p.y()}, {"alt_m", p.z()},
+          {"height_above_ground_m", p.z() - t.heightClamped(p.x(), p.y())}};
+}
+
+/// The route's every leg with the chosen planner (route_plan.hpp) and its summary: the totals at
+/// the top (a one-leg route's as rfppo-plan always gave them), each leg under "legs".
+json planQuery(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
+               const std::vector<TurnPoint>& points, const std::vector<Threat>& threats,
+               const std::vector<RadarSite>& sites, PolicyPilot* pilot, Route& route) {
+  const RoutePlan plan = planRoute(terrain, aircraft, points, threats, sites, routeConfig(o), pilot);
+  route.positions = plan.flight.positions;
+  route.times = plan.flight.times, route.tracks = plan.flight.track_angles, route.climbs = plan.flight.climb_angles;
+  json out = {{"planner", o.planner}, {"found", plan.complete}, {"status", statusName(plan.flight.status)},
+              {"metrics", metricsJson(plan.metrics)}};
+  if (pilot) out["policy"] = pilot->policy().source;
+  out["safety_filter"] = o.planner == "rfppo" && o.safety_filter;
+  if (o.planner == "md-rrt") {
+    double planning = 0, cost = 0;
+    std::size_t nodes = 0, iterations = 0;
+    for (const LegPlan& leg : plan.legs) planning += leg.planning_time_s, cost += leg.cost, nodes += leg.nodes, iterations += leg.iterations;
+    const double first = plan.legs.front().first_solution_time_s;
+    out["planning_time_s"] = planning;
+    out["first_solution_time_s"] = first >= 0 ? json(first) : json(nullptr);
+    out["nodes"] = nodes, out["iterations"] = iterations;
+    out["cost"] = plan.complete && std::isfinite(cost) ? json(cost) : json(nullptr);
   }
-  route.positions = flight.positions;
-  route.times = flight.times, route.tracks = flight.track_angles, route.climbs = flight.climb_angles;
-  out["status"] = statusName(flight.status);
-  out["found"] = flight.status == FlightStatus::ReachedGoal;
-  out["metrics"] = metricsJson(computeMetrics(flight, s));
+  json tps = json::array();
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    json p = lonLatJson(*terrain, points[k].position);
+    p["name"] = points[k].name;
+    tps.push_back(p);
+  }
+  out["turn_points"] = tps;
+  json legs = json::array();
+  for (const LegPlan& leg : plan.legs) {
+    json l = {{"from", leg.from}, {"to", leg.to}, {"from_name", points[leg.from].name}, {"to_name", points[leg.to].name},
+              {"found", leg.found}, {"status", leg.status}, {"points", leg.flight.positions.size()},
+              {"start", lonLatJson(*terrain, leg.flight.positions.front())},
+              {"end", lonLatJson(*terrain, leg.flight.positions.back())},
+              {"end_distance_to_turn_point_m", (leg.flight.positions.back() - points[leg.to].position).norm()},
+              {"start_time_s", leg.flight.times.front()}, {"metrics", metricsJson(leg.metrics)}};
+    if (!leg.found) l["reason"] = leg.reason;
+    if (o.planner == "md-rrt") l["planning_time_s"] = leg.planning_time_s, l["iterations"] = leg.iterations;
+    legs.push_back(l);
+  }
+  out["legs"] = legs;
+  if (!plan.complete) {
+    const LegPlan& last = plan.legs.back();
+    out["unreached"] = {{"turn_point", last.to}, {"name", points[last.to].name}, {"reason", plan.reason}};
+  }
   return out;
 }
 
@@ -449,7 +466,10 @@ void writeMission(const std::string& prefix, const Options& o, const Terrain& te
                         {"clearance_failures", m.check.clearance_failures},
                         {"climb_failures", m.check.climb_failures},
                         {"turn_infeasible_waypoints", m.check.turn_infeasible_waypoints},
-                        {"altitudes", "absolute (MAV_FRAME_GLOBAL, above mean sea level), the DEM's vertical datum"}};
+                        {"altitude_frame", missionAltitudeFrameName(m.altitude_frame)},
+                        {"altitudes", m.altitude_frame == MissionAltitudeFrame::Terrain
+                                          ? "heights above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT, frame 10; QGC TerrainFrame)"
+                                          : "absolute (MAV_FRAME_GLOBAL, above mean sea level), the DEM's vertical datum"}};
   if (o.formats.count("qgc")) {
     files.add(prefix + ".plan", qgcPlanJson(m, terrain, aircraft.cruise_speed_m_s));
     summary["qgc"] = prefix + ".plan";
@@ -503,6 +523,26 @@ Route withinMap(const Route& r, const Terrain& terrain) {
   return out;
 }
 
+/// The route's turn points: --route FILE's, or --start, each --via, --goal.
+std::vector<TurnPoint> turnPoints(const Options& o, const Terrain& terrain) {
+  RouteFileOptions file;
+  file.heights_above_ground = o.agl;
+  file.default_height_m = 0.5 * (o.band_low + o.band_high);
+  if (!o.route_path.empty()) return readRouteFile(o.route_path, terrain, file);
+  std::vector<TurnPoint> points;
+  points.push_back({toMetric(terrain, numbers(o.start_text, 3, "--start"), o.metric, o.agl, "start"), "start"});
+  for (std::size_t k = 0; k < o.via_texts.size(); ++k) {
+    const std::string& text = o.via_texts[k];
+    const bool has_altitude = std::count(text.begin(), text.end(), ',') == 2;
+    std::vector<double> v = numbers(text, has_altitude ? 3 : 2, "--via");
+    const std::string name = "via " + std::to_string(k + 1);
+    if (!has_altitude) v.push_back(file.default_height_m);
+    points.push_back({toMetric(terrain, v, o.metric, o.agl || !has_altitude, name), name});
+  }
+  points.push_back({toMetric(terrain, numbers(o.goal_text, 3, "--goal"), o.metric, o.agl, "goal"), "goal"});
+  return points;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -537,8 +577,6 @@ int main(int argc, char** argv) {
         (o.formats.count("kml") || o.formats.count("qgc") || o.formats.count("ardupilot") || o.formats.count("geojson") ||
          o.formats.count("acmi")))
       throw std::invalid_argument("geographic outputs need a DEM with a geographic frame");
-    const Eigen::Vector3d start = toMetric(*terrain, numbers(o.start_text, 3, "--start"), o.metric, o.agl, "start");
-    const Eigen::Vector3d goal = toMetric(*terrain, numbers(o.goal_text, 3, "--goal"), o.metric, o.agl, "goal");
     const std::vector<Threat> threats =
         o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, threats_text, *terrain);
     const std::vector<RadarSite> sites =
@@ -546,9 +584,9 @@ int main(int argc, char** argv) {
     AircraftConfig aircraft = aircraftPreset(o.aircraft);
     if (o.speed && *o.speed != aircraft.cruise_speed_m_s) aircraft.cruise_speed_m_s = *o.speed, aircraft.preset = "custom";
     aircraft.min_clearance_m = o.config.min_clearance_m;
+    const std::vector<TurnPoint> points = turnPoints(o, *terrain);
     Route flown;
-    json summary = o.planner == "md-rrt" ? planMdRrt(o, terrain, aircraft, start, goal, threats, sites, flown)
-                                         : flyField(o, terrain, aircraft, start, goal, threats, sites, pilot, flown);
+    json summary = planQuery(o, terrain, aircraft, points, threats, sites, pilot.get(), flown);
     const Route route = withinMap(flown, *terrain);
     double length = 0, max_climb = 0, min_clearance = INFINITY;
     for (std::size_t k = 1; k < route.positions.size(); ++k) {
@@ -568,8 +606,7 @@ int main(int argc, char** argv) {
         Route other;
         Options without = o;
         without.exposure_weight_given = true;  // the weight as given (default 0), no sites
-        const json plain = o.planner == "md-rrt" ? planMdRrt(without, terrain, aircraft, start, goal, threats, {}, other)
-                                                 : flyField(without, terrain, aircraft, start, goal, threats, {}, pilot, other);
+        const json plain = planQuery(without, terrain, aircraft, points, threats, {}, pilot.get(), other);
         const Route r = withinMap(other, *terrain);
         json e = routeExposure(r, terrain, sites);
         e["found"] = plain.value("found", false);

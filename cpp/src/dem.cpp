@@ -19,6 +19,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gdal_scope.hpp"
 #include "rfppo/errors.hpp"
 
 namespace rfppo {
@@ -37,43 +38,10 @@ void requireFitsInMemory(double bytes, const std::string& what) {
 }
 
 
-void ensureGdalRegistered() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    GDALAllRegister();
-    // Never write .aux.xml side-car files next to the user's DEMs.
-    CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
-  });
-}
-
-/// Silences GDAL's stderr printing for a scope and keeps the last message for our errors.
-class GdalErrorScope {
- public:
-  GdalErrorScope() {
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-    CPLErrorReset();
-  }
-  ~GdalErrorScope() { CPLPopErrorHandler(); }
-  GdalErrorScope(const GdalErrorScope&) = delete;
-  GdalErrorScope& operator=(const GdalErrorScope&) = delete;
-  static std::string last() {
-    const char* msg = CPLGetLastErrorMsg();
-    return (msg && *msg) ? std::string(msg) : std::string();
-  }
-};
-
-struct DatasetCloser {
-  void operator()(GDALDatasetH ds) const {
-    if (ds) GDALClose(ds);
-  }
-};
-using Dataset = std::unique_ptr<void, DatasetCloser>;
-
-std::string withGdalReason(std::string message) {
-  const std::string reason = GdalErrorScope::last();
-  if (!reason.empty()) message += ": " + reason;
-  return message;
-}
+using detail::Dataset;
+using detail::ensureGdalRegistered;
+using detail::GdalErrorScope;
+using detail::withGdalReason;
 
 std::string percent(double fraction) {
   char text[32];

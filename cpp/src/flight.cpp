@@ -43,7 +43,9 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   const Eigen::Vector3d to_goal = scenario_.goal - scenario_.start;
   state_.track_rad = std::isnan(scenario_.initial_track_rad) ? std::atan2(to_goal.y(), to_goal.x())
                                                              : scenario_.initial_track_rad;
-  state_.climb_rad = 0.0;
+  state_.climb_rad = scenario_.initial_climb_rad;
+  turn_rate_ = scenario_.initial_turn_rate_rad_s;
+  time_ = scenario_.start_time_s;
   rng_.seed(scenario_.seed ^ 0xD1B54A32D192ED03ULL);
   site_rng_.seed(scenario_.seed ^ 0x8CB92BA72F3D8DD7ULL);
   flight_.threat_count = scenario_.threats.size();
@@ -148,6 +150,7 @@ void FlightSimulator::record(double decision_s, const FieldAction* action, doubl
   for (const ThreatSample& th : threats_now_) flight_.threat_distances.push_back((th.center - p).norm());
   flight_.detections.push_back(static_cast<std::uint16_t>(std::min(detections_, 65535)));
   flight_.known_detections.push_back(static_cast<std::uint16_t>(std::min(known_detections_, 65535)));
+  flight_.sites_known = site_known_;
   if (action) {
     flight_.actions.push_back(*action);
     flight_.decision_times_s.push_back(decision_s);
@@ -220,19 +223,35 @@ FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, 
     c.next = guarded.next;
     ++flight_.obstacle_guard_steps;
   }
+  flight_.turn_limited_steps += c.turn_limited;
+  flight_.climb_limited_steps += c.climb_limited;
+  flight_.ground_safety_steps += c.ground_safety;
+  return arrive(c.next, action, t0, extra_decision_s);
+}
+
+FlightStatus FlightSimulator::stepTo(const AircraftState& next) {
+  if (done()) throw std::logic_error(std::string("the flight is over (") + statusName(flight_.status) + ")");
+  if (!next.position.allFinite() || !std::isfinite(next.track_rad) || !std::isfinite(next.climb_rad))
+    throw std::invalid_argument("stepTo: the next state is not finite");
+  const FieldAction none{NAN, NAN, NAN, NAN};
+  last_filtered_ = false;
+  last_flown_ = none;
+  return arrive(next, none, std::chrono::steady_clock::now(), 0.0);
+}
+
+FlightStatus FlightSimulator::arrive(const AircraftState& next, const FieldAction& action,
+                                     std::chrono::steady_clock::time_point t0, double extra_decision_s) {
+  const Terrain& terrain = *scenario_.terrain;
   const double decision =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
 
   const Eigen::Vector3d from = state_.position;
-  turn_rate_ = wrapAngle(c.next.track_rad - state_.track_rad) / scenario_.dt_s;
-  state_ = c.next;
+  turn_rate_ = wrapAngle(next.track_rad - state_.track_rad) / scenario_.dt_s;
+  state_ = next;
   time_ += scenario_.dt_s;
   threats_before_.swap(threats_now_);
   sampleThreats();
   detect();
-  flight_.turn_limited_steps += c.turn_limited;
-  flight_.climb_limited_steps += c.climb_limited;
-  flight_.ground_safety_steps += c.ground_safety;
 
   double step_clearance = INFINITY;
   const Eigen::Vector3d& to = state_.position;
@@ -375,7 +394,7 @@ FlightMetrics computeMetrics(const Flight& f, const Scenario& s) {
   for (double c : f.min_step_clearances) m.min_clearance_m = std::min(m.min_clearance_m, c);
   m.decision_ms_median = 1e3 * quantile(f.decision_times_s, 0.5);
   m.decision_ms_p99 = 1e3 * quantile(f.decision_times_s, 0.99);
-  m.flight_time_s = f.times.empty() ? 0.0 : f.times.back();
+  m.flight_time_s = f.times.empty() ? 0.0 : f.times.back() - f.times.front();
   double max_turn = 0.0, max_climb_rate = 0.0;
   for (std::size_t k = 1; k < f.track_angles.size(); ++k) {
     double dchi = wrapAngle(f.track_angles[k] - f.track_angles[k - 1]);

@@ -14,6 +14,10 @@
 
 namespace rfppo {
 
+const char* missionAltitudeFrameName(MissionAltitudeFrame frame) {
+  return frame == MissionAltitudeFrame::Terrain ? "terrain" : "absolute";
+}
+
 void MissionOptions::validate() const {
   detail::requirePositive(cross_track_tolerance_m, "cross-track tolerance");
   detail::requirePositive(vertical_tolerance_m, "vertical tolerance");
@@ -56,10 +60,36 @@ bool climbFeasible(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Air
   return climb <= ac.climbAngleLimit(top) + 1e-9 && climb >= -ac.diveAngleLimit(top) - 1e-9;
 }
 
+/// Terrain frame: the profile a vehicle following terrain flies on leg a -> b (the DEM plus the
+/// height interpolated along the leg) at the flown points between them; true when every step of
+/// it climbs and dives within the aircraft's limits. Widens `max_climb` / `max_dive` (rad).
+bool impliedProfileFeasible(const std::vector<Eigen::Vector3d>& route, const std::vector<Eigen::Vector3d>& framed,
+                            std::size_t a, std::size_t b, const AircraftConfig& ac, double& max_climb, double& max_dive) {
+  const Eigen::Vector2d from = route[a].head<2>(), to = route[b].head<2>();
+  auto implied = [&](std::size_t j) {
+    const double s = segmentParameter(from, to, Eigen::Vector2d(route[j].head<2>()));
+    const double ground = route[j].z() - framed[j].z();
+    return Eigen::Vector3d(route[j].x(), route[j].y(), ground + framed[a].z() + s * (framed[b].z() - framed[a].z()));
+  };
+  bool feasible = true;
+  Eigen::Vector3d u = implied(a);
+  for (std::size_t j = a; j < b; ++j) {
+    const Eigen::Vector3d v = implied(j + 1);
+    const double climb = legClimb(u, v);
+    max_climb = std::max(max_climb, climb);
+    max_dive = std::max(max_dive, -climb);
+    feasible = feasible && climbFeasible(u, v, ac);
+    u = v;
+  }
+  return feasible;
+}
+
 class Thinner {
  public:
-  Thinner(const std::vector<Eigen::Vector3d>& route, const Terrain& t, const AircraftConfig& ac, const MissionOptions& o)
-      : p_(route), terrain_(t), ac_(ac), o_(o), keep_(route.size(), 0) {
+  /// `framed`: the route with z in the mission's frame (altitudes, or heights above the DEM).
+  Thinner(const std::vector<Eigen::Vector3d>& route, const std::vector<Eigen::Vector3d>& framed, const Terrain& t,
+          const AircraftConfig& ac, const MissionOptions& o)
+      : p_(route), q_(framed), terrain_(t), ac_(ac), o_(o), keep_(route.size(), 0) {
     keep_.front() = keep_.back() = 1;
   }
 
@@ -70,9 +100,14 @@ class Thinner {
       const auto [a, b] = stack.back();
       stack.pop_back();
       if (b - a <= 1) continue;  // a flown step: as good as it gets
-      const Deviation d = deviation(p_, a, b, o_);
-      const bool ok = d.worst_ratio <= 1.0 && terrain_.clears(p_[a], p_[b], o_.min_clearance_m) &&
-                      climbFeasible(p_[a], p_[b], ac_);
+      const Deviation d = deviation(q_, a, b, o_);
+      // terrain frame: the vehicle holds the interpolated height, at least the lower end's
+      const bool terrain_frame = o_.altitude_frame == MissionAltitudeFrame::Terrain;
+      double climb = 0, dive = 0;
+      const bool ok = d.worst_ratio <= 1.0 &&
+                      (terrain_frame ? std::min(q_[a].z(), q_[b].z()) >= o_.min_clearance_m &&
+                                           impliedProfileFeasible(p_, q_, a, b, ac_, climb, dive)
+                                     : terrain_.clears(p_[a], p_[b], o_.min_clearance_m) && climbFeasible(p_[a], p_[b], ac_));
       if (ok) continue;
       const std::size_t m = d.worst_ratio > 1.0 ? d.worst : (a + b) / 2;
       keep_[m] = 1;
@@ -124,6 +159,7 @@ class Thinner {
 
  private:
   const std::vector<Eigen::Vector3d>& p_;
+  const std::vector<Eigen::Vector3d>& q_;
   const Terrain& terrain_;
   const AircraftConfig& ac_;
   const MissionOptions& o_;
@@ -158,26 +194,42 @@ Mission thinRoute(const std::vector<Eigen::Vector3d>& route, const Terrain& terr
   aircraft.validate();
   if (route.size() < 2) throw std::invalid_argument("a mission needs a route of at least 2 points");
   for (const auto& p : route) detail::requireFinite(p, "route point");
-  Thinner thinner(route, terrain, aircraft, options);
+  const bool terrain_frame = options.altitude_frame == MissionAltitudeFrame::Terrain;
+  std::vector<Eigen::Vector3d> framed = route;
+  if (terrain_frame)
+    for (auto& q : framed) q.z() -= terrain.heightClamped(q.x(), q.y());
+  Thinner thinner(route, framed, terrain, aircraft, options);
   thinner.refine(0, route.size() - 1);
   Mission m;
+  m.altitude_frame = options.altitude_frame;
   m.check.turn_infeasible_waypoints = thinner.densifyForTurns();
   m.indices = thinner.kept();
   m.check.min_clearance_m = INFINITY;
   for (std::size_t k = 0; k < m.indices.size(); ++k) {
-    m.waypoints.push_back(route[m.indices[k]]);
+    const std::size_t i = m.indices[k];
+    m.waypoints.push_back(route[i]);
+    m.heights_above_ground_m.push_back(route[i].z() - terrain.heightClamped(route[i].x(), route[i].y()));
     if (k == 0) continue;
-    const std::size_t a = m.indices[k - 1], b = m.indices[k];
-    const Deviation d = deviation(route, a, b, options);
+    const std::size_t a = m.indices[k - 1], b = i;
+    const Deviation d = deviation(framed, a, b, options);
     m.check.max_cross_track_m = std::max(m.check.max_cross_track_m, d.horizontal);
     m.check.max_vertical_m = std::max(m.check.max_vertical_m, d.vertical);
-    const double clearance = terrain.clearance(route[a], route[b]).min_clearance_m;
-    m.check.min_clearance_m = std::min(m.check.min_clearance_m, clearance);
-    m.check.clearance_failures += clearance < options.min_clearance_m;
-    const double climb = legClimb(route[a], route[b]);
-    m.check.max_climb_rad = std::max(m.check.max_climb_rad, climb);
-    m.check.max_dive_rad = std::max(m.check.max_dive_rad, -climb);
-    m.check.climb_failures += !climbFeasible(route[a], route[b], aircraft);
+    if (!terrain_frame) {
+      const double clearance = terrain.clearance(route[a], route[b]).min_clearance_m;
+      m.check.min_clearance_m = std::min(m.check.min_clearance_m, clearance);
+      m.check.clearance_failures += clearance < options.min_clearance_m;
+      const double climb = legClimb(route[a], route[b]);
+      m.check.max_climb_rad = std::max(m.check.max_climb_rad, climb);
+      m.check.max_dive_rad = std::max(m.check.max_dive_rad, -climb);
+      m.check.climb_failures += !climbFeasible(route[a], route[b], aircraft);
+      continue;
+    }
+    const double lowest = std::min(framed[a].z(), framed[b].z());
+    m.check.min_clearance_m = std::min(m.check.min_clearance_m, lowest);
+    m.check.clearance_failures += lowest < options.min_clearance_m;
+    const bool feasible =
+        impliedProfileFeasible(route, framed, a, b, aircraft, m.check.max_climb_rad, m.check.max_dive_rad);
+    m.check.climb_failures += !feasible;
   }
   return m;
 }
@@ -186,12 +238,19 @@ std::string qgcPlanJson(const Mission& mission, const Terrain& terrain, double c
   using json = nlohmann::json;
   const std::vector<LonLatAlt> g = geographic(mission.waypoints, terrain);
   json items = json::array();
-  // MAV_CMD_NAV_WAYPOINT (16) in MAV_FRAME_GLOBAL (0): altitude above mean sea level; QGC's
-  // AltitudeMode 2 = absolute
-  for (std::size_t k = 1; k < g.size(); ++k)
-    items.push_back({{"AMSLAltAboveTerrain", nullptr}, {"Altitude", g[k].alt}, {"AltitudeMode", 2},
-                     {"autoContinue", true}, {"command", 16}, {"doJumpId", static_cast<int>(k)}, {"frame", 0},
-                     {"params", {0, 0, 0, nullptr, g[k].lat, g[k].lon, g[k].alt}}, {"type", "SimpleItem"}});
+  // MAV_CMD_NAV_WAYPOINT (16) in MAV_FRAME_GLOBAL (0), altitude above mean sea level, QGC's
+  // AltitudeMode 2 (absolute); or in MAV_FRAME_GLOBAL_TERRAIN_ALT (10), the height above the
+  // terrain, AltitudeMode 4 (TerrainFrame)
+  const bool terrain_frame = mission.altitude_frame == MissionAltitudeFrame::Terrain;
+  const int frame = terrain_frame ? 10 : 0, mode = terrain_frame ? 4 : 2;
+  for (std::size_t k = 1; k < g.size(); ++k) {
+    const double alt = terrain_frame ? mission.heights_above_ground_m[k] : g[k].alt;
+    items.push_back({{"AMSLAltAboveTerrain", nullptr}, {"Altitude", alt}, {"AltitudeMode", mode},
+                     {"autoContinue", true}, {"command", 16}, {"doJumpId", static_cast<int>(k)}, {"frame", frame},
+                     {"params", {0, 0, 0, nullptr, g[k].lat, g[k].lon, alt}}, {"type", "SimpleItem"}});
+  }
+  const std::string altitudes = terrain_frame ? "heights above the terrain, MAV_FRAME_GLOBAL_TERRAIN_ALT (10): the DEM's heights plus these"
+                                              : "absolute, MAV_FRAME_GLOBAL (above mean sea level)";
   const json plan = {
       {"fileType", "Plan"},
       {"version", 1},
@@ -200,9 +259,9 @@ std::string qgcPlanJson(const Mission& mission, const Terrain& terrain, double c
       {"rallyPoints", {{"points", json::array()}, {"version", 2}}},
       {"mission",
        {{"cruiseSpeed", cruise_speed}, {"hoverSpeed", cruise_speed}, {"firmwareType", 3}, {"vehicleType", 1},
-        {"globalPlanAltitudeMode", 2}, {"version", 2}, {"items", items},
+        {"globalPlanAltitudeMode", mode}, {"version", 2}, {"items", items},
         {"plannedHomePosition", {g[0].lat, g[0].lon, g[0].alt}}}},
-      {"rfppo", {{"altitudes", "absolute, MAV_FRAME_GLOBAL (above mean sea level)"},
+      {"rfppo", {{"altitudes", altitudes}, {"altitude_frame", missionAltitudeFrameName(mission.altitude_frame)},
                  {"vertical_datum", datum.vertical_datum},
                  {"cross_track_tolerance_note", "waypoints thinned from the flown 1 s route, see rfppo-plan --help"}}}};
   return plan.dump(2) + "\n";
@@ -210,14 +269,22 @@ std::string qgcPlanJson(const Mission& mission, const Terrain& terrain, double c
 
 std::string ardupilotWaypoints(const Mission& mission, const Terrain& terrain) {
   const std::vector<LonLatAlt> g = geographic(mission.waypoints, terrain);
+  const bool terrain_frame = mission.altitude_frame == MissionAltitudeFrame::Terrain;
   std::ostringstream out;
-  out << "QGC WPL 110\n"
-      << "# rfppo: MAV_CMD_NAV_WAYPOINT in MAV_FRAME_GLOBAL, altitudes above mean sea level in the DEM's vertical datum "
-         "(SRTM: EGM96 geoid); item 0 is home\n";
-  // item 0 is home; every item: MAV_CMD_NAV_WAYPOINT (16) in MAV_FRAME_GLOBAL (0), altitude above MSL
-  for (std::size_t k = 0; k < g.size(); ++k)
-    out << k << '\t' << (k == 0 ? 1 : 0) << "\t0\t16\t0\t0\t0\t0\t" << fixed(g[k].lat, 8) << '\t' << fixed(g[k].lon, 8)
-        << '\t' << fixed(g[k].alt, 2) << "\t1\n";
+  out << "QGC WPL 110\n";
+  if (terrain_frame)
+    out << "# rfppo: MAV_CMD_NAV_WAYPOINT in MAV_FRAME_GLOBAL_TERRAIN_ALT (10), altitudes above the terrain (the DEM's "
+           "heights plus these); item 0 is home, in MAV_FRAME_GLOBAL above mean sea level\n";
+  else
+    out << "# rfppo: MAV_CMD_NAV_WAYPOINT in MAV_FRAME_GLOBAL, altitudes above mean sea level in the DEM's vertical datum "
+           "(SRTM: EGM96 geoid); item 0 is home\n";
+  // item 0 is home (MAV_FRAME_GLOBAL, above MSL); every item MAV_CMD_NAV_WAYPOINT (16) in frame 0 or 10
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const bool above_terrain = terrain_frame && k > 0;
+    out << k << '\t' << (k == 0 ? 1 : 0) << '\t' << (above_terrain ? 10 : 0) << "\t16\t0\t0\t0\t0\t" << fixed(g[k].lat, 8)
+        << '\t' << fixed(g[k].lon, 8) << '\t' << fixed(above_terrain ? mission.heights_above_ground_m[k] : g[k].alt, 2)
+        << "\t1\n";
+  }
   return out.str();
 }
 
@@ -244,13 +311,18 @@ std::string missionKml(const Mission& mission, const std::vector<Eigen::Vector3d
   std::ostringstream out;
   out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n"
       << "<name>rfppo route</name>\n<description>Altitudes absolute: " << datum.vertical_datum << "."
+      << (mission.altitude_frame == MissionAltitudeFrame::Terrain
+              ? " The waypoints' altitudes are heights above the terrain (relativeToGround): the mission's terrain frame."
+              : "")
       << (datum.remarks.empty() ? "" : " " + xmlEscaped(datum.remarks)) << "</description>\n<Placemark>\n<name>flown route</name>\n<LineString>\n<altitudeMode>absolute</altitudeMode>\n"
       << "<coordinates>\n";
   for (const auto& p : r) out << fixed(p.lon, 8) << ',' << fixed(p.lat, 8) << ',' << fixed(p.alt, 2) << '\n';
   out << "</coordinates>\n</LineString>\n</Placemark>\n";
+  const bool terrain_frame = mission.altitude_frame == MissionAltitudeFrame::Terrain;
   for (std::size_t k = 0; k < w.size(); ++k)
-    out << "<Placemark>\n<name>WP " << k << "</name>\n<Point>\n<altitudeMode>absolute</altitudeMode>\n<coordinates>"
-        << fixed(w[k].lon, 8) << ',' << fixed(w[k].lat, 8) << ',' << fixed(w[k].alt, 2)
+    out << "<Placemark>\n<name>WP " << k << "</name>\n<Point>\n<altitudeMode>"
+        << (terrain_frame ? "relativeToGround" : "absolute") << "</altitudeMode>\n<coordinates>" << fixed(w[k].lon, 8) << ','
+        << fixed(w[k].lat, 8) << ',' << fixed(terrain_frame ? mission.heights_above_ground_m[k] : w[k].alt, 2)
         << "</coordinates>\n</Point>\n</Placemark>\n";
   out << "</Document>\n</kml>\n";
   return out.str();

@@ -72,6 +72,9 @@ void Scenario::validate() const {
     throw std::invalid_argument("max_steps " + std::to_string(max_steps) + " exceeds the limit of " +
                                 std::to_string(kMaxSteps));
   if (!std::isnan(initial_track_rad)) detail::requireFinite(initial_track_rad, "initial track");
+  detail::requireRange(initial_climb_rad, -0.5 * M_PI, 0.5 * M_PI, "initial climb (rad)");
+  detail::requireRange(initial_turn_rate_rad_s, -M_PI, M_PI, "initial turn rate (rad/s)");
+  detail::requireRange(start_time_s, -1e9, 1e9, "start time (s)");
   aircraft.validate();
   field.validate();
   perception.validate();

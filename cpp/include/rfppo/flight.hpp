@@ -32,6 +32,9 @@ struct Flight {
   /// radar sites' (radar_coverage.hpp); and how many of those are known sites.
   std::vector<std::uint16_t> detections, known_detections;
   std::size_t threat_count = 0;
+  /// One per radar site of the scenario: whether the aircraft knows it at the end of the flight
+  /// (a known one from the start, an unknown one once perceived).
+  std::vector<std::uint8_t> sites_known;
   std::size_t turn_limited_steps = 0, climb_limited_steps = 0, ground_safety_steps = 0;
   std::size_t obstacle_guard_steps = 0;  ///< steps the obstacle guard changed (obstacle_guard.hpp)
   std::size_t safety_filter_steps = 0;  ///< steps where the safety filter replaced the action
@@ -128,6 +131,10 @@ class FlightSimulator {
   /// recorded actions of these steps are NaN: no field parameters were used.
   FlightStatus runPath(const std::vector<Eigen::Vector3d>& path, std::size_t lookahead, std::size_t max_steps,
                        double first_decision_s = 0.0);
+  /// Advances one step to `next` as given: a planned path's next state, flown by the planner's
+  /// own aircraft model (MD-RRT*'s edges), so no field, correction or guard; collisions, the goal,
+  /// detections and the record as every step. Throws std::invalid_argument for a non-finite state.
+  FlightStatus stepTo(const AircraftState& next);
 
  private:
   void perceive();
@@ -136,6 +143,9 @@ class FlightSimulator {
   /// The common end of a step: correction toward `unrestricted_next`, collisions, records.
   FlightStatus advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& recorded_action,
                        std::chrono::steady_clock::time_point started, double extra_decision_s);
+  /// The common end of every step: the aircraft in `next`, then threats, detections, collisions, records.
+  FlightStatus arrive(const AircraftState& next, const FieldAction& recorded_action,
+                      std::chrono::steady_clock::time_point started, double extra_decision_s);
   void record(double decision_s, const FieldAction* action, double step_clearance);
 
   Scenario scenario_;

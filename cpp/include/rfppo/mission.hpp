@@ -13,17 +13,29 @@
 
 namespace rfppo {
 
+/// The altitudes of a mission's items: absolute (MAVLink frame 0, above the DEM's datum) or
+/// terrain (frame 10, MAV_FRAME_GLOBAL_TERRAIN_ALT: the planned height above the DEM; a vehicle
+/// following terrain flies the DEM plus the height interpolated along each leg, so the legs are
+/// thinned until that implied profile stays within the vertical tolerance of the planned one).
+enum class MissionAltitudeFrame { Absolute, Terrain };
+const char* missionAltitudeFrameName(MissionAltitudeFrame frame);  ///< "absolute", "terrain"
+
 struct MissionOptions {
   double cross_track_tolerance_m = 50.0;  ///< horizontal distance of every flown point from its leg
   double vertical_tolerance_m = 30.0;     ///< vertical distance of every flown point from its leg
   double min_clearance_m = 100.0;         ///< every leg keeps at least this above the terrain (exact)
+  MissionAltitudeFrame altitude_frame = MissionAltitudeFrame::Absolute;
   void validate() const;
 };
 
 struct MissionLegCheck {
   double max_cross_track_m = 0, max_vertical_m = 0;  ///< of the flown points from the legs
-  double min_clearance_m = 0;                        ///< lowest exact clearance of any leg
-  double max_climb_rad = 0, max_dive_rad = 0;         ///< steepest leg up / down
+  /// Lowest clearance of any leg: absolute frame, the exact clearance of the straight leg; terrain
+  /// frame, the lowest height the vehicle is told to hold (the least of the two ends' heights)
+  double min_clearance_m = 0;
+  /// Steepest leg up / down: absolute frame, the straight legs; terrain frame, the implied profile
+  /// (the DEM plus the interpolated height) between flown points
+  double max_climb_rad = 0, max_dive_rad = 0;
   std::size_t turn_infeasible_waypoints = 0;          ///< fly-by turns that do not fit their legs
   std::size_t clearance_failures = 0, climb_failures = 0;  ///< legs that fail (even at one step)
 };
@@ -31,6 +43,9 @@ struct MissionLegCheck {
 struct Mission {
   std::vector<std::size_t> indices;        ///< the waypoints: indices into the flown route
   std::vector<Eigen::Vector3d> waypoints;  ///< their positions (local frame, z = altitude)
+  /// Each waypoint's planned height above the DEM (the item altitudes of a terrain-frame mission).
+  std::vector<double> heights_above_ground_m;
+  MissionAltitudeFrame altitude_frame = MissionAltitudeFrame::Absolute;
   MissionLegCheck check;
 };
 

@@ -33,6 +33,7 @@ class PolicyPilot {
 struct PolicyFlightOptions {
   std::optional<SafetyFilterConfig> safety_filter;  ///< none: the bare policy
   std::size_t max_steps = 0;                        ///< 0: the scenario's step limit
+  bool continue_flight = false;  ///< keep the pilot's previous action (the next leg of a route)
 };
 
 /// The closed loop of rfppo.simulate(scenario, PolicyController): the flight's record, each

@@ -50,6 +50,12 @@ struct Scenario {
   std::uint64_t seed = 0;      ///< perception dropouts
   /// Initial track angle; NaN = toward the goal.
   double initial_track_rad = std::numeric_limits<double>::quiet_NaN();
+  /// The state a flight starts in (defaults: a new flight, level, wings level, at t = 0). A leg of
+  /// a multi-leg route starts in the state the last leg ended in (route_plan.hpp), so that moving
+  /// threats and the roll-rate limit go on where they were.
+  double initial_climb_rad = 0.0;
+  double initial_turn_rate_rad_s = 0.0;  ///< the heading rate flown on the step before the start
+  double start_time_s = 0.0;
 
   /// Throws std::invalid_argument naming the bad value: NaN/inf, start or goal off the map or
   /// under the ground, non-positive dt, invalid threats or configs.
