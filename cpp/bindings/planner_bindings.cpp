@@ -14,7 +14,10 @@
 
 #include "settings_dict.hpp"
 #include "rfppo/md_rrt_star.hpp"
+#include "flight_dicts.hpp"
 #include "rfppo/ompl_baseline.hpp"
+#include "rfppo/route_file.hpp"
+#include "rfppo/route_plan.hpp"
 
 namespace py = pybind11;
 using namespace rfppo;
@@ -153,9 +156,83 @@ void bindMdRrtStar(py::module_& m) {
         py::arg("time_limit"));
 }
 
+py::dict legDict(const LegPlan& leg) {
+  py::dict d;
+  d["from"] = leg.from, d["to"] = leg.to, d["found"] = leg.found, d["status"] = leg.status, d["reason"] = leg.reason;
+  d["arrays"] = bindings::flightArrays(leg.flight);
+  d["metrics"] = bindings::metricsDict(leg.metrics);
+  d["start"] = leg.scenario.start, d["goal"] = leg.scenario.goal, d["start_time_s"] = leg.scenario.start_time_s;
+  d["planning_time_s"] = leg.planning_time_s, d["iterations"] = leg.iterations, d["nodes"] = leg.nodes;
+  d["cost"] = std::isfinite(leg.cost) ? py::object(py::float_(leg.cost)) : py::object(py::none());
+  return d;
+}
+
+RoutePlanConfig routeConfig(const py::dict& d) {
+  RoutePlanConfig c;
+  for (const auto& item : d) {
+    const std::string key = py::str(item.first);
+    const py::handle v = item.second;
+    if (key == "planner") c.planner = parseRoutePlanner(v.cast<std::string>());
+    else if (key == "safety_filter") c.safety_filter = v.cast<bool>();
+    else if (key == "sensor_range_m") { if (!v.is_none()) c.sensor_range_m = v.cast<double>(); }
+    else if (key == "dropout_probability") { if (!v.is_none()) c.dropout_probability = v.cast<double>(); }
+    else if (key == "ground_field") c.ground_field = v.is_none() ? "" : v.cast<std::string>();
+    else if (key == "max_steps_per_leg") c.max_steps_per_leg = v.cast<std::size_t>();
+    else if (key == "time_limit_s") c.time_limit_s = v.cast<double>();
+    else if (key == "exposure_weight") { if (!v.is_none()) c.exposure_weight = v.cast<double>(); }
+    else if (key == "band_low_m") c.band_low_m = v.cast<double>();
+    else if (key == "band_high_m") c.band_high_m = v.cast<double>();
+    else if (key == "seed") c.seed = v.cast<std::uint64_t>();
+    else if (key == "md_rrt") c.md_rrt = plannerConfig(v.cast<py::dict>());
+    else throw std::invalid_argument("unknown route planning setting '" + key + "'");
+  }
+  return c;
+}
+
+void bindRoute(py::module_& m) {
+  m.def("plan_route",
+        [](std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft, const std::vector<Eigen::Vector3d>& positions,
+           const std::vector<std::string>& names, const std::vector<Threat>& threats, const std::vector<RadarSite>& sites,
+           const py::dict& config, PolicyPilot* pilot) {
+          if (names.size() != positions.size())
+            throw std::invalid_argument("plan_route: " + std::to_string(names.size()) + " names for " +
+                                        std::to_string(positions.size()) + " turn points");
+          std::vector<TurnPoint> points;
+          for (std::size_t k = 0; k < positions.size(); ++k) points.push_back({positions[k], names[k]});
+          const RoutePlanConfig c = routeConfig(config);
+          RoutePlan plan;
+          {
+            py::gil_scoped_release release;
+            plan = planRoute(terrain, aircraft, points, threats, sites, c, pilot);
+          }
+          py::dict out;
+          out["complete"] = plan.complete, out["reason"] = plan.reason;
+          out["arrays"] = bindings::flightArrays(plan.flight);
+          out["metrics"] = bindings::metricsDict(plan.metrics);
+          py::list legs;
+          for (const LegPlan& leg : plan.legs) legs.append(legDict(leg));
+          out["legs"] = legs;
+          return out;
+        },
+        py::arg("terrain"), py::arg("aircraft"), py::arg("positions"), py::arg("names"), py::arg("threats"),
+        py::arg("radar_sites"), py::arg("config"), py::arg("pilot") = nullptr,
+        "Every leg of a route with one planner (rfppo/route_plan.hpp): {complete, reason, arrays, metrics, legs}.");
+  m.def("read_route_file",
+        [](const std::string& path, const Terrain& terrain, bool heights_above_ground, double default_height_m) {
+          RouteFileOptions o;
+          o.heights_above_ground = heights_above_ground, o.default_height_m = default_height_m;
+          std::vector<std::pair<std::string, Eigen::Vector3d>> out;
+          for (const TurnPoint& p : readRouteFile(path, terrain, o)) out.emplace_back(p.name, p.position);
+          return out;
+        },
+        py::arg("path"), py::arg("terrain"), py::arg("heights_above_ground") = false, py::arg("default_height_m") = 500.0,
+        "The turn points of a route file (rfppo/route_file.hpp): [(name, position)] in the terrain's frame.");
+}
+
 }  // namespace
 
 void bindPlanner(py::module_& m) {
   bindOmplBaseline(m);
   bindMdRrtStar(m);
+  bindRoute(m);
 }

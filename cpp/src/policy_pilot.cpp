@@ -30,7 +30,8 @@ Flight flyPolicy(const Scenario& given, PolicyPilot& pilot, const PolicyFlightOp
   scenario.site_corridor = scenario.site_corridor || pilot.policy().env.site_corridor;  // as it was trained
   FlightSimulator sim(scenario);
   sim.setSafetyFilter(options.safety_filter);
-  if (!options.continue_flight) pilot.reset();
+  if (options.previous_action) pilot.setPreviousAction(*options.previous_action);
+  else pilot.reset();
   const std::size_t limit = options.max_steps > 0 ? options.max_steps : scenario.stepLimit();
   for (std::size_t k = 0; k < limit && !sim.done(); ++k) {
     const auto t0 = std::chrono::steady_clock::now();

@@ -296,7 +296,9 @@ std::vector<TurnPoint> turnPointsFromText(const std::string& text, const std::st
   throw std::invalid_argument(source + ": unknown route format '" + format + "' (plan, waypoints, csv)");
 }
 
-std::vector<TurnPoint> readRouteFile(const std::string& path, const Terrain& terrain, const RouteFileOptions& options) {
+namespace {
+
+std::vector<TurnPoint> readAnyRouteFile(const std::string& path, const Terrain& terrain, const RouteFileOptions& options) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw FileNotFound(path);
@@ -314,6 +316,16 @@ std::vector<TurnPoint> readRouteFile(const std::string& path, const Terrain& ter
   if (extension == ".csv") return turnPointsFromText(text, "csv", source, terrain, options);
   throw std::invalid_argument(source + ": unknown extension '" + extension +
                               "' (.plan, .waypoints, .kml, .kmz, .geojson, .json, .csv)");
+}
+
+}  // namespace
+
+std::vector<TurnPoint> readRouteFile(const std::string& path, const Terrain& terrain, const RouteFileOptions& options) {
+  std::vector<TurnPoint> points = readAnyRouteFile(path, terrain, options);
+  if (points.size() < 2)
+    throw std::invalid_argument("route file '" + path + "' holds " + std::to_string(points.size()) +
+                                " turn point(s); a route needs at least 2 (a start and a goal)");
+  return points;
 }
 
 }  // namespace rfppo

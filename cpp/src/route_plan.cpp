@@ -196,12 +196,13 @@ void planMdRrtLeg(const std::shared_ptr<const Terrain>& terrain, const AircraftC
   if (!planner.hasSolution() && leg.flight.status == FlightStatus::ReachedGoal) leg.flight.status = FlightStatus::StepLimit;
 }
 
-void flyFieldLeg(const RoutePlanConfig& config, PolicyPilot* pilot, bool first, LegPlan& leg) {
+void flyFieldLeg(const RoutePlanConfig& config, PolicyPilot* pilot, const LegPlan* previous, LegPlan& leg) {
   if (config.planner == RoutePlanner::Rfppo) {
     PolicyFlightOptions options;
     if (config.safety_filter) options.safety_filter = pilot->policy().env.safety;
-    options.continue_flight = !first;
+    if (previous) options.previous_action = previous->policy_action_at_end;
     leg.flight = flyPolicy(leg.scenario, *pilot, options);
+    leg.policy_action_at_end = pilot->previousAction();
   } else {
     FlightSimulator sim(leg.scenario);
     sim.run(FieldAction{}, leg.scenario.stepLimit());
@@ -253,22 +254,39 @@ RoutePlan planRoute(std::shared_ptr<const Terrain> terrain, const AircraftConfig
   if (config.planner != RoutePlanner::Rfppo) pilot = nullptr;
   checkTurnPoints(points, *terrain, threats, 0.0, routeGoalRadius(config, pilot));
   for (std::size_t k = 0; k < sites.size(); ++k) sites[k].validate(*terrain, "radar site " + std::to_string(k));
-  RoutePlan plan;
-  for (std::size_t to = 1; to < points.size(); ++to) {
+  auto planLeg = [&](std::size_t to, const LegPlan* previous, std::uint64_t seed_offset) {
     LegPlan leg;
     leg.from = to - 1, leg.to = to;
-    const LegPlan* previous = plan.legs.empty() ? nullptr : &plan.legs.back();
-    leg.scenario = legScenario(terrain, aircraft, points, to, threats, sites, config, pilot, previous);
-    if (config.planner == RoutePlanner::MdRrt) planMdRrtLeg(terrain, aircraft, config, leg);
-    else flyFieldLeg(config, pilot, previous == nullptr, leg);
+    RoutePlanConfig c = config;
+    c.seed += seed_offset;
+    leg.scenario = legScenario(terrain, aircraft, points, to, threats, sites, c, pilot, previous);
+    if (config.planner == RoutePlanner::MdRrt) planMdRrtLeg(terrain, aircraft, c, leg);
+    else flyFieldLeg(c, pilot, previous, leg);
     leg.status = statusName(leg.flight.status);
     leg.found = leg.flight.status == FlightStatus::ReachedGoal;
     leg.metrics = computeMetrics(leg.flight, leg.scenario);
     if (!leg.found) leg.reason = notReachedReason(leg, points);
-    join(plan.flight, leg.flight);
+    return leg;
+  };
+  RoutePlan plan;
+  for (std::size_t to = 1; to < points.size(); ++to) {
+    LegPlan leg = planLeg(to, plan.legs.empty() ? nullptr : &plan.legs.back(), 0);
+    // The last leg's end may be a trap for this one (heading into a ridge, low and diving):
+    // fly the last leg again with other seeds and go on from where each ends.
+    for (std::size_t attempt = 1; !leg.found && to >= 2 && attempt <= config.replans; ++attempt) {
+      const LegPlan* before = to >= 3 ? &plan.legs[plan.legs.size() - 2] : nullptr;
+      LegPlan last = planLeg(to - 1, before, attempt * 1000003ULL);
+      if (!last.found) continue;
+      LegPlan next = planLeg(to, &last, 0);
+      if (!next.found) continue;
+      last.replans = attempt;
+      plan.legs.back() = std::move(last);
+      leg = std::move(next);
+    }
     plan.legs.push_back(std::move(leg));
     if (!plan.legs.back().found) break;
   }
+  for (const LegPlan& leg : plan.legs) join(plan.flight, leg.flight);
   plan.scenario = plan.legs.front().scenario;
   plan.scenario.goal = points.back().position;
   plan.complete = plan.legs.size() == points.size() - 1 && plan.legs.back().found;

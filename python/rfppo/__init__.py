@@ -9,6 +9,7 @@ from rfppo.flight import ControllerInput, Flight, GlobalRRTController, IFDSContr
 from rfppo.planner import MdRrtStar, Plan
 from rfppo.policy import PolicyController
 from rfppo.radar_sites import RadarSite, read_radar_sites
+from rfppo.route import RoutePlan, plan_route, read_route
 from rfppo.scenario import Scenario
 from rfppo.envs import EnvConfig
 from rfppo.terrain import Terrain
@@ -31,13 +32,16 @@ __all__ = [
     "Plan",
     "PolicyController",
     "RadarSite",
+    "RoutePlan",
     "Scenario",
     "Terrain",
     "Threat",
     "__version__",
     "get_num_threads",
     "read_acmi",
+    "plan_route",
     "read_radar_sites",
+    "read_route",
     "set_num_threads",
     "simulate",
     "suites",

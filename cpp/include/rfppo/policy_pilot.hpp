@@ -23,6 +23,8 @@ class PolicyPilot {
   /// observation.
   FieldAction act(const FlightSimulator& sim);
   const std::array<float, 4>& previousAction() const { return previous_; }
+  /// Starts from `previous` instead of a reset (the next leg of a route).
+  void setPreviousAction(const std::array<float, 4>& previous) { previous_ = previous; }
 
  private:
   PolicyFile policy_;
@@ -33,7 +35,9 @@ class PolicyPilot {
 struct PolicyFlightOptions {
   std::optional<SafetyFilterConfig> safety_filter;  ///< none: the bare policy
   std::size_t max_steps = 0;                        ///< 0: the scenario's step limit
-  bool continue_flight = false;  ///< keep the pilot's previous action (the next leg of a route)
+  /// The previous action the pilot starts from (a route's next leg: the last leg's last); none:
+  /// a new flight (reset).
+  std::optional<std::array<float, 4>> previous_action;
 };
 
 /// The closed loop of rfppo.simulate(scenario, PolicyController): the flight's record, each

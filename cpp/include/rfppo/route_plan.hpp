@@ -5,6 +5,7 @@
 // where they were), the legs joined into one flight. A one-leg route is rfppo-plan's
 // --start / --goal query.
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -49,6 +50,9 @@ struct RoutePlanConfig {
   // every planner
   double band_low_m = 450.0, band_high_m = 550.0;
   std::uint64_t seed = 1;  ///< leg k plans / perceives with seed + k
+  /// A leg that cannot go on from where the last one ended re-plans the last one with another
+  /// seed (its end state differs) up to this many times before the route fails there.
+  std::size_t replans = 3;
   void validate() const;
 };
 
@@ -61,6 +65,8 @@ struct LegPlan {
   Scenario scenario;          ///< the leg's (its start state the last leg's end)
   Flight flight;              ///< the leg's record; md-rrt: its planned path stepped through (stepTo)
   FlightMetrics metrics{};
+  std::array<float, 4> policy_action_at_end{};  ///< rfppo: the pilot's last action (the next leg starts from it)
+  std::size_t replans = 0;  ///< times this leg was planned again (another seed) because the next could not go on from its end
   // md-rrt's statistics (zero / NaN for the field planners)
   double planning_time_s = 0.0, first_solution_time_s = -1.0, cost = NAN;
   std::size_t nodes = 0, iterations = 0;
@@ -81,7 +87,8 @@ struct RoutePlan {
 void checkTurnPoints(const std::vector<TurnPoint>& points, const Terrain& terrain, const std::vector<Threat>& threats,
                      double min_clearance_m, double goal_radius_m);
 
-/// Plans every leg in turn (checkTurnPoints first). `pilot` is the policy for RoutePlanner::Rfppo
+/// Plans every leg in turn (checkTurnPoints first); a leg that fails from the last one's end
+/// re-plans that one (config.replans). `pilot` is the policy for RoutePlanner::Rfppo
 /// (required then, ignored otherwise); its goal radius and perception are the legs'. Known radar
 /// sites enter MD-RRT*'s cost and the policy's corridor; an unknown site the aircraft perceives
 /// on one leg is known on the next.
