@@ -2,11 +2,17 @@
 // (default), the learned RFPPO policy flown in closed loop (--planner rfppo), or the IFDS
 // baseline (--planner ifds); the route as CSV / GeoJSON and as missions a ground station loads.
 //   rfppo-plan DEM [DEM ...] --start LON,LAT,ALT --goal LON,LAT,ALT [options]
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -47,7 +53,7 @@ struct UsageError : std::runtime_error {
 };
 
 const char* kHelp =
-    "usage: rfppo-plan DEM [DEM ...] --start A,B,C --goal A,B,C [options]\n"
+    "usage: rfppo-plan DEM [DEM ...] (--start A,B,C [--via A,B[,C] ...] --goal A,B,C | --route FILE) [options]\n"
     "\n"
     "Plans a flyable terrain-following route over one or more DEM files (SRTM .hgt, GeoTIFF,\n"
     "netCDF, ...; several tiles are mosaicked): with MD-RRT* (the global RRT* baseline, default),\n"
@@ -57,7 +63,16 @@ const char* kHelp =
     "positions:\n"
     "  --start LON,LAT,ALT     start, degrees and metres above sea level (see --agl, --metric)\n"
     "  --goal LON,LAT,ALT      goal\n"
-    "  --metric                --start/--goal are x,y,z in the map's local frame (metres)\n"
+    "  --via LON,LAT[,ALT]     a turn point between start and goal (repeat, in order): a multi-leg route;\n"
+    "                          without ALT it flies the middle of the band above the ground\n"
+    "  --route FILE            every turn point from a file instead: a QGroundControl .plan (home and its\n"
+    "                          position items; frames 0, 3, 10), an ArduPilot .waypoints (QGC WPL 110), a KML\n"
+    "                          or GeoJSON LineString or points (KML altitudeMode absolute / relativeToGround;\n"
+    "                          clampToGround: the band's middle above the ground), or a CSV\n"
+    "                          lon,lat[,alt_m or agl_m][,name]. Each leg is planned from the state the last\n"
+    "                          one ended in (heading, altitude, time: moving threats stay consistent) and the\n"
+    "                          legs joined into one flight, one mission, one summary (\"legs\": each leg)\n"
+    "  --metric                --start/--via/--goal are x,y,z in the map's local frame (metres)\n"
     "  --agl                   ALT/z are heights above ground instead of altitudes\n"
     "planner:\n"
     "  --planner NAME          md-rrt (default), rfppo or ifds\n"
@@ -102,17 +117,24 @@ const char* kHelp =
     "  --format LIST           comma-separated from csv (every step), geojson (LineString), kml (route\n"
     "                          and waypoints), qgc (QGroundControl .plan), ardupilot (.waypoints,\n"
     "                          QGC WPL 110), acmi (Tacview ACMI 2.2: the aircraft with its attitude, the\n"
-    "                          threats, the radar sites); default csv,geojson\n"
+    "                          threats, the radar sites), html (the 3-D view and terrain profile of the\n"
+    "                          route, drawn by the rfppo Python package installed beside rfppo-plan or\n"
+    "                          $RFPPO_PYTHON); default csv,geojson\n"
+    "  --altitude-frame F      mission altitudes: absolute (default; MAVLink frame 0, above mean sea level)\n"
+    "                          or terrain (frame 10 / QGC TerrainFrame: the planned height above the DEM,\n"
+    "                          the legs densified until a vehicle following terrain holds the planned\n"
+    "                          profile within --vertical-tolerance and the climb limits)\n"
     "  --tolerance M           mission waypoints: largest cross-track distance of the flown route from\n"
     "                          a leg (default 50); every leg is re-checked against the terrain (exact\n"
     "                          clearance >= --min-clearance) and the climb and turn limits, and densified\n"
     "                          where it fails\n"
     "  --vertical-tolerance M  largest vertical distance from a leg (default 30)\n"
-    "Mission altitudes are absolute (MAV_FRAME_GLOBAL: above mean sea level) in the DEM's vertical\n"
-    "datum: for SRTM and GEBCO, the EGM96 geoid.\n"
+    "Absolute mission altitudes (MAV_FRAME_GLOBAL: above mean sea level) are in the DEM's vertical\n"
+    "datum: for SRTM and GEBCO, the EGM96 geoid. A turn point that cannot be reached is named with the\n"
+    "reason (\"unreached\" in the summary; the outputs go to PREFIX.incomplete.*, exit status 3).\n"
     "  -h, --help              this help\n";
 
-const std::set<std::string> kFormats = {"csv", "geojson", "kml", "qgc", "ardupilot", "acmi"};
+const std::set<std::string> kFormats = {"csv", "geojson", "kml", "qgc", "ardupilot", "acmi", "html"};
 
 /// The shipped policy: $RFPPO_POLICY, else rfppo/data/policy.safetensors of the Python package
 /// installed beside this program (bin/ -> lib/pythonX.Y/site-packages/rfppo/data/).
@@ -269,7 +291,7 @@ Options parse(int argc, char** argv) {
       while (std::getline(list, f, ','))
         if (!f.empty()) {
           if (!kFormats.count(f))
-            throw UsageError("unknown format '" + f + "' (one of csv, geojson, kml, qgc, ardupilot, acmi)");
+            throw UsageError("unknown format '" + f + "' (one of csv, geojson, kml, qgc, ardupilot, acmi, html)");
           o.formats.insert(f);
         }
       if (o.formats.empty()) throw UsageError("--format needs at least one format");
@@ -352,8 +374,9 @@ json lonLatJson(const Terrain& t, const Eigen::Vector3d& p) {
 /// the top (a one-leg route's as rfppo-plan always gave them), each leg under "legs".
 json planQuery(const Options& o, std::shared_ptr<Terrain> terrain, const AircraftConfig& aircraft,
                const std::vector<TurnPoint>& points, const std::vector<Threat>& threats,
-               const std::vector<RadarSite>& sites, PolicyPilot* pilot, Route& route) {
+               const std::vector<RadarSite>& sites, PolicyPilot* pilot, Route& route, Flight* record = nullptr) {
   const RoutePlan plan = planRoute(terrain, aircraft, points, threats, sites, routeConfig(o), pilot);
+  if (record) *record = plan.flight;
   route.positions = plan.flight.positions;
   route.times = plan.flight.times, route.tracks = plan.flight.track_angles, route.climbs = plan.flight.climb_angles;
   json out = {{"planner", o.planner}, {"found", plan.complete}, {"status", statusName(plan.flight.status)},
@@ -495,10 +518,118 @@ void writeMission(const std::string& prefix, const Options& o, const Terrain& te
   }
 }
 
+/// What the html page draws beyond the route: the flight's record, the turn points, sites, threats.
+struct PageInput {
+  const Flight* flight;
+  const std::vector<TurnPoint>* points;
+  const std::vector<RadarSite>* sites;
+  const std::vector<Threat>* threats;
+};
+
+/// The Python that draws the page (rfppo.route_page): $RFPPO_PYTHON, else the python3 installed
+/// beside rfppo-plan (the venv's bin/). Throws std::invalid_argument when there is none.
+std::string pagePython() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (const char* env = std::getenv("RFPPO_PYTHON")) {
+    if (!fs::exists(env, ec)) throw std::invalid_argument(std::string("RFPPO_PYTHON '") + env + "' does not exist");
+    return env;
+  }
+  const fs::path bin = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  for (const char* name : {"python3", "python"})
+    if (!ec && fs::exists(bin / name, ec)) return (bin / name).string();
+  throw std::invalid_argument("--format html draws the page with the rfppo Python package, and no python3 is installed "
+                              "beside rfppo-plan (set RFPPO_PYTHON to one that imports rfppo)");
+}
+
+/// The flight's record as rfppo.Flight's arrays (bindings/flight_dicts.hpp), its first `points` points.
+json flightRecordJson(const Flight& f, std::size_t points) {
+  const std::size_t n = std::min(points, f.positions.size()), steps = n > 0 ? std::min(n - 1, f.actions.size()) : 0;
+  auto head = [](const auto& v, std::size_t count) {
+    return json(std::vector<typename std::decay_t<decltype(v)>::value_type>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(count, v.size()))));
+  };
+  json positions = json::array(), actions = json::array();
+  for (std::size_t k = 0; k < n; ++k) positions.push_back(f.positions[k].x()), positions.push_back(f.positions[k].y()), positions.push_back(f.positions[k].z());
+  for (std::size_t k = 0; k < steps; ++k)
+    for (double a : {f.actions[k].beta, f.actions[k].rho, f.actions[k].sigma, f.actions[k].theta})
+      actions.push_back(std::isfinite(a) ? json(a) : json(nullptr));
+  json steps_clear = json::array();
+  for (std::size_t k = 0; k < steps && k < f.min_step_clearances.size(); ++k)
+    steps_clear.push_back(std::isfinite(f.min_step_clearances[k]) ? json(f.min_step_clearances[k]) : json(nullptr));
+  return {{"positions", positions}, {"times", head(f.times, n)}, {"heights_above_ground", head(f.heights_above_ground, n)},
+          {"climb_angles", head(f.climb_angles, n)}, {"track_angles", head(f.track_angles, n)}, {"actions", actions},
+          {"threat_distances", head(f.threat_distances, n * f.threat_count)}, {"decision_times", head(f.decision_times_s, steps)},
+          {"step_clearances", steps_clear}, {"detections", head(f.detections, n)},
+          {"known_detections", head(f.known_detections, n)}, {"status", statusName(f.status)}, {"hit_threat", f.hit_threat},
+          {"turn_limited_steps", f.turn_limited_steps}, {"climb_limited_steps", f.climb_limited_steps},
+          {"ground_safety_steps", f.ground_safety_steps}, {"obstacle_guard_steps", f.obstacle_guard_steps},
+          {"safety_filter_steps", f.safety_filter_steps}};
+}
+
+/// --format html: the 3-D view and terrain profile of rfppo.view3d for the route, drawn by
+/// `python -m rfppo.route_page` from a JSON of everything it needs (the DEM files, turn points,
+/// threats, sites, the flight's record). Returns the page; throws std::runtime_error with the
+/// drawing's last error line when it fails.
+std::string routePage(const Options& o, const AircraftConfig& aircraft, const Route& route, const PageInput& page,
+                      const json& summary) {
+  json threats = json::array(), sites = json::array(), points = json::array(), dems = json::array();
+  for (const Threat& t : *page.threats) threats.push_back(json::parse(threatToJson(t)));
+  for (const RadarSite& r : *page.sites)
+    sites.push_back({{"position", {r.position_m.x(), r.position_m.y()}}, {"mast_m", r.mast_m}, {"range_m", r.range_m},
+                     {"known", r.known}});
+  for (const TurnPoint& p : *page.points) points.push_back({{"name", p.name}, {"position", {p.position.x(), p.position.y(), p.position.z()}}});
+  namespace fs = std::filesystem;
+  for (const std::string& d : o.dems) dems.push_back(fs::absolute(d).string());
+  const json spec = {{"dems", dems}, {"resolution_m", o.resolution}, {"band_m", {o.band_low, o.band_high}},
+                     {"aircraft", aircraft.preset == "custom" ? o.aircraft : aircraft.preset}, {"planner", o.planner},
+                     {"threats", threats}, {"radar_sites", sites}, {"turn_points", points},
+                     {"flight", flightRecordJson(*page.flight, route.positions.size())}, {"metrics", summary.at("metrics")}};
+  std::string dir_template = (fs::temp_directory_path() / "rfppo-page-XXXXXX").string();
+  if (!mkdtemp(dir_template.data())) throw std::runtime_error("--format html: cannot make a temporary folder");
+  const fs::path dir = dir_template, spec_path = dir / "route.json", html_path = dir / "route.html", log = dir / "stderr.txt";
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{dir};
+  std::ofstream(spec_path) << spec.dump();
+  const std::string python = pagePython();
+  std::vector<std::string> args = {python, "-m", "rfppo.route_page", spec_path.string(), html_path.string()};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw std::runtime_error("--format html: cannot run " + python + ": " + std::strerror(spawned));
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::ifstream in(log);
+    std::string line, last;
+    while (std::getline(in, line))
+      if (!line.empty()) last = line;
+    throw std::runtime_error("--format html: drawing the page with " + python + " failed: " +
+                             (last.empty() ? "exit status " + std::to_string(WEXITSTATUS(status)) : last));
+  }
+  std::ifstream in(html_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 /// Every output of the run, rendered in memory and then written all or nothing (OutputFiles):
 /// an error leaves the files of the last run as they were.
 void writeOutputs(const Options& o, const Terrain& terrain, const AircraftConfig& aircraft, const Route& route,
-                  const std::vector<Threat>& threats, const std::vector<RadarSite>& sites, json& summary) {
+                  const PageInput& page, json& summary) {
+  const std::vector<Threat>& threats = *page.threats;
+  const std::vector<RadarSite>& sites = *page.sites;
   const bool complete = summary.value("found", false);
   summary["incomplete"] = !complete;
   const std::string prefix = outputPrefix(o, complete);
@@ -508,6 +639,10 @@ void writeOutputs(const Options& o, const Terrain& terrain, const AircraftConfig
     AcmiRoute r{route.positions, route.times, route.tracks, route.climbs, o.planner + " (" + aircraft.preset + ")", o.planner};
     files.add(prefix + ".acmi", acmiText(r, threats, sites, terrain));
     summary["acmi"] = prefix + ".acmi";
+  }
+  if (o.formats.count("html") && route.positions.size() >= 2) {
+    summary["html"] = prefix + ".html";
+    files.add(prefix + ".html", routePage(o, aircraft, route, page, summary));
   }
   writeRoute(prefix, o, terrain, route, summary, files);
   files.commit();
@@ -568,6 +703,7 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
                                     pilot->policy().aircraft + "', not --aircraft " + o.aircraft);
     }
+    if (o.formats.count("html") && !o.out_prefix.empty()) pagePython();  // refused before any work
     const std::string threats_text = o.threats_path.empty() ? "" : readThreatsText(o.threats_path);
     DemLoadConfig dc;
     dc.resolution_m = o.resolution;
@@ -586,7 +722,8 @@ int main(int argc, char** argv) {
     aircraft.min_clearance_m = o.config.min_clearance_m;
     const std::vector<TurnPoint> points = turnPoints(o, *terrain);
     Route flown;
-    json summary = planQuery(o, terrain, aircraft, points, threats, sites, pilot.get(), flown);
+    Flight record;
+    json summary = planQuery(o, terrain, aircraft, points, threats, sites, pilot.get(), flown, &record);
     const Route route = withinMap(flown, *terrain);
     double length = 0, max_climb = 0, min_clearance = INFINITY;
     for (std::size_t k = 1; k < route.positions.size(); ++k) {
@@ -619,8 +756,12 @@ int main(int argc, char** argv) {
       if (pilot) summary["radars"]["policy_observes_sites"] = pilot->policy().env.site_observation;
     }
     if (route.positions.size() < flown.positions.size()) summary["points_off_map"] = flown.positions.size() - route.positions.size();
-    if (!o.out_prefix.empty()) writeOutputs(o, *terrain, aircraft, route, threats, sites, summary);
+    if (!o.out_prefix.empty()) {
+      PageInput page{&record, &points, &sites, &threats};
+      writeOutputs(o, *terrain, aircraft, route, page, summary);
+    }
     std::cout << summary.dump(2) << std::endl;
+    if (summary.contains("unreached")) std::cerr << "rfppo-plan: " << summary["unreached"].value("reason", "") << "\n";
     return summary.value("found", false) ? 0 : 3;
   } catch (const FileNotFound& e) {
     std::cerr << "rfppo-plan: error: " << e.what() << "\n";

@@ -56,8 +56,9 @@ def _rgba(colour: str, alpha: float) -> str:
     return colour
 
 
-def scene_figure(scenario, flights: dict[str, Any]):
-    """The 3-D view: (figure, {planner: its path's trace index}, the hover marker's trace index)."""
+def scene_figure(scenario, flights: dict[str, Any], turn_points: list[tuple[str, Any]] | None = None):
+    """The 3-D view: (figure, {planner: its path's trace index}, the hover marker's trace index).
+    ``turn_points``: a route's [(name, position)], marked and named (start and goal are then theirs)."""
     import plotly.graph_objects as go
 
     xs, ys, h = _terrain_window(scenario, flights)
@@ -80,9 +81,15 @@ def scene_figure(scenario, flights: dict[str, Any]):
         paths[name] = len(data)
         data.append(go.Scatter3d(x=p[:, 0] * KM, y=p[:, 1] * KM, z=p[:, 2], mode="lines",
                                  line={"color": COLOURS.get(name, "black"), "width": 5}, name=_flight_name(name, f)))
-    for label, pt, symbol in (("start", scenario.start, "circle"), ("goal", scenario.goal, "diamond")):
-        data.append(go.Scatter3d(x=[pt[0] * KM], y=[pt[1] * KM], z=[pt[2]], mode="markers+text", text=[label],
-                                 marker={"size": 6, "color": "gold", "symbol": symbol}, name=label))
+    if turn_points:
+        p = np.array([tp for _, tp in turn_points], dtype=np.float64)
+        labels = [name or f"turn point {k}" for k, (name, _) in enumerate(turn_points)]
+        data.append(go.Scatter3d(x=p[:, 0] * KM, y=p[:, 1] * KM, z=p[:, 2], mode="markers+text", text=labels,
+                                 marker={"size": 6, "color": "gold", "symbol": "diamond"}, name="turn points"))
+    else:
+        for label, pt, symbol in (("start", scenario.start, "circle"), ("goal", scenario.goal, "diamond")):
+            data.append(go.Scatter3d(x=[pt[0] * KM], y=[pt[1] * KM], z=[pt[2]], mode="markers+text", text=[label],
+                                     marker={"size": 6, "color": "gold", "symbol": symbol}, name=label))
     marker = len(data)
     data.append(go.Scatter3d(x=[None], y=[None], z=[None], mode="markers", showlegend=False, hoverinfo="skip",
                              name="hovered point", marker={"size": 7, "color": "black", "symbol": "circle-open"}))
@@ -172,9 +179,10 @@ def _profile_traces(name: str, flight, series: dict[str, np.ndarray]) -> tuple[l
     return traces, {"altitude": 5, "seen_by_radar": 3, "in_warning_zone": 4}
 
 
-def profile_figure(scenario, flights: dict[str, Any]):
+def profile_figure(scenario, flights: dict[str, Any], turn_points: list[tuple[str, Any]] | None = None):
     """The terrain profile: (figure, {planner: [indices of its traces with one point per flight
-    point]}, the hover marker's trace index)."""
+    point]}, the hover marker's trace index). With a route's ``turn_points``, a dotted line where
+    the first flight passes each (its closest point)."""
     import plotly.graph_objects as go
 
     data, linked = [], {}
@@ -187,6 +195,14 @@ def profile_figure(scenario, flights: dict[str, Any]):
                            name="hovered point", marker={"size": 11, "color": "black", "symbol": "circle-open",
                                                          "line": {"width": 2}}))
     fig = go.Figure(data=data)
+    if turn_points:
+        first = next(iter(flights.values()))
+        distance = profile_series(scenario, first)["distance_km"]
+        p = np.asarray(first.positions, dtype=np.float64)
+        for k, (name, tp) in enumerate(turn_points):
+            at = float(distance[int(np.argmin(np.linalg.norm(p - np.asarray(tp, dtype=np.float64), axis=1)))])
+            fig.add_vline(x=at, line={"color": "goldenrod", "width": 1, "dash": "dot"},
+                          annotation_text=name or f"turn point {k}", annotation_position="top")
     low, high = scenario.band_m
     fig.update_layout(
         title=f"terrain profile (band {low:g}-{high:g} m above the terrain; hover links the 3-D view)",
@@ -240,12 +256,13 @@ HOVER_HOOK = """(function () {
 })();"""
 
 
-def flight_html_text(scenario, flights: dict[str, Any]) -> str:
-    """The page: the 3-D view, the profile under it, plotly inlined once, the hover hook."""
+def flight_html_text(scenario, flights: dict[str, Any], turn_points: list[tuple[str, Any]] | None = None) -> str:
+    """The page: the 3-D view, the profile under it, plotly inlined once, the hover hook (a
+    route's ``turn_points`` [(name, position)] marked in both)."""
     if not isinstance(flights, dict) or not flights:
         raise ValueError(f"flight_html needs a dict {{planner name: Flight}} with at least one flight, got {flights!r}")
-    scene, scene_paths, scene_marker = scene_figure(scenario, flights)
-    profile, profile_traces, profile_marker = profile_figure(scenario, flights)
+    scene, scene_paths, scene_marker = scene_figure(scenario, flights, turn_points)
+    profile, profile_traces, profile_marker = profile_figure(scenario, flights, turn_points)
     links = _link_table(scenario, flights, scene_paths, scene_marker, profile_traces, profile_marker)
     scene_div = scene.to_html(full_html=False, include_plotlyjs=True, div_id=SCENE_DIV_ID)  # inline: offline
     profile_div = profile.to_html(full_html=False, include_plotlyjs=False, div_id=PROFILE_DIV_ID)
@@ -256,11 +273,12 @@ def flight_html_text(scenario, flights: dict[str, Any]) -> str:
             f"<body>\n{scene_div}\n{profile_div}\n<script>{hook}</script>\n</body>\n</html>\n")
 
 
-def flight_html(path: str | os.PathLike, scenario, flights: dict[str, Any]) -> str:
+def flight_html(path: str | os.PathLike, scenario, flights: dict[str, Any],
+                turn_points: list[tuple[str, Any]] | None = None) -> str:
     """Writes the page (flight_html_text) to `path` atomically; returns the path."""
     from rfppo.output_files import atomic_path
 
-    text = flight_html_text(scenario, flights)
+    text = flight_html_text(scenario, flights, turn_points)
     path = os.fspath(path)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")

@@ -240,3 +240,73 @@ def test_bad_route_arguments_exit_non_zero_with_a_message(args, word):
     out = run(default_map_path(), *args)
     assert out.returncode > 0 and word in out.stderr, out.stderr
     assert out.stderr.count("\n") == 1
+
+
+def _links(text: str) -> dict:
+    start = text.index("var links = ") + len("var links = ")
+    return json.loads(text[start:text.index(";\n", start)])
+
+
+def test_format_html_writes_the_3d_view_and_profile_of_the_planned_route(tmp_path, data_dir, pyrenees):
+    from rfppo import view3d
+
+    prefix = tmp_path / "route"
+    out = run(default_map_path(), "--route", data_dir / "three_leg_mission.kml", "--planner", "ifds",
+              "--out", prefix, "--format", "csv,html")
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    page = tmp_path / "route.html"
+    assert summary["html"] == str(page)
+    text = page.read_text(encoding="utf-8")
+    assert view3d.SCENE_DIV_ID in text and view3d.PROFILE_DIV_ID in text
+    for name in ("Take-off", "Entry", "DZ", "Exit"):
+        assert name in text
+    # the page draws the flown route, point for point (the hover table of both plots)
+    rows = np.loadtxt(f"{prefix}.csv", delimiter=",", skiprows=1)
+    links = _links(text)["flights"][0]
+    assert len(links["x"]) == rows.shape[0]
+    np.testing.assert_allclose(np.array(links["x"]) * 1e3, rows[:, 1], atol=1.0)
+    np.testing.assert_allclose(links["z"], rows[:, 3], atol=0.1)
+    # at most twice the 3-D view alone (plotly inlined once)
+    route = rfppo.plan_route(rfppo.read_route(data_dir / "three_leg_mission.kml", pyrenees)[0], "ifds", terrain=pyrenees)
+    scene, _, _ = view3d.scene_figure(route.flight.scenario, {"ifds": route.flight})
+    alone = tmp_path / "scene-only.html"
+    scene.write_html(alone, include_plotlyjs=True, full_html=True)
+    assert page.stat().st_size <= 2 * alone.stat().st_size
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="headless Chromium not installed (apt-get install chromium)")
+def test_chromium_renders_the_route_page(tmp_path, data_dir):
+    import importlib.util
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    out = run(default_map_path(), "--route", data_dir / "three_leg_mission.kml", "--planner", "rfppo",
+              "--out", tmp_path / "route", "--format", "html")
+    assert out.returncode == 0, out.stderr
+    spec = importlib.util.spec_from_file_location("screenshot_flight", root / "tools" / "screenshot_flight.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    png = tmp_path / "route.png"
+    tool.screenshot(tmp_path / "route.html", png, "1400,1400")
+    spreads = tool.band_spreads(png)
+    assert min(spreads.values()) > tool.BLANK_SPREAD, spreads
+
+
+def test_format_html_without_a_python_beside_it_is_refused_before_any_work(tmp_path):
+    out = subprocess.run([PLAN, default_map_path(), "--start", "1.17,42.05,500", "--goal", "1.15,42.95,500", "--agl",
+                          "--planner", "ifds", "--out", tmp_path / "r", "--format", "csv,html"], capture_output=True,
+                         text=True, timeout=60, env={**os.environ, "RFPPO_PYTHON": str(tmp_path / "no-python")})
+    assert out.returncode == 1 and out.stderr.count("\n") == 1, out.stderr
+    assert "RFPPO_PYTHON" in out.stderr and not list(tmp_path.glob("r*"))
+
+
+def test_a_turn_point_not_reached_is_named_with_why_and_the_outputs_marked_incomplete(tmp_path, data_dir):
+    out = run(default_map_path(), "--route", data_dir / "three_leg_mission.kml", "--planner", "ifds", "--max-steps", "30",
+              "--out", tmp_path / "r", "--format", "csv,qgc")
+    assert out.returncode == 3
+    summary = json.loads(out.stdout)
+    assert not summary["found"] and summary["unreached"]["turn_point"] == 1 and summary["unreached"]["name"] == "Entry"
+    assert "turn point 1 (Entry) not reached on leg 0-1: step limit after 30 s" in out.stderr
+    assert len(summary["legs"]) == 1 and not summary["legs"][0]["found"]
+    assert (tmp_path / "r.incomplete.csv").exists() and not (tmp_path / "r.csv").exists()
