@@ -408,6 +408,7 @@ json planQuery(const Options& o, std::shared_ptr<Terrain> terrain, const Aircraf
               {"end", lonLatJson(*terrain, leg.flight.positions.back())},
               {"end_distance_to_turn_point_m", (leg.flight.positions.back() - points[leg.to].position).norm()},
               {"start_time_s", leg.flight.times.front()}, {"metrics", metricsJson(leg.metrics)}};
+    l["replans"] = leg.replans;
     if (!leg.found) l["reason"] = leg.reason;
     if (o.planner == "md-rrt") l["planning_time_s"] = leg.planning_time_s, l["iterations"] = leg.iterations;
     legs.push_back(l);

@@ -163,6 +163,7 @@ py::dict legDict(const LegPlan& leg) {
   d["metrics"] = bindings::metricsDict(leg.metrics);
   d["start"] = leg.scenario.start, d["goal"] = leg.scenario.goal, d["start_time_s"] = leg.scenario.start_time_s;
   d["planning_time_s"] = leg.planning_time_s, d["iterations"] = leg.iterations, d["nodes"] = leg.nodes;
+  d["replans"] = leg.replans;
   d["cost"] = std::isfinite(leg.cost) ? py::object(py::float_(leg.cost)) : py::object(py::none());
   return d;
 }

@@ -34,6 +34,7 @@ class Leg:
     start_time_s: float
     planning_time_s: float = 0.0  # md-rrt
     iterations: int = 0
+    replans: int = 0  # times flown again (another seed) because the next leg could not go on from its end
 
 
 @dataclass
@@ -110,7 +111,7 @@ def plan_route(turn_points: Sequence[Sequence[float]], planner: str = "md-rrt", 
         scenario = _scenario(terrain, leg["start"], leg["goal"], threats, radar_sites, craft, band_m)
         legs.append(Leg(int(leg["from"]), int(leg["to"]), bool(leg["found"]), leg["status"], leg["reason"],
                         Flight(scenario, leg["arrays"], leg["metrics"]), float(leg["start_time_s"]),
-                        float(leg["planning_time_s"]), int(leg["iterations"])))
+                        float(leg["planning_time_s"]), int(leg["iterations"]), int(leg["replans"])))
     return RoutePlan(bool(out["complete"]), out["reason"], Flight(route_scenario, out["arrays"], out["metrics"]), legs,
                      points, names)
 

@@ -101,9 +101,36 @@ def test_the_route_missions_load_in_real_parsers_and_their_legs_clear_the_tile(m
     assert pyrenees.clearance(points[:-1], points[1:]).min() >= 100.0 - 0.5
     climb = np.degrees(np.arctan2(np.diff(points[:, 2]), np.linalg.norm(np.diff(points[:, :2], axis=0), axis=1)))
     assert np.abs(climb).max() <= 25.0 + 1e-3
+    # and against the raw DEM: the GeoTIFF's own 3" posts (not rfppo's projected grid), every 20 m
+    assert _raw_dem_clearance(pyrenees, points) >= 100.0 - 10.0
     # each turn point is within the goal radius of the mission's track
     for tp in summary["turn_points"][1:]:
         assert np.hypot(x - tp["x_m"], y - tp["y_m"]).min() <= GOAL_RADIUS_M + 200.0
+
+
+def _raw_dem_clearance(terrain, points: np.ndarray, step_m: float = 20.0) -> float:
+    """The least height of the legs between `points` (local frame) above the bundled GeoTIFF's raw
+    posts (read with Pillow; bilinear between post centres; voids skipped)."""
+    from PIL import Image
+
+    with Image.open(default_map_path()) as image:
+        posts = np.asarray(image).astype(np.float64)
+        scale, tie = image.tag_v2[33550], image.tag_v2[33922]  # ModelPixelScale, ModelTiepoint (PixelIsArea)
+    lon0, lat0 = tie[3] + 0.5 * scale[0], tie[4] - 0.5 * scale[1]  # the first post's centre
+    lowest = np.inf
+    for a, b in zip(points[:-1], points[1:]):
+        n = max(2, int(np.linalg.norm(b[:2] - a[:2]) / step_m) + 1)
+        p = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        lon, lat = terrain.to_lonlat(p[:, 0], p[:, 1])
+        c, r = (np.asarray(lon) - lon0) / scale[0], (lat0 - np.asarray(lat)) / scale[1]
+        c0, r0 = np.floor(c).astype(int), np.floor(r).astype(int)
+        fc, fr = c - c0, r - r0
+        corners = np.stack([posts[r0, c0], posts[r0, c0 + 1], posts[r0 + 1, c0], posts[r0 + 1, c0 + 1]])
+        ground = ((1 - fc) * (1 - fr) * corners[0] + fc * (1 - fr) * corners[1] + (1 - fc) * fr * corners[2]
+                  + fc * fr * corners[3])
+        valid = (corners > -1000.0).all(axis=0)
+        lowest = min(lowest, float((p[valid, 2] - ground[valid]).min()))
+    return lowest
 
 
 def _qgc_plan(turn_points) -> dict:
