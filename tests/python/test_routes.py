@@ -337,3 +337,28 @@ def test_a_turn_point_not_reached_is_named_with_why_and_the_outputs_marked_incom
     assert "turn point 1 (Entry) not reached on leg 0-1: step limit after 30 s" in out.stderr
     assert len(summary["legs"]) == 1 and not summary["legs"][0]["found"]
     assert (tmp_path / "r.incomplete.csv").exists() and not (tmp_path / "r.csv").exists()
+
+
+def test_a_kml_or_geojson_line_string_gives_its_vertices_as_turn_points(tmp_path, pyrenees):
+    coords = [(1.17, 42.05, 1500.0), (1.302, 42.348, 2300.0), (1.15, 42.95, 1700.0)]
+    (tmp_path / "line.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": "ingress"}, "geometry": {"type": "LineString", "coordinates": coords}}]}))
+    text = " ".join(f"{lon},{lat},{alt}" for lon, lat, alt in coords)
+    (tmp_path / "line.kml").write_text(
+        '<?xml version="1.0" encoding="UTF-8"?><kml xmlns="http://www.opengis.net/kml/2.2"><Document><Placemark>'
+        f"<name>ingress</name><LineString><altitudeMode>absolute</altitudeMode><coordinates>{text}</coordinates>"
+        "</LineString></Placemark></Document></kml>")
+    for name in ("line.geojson", "line.kml"):
+        points, names = rfppo.read_route(tmp_path / name, pyrenees)
+        x, y = pyrenees.to_xy(np.array([c[0] for c in coords]), np.array([c[1] for c in coords]))
+        np.testing.assert_allclose(points[:, :2], np.column_stack([x, y]), atol=1e-6)
+        np.testing.assert_allclose(points[:, 2], [c[2] for c in coords])  # absolute altitudes
+        assert names == ["ingress 0", "ingress 1", "ingress 2"]
+    # a GeoJSON's heights as heights above the ground (--agl)
+    above, _ = rfppo.read_route(tmp_path / "line.geojson", pyrenees, heights_above_ground=True)
+    np.testing.assert_allclose(above[:, 2] - pyrenees.height(above[:, 0], above[:, 1]), [c[2] for c in coords], atol=1e-6)
+    (tmp_path / "both.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "LineString", "coordinates": coords}},
+        {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": coords[0]}}]}))
+    with pytest.raises(ValueError, match="a LineString and 1 points"):
+        rfppo.read_route(tmp_path / "both.geojson", pyrenees)
