@@ -46,6 +46,7 @@ add_library(rfppo_core STATIC
   cpp/src/radar_site_network.cpp
   cpp/src/site_corridor.cpp
   cpp/src/acmi.cpp
+  cpp/src/wind.cpp
   cpp/src/route_plan.cpp
   cpp/src/route_file.cpp
   cpp/src/fluid_field.cpp
@@ -159,7 +160,8 @@ if(BUILD_TESTING)
     tests/cpp/test_lowest_profile.cpp
     tests/cpp/test_terrain_escape.cpp
     tests/cpp/test_radar_sites.cpp
-    tests/cpp/test_routes.cpp)
+    tests/cpp/test_routes.cpp
+    tests/cpp/test_wind.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

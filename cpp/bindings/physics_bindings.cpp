@@ -19,6 +19,7 @@
 #include "rfppo/safety_filter.hpp"
 #include "rfppo/step_timing.hpp"
 #include "rfppo/threat_json.hpp"
+#include "rfppo/wind.hpp"
 #include "rfppo/fluid_field.hpp"
 #include "rfppo/scenario.hpp"
 #include "rfppo/lowest_profile.hpp"
@@ -392,12 +393,20 @@ void bindScenarios(py::module_& m) {
              s.validate();
              return s;
            }, py::arg("sites"), "The same scenario with these radar sites (replacing its own).")
+      .def("with_wind", [](Scenario s, double east, double north, double gust_sigma, double gust_length) {
+             s.wind_east_m_s = east, s.wind_north_m_s = north, s.gust_sigma_m_s = gust_sigma, s.gust_length_m = gust_length;
+             s.validate();
+             return s;
+           }, py::arg("east_m_s"), py::arg("north_m_s"), py::arg("gust_sigma_m_s") = 0.0, py::arg("gust_length_m") = 533.4,
+           "The same scenario in a steady wind (m/s toward the east and north) with gusts of this RMS (docs/model.md 4.4).")
       .def("with_field", [](Scenario s, const FluidFieldConfig& field) {
              s.field = field;
              s.validate();
              return s;
            }, py::arg("field"), "The same scenario with another field configuration.");
 
+  m.def("gust_sigma_of_severity", &gustSigmaOfSeverity, py::arg("severity"),
+        "The gusts' RMS (m/s) of a severity: none, light, moderate, severe (rfppo/wind.hpp).");
   m.def("paper_scenario",
         [](std::shared_ptr<Terrain> terrain, std::uint64_t seed, const py::dict& generator) {
           const PaperScenarioConfig c = bindings::configFromDict(paperScenarioSettings(), generator, "paper scenario setting");

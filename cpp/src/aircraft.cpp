@@ -23,6 +23,10 @@ void AircraftConfig::validate() const {
   detail::requireRange(min_clearance_m, 0.0, 10000.0, "min clearance (m)");
   detail::requireRange(safety_horizon_s, 0.0, 600.0, "safety horizon (s)");
   detail::requireRange(max_roll_rate_rad_s, 0.0, 10.0, "max roll rate (rad/s)");
+  detail::requireFinite(wind_m_s, "wind (m/s)");
+  if (!(wind_m_s.norm() < 0.9 * cruise_speed_m_s))
+    throw std::invalid_argument("the wind (" + detail::str(wind_m_s.norm()) + " m/s) must be below 0.9 x the cruise speed (" +
+                                detail::str(cruise_speed_m_s) + " m/s)");
   performance.validate();
 }
 
@@ -145,6 +149,29 @@ AircraftState integrateStep(const AircraftState& s, double turn, double new_clim
   return next;
 }
 
+AircraftState flyStep(const AircraftState& s, double turn, double new_climb, double dt, const AircraftConfig& ac) {
+  AircraftState next = integrateStep(s, turn, new_climb, dt, ac.cruise_speed_m_s);
+  if (ac.wind_m_s.x() != 0.0 || ac.wind_m_s.y() != 0.0 || ac.wind_m_s.z() != 0.0) next.position += ac.wind_m_s * dt;
+  return next;
+}
+
+Eigen::Vector3d airTarget(const AircraftState& state, const Eigen::Vector3d& unrestricted_next, double dt,
+                          const AircraftConfig& ac) {
+  const Eigen::Vector3d& w = ac.wind_m_s;
+  if (w.x() == 0.0 && w.y() == 0.0 && w.z() == 0.0) return unrestricted_next;
+  const Eigen::Vector3d to = unrestricted_next - state.position;
+  const double length = to.norm();
+  if (!(length > 1e-9)) return unrestricted_next;
+  const Eigen::Vector3d d = to / length;
+  // ground speed s along d: |s d - w| = V  ->  s^2 - 2 s (d.w) + |w|^2 - V^2 = 0
+  const double v = ac.cruise_speed_m_s, dw = d.dot(w);
+  const double discriminant = dw * dw - w.squaredNorm() + v * v;
+  if (!(discriminant >= 0.0)) return unrestricted_next;
+  const double ground_speed = dw + std::sqrt(discriminant);
+  if (!(ground_speed > 0.0)) return unrestricted_next;
+  return state.position + (ground_speed * d - w) * dt;
+}
+
 // Eq 8 (inverse)
 DesiredAngles desiredAngles(const AircraftState& state, const Eigen::Vector3d& unrestricted_next) {
   const Eigen::Vector3d d = unrestricted_next - state.position;
@@ -250,7 +277,10 @@ struct EscapePath {
   std::array<double, kMaxPoints> time;
   int size = 0;
   double zmin = INFINITY, xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+  Eigen::Vector3d wind = Eigen::Vector3d::Zero();  ///< the air mass's drift: a point flown (air-relative) at t is wind t further
+  /// The point (x, y, z) of the air-relative path at time t (since the path's start), drifted.
   void add(double x, double y, double z, double t) {
+    if (wind.x() != 0.0 || wind.y() != 0.0 || wind.z() != 0.0) x += wind.x() * t, y += wind.y() * t, z += wind.z() * t;
     point[size] = Eigen::Vector3d(x, y, z);
     time[size++] = t;
     zmin = std::min(zmin, z);
@@ -350,6 +380,8 @@ AircraftState escapeStepOf(const AircraftState& s, double& bank, double target, 
 void escapePath(EscapePath& path, const AircraftState& state, double bank, double target, double dt,
                 const AircraftConfig& ac, const Terrain& terrain, const AltitudeLimits& top) {
   path.size = 0;
+  path.zmin = INFINITY, path.xmin = INFINITY, path.xmax = -INFINITY, path.ymin = INFINITY, path.ymax = -INFINITY;
+  path.wind = ac.wind_m_s;
   if (!terrain.contains(state.position.x(), state.position.y())) return;
   const double horizon = ac.safety_horizon_s;
   if (!(horizon > 0.0)) return;
@@ -446,6 +478,7 @@ EscapeStep escapeStep(const AircraftState& state, double bank, double target_ban
   EscapeStep e;
   e.bank_rad = bank;
   e.next = escapeStepOf(state, e.bank_rad, target_bank, dt, ac, top);
+  if (ac.wind_m_s.x() != 0.0 || ac.wind_m_s.y() != 0.0 || ac.wind_m_s.z() != 0.0) e.next.position += ac.wind_m_s * dt;
   e.turn_rad = wrapAngle(e.next.track_rad - state.track_rad);
   return e;
 }
@@ -505,7 +538,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt,
                                      const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
   CorrectionResult out;
-  const DesiredAngles desired = desiredAngles(state, unrestricted_next);
+  const DesiredAngles desired = desiredAngles(state, airTarget(state, unrestricted_next, dt, ac));
   const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac, previous_turn_rate);
   out.turn_rad = turn.value_rad;
   out.turn_limited = turn.limited;
@@ -519,7 +552,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   const double climb_hi = std::max(climb_lo, ceilingWithin(state, dt, ac.cruise_speed_m_s, top, turn_load_factor));
   const double climb = std::clamp(desired.climb_rad, climb_lo, climb_hi);
   out.climb_limited = climb != desired.climb_rad;
-  out.next = integrateStep(state, out.turn_rad, climb, dt, ac.cruise_speed_m_s);
+  out.next = flyStep(state, out.turn_rad, climb, dt, ac);
 
   // Ground-safety rule: keep an escape manoeuvre available; otherwise climb harder (the least
   // extra climb that restores it, or the most the limits allow), and with turning_escape, when
@@ -542,19 +575,19 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   if (straightSafe(out.next)) return out;
   if (climb < climb_hi) {
     out.ground_safety = true;
-    const AircraftState steepest = integrateStep(state, out.turn_rad, climb_hi, dt, ac.cruise_speed_m_s);
+    const AircraftState steepest = flyStep(state, out.turn_rad, climb_hi, dt, ac);
     if (!straightSafe(steepest)) {
       out.next = steepest;
     } else {
       double lo = climb, hi = climb_hi;
       for (int it = 0; it < 8; ++it) {  // climb to within 1/256 of the allowed range
         const double mid = 0.5 * (lo + hi);
-        if (straightSafe(integrateStep(state, out.turn_rad, mid, dt, ac.cruise_speed_m_s)))
+        if (straightSafe(flyStep(state, out.turn_rad, mid, dt, ac)))
           hi = mid;
         else
           lo = mid;
       }
-      out.next = integrateStep(state, out.turn_rad, hi, dt, ac.cruise_speed_m_s);
+      out.next = flyStep(state, out.turn_rad, hi, dt, ac);
       return out;
     }
   }

@@ -39,6 +39,8 @@ double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11)
 FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
     : scenario_(std::move(scenario)), record_(keep_record) {
   scenario_.validate();
+  wind_ = WindModel(scenario_);
+  scenario_.aircraft.wind_m_s = wind_.now();
   state_.position = scenario_.start;
   const Eigen::Vector3d to_goal = scenario_.goal - scenario_.start;
   state_.track_rad = std::isnan(scenario_.initial_track_rad) ? std::atan2(to_goal.y(), to_goal.x())
@@ -249,6 +251,10 @@ FlightStatus FlightSimulator::arrive(const AircraftState& next, const FieldActio
   turn_rate_ = wrapAngle(next.track_rad - state_.track_rad) / scenario_.dt_s;
   state_ = next;
   time_ += scenario_.dt_s;
+  if (!wind_.calm()) {
+    wind_.advance(scenario_.dt_s);
+    scenario_.aircraft.wind_m_s = wind_.now();
+  }
   threats_before_.swap(threats_now_);
   sampleThreats();
   detect();

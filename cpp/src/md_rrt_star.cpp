@@ -362,7 +362,8 @@ void MdRrtStar::prune() {
 MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& target, int steps) const {
   Edge e;
   const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
-  const double tolerance = 0.75 * step_length;
+  // reached within three quarters of a step over the ground (in a tailwind a step is longer)
+  const double tolerance = 0.75 * ((aircraft_.cruise_speed_m_s + aircraft_.wind_m_s.norm()) * config_.dt_s);
   const MdRrtMotionValidator valid = validator();
   PathPoint s = from;
   for (int k = 0; k < steps; ++k) {
@@ -392,6 +393,11 @@ MdRrtStar::Edge MdRrtStar::steer(const PathPoint& from, const Eigen::Vector3d& t
   }
   if (!e.reached) e.reached = (target - s.position).norm() <= tolerance;
   return e;
+}
+
+double MdRrtStar::groundStepLength() const {
+  const double v = aircraft_.cruise_speed_m_s;
+  return std::max(0.1 * v, v - aircraft_.wind_m_s.norm()) * config_.dt_s;
 }
 
 double MdRrtStar::sampleAltitude(double x, double y) {
@@ -502,7 +508,7 @@ void MdRrtStar::plantRoot() {
 }
 
 int MdRrtStar::extensionSteps() const {
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double step_length = groundStepLength();  // the steps an edge of this length needs: in a headwind, more
   return std::max(config_.steer_steps,
                   static_cast<int>(std::ceil(config_.steer_route_fraction *
                                              (goal_ - start_.position).head<2>().norm() / step_length)));
@@ -540,7 +546,7 @@ MdRrtStar::Node* MdRrtStar::growTree(int steer_steps, double near_radius, GrowSc
 
 void MdRrtStar::chooseParent(std::vector<Node*>& near, const PathPoint& end, Node*& parent, double& cost,
                              Edge& edge) const {
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double step_length = groundStepLength();  // the steps an edge of this length needs: in a headwind, more
   std::sort(near.begin(), near.end(), [&](Node* a, Node* b) {
     return a->cost + (a->state.position - end.position).norm() < b->cost + (b->state.position - end.position).norm();
   });
@@ -567,7 +573,7 @@ void MdRrtStar::chooseParent(std::vector<Node*>& near, const PathPoint& end, Nod
 // again from the new states — each child edge re-flown toward the child's old position, re-timed
 // and re-checked — with no node's cost rising; an edge that cannot be flown is never used.
 void MdRrtStar::rewire(Node* node, GrowScratch& w) {
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double step_length = groundStepLength();  // the steps an edge of this length needs: in a headwind, more
   const Node* parent = node->parent;
   if (!w.near.empty()) {
     w.ancestors.clear();
@@ -622,7 +628,7 @@ bool MdRrtStar::reflySubtree(Node* root, double root_cost, std::vector<PathPoint
                              std::vector<Refly>& out) const {
   out.clear();
   out.push_back({root, root_cost, std::move(root_edge)});
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double step_length = groundStepLength();  // the steps an edge of this length needs: in a headwind, more
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (out.size() + out[i].node->children.size() > static_cast<std::size_t>(config_.rewire_subtree_limit) + 1 &&
         !out[i].node->children.empty())
@@ -665,7 +671,7 @@ double MdRrtStar::pathCost(const std::vector<PathPoint>& path) const {
 
 std::vector<PathPoint> MdRrtStar::smooth(const std::vector<PathPoint>& path) const {
   if (path.size() < 3) return path;
-  const double step_length = aircraft_.cruise_speed_m_s * config_.dt_s;
+  const double step_length = groundStepLength();  // the steps an edge of this length needs: in a headwind, more
   const std::size_t last = path.size() - 1;
   std::vector<PathPoint> out{path.front()};
   std::size_t i = 0;

@@ -1,6 +1,7 @@
 #include "rfppo/observation.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <iterator>
 #include <vector>
@@ -212,6 +213,12 @@ void putRadarSites(const ObservationInput& in, ObservationWriter& w) {
   }
 }
 
+void putWind(const ObservationInput& in, ObservationWriter& w) {
+  if (!in.config.wind_observation) return;
+  const Eigen::Vector3d wind = in.toBody(in.sim.wind()) / in.sc.aircraft.cruise_speed_m_s;
+  for (int a = 0; a < 3; ++a) w.put(wind[a]);
+}
+
 struct BlockSpec {
   const char* name;
   const char* scale;
@@ -255,6 +262,9 @@ const BlockSpec kBlocks[] = {
      "and 45 degrees off the track, at the present height above the ground (15); the nearest two sites: sin and "
      "cos of their bearing off the track, distance / range (2 x 3; an empty slot 0, 0, 2)",
      [](const EnvConfig& c) -> std::size_t { return c.site_observation ? kSiteObservationSize : 0; }, putRadarSites},
+    {"wind", "the cruise speed", "with wind_observation: the wind the aircraft flies in (its air data) in the heading "
+     "frame (x along the track, y left, z up)", [](const EnvConfig& c) -> std::size_t { return c.wind_observation ? 3 : 0; },
+     putWind},
 };
 
 }  // namespace
@@ -279,7 +289,14 @@ void buildObservation(const FlightSimulator& sim, const EnvConfig& config, doubl
                       const float previous_action[4], float* out) {
   const ObservationInput in{sim, config, initial_distance, previous_action};
   ObservationWriter writer{out};
-  for (const BlockSpec& b : kBlocks) b.write(in, writer);
+  for (const BlockSpec& b : kBlocks) {
+    const std::size_t size = b.size(config), before = writer.k;
+    if (size == 0) continue;  // a block that is off writes nothing
+    b.write(in, writer);
+    if (writer.k - before != size)  // the layout is the one definition: a writer that disagrees is a bug
+      throw std::logic_error(std::string("observation block '") + b.name + "' wrote " + std::to_string(writer.k - before) +
+                             " values, its layout says " + std::to_string(size));
+  }
 }
 
 }  // namespace rfppo

@@ -51,7 +51,7 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
     for (int k = 0; k < steps && clear; ++k) {
       const TurnRange range = turnRange(dt, ac, rate);
       const double turn = side > 0 ? range.hi_rad : side < 0 ? range.lo_rad : std::clamp(0.0, range.lo_rad, range.hi_rad);
-      const AircraftState next = integrateStep(s, turn, levelOffClimb(s, dt, ac), dt, ac.cruise_speed_m_s);
+      const AircraftState next = flyStep(s, turn, levelOffClimb(s, dt, ac), dt, ac);
       clear = obstacleFunctionAlongStep(s.position, next.position, obstacles) > kOutside;
       s = next;
       rate = turn / dt;
@@ -113,7 +113,7 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
     AircraftState state;
   } best;
   for (const auto& [turn, climb] : candidates) {
-    const AircraftState next = integrateStep(from, turn, climb, dt, ac.cruise_speed_m_s);
+    const AircraftState next = flyStep(from, turn, climb, dt, ac);
     const auto [rank, score] = rankCandidate(from, next, turn, corrected, obstacles, dt, ac, terrain);
     if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
   }

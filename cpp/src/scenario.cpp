@@ -75,6 +75,17 @@ void Scenario::validate() const {
   detail::requireRange(initial_climb_rad, -0.5 * M_PI, 0.5 * M_PI, "initial climb (rad)");
   detail::requireRange(initial_turn_rate_rad_s, -M_PI, M_PI, "initial turn rate (rad/s)");
   detail::requireRange(start_time_s, -1e9, 1e9, "start time (s)");
+  detail::requireRange(wind_east_m_s, -100.0, 100.0, "wind east (m/s)");
+  detail::requireRange(wind_north_m_s, -100.0, 100.0, "wind north (m/s)");
+  detail::requireRange(gust_sigma_m_s, 0.0, 20.0, "gust RMS (m/s)");
+  detail::requireRange(gust_length_m, 10.0, 10000.0, "gust scale length (m)");
+  const double wind = std::hypot(wind_east_m_s, wind_north_m_s);
+  if (wind > 100.0)
+    throw std::invalid_argument("the wind (" + detail::str(wind) + " m/s) is faster than 100 m/s");
+  if (!(wind + 3.0 * gust_sigma_m_s < 0.8 * aircraft.cruise_speed_m_s))
+    throw std::invalid_argument("the wind (" + detail::str(wind) + " m/s, gusts of RMS " + detail::str(gust_sigma_m_s) +
+                                " m/s) needs wind + 3 x gust RMS below 0.8 x the cruise speed (" +
+                                detail::str(aircraft.cruise_speed_m_s) + " m/s)");
   aircraft.validate();
   field.validate();
   perception.validate();
@@ -101,6 +112,14 @@ const SettingTable<Scenario>& scenarioSettings() {
                      "straight-line time to the goal)", [](C& c) -> std::size_t& { return c.max_steps; }),
       st::boolean<C>("site_corridor", "fly the corridor through the known radar sites' coverage, planned at take-off "
                      "(docs/model.md 2.4)", [](C& c) -> bool& { return c.site_corridor; }),
+      st::real<C>("wind_east_m_s", "m/s", -100.0, 100.0, "the steady wind toward the east (local frame x; docs/model.md 4.4)",
+                  [](C& c) -> double& { return c.wind_east_m_s; }),
+      st::real<C>("wind_north_m_s", "m/s", -100.0, 100.0, "the steady wind toward the north (local frame y)",
+                  [](C& c) -> double& { return c.wind_north_m_s; }),
+      st::real<C>("gust_sigma_m_s", "m/s", 0.0, 20.0, "the gusts' RMS per axis (0: none; light 1.5, moderate 3, severe 6.4)",
+                  [](C& c) -> double& { return c.gust_sigma_m_s; }),
+      st::real<C>("gust_length_m", "m", 10.0, 10000.0, "the gusts' scale length (Dryden, 533 m above 2000 ft)",
+                  [](C& c) -> double& { return c.gust_length_m; }),
   };
   return table;
 }

@@ -205,6 +205,28 @@ class Scenario:
         """The corridor (points, 3) a flight with ``site_corridor`` plans at take-off; empty without known sites."""
         return np.asarray(self._native.known_site_corridor(), dtype=np.float64).reshape(-1, 3)
 
+    def with_wind(self, east_mps: float = 0.0, north_mps: float = 0.0, gusts: str | float | None = None,
+                  gust_length_m: float = 533.4) -> Scenario:
+        """The same scenario in a steady wind (m/s blowing toward the east and the north, the map's
+        local frame) with gusts: a severity (none, light, moderate, severe) or their RMS in m/s
+        (docs/model.md 4.4). The aircraft flies through the air mass: its limits are air-relative
+        and it drifts with the wind; ``with_wind()`` is still air again."""
+        if gusts is None:
+            sigma = 0.0
+        elif isinstance(gusts, str):
+            sigma = _core.gust_sigma_of_severity(gusts)
+        else:
+            sigma = float(gusts)
+        return self._wrap(self._native.with_wind(float(east_mps), float(north_mps), sigma, float(gust_length_m)),
+                          self.terrain)
+
+    @property
+    def wind(self) -> dict[str, float]:
+        """The wind: {east_m_s, north_m_s, gust_sigma_m_s, gust_length_m} (zeros: still air)."""
+        n = self._native
+        return {"east_m_s": n.wind_east_m_s, "north_m_s": n.wind_north_m_s, "gust_sigma_m_s": n.gust_sigma_m_s,
+                "gust_length_m": n.gust_length_m}
+
     def with_aircraft(self, aircraft: Aircraft | str) -> Scenario:
         """The same scenario flown by another aircraft (a preset name or an Aircraft)."""
         return self._wrap(self._native.with_aircraft(as_aircraft(aircraft)), self.terrain)
@@ -273,6 +295,7 @@ class Scenario:
             "field": {_FIELD_FILE_NAMES[name]: value for name, value in field_to_dict(self.field).items()},
             "threats": [threat_to_dict(t) for t in self.threats],
             "radar_sites": [site_to_dict(site, self.terrain) for site in self.radar_sites],
+            "wind": self.wind,
         }
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -304,7 +327,15 @@ class Scenario:
                        band_m=tuple(data.get("band", (450.0, 550.0))),
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)),
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"))
-            return scenario.with_radar_sites(sites) if sites else scenario
+            scenario = scenario.with_radar_sites(sites) if sites else scenario
+            wind = data.get("wind")
+            if wind is not None:
+                if not isinstance(wind, dict) or set(wind) - {"east_m_s", "north_m_s", "gust_sigma_m_s", "gust_length_m"}:
+                    raise ValueError(f"scenario wind must be an object of east_m_s, north_m_s, gust_sigma_m_s, "
+                                     f"gust_length_m, got {wind!r}")
+                scenario = scenario.with_wind(float(wind.get("east_m_s", 0.0)), float(wind.get("north_m_s", 0.0)),
+                                              float(wind.get("gust_sigma_m_s", 0.0)), float(wind.get("gust_length_m", 533.4)))
+            return scenario
         except KeyError as err:
             raise ValueError(f"scenario is missing the key {err.args[0]!r}") from None
         except (TypeError, OverflowError) as err:

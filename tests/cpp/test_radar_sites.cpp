@@ -243,8 +243,8 @@ TEST(RadarSite, AKnownSiteFillsTheNearestSlotAndTheMargins) {
   EnvConfig config;
   config.site_observation = true;
   const auto layout = observationLayout(config);
-  const ObservationBlock& b = layout.back();
-  ASSERT_EQ(b.name, "radar_sites");
+  const ObservationBlock& b = *std::find_if(layout.begin(), layout.end(), [](const ObservationBlock& x) { return x.name == "radar_sites"; });
+  ASSERT_EQ(b.size, 17u);
   FlightSimulator sim(s, false);
   std::vector<float> obs(config.observationSize());
   const float previous[4] = {0, 0, 0, 0};

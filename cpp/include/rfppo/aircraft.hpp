@@ -48,6 +48,12 @@ struct AircraftConfig {
   bool turning_escape = false;
   /// Thrust, drag and lift (docs/model.md 2b); disabled: the paper's kinematic limits above.
   PerformanceModel performance;
+  /// The wind the aircraft flies in (m/s, local frame x east, y north, z up): not a setting of
+  /// the aircraft but of the air mass, set from the scenario's wind (wind.hpp) each step. The
+  /// track and climb angles of AircraftState are then air-relative (heading and air-path angle),
+  /// every limit is the air-relative one, and each step drifts wind x dt (flyStep). Zero: still
+  /// air, exactly the model without wind.
+  Eigen::Vector3d wind_m_s = Eigen::Vector3d::Zero();
 
   /// Throws std::invalid_argument naming a non-finite or out-of-range value.
   void validate() const;
@@ -140,6 +146,19 @@ double climbFloor(const AircraftState& state, double dt_s, const AircraftConfig&
 /// current to `new_climb_rad` (the segment's flight-path angle is their mean), at `speed_m_s`.
 AircraftState integrateStep(const AircraftState& state, double turn_rad, double new_climb_rad, double dt_s,
                             double speed_m_s);
+
+/// One step through the air mass: integrateStep at cruise speed (air-relative), then the drift
+/// aircraft.wind_m_s x dt. Every manoeuvre flies its steps with this (the correction, the
+/// ground-safety escapes, the obstacle guard, MD-RRT*'s edges, the safety filter's look-ahead).
+AircraftState flyStep(const AircraftState& state, double turn_rad, double new_climb_rad, double dt_s,
+                      const AircraftConfig& aircraft);
+
+/// In wind, the point the air velocity must aim at for the ground track to head for
+/// `unrestricted_next` (the wind triangle: ground velocity g d = air velocity a + wind with
+/// |a| = the cruise speed); `unrestricted_next` itself in still air, or where no air velocity of
+/// that speed makes good that direction (a wind as fast as the aircraft).
+Eigen::Vector3d airTarget(const AircraftState& state, const Eigen::Vector3d& unrestricted_next, double dt_s,
+                          const AircraftConfig& aircraft);
 
 /// Eq 8-9: from the current state and the unrestricted next point P + u_bar dt, recover the
 /// desired track and climb angles (desiredAngles), clamp them to the turn, climb and climb-rate

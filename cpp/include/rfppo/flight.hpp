@@ -14,6 +14,7 @@
 #include "rfppo/radar_coverage.hpp"
 #include "rfppo/safety_filter.hpp"
 #include "rfppo/scenario.hpp"
+#include "rfppo/wind.hpp"
 
 namespace rfppo {
 
@@ -81,6 +82,8 @@ class FlightSimulator {
   /// The last step's heading rate (rad/s; 0 before the first step, wings level): the roll-rate
   /// limit of the next step and of the safety filter's look-ahead start from its bank.
   double lastTurnRate() const { return turn_rate_; }
+  /// The wind the aircraft flies in now (m/s; the scenario's steady wind plus the gusts).
+  const Eigen::Vector3d& wind() const { return scenario_.aircraft.wind_m_s; }
 
   /// Threats the aircraft perceives now (within sensor range, not dropped out this step).
   const std::vector<int>& perceivedThreats() const { return perceived_; }
@@ -148,7 +151,8 @@ class FlightSimulator {
                       std::chrono::steady_clock::time_point started, double extra_decision_s);
   void record(double decision_s, const FieldAction* action, double step_clearance);
 
-  Scenario scenario_;
+  Scenario scenario_;  ///< its aircraft's wind_m_s is the wind now (wind_)
+  WindModel wind_;
   bool record_ = true;
   std::optional<SafetyFilterConfig> safety_filter_;
   bool last_filtered_ = false;

@@ -218,6 +218,8 @@ class MdRrtStar : public ompl::base::Planner {
   double segmentCost(const PathPoint& a, const PathPoint& b) const;
   Eigen::Vector3d sample();
   double sampleAltitude(double x, double y);
+  /// The shortest step over the ground (cruise speed less the wind's speed, x dt): edge step counts.
+  double groundStepLength() const;
   std::vector<PathPoint> pathTo(const Node* node) const;
   void updateSolution(Node* node);
   Node* newNode();

@@ -56,6 +56,10 @@ struct Scenario {
   double initial_climb_rad = 0.0;
   double initial_turn_rate_rad_s = 0.0;  ///< the heading rate flown on the step before the start
   double start_time_s = 0.0;
+  /// The steady wind (m/s; the local frame: x east, y north) and the gusts on it (wind.hpp):
+  /// their RMS per axis (0: none) and scale length. Still air by default.
+  double wind_east_m_s = 0.0, wind_north_m_s = 0.0;
+  double gust_sigma_m_s = 0.0, gust_length_m = 533.4;
 
   /// Throws std::invalid_argument naming the bad value: NaN/inf, start or goal off the map or
   /// under the ground, non-positive dt, invalid threats or configs.

@@ -34,6 +34,9 @@ from rfppo.train.validation import Validator, validation_score
 CHECKPOINT_FILE, BEST_FILE = "checkpoint.safetensors", "best.safetensors"
 
 
+
+WIDENABLE_BLOCKS = ("radar_sites", "wind")  # optional observation blocks at the end: a fine-tune may add them
+
 class Trainer:
     """PPO on a vector env. Build it from a TrainConfig and an output folder (and, to resume, the
     payload of its last checkpoint); train() runs until total_steps or a stop signal."""
@@ -224,18 +227,21 @@ class Trainer:
             raise ValueError(f"init_from '{source}': {err}") from None
 
     def _widened_for_site_observation(self, p: dict[str, Any], source: str) -> dict[str, Any]:
-        """A policy trained without the radar-site observation, fine-tuned with it: that block is
-        the observation's last, so the old observation is its prefix; the first layers take the new
-        inputs with zero weights (the policy starts as it was) and their statistics start at 0, 1."""
+        """A policy trained without the radar-site (or wind) observation, fine-tuned with it: those
+        blocks are the observation's last, so the old observation is its prefix; the first layers
+        take the new inputs with zero weights (the policy starts as it was) and their statistics
+        start at 0, 1."""
         old = int(p.get("obs_dim", self.obs_dim))
         if old == self.obs_dim:
             return p
         from rfppo.envs import EnvConfig, observation_layout
 
-        layout = observation_layout(EnvConfig.from_kwargs(**self.cfg.env_config))
-        if not (layout[-1]["name"] == "radar_sites" and layout[-1]["size"] == self.obs_dim - old):
+        layout = [b for b in observation_layout(EnvConfig.from_kwargs(**self.cfg.env_config)) if b["size"] > 0]
+        extra, added = self.obs_dim - old, 0
+        while layout and layout[-1]["name"] in WIDENABLE_BLOCKS and added < extra:
+            added += layout.pop()["size"]
+        if added != extra:
             return p  # the networks' own check names the mismatch
-        extra = self.obs_dim - old
         import torch
 
         def widen(net: dict[str, Any], key: str) -> dict[str, Any]:
@@ -243,7 +249,7 @@ class Trainer:
             return {**net, key: torch.cat([w, torch.zeros(w.shape[0], extra)], dim=1)}
 
         rms = p["obs_rms"]
-        print(f"init_from '{source}': observation {old} -> {self.obs_dim} (the radar-site block added with zero "
+        print(f"init_from '{source}': observation {old} -> {self.obs_dim} (the new blocks added with zero "
               "weights)", flush=True)
         return {**p, "obs_dim": self.obs_dim, "actor": widen(p["actor"], "body.0.weight"),
                 "critic": p["critic"] if p["critic"]["0.weight"].shape[1] == self.obs_dim else widen(p["critic"], "0.weight"),
