@@ -40,6 +40,7 @@
 #include "rfppo/route_file.hpp"
 #include "rfppo/route_plan.hpp"
 #include "rfppo/threat_json.hpp"
+#include "rfppo/wind.hpp"
 
 using json = nlohmann::json;
 using namespace rfppo;
@@ -91,6 +92,10 @@ const char* kHelp =
     "  --exposure-weight W     md-rrt: cost += W x length of the steps a threat's radar or a known radar\n"
     "                          site sees (line of sight over the terrain; default 0: threats only as\n"
     "                          obstacles; 2 with --radars)\n"
+    "  --wind SPEED,FROM       a steady wind of SPEED m/s blowing from FROM degrees (clockwise from north,\n"
+    "                          as a METAR gives it; the map's grid north): rfppo and ifds fly through the\n"
+    "                          air mass (air-relative limits, drift), md-rrt's edges too (docs/model.md 4.4)\n"
+    "  --gusts SEVERITY        rfppo / ifds: gusts on the wind: none, light, moderate or severe\n"
     "  --band LOW,HIGH         terrain-following clearance band in m (default 450,550)\n"
     "  --min-clearance M       minimum clearance of every edge / mission leg in m (default: the aircraft's,\n"
     "                          100 for paper, 150 for the transports)\n"
@@ -216,6 +221,7 @@ struct Options {
   std::vector<std::string> via_texts;  ///< --via, in order
   std::string route_path;              ///< --route FILE
   MissionAltitudeFrame altitude_frame = MissionAltitudeFrame::Absolute;
+  double wind_east_m_s = 0.0, wind_north_m_s = 0.0, gust_sigma_m_s = 0.0;  ///< --wind, --gusts
   bool exposure_weight_given = false, compare_without_radars = false;
   bool metric = false, agl = false, safety_filter = true, help = false;
   double time_limit = 2.0, resolution = 0.0;
@@ -251,6 +257,18 @@ Options parse(int argc, char** argv) {
     else if (a == "--start") o.start_text = value();
     else if (a == "--goal") o.goal_text = value();
     else if (a == "--via") o.via_texts.push_back(value());
+    else if (a == "--wind") {
+      const auto w = numbers(value(), 2, a);
+      if (!(w[0] >= 0.0 && w[0] <= 100.0)) throw UsageError("--wind SPEED must lie in [0, 100] m/s, got " + std::to_string(w[0]));
+      // meteorological: the direction it blows from, clockwise from north
+      o.wind_east_m_s = -w[0] * std::sin(w[1] * kDeg), o.wind_north_m_s = -w[0] * std::cos(w[1] * kDeg);
+    } else if (a == "--gusts") {
+      try {
+        o.gust_sigma_m_s = gustSigmaOfSeverity(value());
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--gusts: ") + e.what());
+      }
+    }
     else if (a == "--route") o.route_path = value();
     else if (a == "--altitude-frame") {
       const std::string f = value();
@@ -359,6 +377,7 @@ RoutePlanConfig routeConfig(const Options& o) {
   c.md_rrt = o.config;
   if (o.exposure_weight_given) c.exposure_weight = o.config.exposure_weight;
   c.band_low_m = o.band_low, c.band_high_m = o.band_high;
+  c.wind_east_m_s = o.wind_east_m_s, c.wind_north_m_s = o.wind_north_m_s, c.gust_sigma_m_s = o.gust_sigma_m_s;
   c.seed = o.seed;
   return c;
 }
@@ -738,6 +757,8 @@ int main(int argc, char** argv) {
     summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
     summary["points"] = route.positions.size();
     summary["aircraft"] = aircraft.preset;
+    if (o.wind_east_m_s != 0.0 || o.wind_north_m_s != 0.0 || o.gust_sigma_m_s != 0.0)
+      summary["wind"] = {{"east_m_s", o.wind_east_m_s}, {"north_m_s", o.wind_north_m_s}, {"gust_sigma_m_s", o.gust_sigma_m_s}};
     if (!sites.empty()) {
       summary["radars"] = routeExposure(route, terrain, sites);
       if (o.compare_without_radars) {

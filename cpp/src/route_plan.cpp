@@ -120,6 +120,8 @@ Scenario legScenario(const std::shared_ptr<const Terrain>& terrain, const Aircra
   s.perception.dropout_probability =
       config.dropout_probability.value_or(rfppo ? pilot->policy().env.dropout_probability : paper.dropout_probability);
   s.band_low_m = config.band_low_m, s.band_high_m = config.band_high_m;
+  s.wind_east_m_s = config.wind_east_m_s, s.wind_north_m_s = config.wind_north_m_s;
+  s.gust_sigma_m_s = config.gust_sigma_m_s, s.gust_length_m = config.gust_length_m;
   s.max_steps = config.max_steps_per_leg;
   s.seed = config.seed + (to - 1);
   s.goal_radius_m = routeGoalRadius(config, pilot);
@@ -168,7 +170,9 @@ void planMdRrtLeg(const std::shared_ptr<const Terrain>& terrain, const AircraftC
   c.seed = static_cast<std::uint32_t>(s.seed);
   const bool any_known = std::any_of(s.radar_sites.begin(), s.radar_sites.end(), [](const RadarSite& r) { return r.known; });
   c.exposure_weight = config.exposure_weight.value_or(any_known ? 2.0 : config.md_rrt.exposure_weight);
-  MdRrtStar planner(terrain, aircraft, c);
+  AircraftConfig flown = aircraft;
+  flown.wind_m_s = {s.wind_east_m_s, s.wind_north_m_s, 0.0};  // the edges fly the steady wind
+  MdRrtStar planner(terrain, flown, c);
   planner.setRadarSites(s.radar_sites);
   AircraftState start;
   start.position = s.start;

@@ -75,8 +75,14 @@ def jsbsim_root() -> str:
     return root
 
 
+#: JSBSim's turbulence (atmosphere/turb-type 3: Milspec, a Dryden spectrum per MIL-F-8785C): the
+#: severity's probability-of-exceedance index and the wind at 20 ft it is scaled by, as JSBSim's
+#: FGWinds documents them (light 3 / 25 ft/s, moderate 4 / 50 ft/s, severe 6 / 75 ft/s).
+TURBULENCE = {"light": (3, 25.0), "moderate": (4, 50.0), "severe": (6, 75.0)}
+
+
 def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: float = 0.0,
-                  climb_rad: float = 0.0):
+                  climb_rad: float = 0.0, wind_en_m_s: tuple[float, float] = (0.0, 0.0)):
     """A JSBSim instance trimmed at this speed, altitude and climb angle (gear up, engines
     running, the model's own loading); raises ValueError when the model cannot trim there
     (beyond its thrust or lift)."""
@@ -91,6 +97,8 @@ def start_trimmed(model: str, altitude_m: float, speed_m_s: float, heading_deg: 
     fdm["ic/psi-true-deg"] = heading_deg
     fdm["ic/lat-geod-deg"] = 0.0
     fdm["ic/long-gc-deg"] = 0.0
+    fdm["ic/vw-east-fps"] = wind_en_m_s[0] / FOOT_M  # the air mass moves from the start: trimmed in it
+    fdm["ic/vw-north-fps"] = wind_en_m_s[1] / FOOT_M
     fdm.run_ic()
     fdm["propulsion/set-running"] = -1
     fdm["gear/gear-cmd-norm"] = 0.0
@@ -337,12 +345,21 @@ BANK_MARGIN_DEG = 10.0  #: the autopilot may bank this much beyond the limit the
 
 def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimits(),
               lookahead_s: float = 6.0, lead_s: float = 3.0, height_time_s: float = 8.0,
-              gamma_time_s: float = 1.0) -> dict:
+              gamma_time_s: float = 1.0, wind_en_m_s: tuple[float, float] = (0.0, 0.0),
+              turbulence: str | None = None, seed: int = 1) -> dict:
     """Fly `route_xyz` (N x 3 points in the terrain's frame, z above sea level, about one
     flight step apart) with JSBSim's model of `aircraft` (an rfppo.Aircraft of a transport
     preset) at its speed and bank limit; errors against the route, the lowest height above
     `terrain` (rfppo.Terrain) flown, stalls (angle of attack above limits.stall_alpha_deg) and
-    overspeeds. `flyable` when every limit holds and the aircraft reached the route's end."""
+    overspeeds. `flyable` when every limit holds and the aircraft reached the route's end.
+    `wind_en_m_s`: a steady wind (m/s toward the east and the north) JSBSim flies in;
+    `turbulence`: JSBSim's own Milspec turbulence of that severity (light, moderate, severe; its
+    random stream seeded with `seed`)."""
+    wind = tuple(float(w) for w in wind_en_m_s)
+    if len(wind) != 2 or not all(math.isfinite(w) for w in wind) or math.hypot(*wind) > 100.0:
+        raise ValueError(f"wind_en_m_s must be (east, north) m/s, at most 100 m/s, got {wind_en_m_s!r}")
+    if turbulence not in (None, "none", *TURBULENCE):
+        raise ValueError(f"unknown turbulence severity {turbulence!r} (none, {', '.join(TURBULENCE)})")
     name = getattr(aircraft, "name", str(aircraft))
     if name not in JSBSIM_MODELS:
         raise ValueError(f"no JSBSim model for aircraft {name!r} (judged: {', '.join(JSBSIM_MODELS)})")
@@ -354,7 +371,14 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
     follower = _RouteFollower(route - np.array([origin[0], origin[1], 0.0]), speed, lookahead_s, lead_s,
                               height_time_s)
     first = follower.path.points[min(len(route) - 1, 3)] - follower.path.points[0]
-    fdm = start_trimmed(JSBSIM_MODELS[name], origin[2], speed, math.degrees(math.atan2(first[0], first[1])))
+    fdm = start_trimmed(JSBSIM_MODELS[name], origin[2], speed, math.degrees(math.atan2(first[0], first[1])),
+                        wind_en_m_s=wind)
+    if turbulence in TURBULENCE:
+        severity, w20_fps = TURBULENCE[turbulence]
+        fdm["atmosphere/randomseed"] = int(seed)  # once: the same gusts for the same seed
+        fdm["atmosphere/turb-type"] = 3  # Milspec (Dryden)
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_fps
+        fdm["atmosphere/turbulence/milspec/severity"] = severity
     pilot = Autopilot(fdm, speed, math.radians(aircraft.max_bank_deg + BANK_MARGIN_DEG), gamma_time_s=gamma_time_s)
     fuel = {k: fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(_tank_count(fdm))}
     record = _FlightRecord(terrain, origin)

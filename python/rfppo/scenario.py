@@ -7,6 +7,7 @@ conveniences: the paper's generator on the default map and a JSON round trip.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -219,6 +220,19 @@ class Scenario:
             sigma = float(gusts)
         return self._wrap(self._native.with_wind(float(east_mps), float(north_mps), sigma, float(gust_length_m)),
                           self.terrain)
+
+    def with_wind_from(self, speed_mps: float, from_deg: float | None = None, gusts: str | float | None = None) -> Scenario:
+        """The same scenario in a wind of ``speed_mps`` blowing from ``from_deg`` (degrees clockwise
+        from the map's north, as a METAR gives it); None: a direction drawn from the scenario's
+        seed (the same every time for a scenario, independent across scenarios)."""
+        if not (math.isfinite(float(speed_mps)) and 0.0 <= float(speed_mps) <= 100.0):
+            raise ValueError(f"wind speed must lie in [0, 100] m/s, got {speed_mps!r}")
+        if from_deg is None:
+            from_deg = float(np.random.default_rng([int(self.seed), 0x57494E44]).uniform(0.0, 360.0))
+        if not math.isfinite(float(from_deg)):
+            raise ValueError(f"wind direction must be finite degrees, got {from_deg!r}")
+        a = math.radians(float(from_deg))
+        return self.with_wind(-float(speed_mps) * math.sin(a), -float(speed_mps) * math.cos(a), gusts)
 
     @property
     def wind(self) -> dict[str, float]:

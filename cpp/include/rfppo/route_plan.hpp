@@ -49,6 +49,9 @@ struct RoutePlanConfig {
   std::optional<double> exposure_weight;  ///< none: 2 with known radar sites, else md_rrt's
   // every planner
   double band_low_m = 450.0, band_high_m = 550.0;
+  /// The wind of every leg (Scenario's wind_east_m_s, ...; wind.hpp): rfppo and ifds fly in it
+  /// (gusts too), MD-RRT*'s edges fly the steady wind.
+  double wind_east_m_s = 0.0, wind_north_m_s = 0.0, gust_sigma_m_s = 0.0, gust_length_m = 533.4;
   std::uint64_t seed = 1;  ///< leg k plans / perceives with seed + k
   /// A leg that cannot go on from where the last one ended re-plans the last one with another
   /// seed (its end state differs) up to this many times before the route fails there.

@@ -68,6 +68,12 @@ def _parse(argv):
     parser.add_argument("--no-html", action="store_true", help="skip flight.html")
     parser.add_argument("--acmi", metavar="DIR", help="also write a Tacview ACMI 2.2 recording per scenario into DIR "
                         "(every planner's flight of it, the threats and radar sites; SUITE-or-scenario-K-seed-S.acmi)")
+    parser.add_argument("--wind", metavar="SPEED[,FROM]", help="fly every scenario in a steady wind of SPEED m/s "
+                        "from FROM degrees (clockwise from north; without FROM a direction drawn per scenario from its "
+                        "seed); docs/model.md 4.4")
+    parser.add_argument("--gusts", choices=("none", "light", "moderate", "severe"), help="gusts on the wind")
+    parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
+                        help="with --fly: JSBSim's own turbulence (Milspec, a Dryden spectrum) of this severity")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no table on stdout")
     return parser, parser.parse_args(argv)
 
@@ -109,6 +115,25 @@ def _scenarios(args, terrain, suite=None) -> tuple[list, str]:
     if args.aircraft:
         scenarios = [s.with_aircraft(args.aircraft) for s in scenarios]
     return scenarios, source
+
+
+def _with_wind(args, scenarios: list, source: str) -> tuple[list, str]:
+    """--wind / --gusts applied to every scenario (ValueError naming a bad value)."""
+    if args.wind is None and args.gusts is None:
+        return scenarios, source
+    speed, from_deg = 0.0, 0.0
+    if args.wind is not None:
+        parts = args.wind.split(",")
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"--wind expects SPEED or SPEED,FROM in m/s and degrees, got {args.wind!r}") from None
+        if len(values) not in (1, 2) or not all(math.isfinite(v) for v in values):
+            raise ValueError(f"--wind expects SPEED or SPEED,FROM in m/s and degrees, got {args.wind!r}")
+        speed, from_deg = values[0], (values[1] if len(values) == 2 else None)
+    windy = [s.with_wind_from(speed, from_deg, args.gusts) for s in scenarios]
+    where = "a direction per scenario" if from_deg is None else f"from {from_deg:g} deg"
+    return windy, f"{source}, wind {speed:g} m/s {where}" + (f", {args.gusts} gusts" if args.gusts else "")
 
 
 def _compare(prog: str, paths: Sequence[str]) -> int:
@@ -159,6 +184,8 @@ def _checked_setup(args):
 
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     controllers = planner_registry.make_controllers(planners, args.policy, args.rrt_time_limit, args.aircraft)
+    if args.turbulence is not None and not args.fly:
+        raise ValueError("--turbulence is JSBSim's (--fly): give --fly too")
     if args.fly:
         from rfppo import jsbsim_judge
 
@@ -187,7 +214,7 @@ def _checked_setup(args):
         terrain = suite.terrain()
     else:
         terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
-    scenarios, source = _scenarios(args, terrain, suite)
+    scenarios, source = _with_wind(args, *_scenarios(args, terrain, suite))
     if not 0 <= args.figure_scenario < len(scenarios):
         raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
     out = Path(args.out)
@@ -230,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     verdicts = None
     if args.fly:
         t0 = time.perf_counter()
-        verdicts = judge_all(scenarios, flights, progress=not args.quiet)
+        verdicts = judge_all(scenarios, flights, progress=not args.quiet, turbulence=args.turbulence)
         config["jsbsim_wall_time_s"] = round(time.perf_counter() - t0, 3)
     table = write_outputs(out, config, scenarios[args.figure_scenario], args.figure_scenario, rows, flights, verdicts,
                           logs, suite, html=not args.no_html)

@@ -13,9 +13,11 @@ JUDGE_KEYS = ("cross_track_p95_m", "cross_track_max_m", "altitude_error_p95_m", 
               "min_height_above_terrain_m", "max_alpha_deg")
 
 
-def judge_all(scenarios: Sequence, flights: dict[str, list], progress: bool = True) -> dict[str, list]:
+def judge_all(scenarios: Sequence, flights: dict[str, list], progress: bool = True,
+              turbulence: str | None = None) -> dict[str, list]:
     """{planner: [JSBSim verdict per flight]} (rfppo.jsbsim_judge.fly_route) with the scenarios'
-    aircraft model; flights shorter than two steps get None."""
+    aircraft model, in each scenario's steady wind and with JSBSim's `turbulence` (a severity);
+    flights shorter than two steps get None."""
     from rfppo import jsbsim_judge
 
     out: dict[str, list] = {name: [] for name in flights}
@@ -23,7 +25,10 @@ def judge_all(scenarios: Sequence, flights: dict[str, list], progress: bool = Tr
     for name, fl in flights.items():
         for scenario, flight in zip(scenarios, fl):
             positions = np.asarray(flight.positions)
-            out[name].append(jsbsim_judge.fly_route(positions, scenario.aircraft, scenario.terrain)
+            wind = scenario.wind
+            out[name].append(jsbsim_judge.fly_route(positions, scenario.aircraft, scenario.terrain,
+                                                    wind_en_m_s=(wind["east_m_s"], wind["north_m_s"]),
+                                                    turbulence=turbulence, seed=scenario.seed)
                              if len(positions) >= 2 else None)
             if bar is not None:
                 bar.update(1)
