@@ -47,6 +47,7 @@ add_library(rfppo_core STATIC
   cpp/src/site_corridor.cpp
   cpp/src/acmi.cpp
   cpp/src/wind.cpp
+  cpp/src/terrain_error.cpp
   cpp/src/route_plan.cpp
   cpp/src/route_file.cpp
   cpp/src/fluid_field.cpp

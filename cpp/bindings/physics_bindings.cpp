@@ -393,6 +393,24 @@ void bindScenarios(py::module_& m) {
              s.validate();
              return s;
            }, py::arg("sites"), "The same scenario with these radar sites (replacing its own).")
+      .def("with_planning_terrain", [](Scenario s, std::shared_ptr<Terrain> planning, double margin, const std::string& recipe) {
+             if (!s.truth_terrain) s.truth_terrain = s.terrain;  // the scenario's own DEM stays the truth
+             s.terrain = planning;
+             s.terrain_margin_m = margin;
+             s.terrain_error = recipe;
+             s.validate();
+             return s;
+           }, py::arg("planning"), py::arg("margin_m") = 0.0, py::arg("recipe") = "",
+           "The same scenario planned on another DEM and judged on its own (docs/model.md 1.4).")
+      .def_property_readonly("truth_terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.truth_terrain); })
+      .def_property_readonly("terrain_margin_m", [](const Scenario& s) { return s.terrain_margin_m; })
+      .def_property_readonly("terrain_error", [](const Scenario& s) { return s.terrain_error; })
+      .def("with_nav_error", [](Scenario s, double horizontal, double vertical, double correlation) {
+             s.nav_horizontal_sigma_m = horizontal, s.nav_vertical_sigma_m = vertical, s.nav_correlation_s = correlation;
+             s.validate();
+             return s;
+           }, py::arg("horizontal_sigma_m"), py::arg("vertical_sigma_m"), py::arg("correlation_s") = 120.0,
+           "The same scenario with navigation error of these RMS (docs/model.md 5.2).")
       .def("with_wind", [](Scenario s, double east, double north, double gust_sigma, double gust_length) {
              s.wind_east_m_s = east, s.wind_north_m_s = north, s.gust_sigma_m_s = gust_sigma, s.gust_length_m = gust_length;
              s.validate();

@@ -11,6 +11,7 @@
 
 #include "rfppo/dem.hpp"
 #include "rfppo/terrain.hpp"
+#include "rfppo/terrain_error.hpp"
 
 namespace py = pybind11;
 using rfppo::Terrain;
@@ -204,6 +205,15 @@ void bindTerrainQueries(py::module_& m) {
     py::gil_scoped_release release;
     return std::make_shared<Terrain>(t.resampled(resolution));
   });
+  cls.def("coarser", [](const Terrain& t, double factor) {
+    py::gil_scoped_release release;
+    return std::make_shared<Terrain>(coarserTerrain(t, factor));
+  }, py::arg("factor"), "The terrain resampled factor times coarser (rfppo/terrain_error.hpp).");
+  cls.def("perturbed", [](const Terrain& t, double sigma_m, double correlation_m, std::uint64_t seed) {
+    py::gil_scoped_release release;
+    return std::make_shared<Terrain>(perturbedTerrain(t, sigma_m, correlation_m, seed));
+  }, py::arg("sigma_m"), py::arg("correlation_m"), py::arg("seed"),
+     "The terrain plus a random correlated error of this RMS and correlation length (rfppo/terrain_error.hpp).");
   cls.def("save", [](const Terrain& t, const std::string& path) {
     py::gil_scoped_release release;
     rfppo::saveGeoTiff(t, path);

@@ -46,6 +46,11 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   state_.track_rad = std::isnan(scenario_.initial_track_rad) ? std::atan2(to_goal.y(), to_goal.x())
                                                              : scenario_.initial_track_rad;
   state_.climb_rad = scenario_.initial_climb_rad;
+  true_position_ = state_.position;
+  nav_error_ = GaussMarkovProcess(
+      {scenario_.nav_horizontal_sigma_m, scenario_.nav_horizontal_sigma_m, scenario_.nav_vertical_sigma_m},
+      scenario_.nav_correlation_s, scenario_.seed ^ 0x9E3779B97F4A7C15ULL);
+  if (!nav_error_.off()) state_.position = true_position_ + nav_error_.value();
   turn_rate_ = scenario_.initial_turn_rate_rad_s;
   time_ = scenario_.start_time_s;
   rng_.seed(scenario_.seed ^ 0xD1B54A32D192ED03ULL);
@@ -66,6 +71,8 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
     max_closing_speed_[k] = scenario_.aircraft.cruise_speed_m_s + th.motion.maxSpeed() + 1e-9;
   }
   coverages_ = sharedCoverages(scenario_.terrain, scenario_.radar_sites);
+  true_coverages_ = scenario_.truth_terrain ? sharedCoverages(scenario_.truth_terrain, scenario_.radar_sites) : coverages_;
+  scenario_.aircraft.min_clearance_m += scenario_.terrain_margin_m;
   site_known_.resize(scenario_.radar_sites.size());
   for (std::size_t k = 0; k < site_known_.size(); ++k) site_known_[k] = scenario_.radar_sites[k].known;
   if (scenario_.site_corridor && scenario_.corridor.empty())
@@ -80,15 +87,15 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
 
 void FlightSimulator::detect() {
   detections_ = 0;
-  const Terrain& terrain = *scenario_.terrain;
+  const Terrain& terrain = trueTerrain();
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
     if (active_[k] && scenario_.threats[k].radar_range_m > 0.0 &&
         radarSees(terrain, radarPosition(terrain, threats_now_[k].center, scenario_.threats[k].radar_height_m),
-                  scenario_.threats[k].radar_range_m, state_.position))
+                  scenario_.threats[k].radar_range_m, true_position_))
       ++detections_;
   known_detections_ = 0;
-  for (std::size_t k = 0; k < coverages_.size(); ++k)
-    if (coverages_[k]->sees(state_.position)) {
+  for (std::size_t k = 0; k < true_coverages_.size(); ++k)
+    if (true_coverages_[k]->sees(true_position_)) {
       ++detections_;
       known_detections_ += scenario_.radar_sites[k].known;
     }
@@ -113,7 +120,7 @@ void FlightSimulator::sampleThreats() {
       active_[k] = 1;
       if (!record_) {
         // No closer than relevance_radius before this time, at the largest closing speed.
-        const double gap = (threats_now_[k].center - state_.position).norm() - relevance_radius_[k];
+        const double gap = (threats_now_[k].center - true_position_).norm() - relevance_radius_[k];
         next_sample_time_[k] = gap > 0.0 ? time_ + gap / max_closing_speed_[k] : -INFINITY;
       }
     } else {
@@ -129,21 +136,21 @@ void FlightSimulator::perceive() {
     // One random draw per threat and step, seen or not, so dropouts do not depend on geometry.
     const bool dropped = uniform01(rng_) < scenario_.perception.dropout_probability;
     if (!active_[k] || dropped) continue;
-    const double d2 = (threats_now_[k].center - state_.position).squaredNorm();
+    const double d2 = (threats_now_[k].center - true_position_).squaredNorm();
     if (d2 <= range2) perceived_.push_back(static_cast<int>(k));
   }
   // Unknown radar sites as the threats, from a stream of their own (the threats' draws stay the same).
   for (std::size_t k = 0; k < site_known_.size(); ++k) {
     if (site_known_[k]) continue;
     const bool dropped = uniform01(site_rng_) < scenario_.perception.dropout_probability;
-    if (!dropped && (coverages_[k]->antenna() - state_.position).squaredNorm() <= range2) site_known_[k] = 1;
+    if (!dropped && (coverages_[k]->antenna() - true_position_).squaredNorm() <= range2) site_known_[k] = 1;
   }
 }
 
 void FlightSimulator::record(double decision_s, const FieldAction* action, double step_clearance) {
   if (!record_) return;
-  const Terrain& t = *scenario_.terrain;
-  const Eigen::Vector3d& p = state_.position;
+  const Terrain& t = trueTerrain();
+  const Eigen::Vector3d& p = true_position_;
   flight_.positions.push_back(p);
   flight_.times.push_back(time_);
   flight_.heights_above_ground.push_back(p.z() - t.heightClamped(p.x(), p.y()));
@@ -243,13 +250,19 @@ FlightStatus FlightSimulator::stepTo(const AircraftState& next) {
 
 FlightStatus FlightSimulator::arrive(const AircraftState& next, const FieldAction& action,
                                      std::chrono::steady_clock::time_point t0, double extra_decision_s) {
-  const Terrain& terrain = *scenario_.terrain;
+  const Terrain& terrain = trueTerrain();  // collisions and clearances on the true ground
   const double decision =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + extra_decision_s;
 
-  const Eigen::Vector3d from = state_.position;
+  const Eigen::Vector3d from = true_position_;
   turn_rate_ = wrapAngle(next.track_rad - state_.track_rad) / scenario_.dt_s;
+  // the aircraft flies the step it decided on its belief: the truth moves by the same displacement
+  true_position_ = nav_error_.off() ? next.position : Eigen::Vector3d(true_position_ + (next.position - state_.position));
   state_ = next;
+  if (!nav_error_.off()) {
+    nav_error_.advance(scenario_.dt_s);
+    state_.position = true_position_ + nav_error_.value();
+  }
   time_ += scenario_.dt_s;
   if (!wind_.calm()) {
     wind_.advance(scenario_.dt_s);
@@ -260,7 +273,7 @@ FlightStatus FlightSimulator::arrive(const AircraftState& next, const FieldActio
   detect();
 
   double step_clearance = INFINITY;
-  const Eigen::Vector3d& to = state_.position;
+  const Eigen::Vector3d& to = true_position_;
   if (!terrain.contains(to.x(), to.y())) {
     flight_.status = FlightStatus::LeftMap;
   } else {

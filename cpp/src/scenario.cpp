@@ -75,6 +75,14 @@ void Scenario::validate() const {
   detail::requireRange(initial_climb_rad, -0.5 * M_PI, 0.5 * M_PI, "initial climb (rad)");
   detail::requireRange(initial_turn_rate_rad_s, -M_PI, M_PI, "initial turn rate (rad/s)");
   detail::requireRange(start_time_s, -1e9, 1e9, "start time (s)");
+  detail::requireRange(terrain_margin_m, 0.0, 2000.0, "terrain margin (m)");
+  detail::requireRange(nav_horizontal_sigma_m, 0.0, 1000.0, "navigation error, horizontal RMS (m)");
+  detail::requireRange(nav_vertical_sigma_m, 0.0, 1000.0, "navigation error, vertical RMS (m)");
+  detail::requireRange(nav_correlation_s, 1.0, 1e5, "navigation error correlation time (s)");
+  if (truth_terrain) {
+    requireOnMapAboveGround(*truth_terrain, start, "start (on the true ground)");
+    requireOnMapAboveGround(*truth_terrain, goal, "goal (on the true ground)");
+  }
   detail::requireRange(wind_east_m_s, -100.0, 100.0, "wind east (m/s)");
   detail::requireRange(wind_north_m_s, -100.0, 100.0, "wind north (m/s)");
   detail::requireRange(gust_sigma_m_s, 0.0, 20.0, "gust RMS (m/s)");
@@ -120,6 +128,14 @@ const SettingTable<Scenario>& scenarioSettings() {
                   [](C& c) -> double& { return c.gust_sigma_m_s; }),
       st::real<C>("gust_length_m", "m", 10.0, 10000.0, "the gusts' scale length (Dryden, 533 m above 2000 ft)",
                   [](C& c) -> double& { return c.gust_length_m; }),
+      st::real<C>("nav_horizontal_sigma_m", "m", 0.0, 1000.0, "navigation error, RMS per horizontal axis (GNSS; 0: none)",
+                  [](C& c) -> double& { return c.nav_horizontal_sigma_m; }),
+      st::real<C>("nav_vertical_sigma_m", "m", 0.0, 1000.0, "navigation error, RMS of the altitude (baro; 0: none)",
+                  [](C& c) -> double& { return c.nav_vertical_sigma_m; }),
+      st::real<C>("nav_correlation_s", "s", 1.0, 1e5, "navigation error correlation time",
+                  [](C& c) -> double& { return c.nav_correlation_s; }),
+      st::real<C>("terrain_margin_m", "m", 0.0, 2000.0, "extra clearance kept for the DEM's error (docs/model.md 1.4)",
+                  [](C& c) -> double& { return c.terrain_margin_m; }),
   };
   return table;
 }

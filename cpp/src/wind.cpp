@@ -17,26 +17,21 @@ double gustSigmaOfSeverity(const std::string& severity) {
 
 WindModel::WindModel(const Scenario& s)
     : mean_(s.wind_east_m_s, s.wind_north_m_s, 0.0),
-      sigma_(s.gust_sigma_m_s),
-      correlation_time_s_(s.gust_length_m / s.aircraft.cruise_speed_m_s),
+      gust_(Eigen::Vector3d::Constant(s.gust_sigma_m_s), s.gust_length_m / s.aircraft.cruise_speed_m_s,
+            s.seed ^ 0x5851F42D4C957F2DULL),
       cap_(0.85 * s.aircraft.cruise_speed_m_s),
-      calm_(s.wind_east_m_s == 0.0 && s.wind_north_m_s == 0.0 && s.gust_sigma_m_s == 0.0),
-      rng_(s.seed ^ 0x5851F42D4C957F2DULL) {
-  if (sigma_ > 0.0)
-    for (int a = 0; a < 3; ++a) gust_[a] = sigma_ * normal_(rng_);  // the stationary distribution
+      calm_(s.wind_east_m_s == 0.0 && s.wind_north_m_s == 0.0 && s.gust_sigma_m_s == 0.0) {
   update();
 }
 
 void WindModel::advance(double dt) {
-  if (!(sigma_ > 0.0)) return;
-  // x' = a x + sigma sqrt(1 - a^2) n: RMS sigma, autocorrelation exp(-|t| / T), T = L / V
-  const double a = std::exp(-dt / correlation_time_s_), b = sigma_ * std::sqrt(1.0 - a * a);
-  for (int k = 0; k < 3; ++k) gust_[k] = a * gust_[k] + b * normal_(rng_);
+  if (gust_.off()) return;
+  gust_.advance(dt);  // RMS gust_sigma per axis, autocorrelation exp(-|t| / T), T = L / V
   update();
 }
 
 void WindModel::update() {
-  now_ = mean_ + gust_;
+  now_ = mean_ + gust_.value();
   const double speed = now_.norm();
   if (speed > cap_) now_ *= cap_ / speed;
 }

@@ -14,6 +14,7 @@
 #include "rfppo/radar_coverage.hpp"
 #include "rfppo/safety_filter.hpp"
 #include "rfppo/scenario.hpp"
+#include "rfppo/random_process.hpp"
 #include "rfppo/wind.hpp"
 
 namespace rfppo {
@@ -71,8 +72,14 @@ class FlightSimulator {
   explicit FlightSimulator(Scenario scenario, bool keep_record = true);
 
   const Scenario& scenario() const { return scenario_; }
+  /// The ground the flight is judged on: the scenario's truth_terrain, else its terrain.
+  const Terrain& trueTerrain() const { return scenario_.truth_terrain ? *scenario_.truth_terrain : *scenario_.terrain; }
   const Flight& flight() const { return flight_; }
+  /// The state the aircraft believes it is in (with navigation error; the truth without): what
+  /// every decision uses (the field, the observation, the safety filter, the correction).
   const AircraftState& state() const { return state_; }
+  /// Where the aircraft truly is: what collisions, the goal, the radars and the record use.
+  const Eigen::Vector3d& truePosition() const { return true_position_; }
   double time() const { return time_; }
   bool done() const { return flight_.status != FlightStatus::Flying; }
   std::size_t steps() const { return steps_; }
@@ -160,14 +167,17 @@ class FlightSimulator {
   std::vector<PredictedThreat> predicted_;
   std::size_t steps_ = 0;
   double last_clearance_ = INFINITY;
-  AircraftState state_;
+  AircraftState state_;            ///< believed
+  Eigen::Vector3d true_position_;  ///< the truth (state_.position without navigation error)
+  GaussMarkovProcess nav_error_;   ///< believed minus true position
   double time_ = 0.0;
   Flight flight_;
   std::mt19937_64 rng_, site_rng_;  ///< perception dropouts: the threats', the unknown radar sites'
   std::vector<int> perceived_;
   std::vector<ThreatSample> threats_now_, threats_before_, seen_, guard_obstacles_;
   int detections_ = 0, known_detections_ = 0;
-  std::vector<std::shared_ptr<const RadarCoverage>> coverages_;
+  std::vector<std::shared_ptr<const RadarCoverage>> coverages_;  ///< on the planning DEM (what the aircraft knows)
+  std::vector<std::shared_ptr<const RadarCoverage>> true_coverages_;  ///< on the truth (who sees it)
   std::vector<std::uint8_t> site_known_;
   double turn_rate_ = 0.0;  ///< the last step's (rad/s): the roll-rate limit starts from its bank
   std::vector<std::uint8_t> active_, was_active_;

@@ -27,7 +27,17 @@ struct PerceptionConfig {
 };
 
 struct Scenario {
+  /// The DEM the aircraft plans and flies by (its field, observation, safety filter, ground
+  /// safety). When `truth_terrain` is set, it is not the ground (terrain_error.hpp): collisions,
+  /// clearances, heights above the ground and the radars' line of sight are judged on the truth.
   std::shared_ptr<const Terrain> terrain;
+  std::shared_ptr<const Terrain> truth_terrain;
+  /// Extra clearance for the DEM's error (docs/model.md 1.4): added to the aircraft's minimum
+  /// clearance in the ground-safety rule and the safety filter (0: none).
+  double terrain_margin_m = 0.0;
+  /// How the planning DEM was made from the truth ("coarse:3", "noise:16,2000,7": the recipe a
+  /// scenario file keeps; "" without truth_terrain or for a DEM given as it is).
+  std::string terrain_error;
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   std::vector<Threat> threats;
@@ -60,6 +70,10 @@ struct Scenario {
   /// their RMS per axis (0: none) and scale length. Still air by default.
   double wind_east_m_s = 0.0, wind_north_m_s = 0.0;
   double gust_sigma_m_s = 0.0, gust_length_m = 533.4;
+  /// Navigation error (docs/model.md 5.2): what the aircraft believes its position is, minus the
+  /// truth, a Gauss-Markov process per axis of these RMS (GNSS horizontal, baro altitude) and
+  /// correlation time. The aircraft decides on the belief and is judged on the truth. 0: none.
+  double nav_horizontal_sigma_m = 0.0, nav_vertical_sigma_m = 0.0, nav_correlation_s = 120.0;
 
   /// Throws std::invalid_argument naming the bad value: NaN/inf, start or goal off the map or
   /// under the ground, non-positive dt, invalid threats or configs.

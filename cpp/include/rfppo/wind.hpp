@@ -4,9 +4,9 @@
 // given RMS with the correlation time L / V: the aircraft flies through frozen turbulence of
 // scale length L). Still air (the default) leaves every flight exactly as without wind.
 #include <Eigen/Core>
-#include <cstdint>
-#include <random>
 #include <string>
+
+#include "rfppo/random_process.hpp"
 
 namespace rfppo {
 
@@ -32,11 +32,10 @@ class WindModel {
 
  private:
   void update();
-  Eigen::Vector3d mean_ = Eigen::Vector3d::Zero(), gust_ = Eigen::Vector3d::Zero(), now_ = Eigen::Vector3d::Zero();
-  double sigma_ = 0.0, correlation_time_s_ = 1.0, cap_ = 0.0;
+  Eigen::Vector3d mean_ = Eigen::Vector3d::Zero(), now_ = Eigen::Vector3d::Zero();
+  GaussMarkovProcess gust_;
+  double cap_ = 0.0;
   bool calm_ = true;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_;
 };
 
 }  // namespace rfppo
