@@ -162,7 +162,8 @@ if(BUILD_TESTING)
     tests/cpp/test_terrain_escape.cpp
     tests/cpp/test_radar_sites.cpp
     tests/cpp/test_routes.cpp
-    tests/cpp/test_wind.cpp)
+    tests/cpp/test_wind.cpp
+    tests/cpp/test_real_world_errors.cpp)
   target_link_libraries(rfppo_tests PRIVATE rfppo_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(rfppo_tests PRIVATE
     RFPPO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"

@@ -72,6 +72,8 @@ def _parse(argv):
                         "from FROM degrees (clockwise from north; without FROM a direction drawn per scenario from its "
                         "seed); docs/model.md 4.4")
     parser.add_argument("--gusts", choices=("none", "light", "moderate", "severe"), help="gusts on the wind")
+    parser.add_argument("--perturb", metavar="SPEC", help="the real world's errors on every scenario, e.g. "
+                        "wind=15,gusts=moderate,dem=coarse:3,nav=gnss (rfppo.robustness; docs/model.md 1.4, 4.4, 5.2)")
     parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
                         help="with --fly: JSBSim's own turbulence (Milspec, a Dryden spectrum) of this severity")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no table on stdout")
@@ -134,6 +136,18 @@ def _with_wind(args, scenarios: list, source: str) -> tuple[list, str]:
     windy = [s.with_wind_from(speed, from_deg, args.gusts) for s in scenarios]
     where = "a direction per scenario" if from_deg is None else f"from {from_deg:g} deg"
     return windy, f"{source}, wind {speed:g} m/s {where}" + (f", {args.gusts} gusts" if args.gusts else "")
+
+
+def _with_perturbation(args, scenarios: list, source: str) -> tuple[list, str]:
+    """--perturb applied to every scenario (rfppo.robustness)."""
+    if args.perturb is None:
+        return scenarios, source
+    from rfppo import robustness
+
+    spec = robustness.parse_perturbation(args.perturb)
+    if spec and ("wind" in spec or "gusts" in spec) and (args.wind is not None or args.gusts is not None):
+        raise ValueError("give the wind once: --wind/--gusts or --perturb wind=...,gusts=...")
+    return [robustness.perturbed(s, spec) for s in scenarios], f"{source}, {robustness.describe(spec)}"
 
 
 def _compare(prog: str, paths: Sequence[str]) -> int:
@@ -214,7 +228,7 @@ def _checked_setup(args):
         terrain = suite.terrain()
     else:
         terrain = rfppo.Terrain.load(args.terrain) if args.terrain else rfppo.Terrain.default()
-    scenarios, source = _with_wind(args, *_scenarios(args, terrain, suite))
+    scenarios, source = _with_perturbation(args, *_with_wind(args, *_scenarios(args, terrain, suite)))
     if not 0 <= args.figure_scenario < len(scenarios):
         raise ValueError(f"--figure-scenario must lie in [0, {len(scenarios) - 1}], got {args.figure_scenario}")
     out = Path(args.out)
