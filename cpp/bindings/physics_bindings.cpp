@@ -405,6 +405,11 @@ void bindScenarios(py::module_& m) {
       .def_property_readonly("truth_terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.truth_terrain); })
       .def_property_readonly("terrain_margin_m", [](const Scenario& s) { return s.terrain_margin_m; })
       .def_property_readonly("terrain_error", [](const Scenario& s) { return s.terrain_error; })
+      .def("with_terrain_margin", [](Scenario s, double margin) {
+             s.terrain_margin_m = margin;
+             s.validate();
+             return s;
+           }, py::arg("margin_m"), "The same scenario keeping this much more clearance (docs/model.md 1.4).")
       .def("with_nav_error", [](Scenario s, double horizontal, double vertical, double correlation) {
              s.nav_horizontal_sigma_m = horizontal, s.nav_vertical_sigma_m = vertical, s.nav_correlation_s = correlation;
              s.validate();

@@ -61,7 +61,9 @@ def parse_perturbation(text: str) -> dict[str, Any]:
 
 
 def perturbed(scenario, spec: dict[str, Any]):
-    """``scenario`` with the perturbation ``spec`` (parse_perturbation) applied."""
+    """``scenario`` with the perturbation ``spec`` (parse_perturbation) applied. The clearance
+    margin: ``margin`` when given, else the DEM error's default (Scenario.with_dem_error) plus
+    3 x the navigation error's vertical RMS (an altimeter that reads high by 3 sigma)."""
     if "wind" in spec or "gusts" in spec:
         speed, from_deg = spec.get("wind", (0.0, 0.0))
         scenario = scenario.with_wind_from(speed, from_deg, spec.get("gusts"))
@@ -69,6 +71,10 @@ def perturbed(scenario, spec: dict[str, Any]):
         scenario = scenario.with_dem_error(spec["dem"], spec.get("margin"))
     if "nav" in spec:
         scenario = scenario.with_nav_error(*spec["nav"])
+        if "margin" not in spec:
+            scenario = scenario.with_terrain_margin(scenario.native.terrain_margin_m + 3.0 * spec["nav"][1])
+    elif "margin" in spec and "dem" not in spec:
+        scenario = scenario.with_terrain_margin(spec["margin"])
     return scenario
 
 

@@ -231,6 +231,11 @@ class Scenario:
         native = self._native.with_planning_terrain(planning, margin, str(error))
         return self._wrap(native, Terrain(planning, {"dem_error": str(error)}))
 
+    def with_terrain_margin(self, margin_m: float) -> Scenario:
+        """The same scenario keeping ``margin_m`` more clearance in the ground-safety rule and the
+        safety filter (for a DEM's or an altimeter's error; docs/model.md 1.4)."""
+        return self._wrap(self._native.with_terrain_margin(float(margin_m)), self.terrain)
+
     def with_nav_error(self, horizontal_sigma_m: float = 5.0, vertical_sigma_m: float = 15.0,
                        correlation_s: float = 120.0) -> Scenario:
         """The same scenario with navigation error (docs/model.md 5.2): the aircraft believes it is
