@@ -252,6 +252,15 @@ class Scenario:
         return {"horizontal_sigma_m": n.nav_horizontal_sigma_m, "vertical_sigma_m": n.nav_vertical_sigma_m,
                 "correlation_s": n.nav_correlation_s}
 
+    def with_planning_terrain(self, planning: Terrain, margin_m: float = 0.0) -> Scenario:
+        """The same scenario planned on another DEM of the same place (a second source: GEBCO for
+        SRTM, an older survey), judged on its own; ``margin_m`` more clearance kept for the
+        difference. Not kept in to_json (a file holds no DEM): reload it and call this again."""
+        if not isinstance(planning, Terrain):
+            raise TypeError(f"planning must be an rfppo.Terrain, got {type(planning).__name__}")
+        native = self._native.with_planning_terrain(planning.native, float(margin_m), "")
+        return self._wrap(native, planning)
+
     @property
     def truth_terrain(self) -> Terrain:
         """The ground the flights are judged on: the terrain itself unless with_dem_error made another to plan on."""

@@ -74,3 +74,14 @@ def test_rfppo_eval_perturb_flies_every_scenario_perturbed(tmp_path):
     assert "planning DEM coarse:3, navigation error 5 m / 15 m" in report
     assert main(["--scenarios", "2", "--planners", "ifds", "--perturb", "dem=granite:2", "--out", str(tmp_path / "f"),
                  "--quiet"]) != 0
+
+
+def test_a_second_dem_can_be_the_planning_dem(scenario, pyrenees):
+    second = pyrenees.resample(3 * pyrenees.resolution)  # a stand-in for a second, coarser source
+    s = scenario.with_planning_terrain(second, margin_m=50.0)
+    assert s.terrain is second and s.truth_terrain.resolution == pyrenees.resolution and s.native.terrain_margin_m == 50.0
+    flight = rfppo.simulate(s, rfppo.IFDSController())
+    true_ground = pyrenees.height(flight.positions[:, 0], flight.positions[:, 1])
+    np.testing.assert_allclose(flight.heights_above_ground, flight.positions[:, 2] - true_ground, atol=1e-6)
+    with pytest.raises(TypeError):
+        scenario.with_planning_terrain("srtm.tif")
