@@ -238,6 +238,21 @@ struct Options {
   std::set<std::string> formats = {"csv", "geojson"};
 };
 
+/// --wind SPEED,FROM (meteorological: the direction it blows from, clockwise from north) and --gusts SEVERITY.
+void parseWind(const std::string& flag, const std::string& text, Options& o) {
+  if (flag == "--gusts") {
+    try {
+      o.gust_sigma_m_s = gustSigmaOfSeverity(text);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--gusts: ") + e.what());
+    }
+    return;
+  }
+  const auto w = numbers(text, 2, flag);
+  if (!(w[0] >= 0.0 && w[0] <= 100.0)) throw UsageError("--wind SPEED must lie in [0, 100] m/s, got " + std::to_string(w[0]));
+  o.wind_east_m_s = -w[0] * std::sin(w[1] * kDeg), o.wind_north_m_s = -w[0] * std::cos(w[1] * kDeg);
+}
+
 Options parse(int argc, char** argv) {
   Options o;
   for (int k = 1; k < argc; ++k) {
@@ -257,24 +272,12 @@ Options parse(int argc, char** argv) {
     else if (a == "--start") o.start_text = value();
     else if (a == "--goal") o.goal_text = value();
     else if (a == "--via") o.via_texts.push_back(value());
-    else if (a == "--wind") {
-      const auto w = numbers(value(), 2, a);
-      if (!(w[0] >= 0.0 && w[0] <= 100.0)) throw UsageError("--wind SPEED must lie in [0, 100] m/s, got " + std::to_string(w[0]));
-      // meteorological: the direction it blows from, clockwise from north
-      o.wind_east_m_s = -w[0] * std::sin(w[1] * kDeg), o.wind_north_m_s = -w[0] * std::cos(w[1] * kDeg);
-    } else if (a == "--gusts") {
-      try {
-        o.gust_sigma_m_s = gustSigmaOfSeverity(value());
-      } catch (const std::invalid_argument& e) {
-        throw UsageError(std::string("--gusts: ") + e.what());
-      }
-    }
+    else if (a == "--wind" || a == "--gusts") parseWind(a, value(), o);
     else if (a == "--route") o.route_path = value();
     else if (a == "--altitude-frame") {
       const std::string f = value();
-      if (f == "absolute") o.altitude_frame = MissionAltitudeFrame::Absolute;
-      else if (f == "terrain") o.altitude_frame = MissionAltitudeFrame::Terrain;
-      else throw UsageError("--altitude-frame is absolute or terrain, got '" + f + "'");
+      if (f != "absolute" && f != "terrain") throw UsageError("--altitude-frame is absolute or terrain, got '" + f + "'");
+      o.altitude_frame = f == "terrain" ? MissionAltitudeFrame::Terrain : MissionAltitudeFrame::Absolute;
     }
     else if (a == "--metric") o.metric = true;
     else if (a == "--agl") o.agl = true;
@@ -678,6 +681,45 @@ Route withinMap(const Route& r, const Terrain& terrain) {
   return out;
 }
 
+/// The route's length, steepest segment, exact lowest clearance and points into the summary.
+void addRouteGeometry(const Route& route, const Terrain& terrain, json& summary) {
+  double length = 0, max_climb = 0, min_clearance = INFINITY;
+  for (std::size_t k = 1; k < route.positions.size(); ++k) {
+    const Eigen::Vector3d seg = route.positions[k] - route.positions[k - 1];
+    length += seg.norm();
+    max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
+    min_clearance = std::min(min_clearance, terrain.clearance(route.positions[k - 1], route.positions[k]).min_clearance_m);
+  }
+  summary["path_length_km"] = length / 1000.0;
+  summary["max_climb_deg"] = max_climb / kDeg;
+  summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
+  summary["points"] = route.positions.size();
+}
+
+/// The summary's "radars": the route's exposure to the sites and, with --compare-without-radars,
+/// the same query planned ignoring them.
+json radarsSummary(const Options& o, const std::shared_ptr<Terrain>& terrain, const AircraftConfig& aircraft,
+                   const std::vector<TurnPoint>& points, const std::vector<Threat>& threats,
+                   const std::vector<RadarSite>& sites, PolicyPilot* pilot, const Route& route) {
+  json radars = routeExposure(route, terrain, sites);
+  if (o.compare_without_radars) {
+    Route other;
+    Options without = o;
+    without.exposure_weight_given = true;  // the weight as given (default 0), no sites
+    const json plain = planQuery(without, terrain, aircraft, points, threats, {}, pilot, other);
+    const Route r = withinMap(other, *terrain);
+    json e = routeExposure(r, terrain, sites);
+    e["found"] = plain.value("found", false);
+    double other_length = 0;
+    for (std::size_t k = 1; k < r.positions.size(); ++k) other_length += (r.positions[k] - r.positions[k - 1]).norm();
+    e["path_length_km"] = other_length / 1000.0;
+    radars["without_sites"] = e;
+  }
+  radars["file"] = o.radars_path;
+  if (pilot) radars["policy_observes_sites"] = pilot->policy().env.site_observation;
+  return radars;
+}
+
 /// The route's turn points: --route FILE's, or --start, each --via, --goal.
 std::vector<TurnPoint> turnPoints(const Options& o, const Terrain& terrain) {
   RouteFileOptions file;
@@ -745,38 +787,11 @@ int main(int argc, char** argv) {
     Flight record;
     json summary = planQuery(o, terrain, aircraft, points, threats, sites, pilot.get(), flown, &record);
     const Route route = withinMap(flown, *terrain);
-    double length = 0, max_climb = 0, min_clearance = INFINITY;
-    for (std::size_t k = 1; k < route.positions.size(); ++k) {
-      const Eigen::Vector3d seg = route.positions[k] - route.positions[k - 1];
-      length += seg.norm();
-      max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
-      min_clearance = std::min(min_clearance, terrain->clearance(route.positions[k - 1], route.positions[k]).min_clearance_m);
-    }
-    summary["path_length_km"] = length / 1000.0;
-    summary["max_climb_deg"] = max_climb / kDeg;
-    summary["min_clearance_m"] = std::isfinite(min_clearance) ? json(min_clearance) : json(nullptr);
-    summary["points"] = route.positions.size();
+    addRouteGeometry(route, *terrain, summary);
     summary["aircraft"] = aircraft.preset;
     if (o.wind_east_m_s != 0.0 || o.wind_north_m_s != 0.0 || o.gust_sigma_m_s != 0.0)
       summary["wind"] = {{"east_m_s", o.wind_east_m_s}, {"north_m_s", o.wind_north_m_s}, {"gust_sigma_m_s", o.gust_sigma_m_s}};
-    if (!sites.empty()) {
-      summary["radars"] = routeExposure(route, terrain, sites);
-      if (o.compare_without_radars) {
-        Route other;
-        Options without = o;
-        without.exposure_weight_given = true;  // the weight as given (default 0), no sites
-        const json plain = planQuery(without, terrain, aircraft, points, threats, {}, pilot.get(), other);
-        const Route r = withinMap(other, *terrain);
-        json e = routeExposure(r, terrain, sites);
-        e["found"] = plain.value("found", false);
-        double other_length = 0;
-        for (std::size_t k = 1; k < r.positions.size(); ++k) other_length += (r.positions[k] - r.positions[k - 1]).norm();
-        e["path_length_km"] = other_length / 1000.0;
-        summary["radars"]["without_sites"] = e;
-      }
-      summary["radars"]["file"] = o.radars_path;
-      if (pilot) summary["radars"]["policy_observes_sites"] = pilot->policy().env.site_observation;
-    }
+    if (!sites.empty()) summary["radars"] = radarsSummary(o, terrain, aircraft, points, threats, sites, pilot.get(), route);
     if (route.positions.size() < flown.positions.size()) summary["points_off_map"] = flown.positions.size() - route.positions.size();
     if (!o.out_prefix.empty()) {
       PageInput page{&record, &points, &sites, &threats};

@@ -342,6 +342,39 @@ void bindKinematics(py::module_& m) {
 
 }
 
+/// The scenario's real-world conditions (docs/model.md 1.4, 4.4, 5.2): wind, the DEM it plans on, navigation error.
+void bindScenarioConditions(py::class_<Scenario>& cls) {
+  cls      .def("with_planning_terrain", [](Scenario s, std::shared_ptr<Terrain> planning, double margin, const std::string& recipe) {
+             if (!s.truth_terrain) s.truth_terrain = s.terrain;  // the scenario's own DEM stays the truth
+             s.terrain = planning;
+             s.terrain_margin_m = margin;
+             s.terrain_error = recipe;
+             s.validate();
+             return s;
+           }, py::arg("planning"), py::arg("margin_m") = 0.0, py::arg("recipe") = "",
+           "The same scenario planned on another DEM and judged on its own (docs/model.md 1.4).")
+      .def_property_readonly("truth_terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.truth_terrain); })
+      .def_property_readonly("terrain_margin_m", [](const Scenario& s) { return s.terrain_margin_m; })
+      .def_property_readonly("terrain_error", [](const Scenario& s) { return s.terrain_error; })
+      .def("with_terrain_margin", [](Scenario s, double margin) {
+             s.terrain_margin_m = margin;
+             s.validate();
+             return s;
+           }, py::arg("margin_m"), "The same scenario keeping this much more clearance (docs/model.md 1.4).")
+      .def("with_nav_error", [](Scenario s, double horizontal, double vertical, double correlation) {
+             s.nav_horizontal_sigma_m = horizontal, s.nav_vertical_sigma_m = vertical, s.nav_correlation_s = correlation;
+             s.validate();
+             return s;
+           }, py::arg("horizontal_sigma_m"), py::arg("vertical_sigma_m"), py::arg("correlation_s") = 120.0,
+           "The same scenario with navigation error of these RMS (docs/model.md 5.2).")
+      .def("with_wind", [](Scenario s, double east, double north, double gust_sigma, double gust_length) {
+             s.wind_east_m_s = east, s.wind_north_m_s = north, s.gust_sigma_m_s = gust_sigma, s.gust_length_m = gust_length;
+             s.validate();
+             return s;
+           }, py::arg("east_m_s"), py::arg("north_m_s"), py::arg("gust_sigma_m_s") = 0.0, py::arg("gust_length_m") = 533.4,
+           "The same scenario in a steady wind (m/s toward the east and north) with gusts of this RMS (docs/model.md 4.4).");
+}
+
 void bindScenarios(py::module_& m) {
   py::class_<Scenario> cls(m, "Scenario");
   cls.def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
@@ -393,40 +426,12 @@ void bindScenarios(py::module_& m) {
              s.validate();
              return s;
            }, py::arg("sites"), "The same scenario with these radar sites (replacing its own).")
-      .def("with_planning_terrain", [](Scenario s, std::shared_ptr<Terrain> planning, double margin, const std::string& recipe) {
-             if (!s.truth_terrain) s.truth_terrain = s.terrain;  // the scenario's own DEM stays the truth
-             s.terrain = planning;
-             s.terrain_margin_m = margin;
-             s.terrain_error = recipe;
-             s.validate();
-             return s;
-           }, py::arg("planning"), py::arg("margin_m") = 0.0, py::arg("recipe") = "",
-           "The same scenario planned on another DEM and judged on its own (docs/model.md 1.4).")
-      .def_property_readonly("truth_terrain", [](const Scenario& s) { return std::const_pointer_cast<Terrain>(s.truth_terrain); })
-      .def_property_readonly("terrain_margin_m", [](const Scenario& s) { return s.terrain_margin_m; })
-      .def_property_readonly("terrain_error", [](const Scenario& s) { return s.terrain_error; })
-      .def("with_terrain_margin", [](Scenario s, double margin) {
-             s.terrain_margin_m = margin;
-             s.validate();
-             return s;
-           }, py::arg("margin_m"), "The same scenario keeping this much more clearance (docs/model.md 1.4).")
-      .def("with_nav_error", [](Scenario s, double horizontal, double vertical, double correlation) {
-             s.nav_horizontal_sigma_m = horizontal, s.nav_vertical_sigma_m = vertical, s.nav_correlation_s = correlation;
-             s.validate();
-             return s;
-           }, py::arg("horizontal_sigma_m"), py::arg("vertical_sigma_m"), py::arg("correlation_s") = 120.0,
-           "The same scenario with navigation error of these RMS (docs/model.md 5.2).")
-      .def("with_wind", [](Scenario s, double east, double north, double gust_sigma, double gust_length) {
-             s.wind_east_m_s = east, s.wind_north_m_s = north, s.gust_sigma_m_s = gust_sigma, s.gust_length_m = gust_length;
-             s.validate();
-             return s;
-           }, py::arg("east_m_s"), py::arg("north_m_s"), py::arg("gust_sigma_m_s") = 0.0, py::arg("gust_length_m") = 533.4,
-           "The same scenario in a steady wind (m/s toward the east and north) with gusts of this RMS (docs/model.md 4.4).")
       .def("with_field", [](Scenario s, const FluidFieldConfig& field) {
              s.field = field;
              s.validate();
              return s;
            }, py::arg("field"), "The same scenario with another field configuration.");
+  bindScenarioConditions(cls);
 
   m.def("gust_sigma_of_severity", &gustSigmaOfSeverity, py::arg("severity"),
         "The gusts' RMS (m/s) of a severity: none, light, moderate, severe (rfppo/wind.hpp).");

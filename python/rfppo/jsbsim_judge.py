@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rfppo.jsbsim_record import FlightRecord
+
 FOOT_M = 0.3048
 POUND_FORCE_N = 4.4482216152605
 GRAVITY = 9.80665
@@ -381,7 +383,7 @@ def fly_route(route_xyz, aircraft, terrain=None, limits: JudgeLimits = JudgeLimi
         fdm["atmosphere/turbulence/milspec/severity"] = severity
     pilot = Autopilot(fdm, speed, math.radians(aircraft.max_bank_deg + BANK_MARGIN_DEG), gamma_time_s=gamma_time_s)
     fuel = {k: fdm[f"propulsion/tank[{k}]/contents-lbs"] for k in range(_tank_count(fdm))}
-    record = _FlightRecord(terrain, origin)
+    record = FlightRecord(terrain, origin)
     reached_end = False
     for step in range(int(3.0 * follower.path.along[-1] / speed / pilot.dt) + int(60.0 / pilot.dt)):
         x, y, h = pilot.position()
@@ -431,43 +433,3 @@ class _RouteFollower:
         pilot.hold_flight_path(route_climb + correction, climb_rate)
         pilot.hold_speed()
         return distance, reference
-
-
-class _FlightRecord:
-    """What a judged flight measures, step by step, and its verdict."""
-
-    def __init__(self, terrain, origin: np.ndarray):
-        self.terrain, self.origin = terrain, origin
-        self.bounds = terrain.bounds if terrain is not None else None
-        self.cross, self.height_error, self.agl = [], [], []
-        self.stall_s = self.overspeed_s = self.max_alpha = 0.0
-
-    def add(self, pilot: Autopilot, x: float, y: float, h: float, reference, limits: JudgeLimits) -> None:
-        distance, point = reference
-        self.cross.append(distance)
-        self.height_error.append(abs(h - point[2]))
-        wx, wy = x + self.origin[0], y + self.origin[1]
-        b = self.bounds
-        if b is not None and b[0] <= wx <= b[1] and b[2] <= wy <= b[3]:  # off the map: nothing below to hit
-            self.agl.append(h - self.terrain.height(wx, wy))
-        alpha = pilot.fdm["aero/alpha-deg"]
-        self.max_alpha = max(self.max_alpha, alpha)
-        self.stall_s += pilot.dt * (alpha > limits.stall_alpha_deg)
-        self.overspeed_s += pilot.dt * (pilot.airspeed() > limits.overspeed_factor * pilot.speed)
-
-    def verdict(self, model: str, flight_time_s: float, reached_end: bool, limits: JudgeLimits) -> dict:
-        cross, height = np.asarray(self.cross or [0.0]), np.asarray(self.height_error or [0.0])
-        result = {
-            "model": model, "reached_end": reached_end,
-            "cross_track_p95_m": float(np.percentile(cross, 95)), "cross_track_max_m": float(cross.max()),
-            "altitude_error_p95_m": float(np.percentile(height, 95)), "altitude_error_max_m": float(height.max()),
-            "min_height_above_terrain_m": float(min(self.agl)) if self.agl else None,
-            "max_alpha_deg": float(self.max_alpha), "stall_s": float(self.stall_s),
-            "overspeed_s": float(self.overspeed_s), "flight_time_s": float(flight_time_s),
-        }
-        lowest = result["min_height_above_terrain_m"]
-        result["flyable"] = bool(
-            reached_end and result["cross_track_max_m"] <= limits.cross_track_m
-            and result["altitude_error_max_m"] <= limits.altitude_m and self.stall_s == 0.0 and self.overspeed_s == 0.0
-            and (lowest is None or lowest > limits.min_height_above_terrain_m))
-        return result

@@ -7,7 +7,6 @@ conveniences: the paper's generator on the default map and a JSON round trip.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -18,6 +17,7 @@ from rfppo._core import Aircraft, FieldConfig, Threat
 from rfppo.radar_sites import RadarSite, site_from_dict, site_to_dict
 from rfppo.safe_io import MAX_JSON_DEPTH, check_depth
 from rfppo.terrain import Terrain
+from rfppo.flight_conditions import FlightConditions, conditions_from_dict, conditions_to_dict
 
 SCENARIO_FORMAT = "rfppo-scenario/1"
 
@@ -80,7 +80,7 @@ def _with_earlier_names(named: dict[str, Any], earlier: dict[str, Any]) -> dict[
     return named
 
 
-class Scenario:
+class Scenario(FlightConditions):
     """One flight task. Positions are metres in the terrain's local frame (x east, y north,
     z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
 
@@ -206,102 +206,6 @@ class Scenario:
         """The corridor (points, 3) a flight with ``site_corridor`` plans at take-off; empty without known sites."""
         return np.asarray(self._native.known_site_corridor(), dtype=np.float64).reshape(-1, 3)
 
-    def with_dem_error(self, error: str, margin_m: float | None = None) -> Scenario:
-        """The same scenario planned on a DEM that is not the ground, judged on its own DEM (the
-        truth; docs/model.md 1.4). ``error``: ``"coarse:F"`` (the DEM F times coarser, ridge tops
-        cut), ``"noise:SIGMA,L[,SEED]"`` (plus a correlated random error of RMS SIGMA m and
-        correlation length L m; SEED default the scenario's). ``margin_m``: extra clearance the
-        ground-safety rule and the safety filter keep (default DEM_ERROR_MARGINS: from the error's
-        size). ValueError naming a bad recipe."""
-        kind, _, values = str(error).partition(":")
-        try:
-            numbers = [float(v) for v in values.split(",")] if values else []
-        except ValueError:
-            raise ValueError(f"DEM error {error!r}: expected coarse:F or noise:SIGMA,L[,SEED]") from None
-        truth = self._native.truth_terrain or self.terrain.native
-        if kind == "coarse" and len(numbers) == 1:
-            planning = truth.coarser(numbers[0])
-        elif kind == "noise" and len(numbers) in (2, 3):
-            seed = int(numbers[2]) if len(numbers) == 3 else int(self.seed)
-            planning = truth.perturbed(numbers[0], numbers[1], seed)
-            error = f"noise:{numbers[0]:g},{numbers[1]:g},{seed}"
-        else:
-            raise ValueError(f"DEM error {error!r}: expected coarse:F or noise:SIGMA,L[,SEED]")
-        margin = dem_error_margin(kind, numbers, truth.resolution) if margin_m is None else float(margin_m)
-        native = self._native.with_planning_terrain(planning, margin, str(error))
-        return self._wrap(native, Terrain(planning, {"dem_error": str(error)}))
-
-    def with_terrain_margin(self, margin_m: float) -> Scenario:
-        """The same scenario keeping ``margin_m`` more clearance in the ground-safety rule and the
-        safety filter (for a DEM's or an altimeter's error; docs/model.md 1.4)."""
-        return self._wrap(self._native.with_terrain_margin(float(margin_m)), self.terrain)
-
-    def with_nav_error(self, horizontal_sigma_m: float = 5.0, vertical_sigma_m: float = 15.0,
-                       correlation_s: float = 120.0) -> Scenario:
-        """The same scenario with navigation error (docs/model.md 5.2): the aircraft believes it is
-        where it is plus a Gauss-Markov error of these RMS (default GNSS 5 m per horizontal axis,
-        baro 15 m in altitude) and correlation time; it decides on the belief, the flight is judged
-        on the truth. 0, 0: none."""
-        return self._wrap(self._native.with_nav_error(float(horizontal_sigma_m), float(vertical_sigma_m),
-                                                      float(correlation_s)), self.terrain)
-
-    @property
-    def nav_error(self) -> dict[str, float]:
-        """{horizontal_sigma_m, vertical_sigma_m, correlation_s} (zeros: none)."""
-        n = self._native
-        return {"horizontal_sigma_m": n.nav_horizontal_sigma_m, "vertical_sigma_m": n.nav_vertical_sigma_m,
-                "correlation_s": n.nav_correlation_s}
-
-    def with_planning_terrain(self, planning: Terrain, margin_m: float = 0.0) -> Scenario:
-        """The same scenario planned on another DEM of the same place (a second source: GEBCO for
-        SRTM, an older survey), judged on its own; ``margin_m`` more clearance kept for the
-        difference. Not kept in to_json (a file holds no DEM): reload it and call this again."""
-        if not isinstance(planning, Terrain):
-            raise TypeError(f"planning must be an rfppo.Terrain, got {type(planning).__name__}")
-        native = self._native.with_planning_terrain(planning.native, float(margin_m), "")
-        return self._wrap(native, planning)
-
-    @property
-    def truth_terrain(self) -> Terrain:
-        """The ground the flights are judged on: the terrain itself unless with_dem_error made another to plan on."""
-        native = self._native.truth_terrain
-        return self.terrain if native is None else Terrain(native)
-
-    def with_wind(self, east_mps: float = 0.0, north_mps: float = 0.0, gusts: str | float | None = None,
-                  gust_length_m: float = 533.4) -> Scenario:
-        """The same scenario in a steady wind (m/s blowing toward the east and the north, the map's
-        local frame) with gusts: a severity (none, light, moderate, severe) or their RMS in m/s
-        (docs/model.md 4.4). The aircraft flies through the air mass: its limits are air-relative
-        and it drifts with the wind; ``with_wind()`` is still air again."""
-        if gusts is None:
-            sigma = 0.0
-        elif isinstance(gusts, str):
-            sigma = _core.gust_sigma_of_severity(gusts)
-        else:
-            sigma = float(gusts)
-        return self._wrap(self._native.with_wind(float(east_mps), float(north_mps), sigma, float(gust_length_m)),
-                          self.terrain)
-
-    def with_wind_from(self, speed_mps: float, from_deg: float | None = None, gusts: str | float | None = None) -> Scenario:
-        """The same scenario in a wind of ``speed_mps`` blowing from ``from_deg`` (degrees clockwise
-        from the map's north, as a METAR gives it); None: a direction drawn from the scenario's
-        seed (the same every time for a scenario, independent across scenarios)."""
-        if not (math.isfinite(float(speed_mps)) and 0.0 <= float(speed_mps) <= 100.0):
-            raise ValueError(f"wind speed must lie in [0, 100] m/s, got {speed_mps!r}")
-        if from_deg is None:
-            from_deg = float(np.random.default_rng([int(self.seed), 0x57494E44]).uniform(0.0, 360.0))
-        if not math.isfinite(float(from_deg)):
-            raise ValueError(f"wind direction must be finite degrees, got {from_deg!r}")
-        a = math.radians(float(from_deg))
-        return self.with_wind(-float(speed_mps) * math.sin(a), -float(speed_mps) * math.cos(a), gusts)
-
-    @property
-    def wind(self) -> dict[str, float]:
-        """The wind: {east_m_s, north_m_s, gust_sigma_m_s, gust_length_m} (zeros: still air)."""
-        n = self._native
-        return {"east_m_s": n.wind_east_m_s, "north_m_s": n.wind_north_m_s, "gust_sigma_m_s": n.gust_sigma_m_s,
-                "gust_length_m": n.gust_length_m}
-
     def with_aircraft(self, aircraft: Aircraft | str) -> Scenario:
         """The same scenario flown by another aircraft (a preset name or an Aircraft)."""
         return self._wrap(self._native.with_aircraft(as_aircraft(aircraft)), self.terrain)
@@ -370,10 +274,7 @@ class Scenario:
             "field": {_FIELD_FILE_NAMES[name]: value for name, value in field_to_dict(self.field).items()},
             "threats": [threat_to_dict(t) for t in self.threats],
             "radar_sites": [site_to_dict(site, self.terrain) for site in self.radar_sites],
-            "wind": self.wind,
-            "nav_error": self.nav_error,
-            **({"dem_error": {"recipe": self._native.terrain_error, "margin_m": self._native.terrain_margin_m}}
-               if self._native.terrain_error else {}),
+            **conditions_to_dict(self),
         }
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -406,26 +307,7 @@ class Scenario:
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)),
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
-            wind = data.get("wind")
-            if wind is not None:
-                if not isinstance(wind, dict) or set(wind) - {"east_m_s", "north_m_s", "gust_sigma_m_s", "gust_length_m"}:
-                    raise ValueError(f"scenario wind must be an object of east_m_s, north_m_s, gust_sigma_m_s, "
-                                     f"gust_length_m, got {wind!r}")
-                scenario = scenario.with_wind(float(wind.get("east_m_s", 0.0)), float(wind.get("north_m_s", 0.0)),
-                                              float(wind.get("gust_sigma_m_s", 0.0)), float(wind.get("gust_length_m", 533.4)))
-            nav = data.get("nav_error")
-            if nav is not None:
-                if not isinstance(nav, dict) or set(nav) - {"horizontal_sigma_m", "vertical_sigma_m", "correlation_s"}:
-                    raise ValueError(f"scenario nav_error must be an object of horizontal_sigma_m, vertical_sigma_m, "
-                                     f"correlation_s, got {nav!r}")
-                scenario = scenario.with_nav_error(float(nav.get("horizontal_sigma_m", 0.0)),
-                                                   float(nav.get("vertical_sigma_m", 0.0)),
-                                                   float(nav.get("correlation_s", 120.0)))
-            dem_error = data.get("dem_error")
-            if dem_error is not None:
-                if not isinstance(dem_error, dict) or set(dem_error) - {"recipe", "margin_m"}:
-                    raise ValueError(f"scenario dem_error must be an object of recipe, margin_m, got {dem_error!r}")
-                scenario = scenario.with_dem_error(str(dem_error["recipe"]), float(dem_error.get("margin_m", 0.0)))
+            scenario = conditions_from_dict(scenario, data)
             return scenario
         except KeyError as err:
             raise ValueError(f"scenario is missing the key {err.args[0]!r}") from None
@@ -442,15 +324,6 @@ class Scenario:
         except ValueError as err:  # JSONDecodeError, an integer of too many digits
             raise ValueError(f"scenario is not valid JSON: {err}") from None
         return cls.from_dict(data, terrain)
-
-
-def dem_error_margin(kind: str, numbers: list[float], resolution_m: float) -> float:
-    """The clearance margin kept for a DEM error by default (docs/model.md 1.4): a random error of
-    RMS sigma, 3 sigma; a DEM F times coarser than the truth, what its box mean cuts from a ridge
-    of the paper's steepest slope (25 deg) across half a coarse cell, (F - 1) x resolution / 2 x tan 25."""
-    if kind == "noise":
-        return 3.0 * float(numbers[0])
-    return max(0.0, float(numbers[0]) - 1.0) * resolution_m * 0.5 * math.tan(math.radians(25.0))
 
 
 def _flag(v: Any, name: str) -> bool:

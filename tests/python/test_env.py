@@ -392,14 +392,16 @@ def test_the_reward_terms_are_cores_and_model_md_names_each(flat):
 def test_the_observation_layout_is_cores_fits_the_builder_and_model_md_names_each_block(flat):
     from rfppo.envs import EnvConfig, observation_layout
 
-    full = EnvConfig(foresight_observation=True, edge_observation=True, site_observation=True, threat_slots=3)
+    full = EnvConfig(foresight_observation=True, edge_observation=True, site_observation=True, wind_observation=True,
+                     threat_slots=3)
     for cfg in (EnvConfig(), full, EnvConfig(threat_slots=0, profile_ahead_m=())):
         layout = observation_layout(cfg)
         starts = np.cumsum([0] + [b["size"] for b in layout])
         assert [b["start"] for b in layout] == list(starts[:-1])
         env = TFTAEnv(flat, scenarios=[short_scenario(flat)], key_points=False, **{
             k: v for k, v in cfg.to_native().items() if k in ("foresight_observation", "edge_observation",
-                                                               "site_observation", "threat_slots", "profile_ahead_m")})
+                                                               "site_observation", "wind_observation", "threat_slots",
+                                                               "profile_ahead_m")})
         assert env.observation_space.shape == (starts[-1],)
         # the blocks hold what their names say: the track's sin and cos, the action just flown
         action = np.array([0.5, -2.0, 0.25, 0.1], np.float32)
