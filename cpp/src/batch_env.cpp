@@ -1,5 +1,7 @@
 #include "rfppo/batch_env.hpp"
 
+#include "rfppo/wind.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -109,6 +111,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
     scenario.perception.dropout_probability = config_.dropout_probability;
     scenario.goal_radius_m = config_.goal_radius_m;
     scenario.max_steps = config_.max_steps;
+    drawTrainingWind(scenario, config_.wind_max_m_s, config_.wind_gust_sigma_m_s, s.scenario_seed);
   }
   ++s.episodes;
   scenario.site_corridor = scenario.site_corridor || config_.site_corridor;

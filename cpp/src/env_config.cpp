@@ -144,6 +144,11 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::boolean<C>("wind_observation", "three more observations: the wind the aircraft flies in (its air "
                                "data) in the heading frame, / the cruise speed (docs/model.md 4.4)",
                                [](C& c) -> bool& { return c.wind_observation; }));
+    t.push_back(st::real<C>("wind_max_m_s", "m/s", 0.0, 60.0, "each generated episode in a steady wind of up to this "
+                            "speed from any direction, drawn from its seed (0: still air; docs/model.md 4.4)",
+                            [](C& c) -> double& { return c.wind_max_m_s; }));
+    t.push_back(st::real<C>("wind_gust_sigma_m_s", "m/s", 0.0, 20.0, "the generated episodes' gust RMS (0: none)",
+                            [](C& c) -> double& { return c.wind_gust_sigma_m_s; }));
     return t;
   }();
   return table;

@@ -1,6 +1,7 @@
 #include "rfppo/wind.hpp"
 
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 #include "rfppo/scenario.hpp"
@@ -13,6 +14,16 @@ double gustSigmaOfSeverity(const std::string& severity) {
   if (severity == "moderate") return 3.0;
   if (severity == "severe") return 6.4;
   throw std::invalid_argument("unknown gust severity '" + severity + "' (none, light, moderate, severe)");
+}
+
+void drawTrainingWind(Scenario& scenario, double max_speed, double gust_sigma, std::uint64_t seed) {
+  if (!(max_speed > 0.0) && !(gust_sigma > 0.0)) return;
+  std::mt19937_64 rng(seed ^ 0xC2B2AE3D27D4EB4FULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double speed = max_speed * unit(rng), toward = 2.0 * M_PI * unit(rng);
+  scenario.wind_east_m_s = speed * std::cos(toward);
+  scenario.wind_north_m_s = speed * std::sin(toward);
+  scenario.gust_sigma_m_s = gust_sigma;
 }
 
 WindModel::WindModel(const Scenario& s)

@@ -141,3 +141,28 @@ TEST(Wind, BadWindsAreRefusedNamingTheValue) {
   ac.wind_m_s = {200.0, 0.0, 0.0};
   EXPECT_THROW(ac.validate(), std::invalid_argument);
 }
+
+TEST(Wind, TrainingEpisodesDrawTheirWindFromTheirSeedAlone) {
+  Scenario s;
+  s.terrain = test_terrains::flat();
+  s.start = {-20000, 0, 500};
+  s.goal = {20000, 0, 500};
+  Scenario calm = s;
+  drawTrainingWind(calm, 0.0, 0.0, 7);
+  EXPECT_EQ(calm.wind_east_m_s, 0.0);
+  EXPECT_EQ(calm.gust_sigma_m_s, 0.0);
+  double fastest = 0.0, east = 0.0, north = 0.0;
+  for (std::uint64_t seed = 0; seed < 2000; ++seed) {
+    Scenario a = s, b = s;
+    drawTrainingWind(a, 20.0, 1.5, seed);
+    drawTrainingWind(b, 20.0, 1.5, seed);
+    ASSERT_EQ(a.wind_east_m_s, b.wind_east_m_s);  // the same seed, the same wind
+    const double speed = std::hypot(a.wind_east_m_s, a.wind_north_m_s);
+    ASSERT_LE(speed, 20.0);
+    fastest = std::max(fastest, speed), east += a.wind_east_m_s, north += a.wind_north_m_s;
+    EXPECT_EQ(a.gust_sigma_m_s, 1.5);
+  }
+  EXPECT_GT(fastest, 19.5);
+  EXPECT_LT(std::abs(east / 2000), 1.0);  // every direction: no bias
+  EXPECT_LT(std::abs(north / 2000), 1.0);
+}

@@ -67,6 +67,10 @@ struct EnvConfig {
   /// Three more observations (docs/model.md 4.4): the wind the aircraft flies in (its own air
   /// data) in the heading frame, / the cruise speed. Last in the observation.
   bool wind_observation = false;
+  /// Training in wind (docs/model.md 4.4): each generated episode gets a steady wind of a speed
+  /// uniform in [0, wind_max_m_s] from a uniform direction, drawn from its scenario seed, and gusts
+  /// of this RMS (drawTrainingWind). 0, 0: still air.
+  double wind_max_m_s = 0.0, wind_gust_sigma_m_s = 0.0;
   /// Throws std::invalid_argument naming a setting outside its range (envConfigSettings()),
   /// or seeds with low >= high.
   void validate() const;

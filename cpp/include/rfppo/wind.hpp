@@ -4,6 +4,7 @@
 // given RMS with the correlation time L / V: the aircraft flies through frozen turbulence of
 // scale length L). Still air (the default) leaves every flight exactly as without wind.
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 
 #include "rfppo/random_process.hpp"
@@ -16,6 +17,11 @@ struct Scenario;
 /// 6.4 (read from MIL-F-8785C's exceedance chart near 2000 ft: probabilities 1e-2, 1e-3, 1e-5).
 /// Throws std::invalid_argument naming an unknown severity.
 double gustSigmaOfSeverity(const std::string& severity);
+
+/// A training episode's wind (EnvConfig wind_max_m_s, wind_gust_sigma_m_s): a steady wind of a speed
+/// uniform in [0, max_speed] from a uniform direction, drawn from `seed` alone (the scenario's
+/// other draws stay the same), with gusts of RMS `gust_sigma_m_s`. Nothing when both are 0.
+void drawTrainingWind(Scenario& scenario, double max_speed_m_s, double gust_sigma_m_s, std::uint64_t seed);
 
 class WindModel {
  public:

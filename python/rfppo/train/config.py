@@ -221,7 +221,18 @@ def _sites_recipe() -> dict[str, Any]:
                            "site_corridor": True}}
 
 
+# Wind (docs/model.md 4.4): the terrain-following recipe fine-tuned from the shipped policy in a steady wind of
+# up to 20 m/s from any direction with light gusts, the wind observation added (zero weights at first).
+def _wind_recipe() -> dict[str, Any]:
+    from rfppo.policy import shipped_policy_path
+
+    return {**PRESETS["terrain-following"], "total_steps": 4_000_000, "init_from": str(shipped_policy_path("paper")),
+            "env_config": {**PRESETS["terrain-following"]["env_config"], "wind_observation": True,
+                           "wind_max_m_s": 20.0, "wind_gust_sigma_m_s": 1.5}}
+
+
 PRESETS["terrain-following-sites"] = _sites_recipe()
+PRESETS["terrain-following-wind"] = _wind_recipe()
 PRESETS["terrain-following-medium-transport"] = _transport_recipe("medium-transport", 4_000_000)
 PRESETS["terrain-following-large-transport"] = _transport_recipe("large-transport", 4_000_000)
 DEFAULT_PRESET = "shaped"
