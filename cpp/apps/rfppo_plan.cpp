@@ -681,12 +681,18 @@ Route withinMap(const Route& r, const Terrain& terrain) {
   return out;
 }
 
+double routeLength(const Route& route) {
+  double length = 0;
+  for (std::size_t k = 1; k < route.positions.size(); ++k) length += (route.positions[k] - route.positions[k - 1]).norm();
+  return length;
+}
+
 /// The route's length, steepest segment, exact lowest clearance and points into the summary.
 void addRouteGeometry(const Route& route, const Terrain& terrain, json& summary) {
-  double length = 0, max_climb = 0, min_clearance = INFINITY;
+  const double length = routeLength(route);
+  double max_climb = 0, min_clearance = INFINITY;
   for (std::size_t k = 1; k < route.positions.size(); ++k) {
     const Eigen::Vector3d seg = route.positions[k] - route.positions[k - 1];
-    length += seg.norm();
     max_climb = std::max(max_climb, std::abs(std::atan2(seg.z(), seg.head<2>().norm())));
     min_clearance = std::min(min_clearance, terrain.clearance(route.positions[k - 1], route.positions[k]).min_clearance_m);
   }
@@ -710,9 +716,7 @@ json radarsSummary(const Options& o, const std::shared_ptr<Terrain>& terrain, co
     const Route r = withinMap(other, *terrain);
     json e = routeExposure(r, terrain, sites);
     e["found"] = plain.value("found", false);
-    double other_length = 0;
-    for (std::size_t k = 1; k < r.positions.size(); ++k) other_length += (r.positions[k] - r.positions[k - 1]).norm();
-    e["path_length_km"] = other_length / 1000.0;
+    e["path_length_km"] = routeLength(r) / 1000.0;
     radars["without_sites"] = e;
   }
   radars["file"] = o.radars_path;

@@ -151,14 +151,14 @@ AircraftState integrateStep(const AircraftState& s, double turn, double new_clim
 
 AircraftState flyStep(const AircraftState& s, double turn, double new_climb, double dt, const AircraftConfig& ac) {
   AircraftState next = integrateStep(s, turn, new_climb, dt, ac.cruise_speed_m_s);
-  if (ac.wind_m_s.x() != 0.0 || ac.wind_m_s.y() != 0.0 || ac.wind_m_s.z() != 0.0) next.position += ac.wind_m_s * dt;
+  if (!stillAir(ac.wind_m_s)) next.position += ac.wind_m_s * dt;
   return next;
 }
 
 Eigen::Vector3d airTarget(const AircraftState& state, const Eigen::Vector3d& unrestricted_next, double dt,
                           const AircraftConfig& ac) {
   const Eigen::Vector3d& w = ac.wind_m_s;
-  if (w.x() == 0.0 && w.y() == 0.0 && w.z() == 0.0) return unrestricted_next;
+  if (stillAir(w)) return unrestricted_next;
   const Eigen::Vector3d to = unrestricted_next - state.position;
   const double length = to.norm();
   if (!(length > 1e-9)) return unrestricted_next;
@@ -280,7 +280,7 @@ struct EscapePath {
   Eigen::Vector3d wind = Eigen::Vector3d::Zero();  ///< the air mass's drift: a point flown (air-relative) at t is wind t further
   /// The point (x, y, z) of the air-relative path at time t (since the path's start), drifted.
   void add(double x, double y, double z, double t) {
-    if (wind.x() != 0.0 || wind.y() != 0.0 || wind.z() != 0.0) x += wind.x() * t, y += wind.y() * t, z += wind.z() * t;
+    if (!stillAir(wind)) x += wind.x() * t, y += wind.y() * t, z += wind.z() * t;
     point[size] = Eigen::Vector3d(x, y, z);
     time[size++] = t;
     zmin = std::min(zmin, z);
@@ -478,7 +478,7 @@ EscapeStep escapeStep(const AircraftState& state, double bank, double target_ban
   EscapeStep e;
   e.bank_rad = bank;
   e.next = escapeStepOf(state, e.bank_rad, target_bank, dt, ac, top);
-  if (ac.wind_m_s.x() != 0.0 || ac.wind_m_s.y() != 0.0 || ac.wind_m_s.z() != 0.0) e.next.position += ac.wind_m_s * dt;
+  if (!stillAir(ac.wind_m_s)) e.next.position += ac.wind_m_s * dt;
   e.turn_rad = wrapAngle(e.next.track_rad - state.track_rad);
   return e;
 }

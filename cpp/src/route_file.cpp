@@ -304,10 +304,11 @@ std::vector<TurnPoint> readAnyRouteFile(const std::string& path, const Terrain& 
   if (!fs::exists(path, ec)) throw FileNotFound(path);
   const std::string extension = lowercase(fs::path(path).extension().string());
   const std::string source = "route file '" + path + "'";
-  if (extension == ".kml" || extension == ".kmz" || extension == ".geojson" || extension == ".json") {
+  // (no .kmz: a zip's decompressed size is not bounded by the file's)
+  if (extension == ".kml" || extension == ".geojson" || extension == ".json") {
     checkedInputSize(path, kMaxRouteFileBytes, "route file");
     detail::requireRange(options.default_height_m, 0.0, 1e5, "default height above ground (m)");
-    return vectorFilePoints(path, extension == ".kml" || extension == ".kmz", terrain, options);
+    return vectorFilePoints(path, extension == ".kml", terrain, options);
   }
   const std::string text = readBoundedFile(path, kMaxRouteFileBytes, "route file");
   if (extension == ".plan") return turnPointsFromText(text, "plan", source, terrain, options);
@@ -315,7 +316,7 @@ std::vector<TurnPoint> readAnyRouteFile(const std::string& path, const Terrain& 
     return turnPointsFromText(text, "waypoints", source, terrain, options);
   if (extension == ".csv") return turnPointsFromText(text, "csv", source, terrain, options);
   throw std::invalid_argument(source + ": unknown extension '" + extension +
-                              "' (.plan, .waypoints, .kml, .kmz, .geojson, .json, .csv)");
+                              "' (.plan, .waypoints, .kml, .geojson, .json, .csv; a .kmz: unzip its doc.kml first)");
 }
 
 }  // namespace

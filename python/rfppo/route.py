@@ -102,10 +102,7 @@ def plan_route(turn_points: Sequence[Sequence[float]], planner: str = "md-rrt", 
               "max_steps_per_leg": int(max_steps_per_leg), "exposure_weight": exposure_weight,
               "sensor_range_m": sensor_range_m, "dropout_probability": dropout, "md_rrt": dict(md_rrt_params)}
     out = _core.plan_route(terrain.native, craft, list(points), names, list(threats), list(radar_sites), config, pilot)
-    # a circuit ends where it began: its scenario's goal is then the turn point farthest from the start
-    far = points[-1] if np.linalg.norm(points[-1] - points[0]) > 2 * 1500.0 else \
-        points[int(np.argmax(np.linalg.norm(points - points[0], axis=1)))]
-    route_scenario = _scenario(terrain, points[0], far, threats, radar_sites, craft, band_m)
+    route_scenario = route_scenario_of(terrain, points, threats, radar_sites, craft, band_m)
     legs = []
     for leg in out["legs"]:
         scenario = _scenario(terrain, leg["start"], leg["goal"], threats, radar_sites, craft, band_m)
@@ -114,6 +111,15 @@ def plan_route(turn_points: Sequence[Sequence[float]], planner: str = "md-rrt", 
                         float(leg["planning_time_s"]), int(leg["iterations"]), int(leg["replans"])))
     return RoutePlan(bool(out["complete"]), out["reason"], Flight(route_scenario, out["arrays"], out["metrics"]), legs,
                      points, names)
+
+
+def route_scenario_of(terrain, points: np.ndarray, threats, radar_sites, aircraft, band_m) -> Scenario:
+    """The scenario a whole route's flight is read against: from the first turn point to the last
+    (a circuit, which ends where it began: to the turn point farthest from the start)."""
+    points = np.asarray(points, dtype=np.float64)
+    goal = points[-1] if np.linalg.norm(points[-1] - points[0]) > 2 * 1500.0 else \
+        points[int(np.argmax(np.linalg.norm(points - points[0], axis=1)))]
+    return _scenario(terrain, points[0], goal, threats, radar_sites, aircraft, band_m)
 
 
 def _scenario(terrain, start, goal, threats, radar_sites, aircraft, band_m) -> Scenario:

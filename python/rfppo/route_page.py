@@ -16,7 +16,7 @@ from rfppo import _core
 from rfppo.flight import Flight
 from rfppo.output_files import write_text_atomically
 from rfppo.radar_sites import site_from_dict
-from rfppo.route import _scenario
+from rfppo.route import route_scenario_of
 from rfppo.scenario import as_aircraft
 from rfppo.terrain import Terrain
 
@@ -42,9 +42,7 @@ def page_from_spec(spec: dict[str, Any]) -> str:
     sites = [site_from_dict(s, k, terrain) for k, s in enumerate(spec["radar_sites"])]
     turn_points = [(tp["name"], np.array(tp["position"], dtype=np.float64)) for tp in spec["turn_points"]]
     points = np.array([p for _, p in turn_points])
-    far = points[int(np.argmax(np.linalg.norm(points - points[0], axis=1)))] \
-        if np.linalg.norm(points[-1] - points[0]) <= 3000.0 else points[-1]
-    scenario = _scenario(terrain, points[0], far, threats, sites, as_aircraft(spec["aircraft"]), tuple(spec["band_m"]))
+    scenario = route_scenario_of(terrain, points, threats, sites, as_aircraft(spec["aircraft"]), tuple(spec["band_m"]))
     flight = Flight(scenario, _arrays(spec["flight"], len(threats)), spec["metrics"])
     return flight_html_text(scenario, {spec["planner"]: flight}, turn_points)
 

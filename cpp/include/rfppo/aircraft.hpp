@@ -147,6 +147,11 @@ double climbFloor(const AircraftState& state, double dt_s, const AircraftConfig&
 AircraftState integrateStep(const AircraftState& state, double turn_rad, double new_climb_rad, double dt_s,
                             double speed_m_s);
 
+/// True for still air: every component exactly 0 (the model without wind, bit for bit).
+inline bool stillAir(const Eigen::Vector3d& wind_m_s) {
+  return wind_m_s.x() == 0.0 && wind_m_s.y() == 0.0 && wind_m_s.z() == 0.0;
+}
+
 /// One step through the air mass: integrateStep at cruise speed (air-relative), then the drift
 /// aircraft.wind_m_s x dt. Every manoeuvre flies its steps with this (the correction, the
 /// ground-safety escapes, the obstacle guard, MD-RRT*'s edges, the safety filter's look-ahead).

@@ -43,7 +43,7 @@ std::vector<TurnPoint> turnPointsFromText(const std::string& text, const std::st
                                           const Terrain& terrain, const RouteFileOptions& options = {});
 
 /// The turn points of a route file, its format chosen by the extension: .plan, .waypoints (or a
-/// .txt starting "QGC WPL"), .kml / .kmz, .geojson / .json, .csv. A KML or GeoJSON gives either one
+/// .txt starting "QGC WPL"), .kml, .geojson / .json, .csv (no .kmz: its unzipped size is unbounded). A KML or GeoJSON gives either one
 /// LineString (its vertices) or points (in file order), not both. FileNotFound when missing;
 /// std::invalid_argument naming the file and the bad item: unreadable, an unknown format or
 /// altitude frame, a point off the map, more than kMaxTurnPoints.
