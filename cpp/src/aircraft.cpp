@@ -7,6 +7,7 @@
 #include <string>
 
 #include "rfppo/angles.hpp"
+#include "rfppo/obstacle_guard.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -267,6 +268,8 @@ bool escapeClearsTerrain(const AircraftState& state, const AircraftConfig& ac, c
 
 namespace {
 
+using Obstacles = std::vector<ThreatSample>;  // the static ones an escape keeps out of (obstacle_guard.hpp)
+
 constexpr double kSubStep = 2.5;      // s, the straight escape's sub-step
 constexpr double kEscapeSlack = 0.1;  // with turning_escape, a new step's escape keeps 10 % more clearance
 constexpr int kMaxPoints = 256;       // horizon <= 600 s at 2.5 s sub-steps
@@ -423,21 +426,29 @@ std::array<double, 3> escapeTargets(double bank, const AircraftConfig& ac) {
   return {0.0, side * ac.max_bank_rad, -side * ac.max_bank_rad};
 }
 
-/// How long the escape toward `target` keeps `clearance` (infinity: over the horizon).
+/// How long the escape toward `target` keeps `clearance` (infinity: over the horizon) and, with
+/// `obstacles`, keeps out of every one of them.
 double escapeClearTime(const AircraftState& state, double bank, double target, double dt, const AircraftConfig& ac,
-                       const Terrain& terrain, const AltitudeLimits& top, double clearance) {
+                       const Terrain& terrain, const AltitudeLimits& top, double clearance,
+                       const Obstacles* obstacles = nullptr) {
   EscapePath path;
   escapePath(path, state, bank, target, dt, ac, terrain, top);
-  return path.size == 0 ? INFINITY : clearTime(path, terrain, clearance, !ac.turning_escape);
+  if (path.size == 0) return INFINITY;
+  const double terrain_time = clearTime(path, terrain, clearance, !ac.turning_escape);
+  int entered = 0;
+  if (obstacles && !pathAvoidsObstacles(path.point.data(), path.size, *obstacles, &entered))
+    return std::min(terrain_time, path.time[entered]);
+  return terrain_time;
 }
 
 /// True when an escape from `state` (banked `bank`) keeps `clearance` over the horizon: the
 /// straight one (with turning_escape rolling wings level first), or with turning_escape a turn.
 bool anEscapeClears(const AircraftState& state, double bank, double dt, const AircraftConfig& ac,
-                    const Terrain& terrain, const AltitudeLimits& top, double clearance) {
+                    const Terrain& terrain, const AltitudeLimits& top, double clearance,
+                    const Obstacles* obstacles = nullptr) {
   const std::array<double, 3> targets = escapeTargets(bank, ac);
   for (int k = 0; k < (ac.turning_escape ? 3 : 1); ++k)
-    if (std::isinf(escapeClearTime(state, bank, targets[k], dt, ac, terrain, top, clearance))) return true;
+    if (std::isinf(escapeClearTime(state, bank, targets[k], dt, ac, terrain, top, clearance, obstacles))) return true;
   return false;
 }
 
@@ -489,8 +500,8 @@ bool turningEscapeClearsTerrain(const AircraftState& state, double bank, int sid
 }
 
 bool terrainEscapeAvailable(const AircraftState& state, double bank, double dt, const AircraftConfig& ac,
-                            const Terrain& terrain, const AltitudeLimits& top) {
-  return anEscapeClears(state, bank, dt, ac, terrain, top, ac.min_clearance_m);
+                            const Terrain& terrain, const AltitudeLimits& top, const Obstacles* obstacles) {
+  return anEscapeClears(state, bank, dt, ac, terrain, top, ac.min_clearance_m, obstacles);
 }
 
 namespace {
@@ -503,7 +514,7 @@ namespace {
 /// last step left whenever it is still there: consecutive checks differ a little (limits, sub-
 /// steps), and a step that only just kept an escape would lose it at the next.
 void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, const AircraftConfig& ac,
-                  const Terrain& terrain, const AltitudeLimits& top, double previous_turn_rate) {
+                  const Terrain& terrain, const AltitudeLimits& top, double previous_turn_rate, const Obstacles* obstacles) {
   const double v = ac.cruise_speed_m_s;
   const double bank_before = std::isfinite(previous_turn_rate) ? bankOfTurnRate(previous_turn_rate, v) : NAN;
   const double side = out.turn_rad < 0.0 ? -1.0 : 1.0;
@@ -519,10 +530,13 @@ void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, 
     out.ground_safety = true;
   };
   const double slack_clearance = ac.min_clearance_m * (1.0 + kEscapeSlack);
-  for (const EscapeStep& e : candidates)
+  for (const EscapeStep& e : candidates) {
+    const std::array<Eigen::Vector3d, 2> step{state.position, e.next.position};
     if (stepClears(terrain, state.position, e.next.position, ac.min_clearance_m) &&
-        anEscapeClears(e.next, e.bank_rad, dt, ac, terrain, top, slack_clearance))
+        (!obstacles || pathAvoidsObstacles(step.data(), 2, *obstacles)) &&
+        anEscapeClears(e.next, e.bank_rad, dt, ac, terrain, top, slack_clearance, obstacles))
       return take(e);
+  }
   const EscapeStep* best = &candidates[0];
   double widest = -INFINITY;
   for (const EscapeStep& e : candidates) {
@@ -536,8 +550,10 @@ void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, 
 
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt,
-                                     const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
+                                     const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate,
+                                     const Obstacles* static_obstacles) {
   CorrectionResult out;
+  const Obstacles* obstacles = static_obstacles && !static_obstacles->empty() ? static_obstacles : nullptr;
   const DesiredAngles desired = desiredAngles(state, airTarget(state, unrestricted_next, dt, ac));
   const LimitedAngle turn = limitTurn(state, desired.track_rad, dt, ac, previous_turn_rate);
   out.turn_rad = turn.value_rad;
@@ -570,7 +586,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   const double clearance = ac.min_clearance_m * (ac.turning_escape ? 1.0 + kEscapeSlack : 1.0);
   auto straightSafe = [&](const AircraftState& next) {
     return (!ac.turning_escape || stepClears(*terrain, state.position, next.position, ac.min_clearance_m)) &&
-           std::isinf(escapeClearTime(next, bank, 0.0, dt, ac, *terrain, escape_top, clearance));
+           std::isinf(escapeClearTime(next, bank, 0.0, dt, ac, *terrain, escape_top, clearance, obstacles));
   };
   if (straightSafe(out.next)) return out;
   if (climb < climb_hi) {
@@ -591,7 +607,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
       return out;
     }
   }
-  if (ac.turning_escape) keepAnEscape(state, out, dt, ac, *terrain, escape_top, previous_turn_rate);
+  if (ac.turning_escape) keepAnEscape(state, out, dt, ac, *terrain, escape_top, previous_turn_rate, obstacles);
   return out;
 }
 

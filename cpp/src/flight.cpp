@@ -216,16 +216,18 @@ void FlightSimulator::setSafetyFilter(const std::optional<SafetyFilterConfig>& c
 FlightStatus FlightSimulator::advance(const Eigen::Vector3d& unrestricted_next, const FieldAction& action,
                                       std::chrono::steady_clock::time_point t0, double extra_decision_s) {
   const Terrain& terrain = *scenario_.terrain;
-  CorrectionResult c =
-      kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain, turn_rate_);
   // The static obstacles, known sites from before take-off (IFDS's promise is for those;
   // moving threats are Eq 7's and the safety filter's).
   guard_obstacles_.clear();
   // An obstacle the aircraft is already in (a scenario may start there) is not guarded: the
   // promise is never to enter one.
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k)
-    if (scenario_.threats[k].motion.kind == MotionKind::Static && threatFunction(threats_now_[k], state_.position) > 1.01)
+    if (scenario_.threats[k].motion.kind == MotionKind::Static &&
+        threatFunction(threats_now_[k], state_.position) > kObstacleOutside)
       guard_obstacles_.push_back(threats_now_[k]);
+  // the ground-safety rule keeps an escape that keeps out of them too (the guard's way out)
+  CorrectionResult c = kinematicCorrection(state_, unrestricted_next, scenario_.dt_s, scenario_.aircraft, &terrain,
+                                           turn_rate_, &guard_obstacles_);
   const GuardedStep guarded =
       keepOutOfObstacles(state_, c.next, guard_obstacles_, scenario_.dt_s, scenario_.aircraft, &terrain, turn_rate_);
   if (guarded.intervened) {

@@ -12,7 +12,7 @@ namespace rfppo {
 
 namespace {
 
-constexpr double kOutside = 1.01;  // F above this: outside the obstacle (0.5 % of a sphere's radius)
+constexpr double kOutside = kObstacleOutside;
 constexpr double kTwoPi = 6.283185307179586;
 constexpr double kLongestEscape_s = 400.0;
 
@@ -37,6 +37,20 @@ double obstacleFunctionAlongStep(const Eigen::Vector3d& from, const Eigen::Vecto
   for (const ThreatSample& o : obstacles)
     lowest = std::min({lowest, threatFunction(o, to), threatFunction(o, middle)});
   return lowest;
+}
+
+bool pathAvoidsObstacles(const Eigen::Vector3d* points, int n, const std::vector<ThreatSample>& obstacles, int* entered) {
+  if (n < 2 || obstacles.empty()) return true;
+  // the path's bounding sphere: obstacles beyond it are out of reach
+  Eigen::Vector3d lo = points[0], hi = points[0];
+  for (int k = 1; k < n; ++k) lo = lo.cwiseMin(points[k]), hi = hi.cwiseMax(points[k]);
+  if (!anyWithin(0.5 * (lo + hi), 0.5 * (hi - lo).norm(), obstacles)) return true;
+  for (int k = 1; k < n; ++k)
+    if (obstacleFunctionAlongStep(points[k - 1], points[k], obstacles) <= kOutside) {
+      if (entered) *entered = k - 1;
+      return false;
+    }
+  return true;
 }
 
 bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatSample>& obstacles, double dt,
@@ -77,7 +91,7 @@ std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftSt
   const bool terrain_safe =
       !terrain || (terrain->clears(from.position, next.position, 0.0) &&
                    terrainEscapeAvailable(next, bankOfTurnRate(turn / dt, ac.cruise_speed_m_s), dt, ac, *terrain,
-                                          escapeLimits(next.position.z(), ac)));
+                                          escapeLimits(next.position.z(), ac), &obstacles));
   return {terrain_safe ? 3 : 2, closeness};
 }
 

@@ -94,7 +94,10 @@ class GlobalRRTController:
         from rfppo.planner import MdRrtStar
 
         params = {"dt": scenario.dt_s, "goal_radius_m": scenario.goal_radius_m, "band_low_m": scenario.band_m[0],
-                  "band_high_m": scenario.band_m[1], "predict_threats": False, **self.planner_params}
+                  "band_high_m": scenario.band_m[1], "predict_threats": False,
+                  # the clearance the flight keeps: the aircraft's minimum plus the margin for the DEM's error
+                  "min_clearance_m": scenario.aircraft.min_clearance_m + scenario.native.terrain_margin_m,
+                  **self.planner_params}
         planner = MdRrtStar(scenario.terrain, scenario.aircraft, **params)
         self.last_plan = planner.plan(scenario.start, scenario.goal, scenario.threats, time_limit=self.time_limit)
         return self.last_plan

@@ -53,7 +53,8 @@ class MdRrtStar:
             raise TypeError(f"terrain must be an rfppo.Terrain, got {type(terrain).__name__}")
         self.terrain = terrain
         self.aircraft = aircraft or Aircraft()
-        self.params = dict(params)
+        # an edge keeps the aircraft's own minimum clearance unless told otherwise (rfppo-plan does the same)
+        self.params = {"min_clearance_m": self.aircraft.min_clearance_m, **params}
         self._native = _core.MdRrtStar(terrain.native, self.aircraft, self.params)
         self._config = _core.MdRrtStarConfig(self.params)
 

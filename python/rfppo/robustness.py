@@ -73,7 +73,7 @@ def perturbed(scenario, spec: dict[str, Any]):
         scenario = scenario.with_nav_error(*spec["nav"])
         if "margin" not in spec:
             scenario = scenario.with_terrain_margin(scenario.native.terrain_margin_m + 3.0 * spec["nav"][1])
-    elif "margin" in spec and "dem" not in spec:
+    if "margin" in spec:  # a margin given is the margin, whatever else is perturbed
         scenario = scenario.with_terrain_margin(spec["margin"])
     return scenario
 

@@ -13,6 +13,7 @@
 #include "rfppo/aircraft.hpp"
 #include "rfppo/angles.hpp"
 #include "rfppo/flight.hpp"
+#include "rfppo/obstacle_guard.hpp"
 
 using namespace rfppo;
 
@@ -135,4 +136,58 @@ TEST(TerrainEscape, AnIfdsFlightUnderTheMediumTransportNeitherHitsTheWallNorGoes
       EXPECT_EQ(sim.status(), FlightStatus::TerrainCollision);
     }
   }
+}
+
+namespace {
+
+struct WallFlight {
+  double lowest_clearance = INFINITY, smallest_f = INFINITY, first_turn = 0.0;
+  int guard_steps = 0;
+};
+
+/// One flight of the correction and the obstacle guard (as FlightSimulator::advance does) asked
+/// to fly level along +x into the wall across every y (only a turn back clears it), starting
+/// banked left; `joint`: the ground-safety rule's escapes keep out of the obstacles too.
+/// `first_turn`: +1 when the aircraft has turned left by the 60th step, -1 right.
+WallFlight flyIntoTheWallBeside(const std::vector<ThreatSample>& obstacles, bool joint) {
+  const auto terrain = wallAhead(60000.0, false);
+  const AircraftConfig ac = mediumTransport(true);
+  AircraftState s{{-3000, 0, 500}, 0.0, 0.0};
+  double turn_rate = 0.3 * ac.maxTurnRate();
+  WallFlight out;
+  for (int k = 0; k < 300 && out.lowest_clearance >= 0.0; ++k) {
+    const Eigen::Vector3d level = s.position + Eigen::Vector3d(ac.cruise_speed_m_s, 0, 0);
+    const CorrectionResult c = kinematicCorrection(s, level, 1.0, ac, terrain.get(), turn_rate, joint ? &obstacles : nullptr);
+    const GuardedStep g = keepOutOfObstacles(s, c.next, obstacles, 1.0, ac, terrain.get(), turn_rate);
+    out.guard_steps += g.intervened;
+    out.lowest_clearance = std::min(out.lowest_clearance, terrain->clearance(s.position, g.next.position).min_clearance_m);
+    out.smallest_f = std::min(out.smallest_f, obstacleFunctionAlongStep(s.position, g.next.position, obstacles));
+    turn_rate = wrapAngle(g.next.track_rad - s.track_rad);
+    if (k == 60) out.first_turn = s.track_rad > 0 ? 1.0 : -1.0;
+    s = g.next;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(TerrainEscape, TheEscapeKeptAlsoKeepsOutOfTheStaticObstacles) {
+  // A static site's 900 m sphere where the left turn back from the wall flies. The rule keeping a
+  // terrain-only escape turns left (the way the aircraft banks) toward the site; the obstacle
+  // guard turns it away from the site and into the wall (the flight measured on the C-130
+  // class's bundled-map suite, route 56, IFDS behind the filter). Keeping an escape that is both
+  // turns right, and the guard never has to act.
+  const std::vector<ThreatSample> site{{{2400.0, 1700.0, 1150.0}, Eigen::Vector3d::Zero(), {900, 900, 900}, {1, 1, 1}}};
+  const WallFlight joint = flyIntoTheWallBeside(site, true);
+  EXPECT_GE(joint.lowest_clearance, mediumTransport(true).min_clearance_m - 1.0);
+  EXPECT_GT(joint.smallest_f, kObstacleOutside);
+  EXPECT_EQ(joint.first_turn, -1.0);
+  EXPECT_EQ(joint.guard_steps, 0);
+  const WallFlight alone = flyIntoTheWallBeside(site, false);
+  EXPECT_GT(alone.guard_steps, 0);
+  EXPECT_LT(alone.lowest_clearance, 0.0);
+  // without the site it turns the way it banks
+  const WallFlight free_sky = flyIntoTheWallBeside({}, true);
+  EXPECT_EQ(free_sky.first_turn, 1.0);
+  EXPECT_GE(free_sky.lowest_clearance, mediumTransport(true).min_clearance_m - 1.0);
 }

@@ -60,6 +60,10 @@ def test_a_perturbation_spec_parses_and_applies(scenario):
     assert s.native.terrain_error == "coarse:3" and s.native.terrain_margin_m == 40.0
     assert s.nav_error["vertical_sigma_m"] == 15.0
     assert "planning DEM coarse:3" in robustness.describe(spec)
+    # the margin given is kept with a navigation error alone too (it was dropped when no DEM error came with it)
+    nav_only = robustness.perturbed(scenario, robustness.parse_perturbation("nav=gnss,margin=70"))
+    assert nav_only.native.terrain_margin_m == 70.0
+    assert robustness.perturbed(scenario, robustness.parse_perturbation("nav=gnss")).native.terrain_margin_m == 45.0
     for bad in ("wind=fast", "dem=coarse", "nav=5", "gusts=violent", "speed=3", "wind=1,wind=2"):
         with pytest.raises(ValueError):
             robustness.parse_perturbation(bad)
@@ -85,3 +89,15 @@ def test_a_second_dem_can_be_the_planning_dem(scenario, pyrenees):
     np.testing.assert_allclose(flight.heights_above_ground, flight.positions[:, 2] - true_ground, atol=1e-6)
     with pytest.raises(TypeError):
         scenario.with_planning_terrain("srtm.tif")
+
+
+def test_md_rrt_keeps_the_aircraft_minimum_and_the_margin(scenario, pyrenees):
+    # MD-RRT* from Python keeps the aircraft's own minimum clearance (it kept 100 m for a 747 before)
+    assert rfppo.MdRrtStar(pyrenees, rfppo.Aircraft.preset("large-transport")).params["min_clearance_m"] == 150.0
+    assert rfppo.MdRrtStar(pyrenees, min_clearance_m=80.0).params["min_clearance_m"] == 80.0
+    # the global RRT* baseline plans on the planning DEM with the minimum plus the margin for its error
+    coarse = scenario.with_dem_error("coarse:3", margin_m=120.0)
+    plan = rfppo.GlobalRRTController(time_limit=0.3).plan(coarse)
+    assert plan.found
+    lowest = float(np.min(coarse.terrain.clearance(plan.positions[:-1], plan.positions[1:])))
+    assert lowest >= 100.0 + 120.0 - 1e-6

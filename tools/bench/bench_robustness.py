@@ -37,6 +37,7 @@ def summarise(flights: list) -> dict:
             "lowest_clearance_m": float(min(x["min_clearance_m"] for x in m)),
             "in_band": float(np.mean([x["clearance_in_band_frac"] for x in m])),
             "agl_median_m": float(np.median([x["agl_median_m"] for x in m])),
+            "exposure": float(np.mean([x["exposure_frac"] for x in m])),
             "filter_steps": float(np.mean([x["safety_filter_steps"] / max(x["steps"], 1) for x in m]))}
 
 
@@ -72,13 +73,13 @@ def main(argv=None) -> int:
                 print(json.dumps(row), file=sys.stderr, flush=True)
     out["seconds"] = time.perf_counter() - t0
     print(json.dumps(out, indent=1))
-    print("\n| suite | perturbation | planner | to the goal | terrain contacts | lowest true clearance | in band (true) | vs still air | filter steps |",
+    print("\n| suite | perturbation | planner | to the goal | terrain contacts | lowest true clearance | in band (true) | vs still air | exposure | filter steps |",
           file=sys.stderr)
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |", file=sys.stderr)
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |", file=sys.stderr)
     for r in out["rows"]:
         ratio = "–" if r["in_band_vs_still"] is None else f"{r['in_band_vs_still']:.2f}"
         print(f"| {r['suite']} | {r['perturbation']} | {r['planner']} | {100 * r['to_goal']:.0f} % | {r['terrain_contacts']} "
-              f"| {r['lowest_clearance_m']:.0f} m | {100 * r['in_band']:.1f} % | {ratio} | {100 * r['filter_steps']:.1f} % |",
+              f"| {r['lowest_clearance_m']:.0f} m | {100 * r['in_band']:.1f} % | {ratio} | {r['exposure']:.2f} | {100 * r['filter_steps']:.1f} % |",
               file=sys.stderr)
     return 0
 

@@ -12,6 +12,8 @@
 
 namespace rfppo {
 
+struct ThreatSample;  // fluid_field.hpp: a threat's super-ellipsoid at one time
+
 constexpr double kGravity = 9.80665;  // m/s^2
 
 /// The climb-angle limits at one altitude (one evaluation of the forces under the performance
@@ -171,10 +173,14 @@ Eigen::Vector3d airTarget(const AircraftState& state, const Eigen::Vector3d& unr
 /// (integrateStep): the restricted next point. The ground-safety rule (docs/model.md) then
 /// raises the climb angle, within the limits, when the escape manoeuvre from the new state
 /// would not clear the terrain ahead.
+/// `static_obstacles` (the obstacle guard's, docs/model.md 4.3; null or empty: none): an escape
+/// counts only when it also keeps out of every one of them, so the rule never keeps a way out
+/// over the terrain that the guard must then refuse.
 CorrectionResult kinematicCorrection(const AircraftState& state,
                                      const Eigen::Vector3d& unrestricted_next, double dt_s,
                                      const AircraftConfig& aircraft, const Terrain* terrain,
-                                     double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
+                                     double previous_turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN(),
+                                     const std::vector<ThreatSample>* static_obstacles = nullptr);
 
 /// Eq 8 forward: the horizontal arc flown at horizontal speed v_h with heading change dchi.
 Eigen::Vector2d horizontalArcStep(double track_rad, double turn_rad, double horizontal_distance_m);
@@ -218,7 +224,9 @@ bool turningEscapeClearsTerrain(const AircraftState& state, double bank_rad, int
 /// The ground-safety rule's test: the straight escape clears, or (with turning_escape) a
 /// turning one does; `bank_rad` is the state's bank (the step's turn that led to it). With
 /// turning_escape the straight escape first rolls wings level at the roll rate (escapeStep).
+/// With `static_obstacles` the escape must keep out of them too (kinematicCorrection's).
 bool terrainEscapeAvailable(const AircraftState& state, double bank_rad, double dt_s, const AircraftConfig& aircraft,
-                            const Terrain& terrain, const AltitudeLimits& escape_limits);
+                            const Terrain& terrain, const AltitudeLimits& escape_limits,
+                            const std::vector<ThreatSample>* static_obstacles = nullptr);
 
 }  // namespace rfppo

@@ -11,6 +11,15 @@
 
 namespace rfppo {
 
+/// Eq 1's F above this is outside an obstacle (0.5 % of a sphere's radius).
+inline constexpr double kObstacleOutside = 1.01;
+
+/// True when the path through `points` (n of them) stays outside every obstacle (F >
+/// kObstacleOutside at each segment's end and midpoint; a segment provably far from them all is
+/// skipped); `entered` (when given) is set to the index of the first segment's start that does not.
+bool pathAvoidsObstacles(const Eigen::Vector3d* points, int n, const std::vector<ThreatSample>& obstacles,
+                         int* entered = nullptr);
+
 struct GuardedStep {
   AircraftState next;
   bool intervened = false;
