@@ -514,7 +514,8 @@ namespace {
 /// last step left whenever it is still there: consecutive checks differ a little (limits, sub-
 /// steps), and a step that only just kept an escape would lose it at the next.
 void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, const AircraftConfig& ac,
-                  const Terrain& terrain, const AltitudeLimits& top, double previous_turn_rate, const Obstacles* obstacles) {
+                  const Terrain& terrain, const AltitudeLimits& top, double previous_turn_rate, const Obstacles* obstacles,
+                  bool fallback = true) {
   const double v = ac.cruise_speed_m_s;
   const double bank_before = std::isfinite(previous_turn_rate) ? bankOfTurnRate(previous_turn_rate, v) : NAN;
   const double side = out.turn_rad < 0.0 ? -1.0 : 1.0;
@@ -537,6 +538,7 @@ void keepAnEscape(const AircraftState& state, CorrectionResult& out, double dt, 
         anEscapeClears(e.next, e.bank_rad, dt, ac, terrain, top, slack_clearance, obstacles))
       return take(e);
   }
+  if (!fallback) return;
   const EscapeStep* best = &candidates[0];
   double widest = -INFINITY;
   for (const EscapeStep& e : candidates) {
@@ -586,9 +588,18 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
   const double clearance = ac.min_clearance_m * (ac.turning_escape ? 1.0 + kEscapeSlack : 1.0);
   auto straightSafe = [&](const AircraftState& next) {
     return (!ac.turning_escape || stepClears(*terrain, state.position, next.position, ac.min_clearance_m)) &&
-           std::isinf(escapeClearTime(next, bank, 0.0, dt, ac, *terrain, escape_top, clearance, obstacles));
+           std::isinf(escapeClearTime(next, bank, 0.0, dt, ac, *terrain, escape_top, clearance));
   };
-  if (straightSafe(out.next)) return out;
+  // A step whose straight escape clears the terrain but flies into a static obstacle keeps a way
+  // out that is both by turning, when one is there (no climb: it answers the terrain alone);
+  // else it stays as it is, for the obstacle guard.
+  auto turnClearOfObstacles = [&]() {
+    if (obstacles && ac.turning_escape &&
+        !std::isinf(escapeClearTime(out.next, bank, 0.0, dt, ac, *terrain, escape_top, -INFINITY, obstacles)))
+      keepAnEscape(state, out, dt, ac, *terrain, escape_top, previous_turn_rate, obstacles, false);
+    return out;
+  };
+  if (straightSafe(out.next)) return turnClearOfObstacles();
   if (climb < climb_hi) {
     out.ground_safety = true;
     const AircraftState steepest = flyStep(state, out.turn_rad, climb_hi, dt, ac);
@@ -604,7 +615,7 @@ CorrectionResult kinematicCorrection(const AircraftState& state,
           lo = mid;
       }
       out.next = flyStep(state, out.turn_rad, hi, dt, ac);
-      return out;
+      return turnClearOfObstacles();
     }
   }
   if (ac.turning_escape) keepAnEscape(state, out, dt, ac, *terrain, escape_top, previous_turn_rate, obstacles);
