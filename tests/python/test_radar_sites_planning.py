@@ -137,9 +137,9 @@ def test_the_shipped_sites_policy_observes_the_sites_and_flies_the_corridor():
     assert not np.array_equal(flight.positions[:50], plain.positions[:50])  # its own inputs: not the shipped policy
 
 
-@pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed")
-def test_rfppo_plan_radars_with_the_policy_flies_the_sites_policy_and_sees_less(tmp_path):
-    # on a tile training never saw (SRTM N43E007, the Maritime Alps)
+def _plan_on_an_unseen_tile_with_its_sites(tmp_path, *planner):
+    """rfppo-plan with six known sites and --compare-without-radars on a tile training never saw
+    (SRTM N43E007, the Maritime Alps): the JSON summary."""
     tile = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"
     terrain = rfppo.Terrain.load(str(tile))
     scenario = rfppo.Scenario.paper(1_000_000, terrain, radar_sites=6)
@@ -148,14 +148,27 @@ def test_rfppo_plan_radars_with_the_policy_flies_the_sites_policy_and_sees_less(
     sites = tmp_path / "sites.csv"
     sites.write_text("\n".join(rows) + "\n")
     (slon, slat), (glon, glat) = terrain.to_lonlat(*scenario.start[:2]), terrain.to_lonlat(*scenario.goal[:2])
-    out = subprocess.run([PLAN, tile, "--start", f"{slon},{slat},500", "--goal",
-                          f"{glon},{glat},500", "--agl", "--planner", "rfppo", "--radars", sites,
-                          "--compare-without-radars"], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([PLAN, tile, "--start", f"{slon},{slat},500", "--goal", f"{glon},{glat},500", "--agl",
+                          *planner, "--radars", sites, "--compare-without-radars"],
+                         capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    summary = json.loads(out.stdout)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed")
+def test_rfppo_plan_radars_with_the_policy_flies_the_sites_policy_and_sees_less(tmp_path):
+    summary = _plan_on_an_unseen_tile_with_its_sites(tmp_path, "--planner", "rfppo")
     assert summary["policy"].endswith("policy-sites.safetensors") and summary["radars"]["policy_observes_sites"]
     assert summary["radars"]["exposure_known_frac"] < summary["radars"]["without_sites"]["exposure_known_frac"]
 
+
+@pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed")
+def test_rfppo_plan_radars_with_md_rrt_sees_less_on_an_unseen_tile(tmp_path):
+    # measured 0.917 / 0.944 / 0.946 against 0.967 / 0.955 / 0.967 without the sites (seeds 1, 2, 3; 2 s each)
+    summary = _plan_on_an_unseen_tile_with_its_sites(tmp_path, "--planner", "md-rrt", "--time-limit", "2", "--seed", "1")
+    radars = summary["radars"]
+    assert radars["known_sites"] == 6 and radars["without_sites"]["exposure_known_frac"] > 0.5
+    assert radars["exposure_known_frac"] < radars["without_sites"]["exposure_known_frac"]
 
 
 @pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed")
