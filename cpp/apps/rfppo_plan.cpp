@@ -79,7 +79,8 @@ const char* kHelp =
     "  --planner NAME          md-rrt (default), rfppo or ifds\n"
     "  --policy FILE           rfppo: a policy file (NAME.policy.safetensors, written by rfppo-train;\n"
     "                          default: $RFPPO_POLICY, else the policy shipped with the rfppo package;\n"
-    "                          with --radars and the paper preset, the one trained on known sites)\n"
+    "                          with --radars naming a known site and the paper preset, the one\n"
+    "                          trained on known sites)\n"
     "  --no-safety-filter      rfppo / ifds: fly without the look-ahead safety filter (rfppo has it on,\n"
     "                          with the settings it was trained with; ifds has it off)\n"
     "  --sensor-range M        rfppo / ifds: threats are perceived within M metres (default: the\n"
@@ -761,14 +762,6 @@ int main(int argc, char** argv) {
   }
   try {
     // everything that can be refused is read before anything is written
-    std::unique_ptr<PolicyPilot> pilot;
-    if (o.planner == "rfppo") {
-      pilot = std::make_unique<PolicyPilot>(
-          loadPolicyFile(o.policy_path.empty() ? defaultPolicy(o.aircraft, !o.radars_path.empty()) : o.policy_path));
-      if (pilot->policy().aircraft != o.aircraft)
-        throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
-                                    pilot->policy().aircraft + "', not --aircraft " + o.aircraft);
-    }
     if (o.formats.count("html") && !o.out_prefix.empty()) pagePython();  // refused before any work
     const std::string threats_text = o.threats_path.empty() ? "" : readThreatsText(o.threats_path);
     DemLoadConfig dc;
@@ -783,6 +776,16 @@ int main(int argc, char** argv) {
         o.threats_path.empty() ? std::vector<Threat>{} : readThreats(o.threats_path, threats_text, *terrain);
     const std::vector<RadarSite> sites =
         o.radars_path.empty() ? std::vector<RadarSite>{} : readRadarSites(o.radars_path, *terrain);
+    // the policy trained on known sites only when the mission knows one (with none known it flies as without)
+    const bool any_known = std::any_of(sites.begin(), sites.end(), [](const RadarSite& s) { return s.known; });
+    std::unique_ptr<PolicyPilot> pilot;
+    if (o.planner == "rfppo") {
+      pilot = std::make_unique<PolicyPilot>(
+          loadPolicyFile(o.policy_path.empty() ? defaultPolicy(o.aircraft, any_known) : o.policy_path));
+      if (pilot->policy().aircraft != o.aircraft)
+        throw std::invalid_argument("'" + pilot->policy().source + "' was trained for the aircraft preset '" +
+                                    pilot->policy().aircraft + "', not --aircraft " + o.aircraft);
+    }
     AircraftConfig aircraft = aircraftPreset(o.aircraft);
     if (o.speed && *o.speed != aircraft.cruise_speed_m_s) aircraft.cruise_speed_m_s = *o.speed, aircraft.preset = "custom";
     aircraft.min_clearance_m = o.config.min_clearance_m;

@@ -193,3 +193,23 @@ def test_bad_generator_settings_and_a_bad_corridor_flag_are_refused_by_name():
     scenario = rfppo.Scenario.paper(1)
     with pytest.raises(ValueError, match="more than the limit of 100"):
         scenario.with_radar_sites([rfppo.RadarSite(scenario.start[:2])] * 101)
+
+
+@pytest.mark.skipif(PLAN is None, reason="rfppo-plan is not installed")
+def test_rfppo_plan_with_only_unknown_sites_flies_as_without_them(tmp_path, pyrenees):
+    # A mission that knows none of its sites flies the default policy (the sites policy is for known ones):
+    # the same flight, point for point, as without --radars; the summary still reports the exposure.
+    scenario = rfppo.Scenario.paper(1_000_000, radar_sites=6)
+    rows = [f"{','.join(map(str, pyrenees.to_lonlat(*s.position)))},{s.mast_m},{s.range_m},0" for s in scenario.radar_sites]
+    sites = tmp_path / "unknown.csv"
+    sites.write_text("lon,lat,mast_m,range_m,known\n" + "\n".join(rows) + "\n")
+    (slon, slat), (glon, glat) = pyrenees.to_lonlat(*scenario.start[:2]), pyrenees.to_lonlat(*scenario.goal[:2])
+    common = [PLAN, rfppo.terrain.default_map_path(), "--start", f"{slon},{slat},500", "--goal", f"{glon},{glat},500",
+              "--agl", "--planner", "rfppo", "--format", "csv"]
+    with_sites = subprocess.run(common + ["--radars", sites, "--out", tmp_path / "a"], capture_output=True, text=True,
+                                timeout=120)
+    without = subprocess.run(common + ["--out", tmp_path / "b"], capture_output=True, text=True, timeout=120)
+    assert with_sites.returncode == 0 and without.returncode == 0, with_sites.stderr + without.stderr
+    summary = json.loads(with_sites.stdout)
+    assert summary["policy"].endswith("/policy.safetensors") and summary["radars"]["known_sites"] == 0
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
