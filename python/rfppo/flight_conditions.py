@@ -40,7 +40,7 @@ class FlightConditions:
             error = f"noise:{numbers[0]:g},{numbers[1]:g},{seed}"
         else:
             raise ValueError(f"DEM error {error!r}: expected coarse:F or noise:SIGMA,L[,SEED]")
-        margin = dem_error_margin(kind, numbers, truth.resolution) if margin_m is None else float(margin_m)
+        margin = dem_error_margin(kind, numbers, truth.resolution, planning) if margin_m is None else float(margin_m)
         native = self._native.with_planning_terrain(planning, margin, str(error))
         return self._wrap(native, Terrain(planning, {"dem_error": str(error)}))
 
@@ -116,13 +116,24 @@ class FlightConditions:
                 "gust_length_m": n.gust_length_m}
 
 
-def dem_error_margin(kind: str, numbers: list[float], resolution_m: float) -> float:
+def steepest_slope(terrain) -> float:
+    """The steepest slope (rad) between neighbouring posts of ``terrain`` (an rfppo._core.Terrain)."""
+    heights = np.asarray(terrain.heights, dtype=np.float64)
+    if min(heights.shape) < 2:
+        return 0.0
+    grad_y, grad_x = np.gradient(heights, terrain.resolution)
+    return float(np.arctan(np.max(np.hypot(grad_x, grad_y))))
+
+
+def dem_error_margin(kind: str, numbers: list[float], resolution_m: float, planning=None) -> float:
     """The clearance margin kept for a DEM error by default (docs/model.md 1.4): a random error of
     RMS sigma, 3 sigma; a DEM F times coarser than the truth, what its box mean cuts from a ridge
-    of the paper's steepest slope (25 deg) across half a coarse cell, (F - 1) x resolution / 2 x tan 25."""
+    of the steepest slope the planning DEM itself shows (``planning``; 25 deg without one) across
+    half a coarse cell, (F - 1) x resolution / 2 x tan(slope)."""
     if kind == "noise":
         return 3.0 * float(numbers[0])
-    return max(0.0, float(numbers[0]) - 1.0) * resolution_m * 0.5 * math.tan(math.radians(25.0))
+    slope = steepest_slope(planning) if planning is not None else math.radians(25.0)
+    return max(0.0, float(numbers[0]) - 1.0) * resolution_m * 0.5 * math.tan(slope)
 
 
 def conditions_to_dict(scenario) -> dict[str, Any]:

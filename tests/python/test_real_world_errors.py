@@ -18,7 +18,12 @@ def test_a_coarse_planning_dem_is_flown_and_judged_on_the_true_ground(scenario, 
     coarse = scenario.with_dem_error("coarse:3")
     assert coarse.terrain.resolution == pytest.approx(3 * pyrenees.resolution)
     assert coarse.truth_terrain.resolution == pyrenees.resolution
-    assert coarse.native.terrain_margin_m == pytest.approx(2 * pyrenees.resolution * 0.5 * np.tan(np.radians(25)))
+    # the default margin: what the box mean cuts from a ridge of the planning DEM's own steepest slope
+    heights = np.asarray(coarse.terrain.native.heights, dtype=float)
+    gy, gx = np.gradient(heights, coarse.terrain.resolution)
+    steepest = np.arctan(np.hypot(gx, gy).max())
+    assert np.degrees(steepest) > 40.0  # the Pyrenees' crests, steeper than the 25 deg assumed before
+    assert coarse.native.terrain_margin_m == pytest.approx(2 * pyrenees.resolution * 0.5 * np.tan(steepest))
     flight = rfppo.simulate(coarse, rfppo.PolicyController.load())
     assert flight.status == "reached_goal"
     # the record's heights are above the true ground
