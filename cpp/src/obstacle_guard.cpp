@@ -12,7 +12,6 @@ namespace rfppo {
 
 namespace {
 
-constexpr double kOutside = kObstacleOutside;
 constexpr double kTwoPi = 6.283185307179586;
 constexpr double kLongestEscape_s = 400.0;
 
@@ -46,7 +45,7 @@ bool pathAvoidsObstacles(const Eigen::Vector3d* points, int n, const std::vector
   for (int k = 1; k < n; ++k) lo = lo.cwiseMin(points[k]), hi = hi.cwiseMax(points[k]);
   if (!anyWithin(0.5 * (lo + hi), 0.5 * (hi - lo).norm(), obstacles)) return true;
   for (int k = 1; k < n; ++k)
-    if (obstacleFunctionAlongStep(points[k - 1], points[k], obstacles) <= kOutside) {
+    if (obstacleFunctionAlongStep(points[k - 1], points[k], obstacles) <= kObstacleOutside) {
       if (entered) *entered = k - 1;
       return false;
     }
@@ -66,7 +65,7 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
       const TurnRange range = turnRange(dt, ac, rate);
       const double turn = side > 0 ? range.hi_rad : side < 0 ? range.lo_rad : std::clamp(0.0, range.lo_rad, range.hi_rad);
       const AircraftState next = flyStep(s, turn, levelOffClimb(s, dt, ac), dt, ac);
-      clear = obstacleFunctionAlongStep(s.position, next.position, obstacles) > kOutside;
+      clear = obstacleFunctionAlongStep(s.position, next.position, obstacles) > kObstacleOutside;
       s = next;
       rate = turn / dt;
     }
@@ -77,14 +76,15 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
 
 namespace {
 
-/// A candidate step's rank — 3: outside, with an obstacle escape and terrain clearance; 2: outside
+/// A candidate step's rank — 3: outside, with an obstacle escape and a terrain escape that keeps out of the
+/// obstacles too; 2: outside
 /// with an obstacle escape; 1: outside; 0: inside — and its score within the rank (closeness to
 /// the corrected step; inside: the largest F).
 std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, double turn,
                                      const AircraftState& corrected, const std::vector<ThreatSample>& obstacles,
                                      double dt, const AircraftConfig& ac, const Terrain* terrain) {
   const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
-  if (f <= kOutside) return {0, f};
+  if (f <= kObstacleOutside) return {0, f};
   const double closeness = -(next.position - corrected.position).norm();
   if (!escapeAvoidsObstacles(next, obstacles, dt, ac, turn / dt)) return {1, closeness};
   // a terrain escape: the straight one, or with turning_escape a turning one from the step's bank
@@ -102,7 +102,7 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
                                const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
   if (obstacles.empty()) return {corrected, false};
   const double corrected_rate = wrapAngle(corrected.track_rad - from.track_rad) / dt;
-  if (obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kOutside &&
+  if (obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kObstacleOutside &&
       escapeAvoidsObstacles(corrected, obstacles, dt, ac, corrected_rate))
     return {corrected, false};
   // the turns of this step: within the turn-rate limit and the roll rate from the last step's bank
