@@ -420,7 +420,12 @@ void bindScenarios(py::module_& m) {
              s.corridor.clear();
              return s;
            }, py::arg("on") = true, "The same scenario flying (or not) the corridor through the known sites' coverage.")
-      .def("known_site_corridor", [](const Scenario& s) { return knownSiteCorridor(s, knownCoverages(s.terrain, s.radar_sites)); }, "The corridor a flight of this scenario with site_corridor plans at take-off (empty without known sites).")
+      .def("known_site_corridor", [](const Scenario& s) { return knownSiteCorridor(s, knownCoverages(s.terrain, s.radar_sites), corridorConfigOf(s)); }, "The corridor a flight of this scenario with site_corridor plans at take-off (empty without known sites).")
+      .def("with_settings", [](Scenario s, const py::dict& settings) {
+             s = bindings::configFromKeywords(scenarioSettings(), settings, "scenario", kScenarioAliases, s);
+             s.corridor.clear();
+             return s;
+           }, py::arg("settings"), "The same scenario with these settings (scenario_settings() names) changed.")
       .def("with_radar_sites", [](Scenario s, const std::vector<RadarSite>& sites) {
              s.radar_sites = sites;
              s.validate();

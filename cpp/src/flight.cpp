@@ -76,7 +76,8 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   site_known_.resize(scenario_.radar_sites.size());
   for (std::size_t k = 0; k < site_known_.size(); ++k) site_known_[k] = scenario_.radar_sites[k].known;
   if (scenario_.site_corridor && scenario_.corridor.empty())
-    scenario_.corridor = knownSiteCorridor(scenario_, knownCoverages(scenario_.terrain, scenario_.radar_sites));
+    scenario_.corridor = knownSiteCorridor(scenario_, knownCoverages(scenario_.terrain, scenario_.radar_sites),
+                                           corridorConfigOf(scenario_));
   threats_now_.resize(K);
   threats_before_.resize(K);  // swapped with threats_now_ every step: both hold K entries
   sampleThreats();

@@ -76,6 +76,11 @@ void Scenario::validate() const {
   detail::requireRange(initial_turn_rate_rad_s, -M_PI, M_PI, "initial turn rate (rad/s)");
   detail::requireRange(start_time_s, -1e9, 1e9, "start time (s)");
   detail::requireRange(terrain_margin_m, 0.0, 2000.0, "terrain margin (m)");
+  detail::requireRange(corridor_lookahead_m, 100.0, 50000.0, "corridor look-ahead (m)");
+  detail::requireRange(corridor_clearance_m, 0.0, 5000.0, "corridor clearance (m)");
+  detail::requireRange(corridor_length_factor, 1.0, 2.0, "corridor length factor");
+  if (corridor_threat_rule > 1)
+    throw std::invalid_argument("corridor_threat_rule must be 0 or 1, got " + std::to_string(corridor_threat_rule));
   detail::requireRange(nav_horizontal_sigma_m, 0.0, 1000.0, "navigation error, horizontal RMS (m)");
   detail::requireRange(nav_vertical_sigma_m, 0.0, 1000.0, "navigation error, vertical RMS (m)");
   detail::requireRange(nav_correlation_s, 1.0, 1e5, "navigation error correlation time (s)");
@@ -120,6 +125,15 @@ const SettingTable<Scenario>& scenarioSettings() {
                      "straight-line time to the goal)", [](C& c) -> std::size_t& { return c.max_steps; }),
       st::boolean<C>("site_corridor", "fly the corridor through the known radar sites' coverage, planned at take-off "
                      "(docs/model.md 2.4)", [](C& c) -> bool& { return c.site_corridor; }),
+      st::real<C>("corridor_lookahead_m", "m", 100.0, 50000.0, "the field aims this far ahead along the corridor",
+                  [](C& c) -> double& { return c.corridor_lookahead_m; }),
+      st::real<C>("corridor_clearance_m", "m", 0.0, 5000.0, "the height above the ground the corridor's exposure is judged at",
+                  [](C& c) -> double& { return c.corridor_clearance_m; }),
+      st::real<C>("corridor_length_factor", "", 1.0, 2.0, "the corridor is no longer than this x the start-goal line",
+                  [](C& c) -> double& { return c.corridor_length_factor; }),
+      st::integer<C>("corridor_threat_rule", "", 0, 1, "near a threat the field aims at the goal: 0 a threat near the "
+                     "aircraft, 1 a threat between the aircraft and the corridor's point",
+                     [](C& c) -> std::size_t& { return c.corridor_threat_rule; }),
       st::real<C>("wind_east_m_s", "m/s", -100.0, 100.0, "the steady wind toward the east (local frame x; docs/model.md 4.4)",
                   [](C& c) -> double& { return c.wind_east_m_s; }),
       st::real<C>("wind_north_m_s", "m/s", -100.0, 100.0, "the steady wind toward the north (local frame y)",

@@ -87,7 +87,21 @@ std::vector<std::size_t> leastExposedTrack(const CorridorGrid& g, std::size_t ma
   return track;
 }
 
+/// Whether the segment a-b comes within `radius` of `centre` (the plane).
+bool segmentPassesNear(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& centre, double radius) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = std::clamp((centre - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+  return (a + t * ab - centre).squaredNorm() < radius * radius;
+}
+
 }  // namespace
+
+SiteCorridorConfig corridorConfigOf(const Scenario& scenario) {
+  SiteCorridorConfig c;
+  c.clearance_m = scenario.corridor_clearance_m;
+  c.max_length_factor = scenario.corridor_length_factor;
+  return c;
+}
 
 std::vector<Eigen::Vector3d> knownSiteCorridor(const Scenario& scenario,
                                                const std::vector<std::shared_ptr<const RadarCoverage>>& known,
@@ -126,10 +140,11 @@ std::vector<Eigen::Vector3d> knownSiteCorridor(const Scenario& scenario,
 Eigen::Vector3d fieldAttractor(const Scenario& s, const Eigen::Vector3d& p, const std::vector<ThreatSample>& threats) {
   const std::vector<Eigen::Vector3d>& c = s.corridor;
   if (c.size() < 2) return s.goal;
-  for (const ThreatSample& th : threats) {
-    const double reach = std::max(th.semi_axes.x(), th.semi_axes.y()) + s.corridor_lookahead_m + 1000.0;
-    if ((th.center - p).head<2>().squaredNorm() < reach * reach) return s.goal;
-  }
+  if (s.corridor_threat_rule == 0)
+    for (const ThreatSample& th : threats) {
+      const double reach = std::max(th.semi_axes.x(), th.semi_axes.y()) + s.corridor_lookahead_m + 1000.0;
+      if ((th.center - p).head<2>().squaredNorm() < reach * reach) return s.goal;
+    }
   const Eigen::Vector2d d = s.goal.head<2>() - s.start.head<2>();
   const double length = d.norm();
   const double station_m = (c[1] - c[0]).head<2>().dot(d / std::max(length, 1e-9));  // the offsets are across
@@ -139,6 +154,10 @@ Eigen::Vector3d fieldAttractor(const Scenario& s, const Eigen::Vector3d& p, cons
   const auto i = static_cast<std::size_t>(std::clamp(std::ceil(std::max(ahead, 0.0) / station_m), 0.0,
                                                      static_cast<double>(c.size() - 1)));
   const Eigen::Vector2d target = c[i].head<2>();
+  if (s.corridor_threat_rule == 1)
+    for (const ThreatSample& th : threats)
+      if (segmentPassesNear(p.head<2>(), target, th.center.head<2>(), std::max(th.semi_axes.x(), th.semi_axes.y()) + 1000.0))
+        return s.goal;
   const double to_goal = std::max((s.goal.head<2>() - p.head<2>()).norm(), 1e-9);
   const double z = p.z() + (s.goal.z() - p.z()) * std::min(1.0, (target - p.head<2>()).norm() / to_goal);
   return {target.x(), target.y(), z};

@@ -54,6 +54,8 @@ def as_field(field: FieldConfig | str | None) -> FieldConfig:
     raise TypeError(f"field must be a ground-field name or an rfppo.FieldConfig, got {type(field).__name__}")
 
 
+# The corridor through the known radar sites (docs/model.md 2.4): kept in the scenario file.
+CORRIDOR_SETTINGS = ("corridor_lookahead_m", "corridor_clearance_m", "corridor_length_factor", "corridor_threat_rule")
 _FIELD_SETTINGS = tuple(setting["name"] for setting in _core.field_settings())  # from C++ (fluidFieldSettings)
 # The scenario file (rfppo-scenario/1) keeps the names the settings had before they carried their unit.
 _FIELD_FILE_NAMES = {setting["name"]: setting["earlier_name"] or setting["name"] for setting in _core.field_settings()}
@@ -202,6 +204,12 @@ class Scenario(FlightConditions):
         planned at take-off (docs/model.md 2.4; :meth:`known_site_corridor` shows it)."""
         return self._wrap(self._native.with_site_corridor(bool(on)), self.terrain)
 
+    def with_settings(self, **settings: Any) -> Scenario:
+        """The same scenario with these settings changed (names as ``_core.scenario_settings()``
+        gives them, e.g. ``corridor_lookahead_m=1500.0``); an unknown name or a value out of range
+        raises ValueError naming it."""
+        return self._wrap(self._native.with_settings(settings), self.terrain)
+
     def known_site_corridor(self) -> np.ndarray:
         """The corridor (points, 3) a flight with ``site_corridor`` plans at take-off; empty without known sites."""
         return np.asarray(self._native.known_site_corridor(), dtype=np.float64).reshape(-1, 3)
@@ -267,6 +275,7 @@ class Scenario(FlightConditions):
             "dt": self.dt_s, "sensor_range": self.sensor_range_m, "dropout": self.dropout,
             "goal_radius": self.goal_radius_m, "band": list(self.band_m), "max_steps": self.max_steps,
             "seed": self.seed, "site_corridor": self.site_corridor,
+            "corridor": {name: getattr(self._native, name) for name in CORRIDOR_SETTINGS},
             "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed_m_s, "max_bank_deg": a.max_bank_deg,
                          "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
                          "max_load_factor": a.max_load_factor, "min_load_factor": a.min_load_factor,
@@ -307,6 +316,11 @@ class Scenario(FlightConditions):
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)),
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
+            corridor = data.get("corridor", {})
+            if not isinstance(corridor, dict) or set(corridor) - set(CORRIDOR_SETTINGS):
+                raise ValueError(f"the scenario's corridor must be a mapping of {', '.join(CORRIDOR_SETTINGS)}, "
+                                 f"got {corridor!r}")
+            scenario = scenario.with_settings(**corridor) if corridor else scenario
             scenario = conditions_from_dict(scenario, data)
             return scenario
         except KeyError as err:

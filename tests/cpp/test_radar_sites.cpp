@@ -300,3 +300,24 @@ TEST(SiteCorridor, BendsOutOfAKnownSitesRangeWithinTheLengthBudget) {
   FlightSimulator sim(s, false);
   EXPECT_TRUE(sim.scenario().corridor.empty());
 }
+
+TEST(SiteCorridor, TheFieldLeavesTheCorridorOnlyForAThreatInTheWay) {
+  // A corridor bent 6 km south of a 100 km route (hand-made), the aircraft on it at x = -20 km.
+  Scenario s = flatRoute(50000.0);
+  for (int i = 0; i <= 100; ++i) s.corridor.emplace_back(-50000.0 + 1000.0 * i, i > 5 && i < 95 ? -6000.0 : 0.0, 500.0);
+  const Eigen::Vector3d p(-20000.0, -6000.0, 500.0);
+  const Eigen::Vector3d on_corridor = fieldAttractor(s, p);
+  ASSERT_NEAR(on_corridor.y(), -6000.0, 1e-9);
+  ThreatSample threat;
+  threat.semi_axes = {3000.0, 3000.0, 3000.0};
+  // Beside the aircraft, 5 km north: near it, but not between it and the point 1.5 km ahead.
+  threat.center = {-20000.0, -1000.0, 500.0};
+  s.corridor_threat_rule = 1;
+  EXPECT_EQ(fieldAttractor(s, p, {threat}), on_corridor);
+  s.corridor_threat_rule = 0;  // the earlier rule: any threat this near sends the field to the goal
+  EXPECT_EQ(fieldAttractor(s, p, {threat}), s.goal);
+  // Ahead on the corridor: in the way under either rule.
+  threat.center = {-19000.0, -6500.0, 500.0};
+  s.corridor_threat_rule = 1;
+  EXPECT_EQ(fieldAttractor(s, p, {threat}), s.goal);
+}

@@ -213,3 +213,24 @@ def test_rfppo_plan_with_only_unknown_sites_flies_as_without_them(tmp_path, pyre
     summary = json.loads(with_sites.stdout)
     assert summary["policy"].endswith("/policy.safetensors") and summary["radars"]["known_sites"] == 0
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+def test_the_corridor_settings_round_trip_refuse_bad_values_and_a_larger_budget_is_never_more_exposed():
+    scenario = rfppo.Scenario.paper(900_101, radar_sites=6)
+    changed = scenario.with_settings(corridor_lookahead_m=2000.0, corridor_length_factor=1.05, corridor_threat_rule=0)
+    back = rfppo.Scenario.from_json(changed.to_json())
+    assert back.to_dict()["corridor"] == {"corridor_lookahead_m": 2000.0, "corridor_clearance_m": 500.0,
+                                          "corridor_length_factor": 1.05, "corridor_threat_rule": 0}
+    for bad, name in [({"corridor_lookahead_m": -1.0}, "look-ahead"), ({"corridor_length_factor": float("nan")},
+                      "length factor"), ({"corridor_threat_rule": 2}, "corridor_threat_rule"), ({"corridr": 1.0}, "corridr")]:
+        with pytest.raises(ValueError, match=name):
+            scenario.with_settings(**bad)
+    # The corridor within each budget: no longer than it, and a larger budget never sees more of it.
+    terrain, line = scenario.terrain, np.linalg.norm(scenario.goal[:2] - scenario.start[:2])
+    seen = []
+    for factor in (1.02, 1.10, 1.15):
+        c = scenario.with_settings(corridor_length_factor=factor).known_site_corridor()
+        assert np.sum(np.linalg.norm(np.diff(c[:, :2], axis=0), axis=1)) <= factor * line + 1.0
+        points = np.column_stack([c[:, :2], terrain.height(c[:, 0], c[:, 1]) + 500.0])
+        seen.append(int(np.count_nonzero(scenario.radar_sites_seeing(points, known_only=True))))
+    assert seen[0] >= seen[1] >= seen[2] and seen[0] > seen[2], seen

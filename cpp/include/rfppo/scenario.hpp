@@ -47,7 +47,12 @@ struct Scenario {
   /// the flight plans it at take-off into `corridor`, and the field's nominal flow aims
   /// corridor_lookahead_m ahead along it (fieldAttractor) instead of at the goal.
   bool site_corridor = false;
-  double corridor_lookahead_m = 2500.0;
+  double corridor_lookahead_m = 1500.0;
+  double corridor_clearance_m = 500.0;  ///< the height above the ground the corridor's exposure is judged at
+  double corridor_length_factor = 1.15;  ///< the corridor is no longer than this x the start-goal line
+  /// Near a threat the field aims at the goal again: 0 when a threat is near the aircraft, 1 only
+  /// when a threat stands between the aircraft and the corridor's point (docs/model.md 2.4).
+  std::size_t corridor_threat_rule = 1;
   std::vector<Eigen::Vector3d> corridor;
   AircraftConfig aircraft;
   FluidFieldConfig field;

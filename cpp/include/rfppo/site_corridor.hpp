@@ -23,6 +23,9 @@ struct SiteCorridorConfig {
   double lookahead_m = 4000.0;    ///< the field aims this far ahead along it
 };
 
+/// The corridor's settings a scenario asks for (its corridor_clearance_m; the rest the defaults).
+SiteCorridorConfig corridorConfigOf(const Scenario& scenario);
+
 /// The least exposed track from start to goal through stations across the start-goal line
 /// (offsets within the ellipse of tracks no longer than max_length_factor x the line, on the
 /// map, turning at most 45 degrees per station), exposed where a known site's coverage sees the
