@@ -44,6 +44,10 @@ CorridorGrid exposureGrid(const Scenario& s, const std::vector<std::shared_ptr<c
       if (std::abs(static_cast<double>(o) - static_cast<double>(m)) * c.offset_m > width + 1e-6) continue;
       const Eigen::Vector2d xy = g.point(i, o, c.station_m, c.offset_m);
       if (!t.contains(xy.x(), xy.y())) continue;
+      const double e = c.edge_margin_m;  // off the straight line, stations keep away from the map's edge
+      if (o != m && !(t.contains(xy.x() - e, xy.y()) && t.contains(xy.x() + e, xy.y()) && t.contains(xy.x(), xy.y() - e) &&
+                      t.contains(xy.x(), xy.y() + e)))
+        continue;
       const Eigen::Vector3d p(xy.x(), xy.y(), t.heightClamped(xy.x(), xy.y()) + c.clearance_m);
       g.seen[i * g.offsets + o] = std::any_of(known.begin(), known.end(), [&](const auto& k) { return k->sees(p); });
     }

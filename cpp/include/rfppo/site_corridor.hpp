@@ -21,6 +21,9 @@ struct SiteCorridorConfig {
   double max_length_factor = 1.10;  ///< the corridor is no longer than this x the straight line
   double clearance_m = 450.0;     ///< the height above the ground its exposure is judged at
   double lookahead_m = 4000.0;    ///< the field aims this far ahead along it
+  /// Off the straight line, a station is this far inside the map's edge at least (the field's
+  /// avoidance turns outward from a corridor along it: 3 of 100 Atacama-coast flights left the map).
+  double edge_margin_m = 5000.0;
 };
 
 /// The corridor's settings a scenario asks for (its corridor_clearance_m; the rest the defaults).

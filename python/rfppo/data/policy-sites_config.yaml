@@ -19,7 +19,7 @@ smooth_weight: 0.0
 hard_replay_probability: 0.0
 hard_replay_capacity: 1000
 init_log_std: -1.5
-init_from: runs/sites1/best.policy.safetensors
+init_from: /tmp/snapsites6/rfppo/data/policy.safetensors
 norm_obs: true
 obs_clip: 10.0
 reward_scale: 1.0
@@ -27,33 +27,34 @@ key_points: true
 key_point_iterations: 2000
 terrain: null
 env_config:
-  ground_field: look-ahead
   progress_weight: 0.0
   progress_gain: 100.0
   step_cost: 0.1
-  track_turn_weight: 40.0
-  climb_turn_weight: 5.0
+  turn_weight: 40.0
   w_h: 0.0
-  band_weight: 0.3
-  in_band_weight: 0.05
-  exposure_weight: 0.1
-  threat_on_volume: true
   w_p: 0.1
   w_o: 4.0
   goal_reward: 100.0
   crash_reward: -300.0
-  safety_filter: true
-  safety_margin_m: 700.0
-  shield_weight: 2.0
-  foresight_observation: true
   action_rho: 2.0
   action_sigma: 2.0
   action_theta: 0.0
-  radar_sites: 6
+  band_weight: 0.3
+  climb_turn_weight: 5.0
+  exposure_weight: 0.1
+  foresight_observation: true
+  ground_field: look-ahead
+  in_band_weight: 0.05
   radar_site_known_probability: 0.8
-  site_observation: true
-  site_exposure_weight: 1.0
+  radar_sites: 6
+  safety_filter: true
+  safety_margin_m: 700.0
+  shield_weight: 2.0
   site_corridor: true
+  site_exposure_weight: 0.5
+  site_observation: true
+  threat_on_volume: true
+  track_turn_weight: 40.0
 eval_env_config:
   safety_filter: false
 eval_every: 40

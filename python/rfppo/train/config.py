@@ -210,14 +210,14 @@ def _transport_recipe(aircraft: str, total_steps: int) -> dict[str, Any]:
 # Known radar sites (docs/model.md 2.3, 2.4, 6.10): the terrain-following recipe fine-tuned from the shipped policy
 # on scenarios with six radar sites near the route (each known before take-off with probability 0.8), the site
 # observation added (with zero weights at first: the policy starts as shipped), the depth in the known sites'
-# coverage charged, and every flight on the corridor through their coverage. The shipped policy-sites file was
-# trained in two stages (data/README.md); this is the second stage's settings in one run from the paper policy.
+# coverage charged, and every flight on the corridor through their coverage (its settings the scenario's defaults,
+# docs/model.md 2.4). The shipped policy-sites file is this recipe's run (data/README.md).
 def _sites_recipe() -> dict[str, Any]:
     from rfppo.policy import shipped_policy_path
 
     return {**PRESETS["terrain-following"], "total_steps": 4_000_000, "init_from": str(shipped_policy_path("paper")),
             "env_config": {**PRESETS["terrain-following"]["env_config"], "radar_sites": 6,
-                           "radar_site_known_probability": 0.8, "site_observation": True, "site_exposure_weight": 1.0,
+                           "radar_site_known_probability": 0.8, "site_observation": True, "site_exposure_weight": 0.5,
                            "site_corridor": True}}
 
 
