@@ -205,9 +205,7 @@ class Scenario(FlightConditions):
         return self._wrap(self._native.with_site_corridor(bool(on)), self.terrain)
 
     def with_settings(self, **settings: Any) -> Scenario:
-        """The same scenario with these settings changed (names as ``_core.scenario_settings()``
-        gives them, e.g. ``corridor_lookahead_m=1500.0``); an unknown name or a value out of range
-        raises ValueError naming it."""
+        """The same scenario with these ``_core.scenario_settings()`` changed (ValueError naming a bad one)."""
         return self._wrap(self._native.with_settings(settings), self.terrain)
 
     def known_site_corridor(self) -> np.ndarray:
@@ -316,11 +314,7 @@ class Scenario(FlightConditions):
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)),
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
-            corridor = data.get("corridor", {})
-            if not isinstance(corridor, dict) or set(corridor) - set(CORRIDOR_SETTINGS):
-                raise ValueError(f"the scenario's corridor must be a mapping of {', '.join(CORRIDOR_SETTINGS)}, "
-                                 f"got {corridor!r}")
-            scenario = scenario.with_settings(**corridor) if corridor else scenario
+            scenario = _with_corridor_settings(scenario, data.get("corridor", {}))
             scenario = conditions_from_dict(scenario, data)
             return scenario
         except KeyError as err:
@@ -338,6 +332,13 @@ class Scenario(FlightConditions):
         except ValueError as err:  # JSONDecodeError, an integer of too many digits
             raise ValueError(f"scenario is not valid JSON: {err}") from None
         return cls.from_dict(data, terrain)
+
+
+def _with_corridor_settings(scenario: Scenario, corridor: Any) -> Scenario:
+    """The scenario file's corridor settings (CORRIDOR_SETTINGS) applied, checked."""
+    if not isinstance(corridor, dict) or set(corridor) - set(CORRIDOR_SETTINGS):
+        raise ValueError(f"the scenario's corridor must be a mapping of {', '.join(CORRIDOR_SETTINGS)}, got {corridor!r}")
+    return scenario.with_settings(**corridor) if corridor else scenario
 
 
 def _flag(v: Any, name: str) -> bool:
