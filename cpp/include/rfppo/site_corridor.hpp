@@ -26,7 +26,8 @@ struct SiteCorridorConfig {
   double edge_margin_m = 5000.0;
 };
 
-/// The corridor's settings a scenario asks for (its corridor_clearance_m; the rest the defaults).
+/// The corridor's settings a scenario asks for (its corridor_clearance_m and corridor_length_factor;
+/// the rest the defaults).
 SiteCorridorConfig corridorConfigOf(const Scenario& scenario);
 
 /// The least exposed track from start to goal through stations across the start-goal line
@@ -40,10 +41,12 @@ std::vector<Eigen::Vector3d> knownSiteCorridor(const Scenario& scenario,
                                                const SiteCorridorConfig& config = {});
 
 /// Where the field's nominal flow aims from `p`: the goal, or with a corridor the corridor's
-/// point lookahead_m past the station `p` is at (the goal from the last stations on), its
-/// altitude on the straight slope from p to the goal. Near a threat the field flies (`threats`:
-/// its horizontal semi-axis + the look-ahead + 1 km from p), the goal: a near attractor beside or
-/// behind a threat would pull the flow into it (the field's avoidance is made for a far goal).
+/// point corridor_lookahead_m past the station `p` is at (the goal from the last stations on), its
+/// altitude on the straight slope from p to the goal. The goal again near a threat the field flies
+/// (`threats`), a near attractor beside or behind a threat pulling the flow into it (the field's
+/// avoidance is made for a far goal): under corridor_threat_rule 1 when the segment from p to that
+/// point passes within the threat's horizontal semi-axis + 1 km, under 0 when the threat is within
+/// its semi-axis + the look-ahead + 1 km of p.
 Eigen::Vector3d fieldAttractor(const Scenario& scenario, const Eigen::Vector3d& p,
                                const std::vector<ThreatSample>& threats = {});
 
