@@ -19,7 +19,7 @@ smooth_weight: 2.0
 hard_replay_probability: 0.0
 hard_replay_capacity: 1000
 init_log_std: -1.5
-init_from: /tmp/c130_e5best.safetensors
+init_from: /tmp/c130_shipped.safetensors
 norm_obs: true
 obs_clip: 10.0
 reward_scale: 1.0
@@ -27,21 +27,22 @@ key_points: true
 key_point_iterations: 2000
 terrain: null
 env_config:
-  ground_field: look-ahead
   progress_weight: 0.0
   progress_gain: 100.0
   step_cost: 0.1
-  track_turn_weight: 400.0
-  climb_turn_weight: 600.0
+  turn_weight: 40.0
   w_h: 0.0
-  band_weight: 1.0
-  in_band_weight: 0.3
-  exposure_weight: 0.1
-  threat_on_volume: true
   w_p: 0.1
   w_o: 4.0
   goal_reward: 100.0
   crash_reward: -300.0
+  ground_field: look-ahead
+  track_turn_weight: 400.0
+  climb_turn_weight: 900.0
+  band_weight: 1.0
+  in_band_weight: 0.3
+  exposure_weight: 0.1
+  threat_on_volume: true
   safety_filter: true
   safety_margin_m: 700.0
   shield_weight: 2.0
