@@ -76,10 +76,9 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
 
 namespace {
 
-/// A candidate step's rank — 3: outside, with an obstacle escape and a terrain escape that keeps out of the
-/// obstacles too; 2: outside
-/// with an obstacle escape; 1: outside; 0: inside — and its score within the rank (closeness to
-/// the corrected step; inside: the largest F).
+/// A candidate step's rank — 3: outside, with an obstacle escape and a terrain escape that keeps
+/// out of the obstacles too; 2: outside with an obstacle escape; 1: outside; 0: inside — and its
+/// score within the rank (closeness to the corrected step; inside: the largest F).
 std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, double turn,
                                      const AircraftState& corrected, const std::vector<ThreatSample>& obstacles,
                                      double dt, const AircraftConfig& ac, const Terrain* terrain) {

@@ -18,9 +18,8 @@ struct Scenario;
 struct SiteCorridorConfig {
   double station_m = 1000.0;      ///< stations along the start-goal line
   double offset_m = 500.0;        ///< lateral offsets at a station
-  double max_length_factor = 1.10;  ///< the corridor is no longer than this x the straight line
-  double clearance_m = 450.0;     ///< the height above the ground its exposure is judged at
-  double lookahead_m = 4000.0;    ///< the field aims this far ahead along it
+  double max_length_factor = 1.15;  ///< the corridor is no longer than this x the straight line
+  double clearance_m = 500.0;     ///< the height above the ground its exposure is judged at
   /// Off the straight line, a station is this far inside the map's edge at least (the field's
   /// avoidance turns outward from a corridor along it: 3 of 100 Atacama-coast flights left the map).
   double edge_margin_m = 5000.0;
