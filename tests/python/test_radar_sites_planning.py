@@ -234,3 +234,16 @@ def test_the_corridor_settings_round_trip_refuse_bad_values_and_a_larger_budget_
         points = np.column_stack([c[:, :2], terrain.height(c[:, 0], c[:, 1]) + 500.0])
         seen.append(int(np.count_nonzero(scenario.radar_sites_seeing(points, known_only=True))))
     assert seen[0] >= seen[1] >= seen[2] and seen[0] > seen[2], seen
+
+
+@pytest.mark.parametrize("corridor, message", [
+    ("wide", "corridor must be a mapping"),
+    ({"corridor_lookahead_m": 1500.0, "budget": 2.0}, "corridor must be a mapping"),
+    ({"corridor_length_factor": 9.0}, "length factor"),
+    ({"corridor_lookahead_m": "far"}, "corridor_lookahead_m"),
+])
+def test_a_scenario_file_with_a_bad_corridor_is_refused_naming_it(corridor, message):
+    data = rfppo.Scenario.paper(900_101, radar_sites=6).to_dict()
+    data["corridor"] = corridor
+    with pytest.raises(ValueError, match=message):
+        rfppo.Scenario.from_dict(json.loads(json.dumps(data)))
