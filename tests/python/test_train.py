@@ -578,6 +578,35 @@ def test_init_from_fine_tunes_the_checkpoints_networks_with_a_fresh_optimiser(tm
         train.make_config("shaped", init_from=3)
 
 
+def test_init_zero_action_head_starts_at_the_action_maps_centre_with_the_features_and_critic(tmp_path):
+    """init_zero_action_head: the actor's output layer is zero (its mean action 0 = the action map's
+    centre for any observation), every other layer, the log std and the critic are init_from's;
+    without init_from, or not a bool, it is refused by name."""
+    import torch
+
+    first = _rfppo_run(tmp_path, "first", updates=1, checkpoint_every=1)
+    first.train(progress=False)
+    for source in (tmp_path / "first", tmp_path / "first" / "checkpoint.policy.safetensors"):
+        tuned = _rfppo_run(tmp_path, "tuned", updates=1, init_from=str(source), init_zero_action_head=True)
+        mine, theirs = tuned.nets.actor_state_dict(), first.nets.actor_state_dict()
+        head = max(int(k.split(".")[1]) for k in mine if k.startswith("body."))
+        for key, value in mine.items():
+            if key.startswith(f"body.{head}."):
+                assert not torch.any(value) and torch.any(theirs[key]), key
+            else:
+                assert torch.equal(value, theirs[key]), key
+        if source.is_dir():  # a checkpoint holds the critic
+            for key, value in tuned.nets.critic_state_dict().items():
+                assert torch.equal(value, first.nets.critic_state_dict()[key]), key
+        mean, _ = tuned.nets.forward(torch.randn(5, tuned.obs_dim))
+        assert torch.equal(mean, torch.zeros_like(mean))
+        assert not torch.equal(first.nets.forward(torch.randn(5, tuned.obs_dim))[0], torch.zeros_like(mean))
+    with pytest.raises(ValueError, match="init_zero_action_head .*needs init_from"):
+        train.make_config("shaped", init_zero_action_head=True)
+    with pytest.raises(ValueError, match="init_zero_action_head must be true or false"):
+        train.make_config("shaped", init_from="x", init_zero_action_head="yes")
+
+
 def test_init_from_a_policy_file_takes_its_actor_and_statistics_and_keeps_a_fresh_critic(tmp_path):
     """The curriculum of issue 30: a transport run fine-tuned from the paper preset's policy file
     (which holds no critic)."""

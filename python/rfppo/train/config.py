@@ -58,6 +58,9 @@ class TrainConfig:
     # fine-tuning: start from the actor, critic and observation statistics of this checkpoint (a
     # file or a run folder), with a fresh optimiser, counters and curve (docs/model.md 8)
     init_from: str | None = None
+    # with init_from: zero the actor's output layer, so that the policy starts flying the action
+    # map's centre with init_from's features and critic (a new action map; docs/model.md 6.9)
+    init_zero_action_head: bool = False
     norm_obs: bool = True
     obs_clip: float = 10.0
     reward_scale: float = 1.0          # rewards are multiplied by this before learning
@@ -107,6 +110,10 @@ class TrainConfig:
         self._check_experiments()
         if self.init_from is not None and not isinstance(self.init_from, str):
             raise ValueError(f"init_from must be the path of a checkpoint or run folder, got {self.init_from!r}")
+        if not isinstance(self.init_zero_action_head, bool):
+            raise ValueError(f"init_zero_action_head must be true or false, got {self.init_zero_action_head!r}")
+        if self.init_zero_action_head and self.init_from is None:
+            raise ValueError("init_zero_action_head zeroes the output layer of init_from's actor: it needs init_from")
         if self.seed < 0 or self.eval_every < 0 or self.checkpoint_every < 0 or self.eval_episodes < 0:
             raise ValueError("seed, eval_every, checkpoint_every and eval_episodes must be >= 0")
 

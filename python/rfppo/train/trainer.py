@@ -221,6 +221,8 @@ class Trainer:
         if "critic" not in p:
             p = {**p, "critic": self.nets.critic_state_dict()}
         p = self._widened_for_site_observation(p, source)
+        if self.cfg.init_zero_action_head:
+            p = {**p, "actor": _zero_action_head(p["actor"])}
         try:
             self._load_networks(p, optimizer=False)
         except ValueError as err:
@@ -276,6 +278,14 @@ class Trainer:
         # exactly as if never stopped), else the envs start afresh (checkpoints converted from /2).
         with checkpoint_field("env_state"):
             self._resume_obs = env_state.restore(self.envs, p["env_state"]) if p.get("env_state") else None
+
+
+def _zero_action_head(actor: dict[str, Any]) -> dict[str, Any]:
+    """The actor with its output layer (the highest-numbered layer of its body) all zero: its mean
+    action is 0 for every observation, its features and log std kept."""
+    last = max(int(k.split(".")[1]) for k in actor if k.startswith("body."))
+    head = (f"body.{last}.weight", f"body.{last}.bias")
+    return {k: np.zeros_like(np.asarray(v)) if k in head else v for k, v in actor.items()}
 
 
 def _starting_point(path: str) -> dict[str, Any]:
