@@ -102,6 +102,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                             "is taken over this (docs/model.md 3.2)", [](C& c) -> double& { return c.lookahead_slope_baseline_m; }));
     t.push_back(st::real<C>("lookahead_ground_gain", "", 0, 1e3, "look-ahead ground field: Eq 3's part times this",
                             [](C& c) -> double& { return c.lookahead_ground_gain; }));
+    t.push_back(st::real<C>("lookahead_climb_share", "", 1e-3, 1.0, "look-ahead ground field: the floor assumes this "
+                            "share of the climb-angle limit (docs/model.md 3.2)",
+                            [](C& c) -> double& { return c.lookahead_climb_share; }));
     t.push_back(st::real<C>("edge_margin_m", "m", 0, 1e6, "the field turns along the map's edge within this distance "
                             "of it (0: off; docs/model.md 3.3)", [](C& c) -> double& { return c.edge_margin_m; }));
     t.push_back(st::real<C>("sensor_range_m", "m", 0, 1e9, "threats are perceived within this range",
@@ -166,6 +169,7 @@ FluidFieldConfig trainedField(const EnvConfig& config, FluidFieldConfig field) {
   field.ground_field = parseGroundField(config.ground_field);
   field.lookahead_slope_baseline_m = config.lookahead_slope_baseline_m;
   field.lookahead_ground_gain = config.lookahead_ground_gain;
+  field.lookahead_climb_share = config.lookahead_climb_share;
   field.edge_margin_m = config.edge_margin_m;
   field.validate();
   return field;

@@ -274,6 +274,7 @@ def test_action_mapping_clips_and_centres(pyrenees):
     (dict(margin_scale_m=0.0), "'margin_scale_m' must lie in"),
     (dict(in_band_weight=-1.0), "'in_band_weight' must lie in"),
     (dict(lookahead_ground_gain=-2.0), "'lookahead_ground_gain' must lie in"),
+    (dict(lookahead_climb_share=1.5), "'lookahead_climb_share' must lie in"),
     (dict(lookahead_slope_baseline_m=0.5), "'lookahead_slope_baseline_m' must lie in"),
     (dict(not_a_setting=1), "unknown env config key\\(s\\): not_a_setting"),
     (dict(route_length_m=0.0), "'route_length_m' must lie in"),

@@ -282,8 +282,10 @@ def test_a_policy_flies_the_field_it_was_trained_in(pyrenees):
     paper = FieldConfig()
     assert (paper.ground_field, paper.lookahead_slope_baseline_m, paper.lookahead_ground_gain) == ("paper", 500.0, 1.0)
     trained = controller.trained_field(paper)
-    assert (trained.ground_field, trained.lookahead_slope_baseline_m, trained.lookahead_ground_gain) == \
-        ("look-ahead", 750.0, 2.0)
+    assert (trained.ground_field, trained.lookahead_slope_baseline_m, trained.lookahead_ground_gain,
+            trained.lookahead_climb_share) == ("look-ahead", 750.0, 2.0, 0.6)
+    steeper = rfppo.EnvConfig(lookahead_climb_share=0.9).to_native()  # an env's climb share reaches its field
+    assert rfppo._core.NativeEnvConfig(steeper).trained_field(paper).lookahead_climb_share == 0.9
     scenario = Scenario.paper(1_000_003, pyrenees)
     a = simulate(scenario, controller, max_steps=150)
     b = simulate(scenario.with_field(trained), controller, max_steps=150)

@@ -30,6 +30,8 @@ struct EnvConfig {
   /// FieldConfig defaults are 500 m and 1: these smoother ones were measured for the policy)
   double lookahead_slope_baseline_m = 750.0;
   double lookahead_ground_gain = 2.0;
+  /// The share of the climb-angle limit the look-ahead floor assumes (FluidFieldConfig's; 0.6 as IFDS's)
+  double lookahead_climb_share = 0.6;
   /// The map-edge deflection of the env's scenarios' field (FluidFieldConfig::edge_margin_m; 0: off)
   double edge_margin_m = 0.0;
   double sensor_range_m = 10000.0;
