@@ -59,7 +59,7 @@ class TrainConfig:
     # file or a run folder), with a fresh optimiser, counters and curve (docs/model.md 8)
     init_from: str | None = None
     # with init_from: zero the actor's output layer, so that the policy starts flying the action
-    # map's centre with init_from's features and critic (a new action map; docs/model.md 6.9)
+    # map's centre with init_from's features and critic (a new action map; docs/model.md 8)
     init_zero_action_head: bool = False
     norm_obs: bool = True
     obs_clip: float = 10.0
