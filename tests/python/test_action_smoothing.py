@@ -75,3 +75,15 @@ def test_the_c130_recipe_flies_the_low_pass_and_the_edge_guard_and_the_paper_rec
     shipped = rfppo.PolicyController.load(aircraft="medium-transport")
     assert shipped.policy.env_config["action_smoothing"] == 0.12
     assert shipped.safety_filter["map_edge_guard"] == 1
+
+
+def test_the_shipped_747_policy_flies_its_field_and_action_map_centred_on_ifds():
+    """The 747 class's file (data/README.md): the low-pass, the map-edge guard, an action map centred on IFDS's
+    parameters with a narrow beta, and a look-ahead floor at 0.9 of the climb limit — all from its env config, and
+    that field is the one it flies."""
+    shipped = rfppo.PolicyController.load(aircraft="large-transport")
+    env = shipped.policy.env_config
+    assert (env["action_smoothing"], shipped.safety_filter["map_edge_guard"]) == (0.2, 1)
+    assert (env["action_beta"], env["action_rho"], env["action_sigma"], env["action_theta"]) == tuple(rfppo.flight.PAPER_IFDS)
+    assert env["action_beta_log_span"] == pytest.approx(np.log(1.1))
+    assert shipped.trained_field(rfppo.FieldConfig()).lookahead_climb_share == 0.9

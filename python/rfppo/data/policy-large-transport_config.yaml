@@ -1,7 +1,7 @@
 env_id: rfppo/TFTA-v0
 num_envs: 32
 num_steps: 64
-total_steps: 2000000
+total_steps: 1500000
 seed: 0
 hidden: 64
 lr_actor: 0.0003
@@ -15,11 +15,12 @@ clip_coef: 0.2
 ent_coef: 0.0
 max_grad_norm: 0.5
 distill_weight: 0.0
-smooth_weight: 0.0
+smooth_weight: 1.0
 hard_replay_probability: 0.0
 hard_replay_capacity: 1000
 init_log_std: -1.5
-init_from: /work/main/python/rfppo/data/policy-large-transport.safetensors
+init_from: /tmp/b747_r3_last.safetensors
+init_zero_action_head: false
 norm_obs: true
 obs_clip: 10.0
 reward_scale: 1.0
@@ -37,20 +38,27 @@ env_config:
   goal_reward: 100.0
   crash_reward: -300.0
   ground_field: look-ahead
-  track_turn_weight: 40.0
-  climb_turn_weight: 5.0
-  band_weight: 0.3
-  in_band_weight: 0.05
+  track_turn_weight: 200.0
+  climb_turn_weight: 300.0
+  band_weight: 1.0
+  in_band_weight: 0.3
   exposure_weight: 0.0
   threat_on_volume: true
   safety_filter: true
   safety_margin_m: 700.0
   shield_weight: 2.0
   foresight_observation: true
-  action_rho: 2.0
-  action_sigma: 2.0
-  action_theta: 0.0
+  action_rho: 0.6
+  action_sigma: 0.8
+  action_theta: 1.1
+  action_rho_log_span: 1.0986122886681098
+  action_sigma_log_span: 1.0986122886681098
+  action_theta_span: 1.0
+  action_beta_log_span: 0.09531017980432493
+  lookahead_climb_share: 0.9
   aircraft: large-transport
+  action_smoothing: 0.2
+  safety_map_edge_guard: 1
   threat_set: air-defence
   site_turn_radius_m: 4920.274070295674
   sensor_range_m: 25000.0
