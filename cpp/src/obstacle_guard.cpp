@@ -76,22 +76,30 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
 
 namespace {
 
-/// A candidate step's rank — 3: outside, with an obstacle escape and a terrain escape that keeps
-/// out of the obstacles too; 2: outside with an obstacle escape; 1: outside; 0: inside — and its
-/// score within the rank (closeness to the corrected step; inside: the largest F).
+/// A candidate step's rank, terrain safety before obstacle safety — 6: outside, with an obstacle
+/// escape and a terrain escape that keeps out of the obstacles too; 5: outside, with an obstacle
+/// escape and a terrain escape; 4: outside with a terrain escape; 3: inside with a terrain escape;
+/// 2: outside with an obstacle escape; 1: outside; 0: inside — and its score within the rank
+/// (outside: closeness to the corrected step; inside: the largest F). A terrain escape: the step
+/// keeps min_clearance (with turning_escape; else clears the ground) and an escape from its end
+/// keeps it (the straight one, or with turning_escape a turning one from the step's bank).
 std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftState& next, double turn,
                                      const AircraftState& corrected, const std::vector<ThreatSample>& obstacles,
                                      double dt, const AircraftConfig& ac, const Terrain* terrain) {
   const double f = obstacleFunctionAlongStep(from.position, next.position, obstacles);
-  if (f <= kObstacleOutside) return {0, f};
-  const double closeness = -(next.position - corrected.position).norm();
-  if (!escapeAvoidsObstacles(next, obstacles, dt, ac, turn / dt)) return {1, closeness};
-  // a terrain escape: the straight one, or with turning_escape a turning one from the step's bank
+  const bool outside = f > kObstacleOutside;
+  const double bank = bankOfTurnRate(turn / dt, ac.cruise_speed_m_s);
+  const AltitudeLimits top = escapeLimits(next.position.z(), ac);
   const bool terrain_safe =
-      !terrain || (terrain->clears(from.position, next.position, 0.0) &&
-                   terrainEscapeAvailable(next, bankOfTurnRate(turn / dt, ac.cruise_speed_m_s), dt, ac, *terrain,
-                                          escapeLimits(next.position.z(), ac), &obstacles));
-  return {terrain_safe ? 3 : 2, closeness};
+      !terrain || (terrain->clears(from.position, next.position, ac.turning_escape ? ac.min_clearance_m : 0.0) &&
+                   terrainEscapeAvailable(next, bank, dt, ac, *terrain, top, nullptr));
+  if (!outside) return {terrain_safe ? 3 : 0, f};
+  const double closeness = -(next.position - corrected.position).norm();
+  const bool obstacle_escape = escapeAvoidsObstacles(next, obstacles, dt, ac, turn / dt);
+  if (!terrain_safe) return {obstacle_escape ? 2 : 1, closeness};
+  if (!obstacle_escape) return {4, closeness};
+  const bool joint = !terrain || terrainEscapeAvailable(next, bank, dt, ac, *terrain, top, &obstacles);
+  return {joint ? 6 : 5, closeness};
 }
 
 }  // namespace
@@ -100,9 +108,12 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
                                const std::vector<ThreatSample>& obstacles, double dt,
                                const AircraftConfig& ac, const Terrain* terrain, double previous_turn_rate) {
   if (obstacles.empty()) return {corrected, false};
-  const double corrected_rate = wrapAngle(corrected.track_rad - from.track_rad) / dt;
+  const double corrected_turn = wrapAngle(corrected.track_rad - from.track_rad);
   if (obstacleFunctionAlongStep(from.position, corrected.position, obstacles) > kObstacleOutside &&
-      escapeAvoidsObstacles(corrected, obstacles, dt, ac, corrected_rate))
+      escapeAvoidsObstacles(corrected, obstacles, dt, ac, corrected_turn / dt) &&
+      (!terrain || !ac.turning_escape ||
+       terrainEscapeAvailable(corrected, bankOfTurnRate(corrected_turn / dt, ac.cruise_speed_m_s), dt, ac, *terrain,
+                              escapeLimits(corrected.position.z(), ac), &obstacles)))
     return {corrected, false};
   // the turns of this step: within the turn-rate limit and the roll rate from the last step's bank
   const TurnRange turns = turnRange(dt, ac, previous_turn_rate);
@@ -125,12 +136,18 @@ GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& c
     double score = -std::numeric_limits<double>::infinity();
     AircraftState state;
   } best;
+  // the corrected step itself first: a turning_escape preset's step that lost the joint escape
+  // (terrain and obstacles) keeps it when no candidate has one either
+  const auto [corrected_rank, corrected_score] =
+      rankCandidate(from, corrected, corrected_turn, corrected, obstacles, dt, ac, terrain);
+  best = {corrected_rank, corrected_score, corrected};
   for (const auto& [turn, climb] : candidates) {
     const AircraftState next = flyStep(from, turn, climb, dt, ac);
     const auto [rank, score] = rankCandidate(from, next, turn, corrected, obstacles, dt, ac, terrain);
     if (rank > best.rank || (rank == best.rank && score > best.score)) best = {rank, score, next};
   }
-  return {best.state, true};
+  const bool changed = best.state.position != corrected.position || best.state.track_rad != corrected.track_rad;
+  return {best.state, changed};
 }
 
 }  // namespace rfppo

@@ -174,7 +174,7 @@ WallFlight flyIntoTheWallBeside(const std::vector<ThreatSample>& obstacles, bool
 TEST(TerrainEscape, TheEscapeKeptAlsoKeepsOutOfTheStaticObstacles) {
   // A static site's 900 m sphere where the left turn back from the wall flies. The rule keeping a
   // terrain-only escape turns left (the way the aircraft banks) toward the site; the obstacle
-  // guard turns it away from the site and into the wall (the flight measured on the C-130
+  // guard turned it away from the site and into the wall (the flight measured on the C-130
   // class's bundled-map suite, route 56, IFDS behind the filter). Keeping an escape that is both
   // turns right, and the guard never has to act.
   const std::vector<ThreatSample> site{{{2400.0, 1700.0, 1150.0}, Eigen::Vector3d::Zero(), {900, 900, 900}, {1, 1, 1}}};
@@ -183,9 +183,12 @@ TEST(TerrainEscape, TheEscapeKeptAlsoKeepsOutOfTheStaticObstacles) {
   EXPECT_GT(joint.smallest_f, kObstacleOutside);
   EXPECT_EQ(joint.first_turn, -1.0);
   EXPECT_EQ(joint.guard_steps, 0);
+  // A rule keeping a terrain-only escape leaves it to the guard, which turned it into the wall
+  // while it ranked obstacle escapes above terrain ones; terrain first, it keeps the clearance.
   const WallFlight alone = flyIntoTheWallBeside(site, false);
   EXPECT_GT(alone.guard_steps, 0);
-  EXPECT_LT(alone.lowest_clearance, 0.0);
+  EXPECT_GE(alone.lowest_clearance, mediumTransport(true).min_clearance_m - 1.0);
+  EXPECT_GT(alone.smallest_f, kObstacleOutside);
   // without the site it turns the way it banks
   const WallFlight free_sky = flyIntoTheWallBeside({}, true);
   EXPECT_EQ(free_sky.first_turn, 1.0);

@@ -39,19 +39,26 @@ PLANNERS = ("rfppo-unfiltered", "rfppo", "ifds", "ifds-lookahead")
 UNSEEN = rfppo.suites.DATA_DIR / "srtm3_n43e007_maritime_alps.tif"  # never trained or tuned on
 
 
-def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
-    """Fraction of the track's points (after the first) where the lowest profile is in the band: the
-    slope-limited lowest profile keeping the band's centre above the ground, under the aircraft's
-    own climb and dive limits at each altitude (rfppo/lowest_profile.hpp)."""
-    low, high = band
+def lowest_profile_agl(terrain, xy: np.ndarray, aircraft, keep_m: float) -> np.ndarray:
+    """Height above the ground of the slope-limited lowest profile along a horizontal track (its
+    points after the first, up to where it leaves the map): the lowest altitude keeping `keep_m`
+    above the ground under the aircraft's own climb and dive limits at each altitude
+    (rfppo/lowest_profile.hpp)."""
     inside = np.asarray(terrain.contains(xy[:, 0], xy[:, 1]), dtype=bool)
     xy = xy[: int(np.argmin(inside)) if not inside.all() else len(xy)]  # a flight that left the map: up to there
     if len(xy) < 2:
-        return 0.0
+        return np.zeros(0)
     ground = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=np.float64)
     distance = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
-    z = np.asarray(rfppo._core.lowest_profile(ground, distance, 0.5 * (low + high), aircraft))
-    agl = (z - ground)[1:]
+    z = np.asarray(rfppo._core.lowest_profile(ground, distance, keep_m, aircraft))
+    return (z - ground)[1:]
+
+
+def band_bound(terrain, xy: np.ndarray, aircraft, band: tuple[float, float]) -> float:
+    """Fraction of the track's points (after the first) where the lowest profile keeping the band's
+    centre above the ground is in the band."""
+    low, high = band
+    agl = lowest_profile_agl(terrain, xy, aircraft, 0.5 * (low + high))
     return float(np.mean((agl > low) & (agl < high))) if agl.size else 0.0
 
 

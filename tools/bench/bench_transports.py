@@ -6,7 +6,8 @@ air-defence sites); every planner on the same routes in the same run. Prints one
 - to the goal, terrain and threat collisions, left the map (the filter's and the bare figures);
 - in band, and the achievable bound along each flown track and along the straight line (the
   slope-limited lowest profile under the class's own limits at each altitude, rfppo._core.
-  lowest_profile), the ratio of the two; height above ground median / p90;
+  lowest_profile), the ratio of the two; height above ground median / p90, and the same of the lowest
+  profile along each flown track keeping the band's floor (the least any vertical profile on it flies);
 - exposure, median path and smoothness against IFDS's;
 - the limits as flown: every step's climb and dive angle against the preset's limit at its
   start altitude (as the model applies them), load factor (n = sqrt(n_z^2 + n_y^2): n_z = cos(gamma) + V dgamma/dt / g, n_y = V cos(gamma)
@@ -36,7 +37,7 @@ import rfppo
 from rfppo import evaluation, suites
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_terrain_following import band_bound  # noqa: E402
+from bench_terrain_following import band_bound, lowest_profile_agl  # noqa: E402
 
 GRAVITY = 9.80665
 PLANNERS = ("rfppo", "rfppo-unfiltered", "ifds", "ifds-filtered")
@@ -75,6 +76,10 @@ def planner_summary(terrain, flights: list, ifds: list | None) -> dict:
     status = [f.status for f in flights]
     bounds = [band_bound(terrain, np.asarray(f.positions)[:, :2], f.scenario.aircraft, f.scenario.band) for f in flights]
     band = float(np.mean([m["clearance_in_band_frac"] for m in metrics]))
+    # the height the flown track allows: the lowest profile along it keeping the band's floor
+    floor_agl = [lowest_profile_agl(terrain, np.asarray(f.positions)[:, :2], f.scenario.aircraft, f.scenario.band[0])
+                 for f in flights]
+    floor_agl = [a for a in floor_agl if a.size]
     limits = [flown_limits(f, f.scenario.aircraft) for f in flights]
     paths = np.array([m["path_length_km"] for m in metrics])
     steps = sum(m["steps"] for m in metrics)
@@ -85,6 +90,8 @@ def planner_summary(terrain, flights: list, ifds: list | None) -> dict:
         "in_band": band, "bound_in_band": float(np.mean(bounds)), "in_band_vs_bound": band / max(float(np.mean(bounds)), 1e-9),
         "agl_median_m": float(np.median([m["agl_median_m"] for m in metrics])),
         "agl_p90_m": float(np.median([m["agl_p90_m"] for m in metrics])),
+        "bound_agl_median_m": float(np.median([np.median(a) for a in floor_agl])) if floor_agl else None,
+        "bound_agl_p90_m": float(np.median([np.percentile(a, 90) for a in floor_agl])) if floor_agl else None,
         "exposure": float(np.mean([m["exposure_frac"] for m in metrics])),
         "path_median_km": float(np.median(paths)), "smoothness": float(np.mean([m["smoothness"] for m in metrics])),
         "filtered_step_share": sum(m["safety_filter_steps"] for m in metrics) / max(steps, 1),

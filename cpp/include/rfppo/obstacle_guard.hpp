@@ -41,12 +41,13 @@ bool escapeAvoidsObstacles(const AircraftState& state, const std::vector<ThreatS
                            double turn_rate_rad_s = std::numeric_limits<double>::quiet_NaN());
 
 /// `corrected` when it keeps out of every obstacle (`obstacles`: the perceived static threats)
-/// and keeps an escape (escapeAvoidsObstacles); else, of the steps within the turn and climb
-/// limits (a grid, and the escapes' own first steps), the one outside every obstacle that keeps
-/// an obstacle escape and a terrain escape, closest to `corrected` (dropping the terrain, then
-/// the escape condition when no candidate meets them; when none is outside, the largest F).
-/// The candidates' turns lie in turnRange (the roll rate from `previous_turn_rate_rad_s`, the last
-/// step's; NaN: unknown).
+/// and keeps an escape (escapeAvoidsObstacles) — with turning_escape also a terrain escape that
+/// keeps out of them; else, of `corrected` and the steps within the turn and climb limits (a grid,
+/// and the escapes' own first steps), the best ranked, terrain safety before obstacle safety
+/// (outside with both escapes, joint first; outside with a terrain escape; inside with one, the
+/// largest F; outside with an obstacle escape; outside; inside), closest to `corrected` within a
+/// rank. The candidates' turns lie in turnRange (the roll rate from `previous_turn_rate_rad_s`,
+/// the last step's; NaN: unknown). `intervened`: the step differs from `corrected`.
 GuardedStep keepOutOfObstacles(const AircraftState& from, const AircraftState& corrected,
                                const std::vector<ThreatSample>& obstacles, double dt_s,
                                const AircraftConfig& aircraft, const Terrain* terrain,
