@@ -90,9 +90,12 @@ std::pair<int, double> rankCandidate(const AircraftState& from, const AircraftSt
   const bool outside = f > kObstacleOutside;
   const double bank = bankOfTurnRate(turn / dt, ac.cruise_speed_m_s);
   const AltitudeLimits top = escapeLimits(next.position.z(), ac);
+  // a step that leaves the map ends the flight there (left_map): nothing to clear beyond it
+  const bool on_map = terrain && terrain->contains(from.position.x(), from.position.y()) &&
+                      terrain->contains(next.position.x(), next.position.y());
   const bool terrain_safe =
-      !terrain || (terrain->clears(from.position, next.position, ac.turning_escape ? ac.min_clearance_m : 0.0) &&
-                   terrainEscapeAvailable(next, bank, dt, ac, *terrain, top, nullptr));
+      !on_map || (terrain->clears(from.position, next.position, ac.turning_escape ? ac.min_clearance_m : 0.0) &&
+                  terrainEscapeAvailable(next, bank, dt, ac, *terrain, top, nullptr));
   if (!outside) return {terrain_safe ? 3 : 0, f};
   const double closeness = -(next.position - corrected.position).norm();
   const bool obstacle_escape = escapeAvoidsObstacles(next, obstacles, dt, ac, turn / dt);

@@ -194,3 +194,21 @@ TEST(TerrainEscape, TheEscapeKeptAlsoKeepsOutOfTheStaticObstacles) {
   EXPECT_EQ(free_sky.first_turn, 1.0);
   EXPECT_GE(free_sky.lowest_clearance, mediumTransport(true).min_clearance_m - 1.0);
 }
+
+TEST(TerrainEscape, TheObstacleGuardRanksStepsThatLeaveTheMap) {
+  // Level along +x 100 m inside the map's east edge, a static site's sphere just beyond it: the
+  // corrected step enters the sphere, so the guard ranks its candidates, which end off the map
+  // (the flight's end there), where there is no terrain to check.
+  const auto terrain = wallAhead(-1e9, false);  // flat: no wall, no ridge
+  for (bool turning : {false, true}) {
+    const AircraftConfig ac = mediumTransport(turning);
+    const AircraftState from{{29900.0, 0.0, 500.0}, 0.0, 0.0};
+    const AircraftState corrected = flyStep(from, 0.0, 0.0, 1.0, ac);
+    ASSERT_FALSE(terrain->contains(corrected.position.x(), corrected.position.y()));
+    const std::vector<ThreatSample> site{{{32000.0, 0.0, 500.0}, Eigen::Vector3d::Zero(), {2000, 2000, 2000}, {1, 1, 1}}};
+    ASSERT_LE(obstacleFunctionAlongStep(from.position, corrected.position, site), kObstacleOutside);
+    GuardedStep g;
+    EXPECT_NO_THROW(g = keepOutOfObstacles(from, corrected, site, 1.0, ac, terrain.get(), 0.0));
+    EXPECT_TRUE(g.next.position.allFinite());
+  }
+}

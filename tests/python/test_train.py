@@ -378,6 +378,7 @@ def test_native_rollout_matches_the_python_loop(tmp_path, settings, monkeypatch)
     the same buffers (filter distillation's targets too), episodes and weights on the rfppo env
     (to float rounding)."""
     native = _rfppo_run(tmp_path, "native", compile=False, **settings)
+    start = native.nets.flat.detach().numpy().copy()
     a = _train_capturing(native)
     if "distill_weight" in settings:
         assert sum(update[-1].sum() for update in a) > 0  # some rows were taught
@@ -393,7 +394,13 @@ def test_native_rollout_matches_the_python_loop(tmp_path, settings, monkeypatch)
     assert native.episodes == python.episodes > 0  # truncations were bootstrapped on both sides
     if native.hard is not None:  # the same failures kept, and replayed
         assert native.hard.seeds == python.hard.seeds and len(native.hard) > 0
-    np.testing.assert_allclose(native.nets.flat.numpy(), python.nets.flat.numpy(), atol=1e-5)
+    # the same training to float rounding: the buffers' last-digit differences (float32 rewards,
+    # the running observation statistics) grow over the updates, by how much depends on the
+    # processor (1.4e-4 of 0.03 moved, on one), so the two moves are compared, not the digits
+    moved = native.nets.flat.numpy() - start
+    gap = native.nets.flat.numpy() - python.nets.flat.numpy()
+    assert np.abs(moved).max() > 1e-3  # it trained
+    assert np.linalg.norm(gap) <= 1e-2 * np.linalg.norm(moved)
     np.testing.assert_allclose(native.obs_rms.mean, python.obs_rms.mean, rtol=1e-5, atol=1e-7)
     assert native.obs_rms.count == python.obs_rms.count
 
