@@ -7,7 +7,8 @@ air-defence sites); every planner on the same routes in the same run. Prints one
 - in band, and the achievable bound along each flown track and along the straight line (the
   slope-limited lowest profile under the class's own limits at each altitude, rfppo._core.
   lowest_profile), the ratio of the two; height above ground median / p90, and the same of the lowest
-  profile along each flown track keeping the band's floor (the least any vertical profile on it flies);
+  profile along each flown track keeping the band's floor (the least height along that track of any
+  vertical profile that never goes below the band);
 - exposure, median path and smoothness against IFDS's;
 - the limits as flown: every step's climb and dive angle against the preset's limit at its
   start altitude (as the model applies them), load factor (n = sqrt(n_z^2 + n_y^2): n_z = cos(gamma) + V dgamma/dt / g, n_y = V cos(gamma)
