@@ -45,6 +45,7 @@ add_library(rfppo_core STATIC
   cpp/src/radar_site_file.cpp
   cpp/src/radar_site_network.cpp
   cpp/src/site_corridor.cpp
+  cpp/src/terrain_corridor.cpp
   cpp/src/acmi.cpp
   cpp/src/wind.cpp
   cpp/src/terrain_error.cpp
@@ -161,6 +162,7 @@ if(BUILD_TESTING)
     tests/cpp/test_lowest_profile.cpp
     tests/cpp/test_terrain_escape.cpp
     tests/cpp/test_radar_sites.cpp
+    tests/cpp/test_terrain_corridor.cpp
     tests/cpp/test_routes.cpp
     tests/cpp/test_wind.cpp
     tests/cpp/test_real_world_errors.cpp)

@@ -25,6 +25,7 @@
 #include "rfppo/lowest_profile.hpp"
 #include "rfppo/threat.hpp"
 #include "rfppo/site_corridor.hpp"
+#include "rfppo/terrain_corridor.hpp"
 
 namespace py = pybind11;
 using namespace rfppo;
@@ -418,8 +419,18 @@ void bindScenarios(py::module_& m) {
       .def("with_site_corridor", [](Scenario s, bool on) {
              s.site_corridor = on;
              s.corridor.clear();
+             s.validate();
              return s;
            }, py::arg("on") = true, "The same scenario flying (or not) the corridor through the known sites' coverage.")
+      .def("with_terrain_corridor", [](Scenario s, bool on) {
+             s.terrain_corridor = on;
+             s.corridor.clear();
+             s.validate();
+             return s;
+           }, py::arg("on") = true, "The same scenario flying (or not) the valley corridor (docs/model.md 2.5).")
+      .def("lowest_terrain_corridor", [](const Scenario& s) { return lowestTerrainCorridor(s, terrainCorridorConfigOf(s)); },
+           "The corridor a flight of this scenario with terrain_corridor plans at take-off.")
+      .def_property_readonly("terrain_corridor", [](const Scenario& s) { return s.terrain_corridor; })
       .def("known_site_corridor", [](const Scenario& s) { return knownSiteCorridor(s, knownCoverages(s.terrain, s.radar_sites), corridorConfigOf(s)); }, "The corridor a flight of this scenario with site_corridor plans at take-off (empty without known sites).")
       .def("with_settings", [](Scenario s, const py::dict& settings) {
              s = bindings::configFromKeywords(scenarioSettings(), settings, "scenario", kScenarioAliases, s);

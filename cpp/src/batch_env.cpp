@@ -115,6 +115,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
   }
   ++s.episodes;
   scenario.site_corridor = scenario.site_corridor || config_.site_corridor;
+  scenario.terrain_corridor = (scenario.terrain_corridor || config_.terrain_corridor) && !scenario.site_corridor;
   s.sim = std::make_unique<FlightSimulator>(std::move(scenario), /*record=*/false);
   if (config_.safety_filter) s.sim->setSafetyFilter(config_.safety);
   s.reward = RewardMemory::atStart(*s.sim);

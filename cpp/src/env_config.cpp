@@ -144,6 +144,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
     t.push_back(st::boolean<C>("site_corridor", "every flight flies the corridor through the known radar sites' "
                                "coverage, planned at take-off (docs/model.md 2.4)",
                                [](C& c) -> bool& { return c.site_corridor; }));
+    t.push_back(st::boolean<C>("terrain_corridor", "every flight flies the valley corridor, planned at take-off "
+                               "(docs/model.md 2.5; a flight with the site corridor keeps that one)",
+                               [](C& c) -> bool& { return c.terrain_corridor; }));
     t.push_back(st::boolean<C>("wind_observation", "three more observations: the wind the aircraft flies in (its air "
                                "data) in the heading frame, / the cruise speed (docs/model.md 4.4)",
                                [](C& c) -> bool& { return c.wind_observation; }));

@@ -14,6 +14,7 @@
 #include "rfppo/radar.hpp"
 #include "rfppo/segment.hpp"
 #include "rfppo/site_corridor.hpp"
+#include "rfppo/terrain_corridor.hpp"
 #include "validate.hpp"
 
 namespace rfppo {
@@ -78,6 +79,8 @@ FlightSimulator::FlightSimulator(Scenario scenario, bool keep_record)
   if (scenario_.site_corridor && scenario_.corridor.empty())
     scenario_.corridor = knownSiteCorridor(scenario_, knownCoverages(scenario_.terrain, scenario_.radar_sites),
                                            corridorConfigOf(scenario_));
+  if (scenario_.terrain_corridor && scenario_.corridor.empty())
+    scenario_.corridor = lowestTerrainCorridor(scenario_, terrainCorridorConfigOf(scenario_));
   threats_now_.resize(K);
   threats_before_.resize(K);  // swapped with threats_now_ every step: both hold K entries
   sampleThreats();

@@ -28,6 +28,7 @@ FieldAction PolicyPilot::act(const FlightSimulator& sim) {
 Flight flyPolicy(const Scenario& given, PolicyPilot& pilot, const PolicyFlightOptions& options) {
   Scenario scenario = given;
   scenario.site_corridor = scenario.site_corridor || pilot.policy().env.site_corridor;  // as it was trained
+  scenario.terrain_corridor = (scenario.terrain_corridor || pilot.policy().env.terrain_corridor) && !scenario.site_corridor;
   FlightSimulator sim(scenario);
   sim.setSafetyFilter(options.safety_filter);
   if (options.previous_action) pilot.setPreviousAction(*options.previous_action);

@@ -79,6 +79,8 @@ void Scenario::validate() const {
   detail::requireRange(corridor_lookahead_m, 100.0, 50000.0, "corridor look-ahead (m)");
   detail::requireRange(corridor_clearance_m, 0.0, 5000.0, "corridor clearance (m)");
   detail::requireRange(corridor_length_factor, 1.0, 2.0, "corridor length factor");
+  if (site_corridor && terrain_corridor)
+    throw std::invalid_argument("site_corridor and terrain_corridor are exclusive: a flight follows one corridor");
   if (corridor_threat_rule > 1)
     throw std::invalid_argument("corridor_threat_rule must be 0 or 1, got " + std::to_string(corridor_threat_rule));
   detail::requireRange(nav_horizontal_sigma_m, 0.0, 1000.0, "navigation error, horizontal RMS (m)");
@@ -125,6 +127,8 @@ const SettingTable<Scenario>& scenarioSettings() {
                      "straight-line time to the goal)", [](C& c) -> std::size_t& { return c.max_steps; }),
       st::boolean<C>("site_corridor", "fly the corridor through the known radar sites' coverage, planned at take-off "
                      "(docs/model.md 2.4)", [](C& c) -> bool& { return c.site_corridor; }),
+      st::boolean<C>("terrain_corridor", "fly the valley corridor, planned at take-off: the track whose lowest flyable "
+                     "profile keeps nearest the band (docs/model.md 2.5)", [](C& c) -> bool& { return c.terrain_corridor; }),
       st::real<C>("corridor_lookahead_m", "m", 100.0, 50000.0, "the field aims this far ahead along the corridor",
                   [](C& c) -> double& { return c.corridor_lookahead_m; }),
       st::real<C>("corridor_clearance_m", "m", 0.0, 5000.0, "the height above the ground the corridor's exposure is judged at",

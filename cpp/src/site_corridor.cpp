@@ -153,11 +153,20 @@ Eigen::Vector3d fieldAttractor(const Scenario& s, const Eigen::Vector3d& p, cons
   const double length = d.norm();
   const double station_m = (c[1] - c[0]).head<2>().dot(d / std::max(length, 1e-9));  // the offsets are across
   const double along = (p.head<2>() - s.start.head<2>()).dot(d / std::max(length, 1e-9));
-  const double ahead = along + s.corridor_lookahead_m;
+  // The valley corridor's point lies one level turn radius further: no nearer point can be turned onto.
+  const double lookahead = s.terrain_corridor ? s.corridor_lookahead_m + levelTurnRadius(s.aircraft.cruise_speed_m_s, s.aircraft.max_bank_rad)
+                                              : s.corridor_lookahead_m;
+  const double ahead = along + lookahead;
   if (!(station_m > 0.0) || ahead >= length) return s.goal;
-  const auto i = static_cast<std::size_t>(std::clamp(std::ceil(std::max(ahead, 0.0) / station_m), 0.0,
-                                                     static_cast<double>(c.size() - 1)));
-  const Eigen::Vector2d target = c[i].head<2>();
+  const double last = static_cast<double>(c.size() - 1);
+  Eigen::Vector2d target;
+  if (s.terrain_corridor) {  // the valley corridor: the point that far ahead along it, between stations
+    const double u = std::clamp(std::max(ahead, 0.0) / station_m, 0.0, last);
+    const auto i = static_cast<std::size_t>(std::min(std::floor(u), last - 1.0));
+    target = c[i].head<2>() + (u - static_cast<double>(i)) * (c[i + 1] - c[i]).head<2>();
+  } else {  // the site corridor: the next station's point past it
+    target = c[static_cast<std::size_t>(std::clamp(std::ceil(std::max(ahead, 0.0) / station_m), 0.0, last))].head<2>();
+  }
   if (s.corridor_threat_rule == 1)
     for (const ThreatSample& th : threats)
       if (segmentPassesNear(p.head<2>(), target, th.center.head<2>(), std::max(th.semi_axes.x(), th.semi_axes.y()) + 1000.0))

@@ -89,6 +89,30 @@ def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
     return Path(path)
 
 
+def with_env_settings(path: str | os.PathLike, out: str | os.PathLike, **settings: Any) -> Path:
+    """Writes (atomically) a copy of policy file `path` whose env settings have `settings` changed
+    (``rfppo.EnvConfig`` names, checked by it): the same weights flown another way, e.g. with the
+    valley corridor (docs/model.md 2.5). The copy is read back through the C++ reader."""
+    from safetensors import safe_open
+    from safetensors.numpy import save
+
+    from rfppo.checkpoint import atomic_write_bytes
+    from rfppo.envs import EnvConfig
+
+    _core.PolicyFile.load(str(path))  # every check of the C++ reader first
+    with safe_open(str(path), framework="numpy") as fh:
+        metadata = dict(fh.metadata() or {})
+        tensors = {name: fh.get_tensor(name) for name in fh.keys()}
+    document = json.loads(metadata["policy"])
+    env = {**document["env_config"], **settings}
+    EnvConfig.from_kwargs(**env)  # an unknown name or a bad value: ValueError naming it
+    document["env_config"] = env
+    metadata["policy"] = json.dumps(document, allow_nan=False)
+    atomic_write_bytes(out, save(tensors, metadata=metadata))
+    _core.PolicyFile.load(str(out))
+    return Path(out)
+
+
 def resolve_policy_file(path: str | os.PathLike) -> Path:
     """The one file load_policy reads for `path`: the path itself, or for a run folder its
     checkpoint's policy file when there is one, else the checkpoint. Missing: FileNotFoundError."""

@@ -105,6 +105,7 @@ class Scenario(FlightConditions):
         max_steps: int = 0,
         seed: int = 0,
         site_corridor: bool = False,
+        terrain_corridor: bool = False,
         **earlier_names: Any,
     ):
         """Settings as ``_core.scenario_settings()`` names them (units in the names); the earlier
@@ -128,7 +129,7 @@ class Scenario(FlightConditions):
         settings = {"dt_s": float(named["dt_s"]), "sensor_range_m": float(named["sensor_range_m"]),
                     "dropout": float(dropout), "goal_radius_m": float(named["goal_radius_m"]),
                     "band_low_m": band[0], "band_high_m": band[1], "max_steps": int(max_steps),
-                    "site_corridor": bool(site_corridor)}
+                    "site_corridor": bool(site_corridor), "terrain_corridor": bool(terrain_corridor)}
         self._native = _core.Scenario(terrain.native, _vec(start, 3, "start"), _vec(goal, 3, "goal"), threats,
                                       as_aircraft(aircraft), field or FieldConfig(), settings, int(seed))
 
@@ -204,6 +205,16 @@ class Scenario(FlightConditions):
         planned at take-off (docs/model.md 2.4; :meth:`known_site_corridor` shows it)."""
         return self._wrap(self._native.with_site_corridor(bool(on)), self.terrain)
 
+    def with_terrain_corridor(self, on: bool = True) -> Scenario:
+        """The same scenario flying (or not) the valley corridor, planned at take-off: the track
+        whose lowest flyable profile keeps nearest the band (docs/model.md 2.5;
+        :meth:`lowest_terrain_corridor` shows it). Exclusive with the site corridor."""
+        return self._wrap(self._native.with_terrain_corridor(bool(on)), self.terrain)
+
+    def lowest_terrain_corridor(self) -> np.ndarray:
+        """The corridor (points, 3) a flight with ``terrain_corridor`` plans at take-off."""
+        return np.asarray(self._native.lowest_terrain_corridor(), dtype=np.float64).reshape(-1, 3)
+
     def with_settings(self, **settings: Any) -> Scenario:
         """The same scenario with these ``_core.scenario_settings()`` changed (ValueError naming a bad one)."""
         return self._wrap(self._native.with_settings(settings), self.terrain)
@@ -223,6 +234,7 @@ class Scenario(FlightConditions):
     threats = property(lambda self: list(self._native.threats))
     radar_sites = property(lambda self: list(self._native.radar_sites), doc="The mission's radar sites.")
     site_corridor = property(lambda self: self._native.site_corridor, doc="Flies the known sites' corridor.")
+    terrain_corridor = property(lambda self: self._native.terrain_corridor, doc="Flies the valley corridor.")
     aircraft = property(lambda self: self._native.aircraft)
     field = property(lambda self: self._native.field)
     dt_s = property(lambda self: self._native.dt_s)
@@ -272,7 +284,7 @@ class Scenario(FlightConditions):
             "start_lonlat": _lonlat(self.terrain, self.start), "goal_lonlat": _lonlat(self.terrain, self.goal),
             "dt": self.dt_s, "sensor_range": self.sensor_range_m, "dropout": self.dropout,
             "goal_radius": self.goal_radius_m, "band": list(self.band_m), "max_steps": self.max_steps,
-            "seed": self.seed, "site_corridor": self.site_corridor,
+            "seed": self.seed, "site_corridor": self.site_corridor, "terrain_corridor": self.terrain_corridor,
             "corridor": {name: getattr(self._native, name) for name in CORRIDOR_SETTINGS},
             "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed_m_s, "max_bank_deg": a.max_bank_deg,
                          "max_climb_deg": a.max_climb_deg, "max_dive_deg": a.max_dive_deg,
@@ -312,7 +324,8 @@ class Scenario(FlightConditions):
                        goal_radius_m=float(data.get("goal_radius", 1_500.0)),
                        band_m=tuple(data.get("band", (450.0, 550.0))),
                        max_steps=int(data.get("max_steps", 0)), seed=int(data.get("seed", 0)),
-                       site_corridor=_flag(data.get("site_corridor", False), "site_corridor"))
+                       site_corridor=_flag(data.get("site_corridor", False), "site_corridor"),
+                       terrain_corridor=_flag(data.get("terrain_corridor", False), "terrain_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
             scenario = _with_corridor_settings(scenario, data.get("corridor", {}))
             scenario = conditions_from_dict(scenario, data)

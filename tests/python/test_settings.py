@@ -101,7 +101,7 @@ def test_aircraft_and_field_take_their_tables_names_each_with_its_unit_and_the_e
 def test_scenario_settings_by_their_names_the_earlier_names_and_the_file_keeps_its_keys(pyrenees):
     names = {s["name"] for s in _core.scenario_settings()}
     assert {"dt_s", "sensor_range_m", "goal_radius_m", "band_low_m", "band_high_m", "dropout", "max_steps",
-            "site_corridor", "corridor_lookahead_m", "corridor_clearance_m", "corridor_length_factor",
+            "site_corridor", "terrain_corridor", "corridor_lookahead_m", "corridor_clearance_m", "corridor_length_factor",
             "corridor_threat_rule", "wind_east_m_s", "wind_north_m_s", "gust_sigma_m_s", "gust_length_m",
             "nav_horizontal_sigma_m", "nav_vertical_sigma_m", "nav_correlation_s", "terrain_margin_m"} == names
     s = rfppo.Scenario.paper(3, pyrenees)

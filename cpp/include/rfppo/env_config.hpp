@@ -66,6 +66,8 @@ struct EnvConfig {
   bool site_observation = false;
   /// Every flight flies the corridor through the known radar sites' coverage (Scenario::site_corridor).
   bool site_corridor = false;
+  /// Every flight flies the valley corridor (Scenario::terrain_corridor).
+  bool terrain_corridor = false;
   /// Three more observations (docs/model.md 4.4): the wind the aircraft flies in (its own air
   /// data) in the heading frame, / the cruise speed. Last in the observation.
   bool wind_observation = false;

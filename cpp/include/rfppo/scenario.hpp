@@ -47,6 +47,9 @@ struct Scenario {
   /// the flight plans it at take-off into `corridor`, and the field's nominal flow aims
   /// corridor_lookahead_m ahead along it (fieldAttractor) instead of at the goal.
   bool site_corridor = false;
+  /// Fly the valley corridor (terrain_corridor.hpp, docs/model.md 2.5): planned at take-off into
+  /// `corridor` like the site corridor (the two are exclusive), followed the same way.
+  bool terrain_corridor = false;
   double corridor_lookahead_m = 1500.0;
   double corridor_clearance_m = 500.0;  ///< the height above the ground the corridor's exposure is judged at
   double corridor_length_factor = 1.15;  ///< the corridor is no longer than this x the start-goal line

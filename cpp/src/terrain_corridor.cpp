@@ -1,0 +1,184 @@
+#include "rfppo/terrain_corridor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "rfppo/lowest_profile.hpp"
+#include "rfppo/scenario.hpp"
+
+namespace rfppo {
+
+namespace {
+
+struct Stations {
+  Eigen::Vector2d a, along, across;
+  double length = 0;
+  std::size_t count = 0, offsets = 0, centre = 0;
+  std::vector<double> ground;  ///< stations x offsets: the ground the profile keeps above; NaN not allowed
+  Eigen::Vector2d point(std::size_t i, double offset, const TerrainCorridorConfig& c) const {
+    return a + std::min(static_cast<double>(i) * c.station_m, length) * along + offset * c.offset_m * across;
+  }
+};
+
+Stations stationGround(const Scenario& s, const TerrainCorridorConfig& c) {
+  Stations g;
+  g.a = s.start.head<2>();
+  const Eigen::Vector2d d = s.goal.head<2>() - g.a;
+  g.length = d.norm();
+  g.along = d / std::max(g.length, 1e-9);
+  g.across = {-g.along.y(), g.along.x()};
+  g.count = static_cast<std::size_t>(std::ceil(g.length / c.station_m)) + 1;
+  const double semi_major = 0.5 * c.max_length_factor * g.length, half = 0.5 * g.length;
+  const double semi_minor = std::sqrt(std::max(semi_major * semi_major - half * half, 0.0));
+  g.centre = static_cast<std::size_t>(semi_minor / c.offset_m);
+  g.offsets = 2 * g.centre + 1;
+  g.ground.assign(g.count * g.offsets, std::numeric_limits<double>::quiet_NaN());
+  const Terrain& t = *s.terrain;
+  const double e = c.edge_margin_m, h = 0.5 * c.offset_m;
+  for (std::size_t i = 0; i < g.count; ++i) {
+    const double si = std::min(static_cast<double>(i) * c.station_m, g.length);
+    const double width = semi_minor * std::sqrt(std::max(1.0 - (si - half) * (si - half) / (semi_major * semi_major), 0.0));
+    for (std::size_t o = 0; o < g.offsets; ++o) {
+      const double off = static_cast<double>(o) - static_cast<double>(g.centre);
+      if (std::abs(off) * c.offset_m > width + 1e-6) continue;
+      const Eigen::Vector2d xy = g.point(i, off, c);
+      if (!t.contains(xy.x(), xy.y())) continue;
+      if (o != g.centre && !(t.contains(xy.x() - e, xy.y()) && t.contains(xy.x() + e, xy.y()) &&
+                             t.contains(xy.x(), xy.y() - e) && t.contains(xy.x(), xy.y() + e)))
+        continue;
+      double ground = t.heightClamped(xy.x(), xy.y());
+      for (const Eigen::Vector2d& n : {Eigen::Vector2d(xy + h * g.along), Eigen::Vector2d(xy - h * g.along),
+                                       Eigen::Vector2d(xy + h * g.across), Eigen::Vector2d(xy - h * g.across)})
+        ground = std::max(ground, t.heightClamped(n.x(), n.y()));
+      g.ground[i * g.offsets + o] = ground;
+    }
+  }
+  return g;
+}
+
+/// The mean height above the ground of the lowest profile keeping the band's floor through the
+/// stations' points at these offsets (rfppo/lowest_profile.hpp).
+double meanProfileHeight(const Scenario& s, const Stations& g, const std::vector<double>& offset,
+                         const TerrainCorridorConfig& c) {
+  std::vector<double> ground(g.count), distance(g.count, 0.0);
+  for (std::size_t i = 0; i < g.count; ++i) {
+    ground[i] = g.ground[i * g.offsets + static_cast<std::size_t>(static_cast<long>(g.centre) + std::lround(offset[i]))];
+    if (i > 0) distance[i] = distance[i - 1] + (g.point(i, offset[i], c) - g.point(i - 1, offset[i - 1], c)).norm();
+  }
+  const std::vector<double> z = lowestProfile(ground, distance, s.band_low_m, s.aircraft);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < g.count; ++i) sum += z[i] - ground[i];
+  return sum / static_cast<double>(g.count);
+}
+
+}  // namespace
+
+TerrainCorridorConfig terrainCorridorConfigOf(const Scenario& scenario) {
+  TerrainCorridorConfig c;
+  c.max_length_factor = scenario.corridor_length_factor;
+  return c;
+}
+
+std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const TerrainCorridorConfig& c) {
+  const Stations g = stationGround(s, c);
+  if (g.count < 3) return {};
+  const std::size_t O = g.offsets;
+  double low = INFINITY, high = -INFINITY;
+  for (double v : g.ground)
+    if (!std::isnan(v)) low = std::min(low, v), high = std::max(high, v);
+  const double floor_m = s.band_low_m;
+  // No lowest profile goes above the highest ground it keeps clear of, plus its clearance. The
+  // altitude grid coarsens for long routes over high relief (at most kMaxStates states).
+  constexpr double kMaxStates = 3e7;
+  double dz = c.altitude_step_m;
+  while (static_cast<double>(g.count * O * 3) * ((high - low) / dz + 3.0) > kMaxStates) dz *= 1.5;
+  const double z0 = std::floor((low + floor_m) / dz) * dz;
+  const auto Z = static_cast<std::size_t>(std::ceil((high + floor_m - z0) / dz)) + 2;
+  std::vector<int> up(Z), down(Z);  // bins a station's climb may end at / its dive may start from
+  int max_down = 0;
+  for (std::size_t z = 0; z < Z; ++z) {
+    const double alt = z0 + static_cast<double>(z) * dz;
+    up[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.climbAngleLimit(alt)) / dz));
+    down[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.diveAngleLimit(alt)) / dz));
+    max_down = std::max(max_down, down[z]);
+  }
+  // State (offset, altitude, the last move's shift -1 / 0 / 1); cost: the profile's height above
+  // the floor summed over the stations so far, + shift_cost_m a move off the line's direction and
+  // turn_cost_m a change of move (the corridor's turns: its roughness).
+  const std::size_t S = O * Z * 3;
+  auto at = [Z](std::size_t o, std::size_t z, int k) { return (o * Z + z) * 3 + static_cast<std::size_t>(k + 1); };
+  std::vector<double> cost(S, INFINITY), next(S);
+  std::vector<std::int16_t> from(g.count * S, 0);  // the previous state's climb (bins) x 3 + its move + 1
+  auto above = [&](std::size_t i, std::size_t o, std::size_t z) {
+    const double ground = g.ground[i * O + o];
+    const double h = z0 + static_cast<double>(z) * dz - ground - floor_m;
+    return std::isnan(ground) || h < 0.0 ? INFINITY : h;
+  };
+  for (std::size_t z = 0; z < Z; ++z) cost[at(g.centre, z, 0)] = above(0, g.centre, z);
+  for (std::size_t i = 1; i < g.count; ++i) {
+    std::fill(next.begin(), next.end(), INFINITY);
+    for (std::size_t o = 0; o < O; ++o) {
+      if (std::isnan(g.ground[i * O + o])) continue;
+      for (std::size_t z = 0; z < Z; ++z) {
+        const double here = above(i, o, z);
+        if (!std::isfinite(here)) continue;
+        for (int k = -1; k <= 1; ++k) {  // this move: from offset o - k
+          const long prev_o = static_cast<long>(o) - k;
+          if (prev_o < 0 || prev_o >= static_cast<long>(O)) continue;
+          double best = INFINITY;
+          int arg = 0;
+          for (int step = -max_down; step <= up[z]; ++step) {  // z = previous + step
+            const long prev_z = static_cast<long>(z) - step;
+            if (prev_z < 0 || prev_z >= static_cast<long>(Z)) continue;
+            if (step < 0 && -step > down[static_cast<std::size_t>(prev_z)]) continue;
+            for (int kp = -1; kp <= 1; ++kp) {
+              const double v = cost[at(static_cast<std::size_t>(prev_o), static_cast<std::size_t>(prev_z), kp)] +
+                               c.turn_cost_m * std::abs(k - kp);
+              if (v < best) best = v, arg = step * 3 + kp + 1;
+            }
+          }
+          if (!std::isfinite(best)) continue;
+          next[at(o, z, k)] = best + here + c.shift_cost_m * std::abs(k);
+          from[i * S + at(o, z, k)] = static_cast<std::int16_t>(arg);
+        }
+      }
+    }
+    std::swap(cost, next);
+  }
+  std::size_t best_state = at(g.centre, 0, 0);
+  for (std::size_t z = 0; z < Z; ++z)
+    for (int k = -1; k <= 1; ++k)
+      if (cost[at(g.centre, z, k)] < cost[best_state]) best_state = at(g.centre, z, k);
+  if (!std::isfinite(cost[best_state])) return {};
+  std::vector<double> offset(g.count);
+  std::size_t o = g.centre, z = (best_state / 3) % Z;
+  int k = static_cast<int>(best_state % 3) - 1;
+  for (std::size_t i = g.count; i-- > 0;) {
+    offset[i] = static_cast<double>(o) - static_cast<double>(g.centre);
+    if (i == 0) break;
+    const int arg = from[i * S + at(o, z, k)];
+    const int kp = (arg % 3 + 3) % 3 - 1, step = (arg - (kp + 1)) / 3;
+    o = static_cast<std::size_t>(static_cast<long>(o) - k);
+    z = static_cast<std::size_t>(static_cast<long>(z) - step);
+    k = kp;
+  }
+  // Off the line only for height: the corridor's lowest profile must lie min_gain_m lower on average.
+  if (meanProfileHeight(s, g, std::vector<double>(g.count, 0.0), c) - meanProfileHeight(s, g, offset, c) < c.min_gain_m)
+    return {};
+  std::vector<Eigen::Vector3d> out;
+  const auto n = static_cast<long>(g.count), w = static_cast<long>(c.smoothing_stations);
+  for (long i = 0; i < n; ++i) {
+    double sum = 0.0;
+    long terms = 0;
+    for (long j = std::max(0L, i - w); j <= std::min(n - 1, i + w); ++j) sum += offset[static_cast<std::size_t>(j)], ++terms;
+    const double off = (i == 0 || i == n - 1) ? 0.0 : sum / static_cast<double>(terms);
+    const Eigen::Vector2d xy = g.point(static_cast<std::size_t>(i), off, c);
+    const double f = std::min(static_cast<double>(i) * c.station_m / std::max(g.length, 1e-9), 1.0);
+    out.emplace_back(xy.x(), xy.y(), s.start.z() + f * (s.goal.z() - s.start.z()));
+  }
+  return out;
+}
+
+}  // namespace rfppo
