@@ -163,6 +163,7 @@ if(BUILD_TESTING)
     tests/cpp/test_terrain_escape.cpp
     tests/cpp/test_radar_sites.cpp
     tests/cpp/test_terrain_corridor.cpp
+    tests/cpp/test_track_coasting.cpp
     tests/cpp/test_routes.cpp
     tests/cpp/test_wind.cpp
     tests/cpp/test_real_world_errors.cpp)

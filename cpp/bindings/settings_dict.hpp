@@ -130,7 +130,11 @@ Config configFromKeywords(const SettingTable<Config>& table, const py::dict& kwa
     }
   }
   if (!wrong.empty()) throw std::invalid_argument(type + " settings of the wrong type:" + wrong);
-  for (std::size_t k = 0; k < given.size(); ++k) given[k].setting->put(base, values[k]);
+  for (std::size_t k = 0; k < given.size(); ++k) {
+    // an integer out of range before it is stored (a negative one would wrap in an unsigned field)
+    if (given[k].setting->kind == SettingKind::Integer) checkSetting(*given[k].setting, values[k], type + " setting");
+    given[k].setting->put(base, values[k]);
+  }
   base.validate();
   return base;
 }

@@ -109,6 +109,7 @@ void BatchEnv::beginEpisode(std::size_t i) {
     scenario.field = trainedField(config_, scenario.field);
     scenario.perception.sensor_range_m = config_.sensor_range_m;
     scenario.perception.dropout_probability = config_.dropout_probability;
+    scenario.perception.track_coast_steps = config_.track_coast_steps;
     scenario.goal_radius_m = config_.goal_radius_m;
     scenario.max_steps = config_.max_steps;
     drawTrainingWind(scenario, config_.wind_max_m_s, config_.wind_gust_sigma_m_s, s.scenario_seed);

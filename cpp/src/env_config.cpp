@@ -111,6 +111,9 @@ const SettingTable<EnvConfig>& envConfigSettings() {
                             [](C& c) -> double& { return c.sensor_range_m; }));
     t.push_back(st::real<C>("dropout", "", 0, 1, "probability that a perceived threat is lost for a step",
                             [](C& c) -> double& { return c.dropout_probability; }));
+    t.push_back(st::integer<C>("track_coast_steps", "steps", 0, 100, "the tracker keeps a perceived threat through up to "
+                               "this many consecutive dropouts (docs/model.md 5.3; a flight of a policy file keeps the "
+                               "larger of its scenario's and this)", [](C& c) -> std::size_t& { return c.track_coast_steps; }));
     t.push_back(st::real<C>("goal_radius_m", "m", kTiny, 1e9, "the goal is reached within this distance",
                             [](C& c) -> double& { return c.goal_radius_m; }));
     t.push_back(st::integer<C>("max_steps", "steps", 0, 1e7, "episode step limit (0: the scenario's default)",

@@ -136,12 +136,20 @@ void FlightSimulator::sampleThreats() {
 void FlightSimulator::perceive() {
   perceived_.clear();
   const double range2 = scenario_.perception.sensor_range_m * scenario_.perception.sensor_range_m;
+  coasted_.resize(scenario_.threats.size(), kNotTracked);
   for (std::size_t k = 0; k < scenario_.threats.size(); ++k) {
     // One random draw per threat and step, seen or not, so dropouts do not depend on geometry.
     const bool dropped = uniform01(rng_) < scenario_.perception.dropout_probability;
-    if (!active_[k] || dropped) continue;
-    const double d2 = (threats_now_[k].center - true_position_).squaredNorm();
-    if (d2 <= range2) perceived_.push_back(static_cast<int>(k));
+    const bool in_range = active_[k] && (threats_now_[k].center - true_position_).squaredNorm() <= range2;
+    // A track the tracker keeps through a dropout: perceived at the last step, in range, within the
+    // coasting budget (its state is the threat's now, the one-step prediction of a track).
+    const bool coasted = dropped && in_range && coasted_[k] < scenario_.perception.track_coast_steps;
+    if (!in_range || (dropped && !coasted)) {
+      coasted_[k] = kNotTracked;
+      continue;
+    }
+    coasted_[k] = coasted ? coasted_[k] + 1 : 0;
+    perceived_.push_back(static_cast<int>(k));
   }
   // Unknown radar sites as the threats, from a stream of their own (the threats' draws stay the same).
   for (std::size_t k = 0; k < site_known_.size(); ++k) {

@@ -29,6 +29,7 @@ Flight flyPolicy(const Scenario& given, PolicyPilot& pilot, const PolicyFlightOp
   Scenario scenario = given;
   scenario.site_corridor = scenario.site_corridor || pilot.policy().env.site_corridor;  // as it was trained
   scenario.terrain_corridor = (scenario.terrain_corridor || pilot.policy().env.terrain_corridor) && !scenario.site_corridor;
+  scenario.perception.track_coast_steps = std::max(scenario.perception.track_coast_steps, pilot.policy().env.track_coast_steps);
   FlightSimulator sim(scenario);
   sim.setSafetyFilter(options.safety_filter);
   if (options.previous_action) pilot.setPreviousAction(*options.previous_action);

@@ -14,6 +14,8 @@ namespace rfppo {
 void PerceptionConfig::validate() const {
   detail::requireNonNegative(sensor_range_m, "sensor range");
   detail::requireRange(dropout_probability, 0.0, 1.0, "dropout probability");
+  if (track_coast_steps > 100)
+    throw std::invalid_argument("track_coast_steps must be at most 100, got " + std::to_string(track_coast_steps));
 }
 
 namespace {
@@ -117,6 +119,9 @@ const SettingTable<Scenario>& scenarioSettings() {
                   [](C& c) -> double& { return c.perception.sensor_range_m; }), "sensor_range"),
       st::real<C>("dropout", "", 0.0, 1.0, "probability that a perceived threat is lost for a step",
                   [](C& c) -> double& { return c.perception.dropout_probability; }),
+      st::integer<C>("track_coast_steps", "steps", 0, 100, "the aircraft's tracker keeps a perceived threat through up to "
+                     "this many consecutive dropouts (docs/model.md 5.3)",
+                     [](C& c) -> std::size_t& { return c.perception.track_coast_steps; }),
       st::earlierName(st::real<C>("goal_radius_m", "m", kPositive, kFinite, "the goal is reached within this distance",
                   [](C& c) -> double& { return c.goal_radius_m; }), "goal_radius"),
       st::real<C>("band_low_m", "m", -kFinite, kFinite, "clearance band, lower edge (below band_high_m)",

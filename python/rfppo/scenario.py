@@ -284,6 +284,7 @@ class Scenario(FlightConditions):
             "start_lonlat": _lonlat(self.terrain, self.start), "goal_lonlat": _lonlat(self.terrain, self.goal),
             "dt": self.dt_s, "sensor_range": self.sensor_range_m, "dropout": self.dropout,
             "goal_radius": self.goal_radius_m, "band": list(self.band_m), "max_steps": self.max_steps,
+            "track_coast_steps": self._native.track_coast_steps,
             "seed": self.seed, "site_corridor": self.site_corridor, "terrain_corridor": self.terrain_corridor,
             "corridor": {name: getattr(self._native, name) for name in CORRIDOR_SETTINGS},
             "aircraft": {"preset": a.name, "cruise_speed": a.cruise_speed_m_s, "max_bank_deg": a.max_bank_deg,
@@ -327,6 +328,10 @@ class Scenario(FlightConditions):
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"),
                        terrain_corridor=_flag(data.get("terrain_corridor", False), "terrain_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
+            coast = data.get("track_coast_steps", 0)
+            if isinstance(coast, bool) or not isinstance(coast, int):
+                raise ValueError(f"track_coast_steps must be a whole number of steps, got {coast!r}")
+            scenario = scenario.with_settings(track_coast_steps=coast) if coast else scenario
             scenario = _with_corridor_settings(scenario, data.get("corridor", {}))
             scenario = conditions_from_dict(scenario, data)
             return scenario

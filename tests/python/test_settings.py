@@ -103,7 +103,7 @@ def test_scenario_settings_by_their_names_the_earlier_names_and_the_file_keeps_i
     assert {"dt_s", "sensor_range_m", "goal_radius_m", "band_low_m", "band_high_m", "dropout", "max_steps",
             "site_corridor", "terrain_corridor", "corridor_lookahead_m", "corridor_clearance_m", "corridor_length_factor",
             "corridor_threat_rule", "wind_east_m_s", "wind_north_m_s", "gust_sigma_m_s", "gust_length_m",
-            "nav_horizontal_sigma_m", "nav_vertical_sigma_m", "nav_correlation_s", "terrain_margin_m"} == names
+            "nav_horizontal_sigma_m", "nav_vertical_sigma_m", "nav_correlation_s", "terrain_margin_m", "track_coast_steps"} == names
     s = rfppo.Scenario.paper(3, pyrenees)
     new = rfppo.Scenario(pyrenees, s.start, s.goal, dt_s=2.0, sensor_range_m=5000.0, goal_radius_m=900.0,
                          band_m=(300.0, 700.0))

@@ -20,7 +20,7 @@ air-defence sites); every planner on the same routes in the same run. Prints one
 
     python tools/bench/bench_transports.py --aircraft medium-transport [--policy FILE] [--routes 100]
         [--suites pyrenees,maritime-alps,atacama-coast] [--planners rfppo,rfppo-unfiltered,ifds,ifds-filtered]
-        [--jsbsim N]
+        [--jsbsim N] [--track-coast-steps K]
 """
 from __future__ import annotations
 
@@ -164,6 +164,9 @@ def main() -> int:
     parser.add_argument("--jsbsim", type=int, default=0, metavar="N", help="fly the first N routes in JSBSim")
     parser.add_argument("--jsbsim-planners", default="rfppo", help="the planners JSBSim flies (default: the flown "
                         "system, the policy behind its filter)")
+    parser.add_argument("--track-coast-steps", type=int, default=0, metavar="K",
+                        help="every planner's scenarios with the tracker coasting through K dropouts (docs/model.md 5.3; "
+                             "a policy file's own value applies to its flights anyway)")
     parser.add_argument("--validation", type=int, metavar="SEED",
                         help="instead of the suites (test seeds), Scenario.generate on the bundled map from this "
                              "seed (validation seeds 900100-: for choosing a recipe, never the test seeds)")
@@ -171,6 +174,7 @@ def main() -> int:
     planners = [p for p in args.planners.split(",") if p]
     controllers = evaluation.make_controllers(planners, args.policy, aircraft=args.aircraft)
     result = {"benchmark": "transports", "aircraft": args.aircraft, "policy": args.policy or "shipped",
+              "track_coast_steps": args.track_coast_steps,
               "routes": args.routes, "from_route": args.from_route, "suites": {},
               "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                           "python": sys.version.split()[0]}, "rfppo": rfppo.__version__}
@@ -185,6 +189,8 @@ def main() -> int:
             terrain = suite.terrain()
             scenarios = suite.scenarios(terrain)[args.from_route: args.from_route + args.routes]
             name = suite.name
+        if args.track_coast_steps:
+            scenarios = [sc.with_settings(track_coast_steps=args.track_coast_steps) for sc in scenarios]
         t0 = time.perf_counter()
         flights = evaluation.fly_all(scenarios, controllers, progress=False)
         r = {name: planner_summary(terrain, fl, flights.get("ifds")) for name, fl in flights.items()}

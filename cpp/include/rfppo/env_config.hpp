@@ -36,6 +36,8 @@ struct EnvConfig {
   double edge_margin_m = 0.0;
   double sensor_range_m = 10000.0;
   double dropout_probability = 0.05;
+  /// The tracker keeps a perceived threat through this many consecutive dropouts (PerceptionConfig).
+  std::size_t track_coast_steps = 0;
   double goal_radius_m = 1500.0;
   std::size_t max_steps = 0;             ///< 0: the scenario's default limit
   PaperScenarioConfig generator;

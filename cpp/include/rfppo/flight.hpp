@@ -174,6 +174,9 @@ class FlightSimulator {
   Flight flight_;
   std::mt19937_64 rng_, site_rng_;  ///< perception dropouts: the threats', the unknown radar sites'
   std::vector<int> perceived_;
+  /// Per threat, the consecutive dropouts its track has been kept through (kNotTracked: no track).
+  static constexpr std::size_t kNotTracked = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> coasted_;
   std::vector<ThreatSample> threats_now_, threats_before_, seen_, guard_obstacles_;
   int detections_ = 0, known_detections_ = 0;
   std::vector<std::shared_ptr<const RadarCoverage>> coverages_;  ///< on the planning DEM (what the aircraft knows)

@@ -23,6 +23,9 @@ namespace rfppo {
 struct PerceptionConfig {
   double sensor_range_m = 10000.0;  ///< threats are seen only within this distance
   double dropout_probability = 0.05;  ///< per step and threat, its information is lost
+  /// The aircraft's tracker keeps a threat it perceived through up to this many consecutive
+  /// dropouts (docs/model.md 5.3; 0: none, the paper's perception).
+  std::size_t track_coast_steps = 0;
   void validate() const;
 };
 
