@@ -81,29 +81,47 @@ TerrainCorridorConfig terrainCorridorConfigOf(const Scenario& scenario) {
   return c;
 }
 
-std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const TerrainCorridorConfig& c) {
-  const Stations g = stationGround(s, c);
-  if (g.count < 3) return {};
-  const std::size_t O = g.offsets;
+namespace {
+
+struct AltitudeGrid {
+  double z0 = 0, dz = 0;
+  std::size_t Z = 0;
+  std::vector<int> up, down;  ///< bins a station's climb may end at / its dive may start from
+  int max_down = 0;
+};
+
+/// No lowest profile goes above the highest ground it keeps clear of, plus its clearance. The
+/// altitude grid coarsens for long routes over high relief (at most kMaxStates states).
+AltitudeGrid altitudeGrid(const Scenario& s, const Stations& g, const TerrainCorridorConfig& c) {
   double low = INFINITY, high = -INFINITY;
   for (double v : g.ground)
     if (!std::isnan(v)) low = std::min(low, v), high = std::max(high, v);
-  const double floor_m = s.band_low_m;
-  // No lowest profile goes above the highest ground it keeps clear of, plus its clearance. The
-  // altitude grid coarsens for long routes over high relief (at most kMaxStates states).
   constexpr double kMaxStates = 3e7;
-  double dz = c.altitude_step_m;
-  while (static_cast<double>(g.count * O * 3) * ((high - low) / dz + 3.0) > kMaxStates) dz *= 1.5;
-  const double z0 = std::floor((low + floor_m) / dz) * dz;
-  const auto Z = static_cast<std::size_t>(std::ceil((high + floor_m - z0) / dz)) + 2;
-  std::vector<int> up(Z), down(Z);  // bins a station's climb may end at / its dive may start from
-  int max_down = 0;
-  for (std::size_t z = 0; z < Z; ++z) {
-    const double alt = z0 + static_cast<double>(z) * dz;
-    up[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.climbAngleLimit(alt)) / dz));
-    down[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.diveAngleLimit(alt)) / dz));
-    max_down = std::max(max_down, down[z]);
+  AltitudeGrid a;
+  a.dz = c.altitude_step_m;
+  while (static_cast<double>(g.count * g.offsets * 3) * ((high - low) / a.dz + 3.0) > kMaxStates) a.dz *= 1.5;
+  a.z0 = std::floor((low + s.band_low_m) / a.dz) * a.dz;
+  a.Z = static_cast<std::size_t>(std::ceil((high + s.band_low_m - a.z0) / a.dz)) + 2;
+  a.up.resize(a.Z);
+  a.down.resize(a.Z);
+  for (std::size_t z = 0; z < a.Z; ++z) {
+    const double alt = a.z0 + static_cast<double>(z) * a.dz;
+    a.up[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.climbAngleLimit(alt)) / a.dz));
+    a.down[z] = static_cast<int>(std::floor(c.station_m * std::tan(s.aircraft.diveAngleLimit(alt)) / a.dz));
+    a.max_down = std::max(a.max_down, a.down[z]);
   }
+  return a;
+}
+
+/// The offset per station of the least-cost track (empty when none reaches the goal).
+std::vector<double> lowestProfileOffsets(const Scenario& s, const Stations& g, const TerrainCorridorConfig& c) {
+  const std::size_t O = g.offsets;
+  const AltitudeGrid a = altitudeGrid(s, g, c);
+  const std::size_t Z = a.Z;
+  const double z0 = a.z0, dz = a.dz, floor_m = s.band_low_m;
+  const int max_down = a.max_down;
+  const std::vector<int>& up = a.up;
+  const std::vector<int>& down = a.down;
   // State (offset, altitude, the last move's shift -1 / 0 / 1); cost: the profile's height above
   // the floor summed over the stations so far, + shift_cost_m a move off the line's direction and
   // turn_cost_m a change of move (the corridor's turns: its roughness).
@@ -164,9 +182,12 @@ std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const Terr
     z = static_cast<std::size_t>(static_cast<long>(z) - step);
     k = kp;
   }
-  // Off the line only for height: the corridor's lowest profile must lie min_gain_m lower on average.
-  if (meanProfileHeight(s, g, std::vector<double>(g.count, 0.0), c) - meanProfileHeight(s, g, offset, c) < c.min_gain_m)
-    return {};
+  return offset;
+}
+
+/// The corridor's points: the offsets averaged over +- smoothing_stations, z from start to goal.
+std::vector<Eigen::Vector3d> smoothedCorridor(const Scenario& s, const Stations& g, const std::vector<double>& offset,
+                                              const TerrainCorridorConfig& c) {
   std::vector<Eigen::Vector3d> out;
   const auto n = static_cast<long>(g.count), w = static_cast<long>(c.smoothing_stations);
   for (long i = 0; i < n; ++i) {
@@ -179,6 +200,19 @@ std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const Terr
     out.emplace_back(xy.x(), xy.y(), s.start.z() + f * (s.goal.z() - s.start.z()));
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const TerrainCorridorConfig& c) {
+  const Stations g = stationGround(s, c);
+  if (g.count < 3) return {};
+  const std::vector<double> offset = lowestProfileOffsets(s, g, c);
+  if (offset.empty()) return {};
+  // Off the line only for height: the corridor's lowest profile must lie min_gain_m lower on average.
+  if (meanProfileHeight(s, g, std::vector<double>(g.count, 0.0), c) - meanProfileHeight(s, g, offset, c) < c.min_gain_m)
+    return {};
+  return smoothedCorridor(s, g, offset, c);
 }
 
 }  // namespace rfppo

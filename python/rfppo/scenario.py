@@ -18,6 +18,7 @@ from rfppo.radar_sites import RadarSite, site_from_dict, site_to_dict
 from rfppo.safe_io import MAX_JSON_DEPTH, check_depth
 from rfppo.terrain import Terrain
 from rfppo.flight_conditions import FlightConditions, conditions_from_dict, conditions_to_dict
+from rfppo.scenario_corridors import ScenarioCorridors
 
 SCENARIO_FORMAT = "rfppo-scenario/1"
 
@@ -82,7 +83,7 @@ def _with_earlier_names(named: dict[str, Any], earlier: dict[str, Any]) -> dict[
     return named
 
 
-class Scenario(FlightConditions):
+class Scenario(FlightConditions, ScenarioCorridors):
     """One flight task. Positions are metres in the terrain's local frame (x east, y north,
     z altitude as in the DEM); see :meth:`Terrain.to_xy` for lon/lat."""
 
@@ -200,28 +201,9 @@ class Scenario(FlightConditions):
                 raise TypeError(f"radar site {k} must be an rfppo.RadarSite, got {type(site).__name__}")
         return self._wrap(self._native.with_radar_sites(sites), self.terrain)
 
-    def with_site_corridor(self, on: bool = True) -> Scenario:
-        """The same scenario flying (or not) the corridor through the known radar sites' coverage,
-        planned at take-off (docs/model.md 2.4; :meth:`known_site_corridor` shows it)."""
-        return self._wrap(self._native.with_site_corridor(bool(on)), self.terrain)
-
-    def with_terrain_corridor(self, on: bool = True) -> Scenario:
-        """The same scenario flying (or not) the valley corridor, planned at take-off: the track
-        whose lowest flyable profile keeps nearest the band (docs/model.md 2.5;
-        :meth:`lowest_terrain_corridor` shows it). Exclusive with the site corridor."""
-        return self._wrap(self._native.with_terrain_corridor(bool(on)), self.terrain)
-
-    def lowest_terrain_corridor(self) -> np.ndarray:
-        """The corridor (points, 3) a flight with ``terrain_corridor`` plans at take-off."""
-        return np.asarray(self._native.lowest_terrain_corridor(), dtype=np.float64).reshape(-1, 3)
-
     def with_settings(self, **settings: Any) -> Scenario:
         """The same scenario with these ``_core.scenario_settings()`` changed (ValueError naming a bad one)."""
         return self._wrap(self._native.with_settings(settings), self.terrain)
-
-    def known_site_corridor(self) -> np.ndarray:
-        """The corridor (points, 3) a flight with ``site_corridor`` plans at take-off; empty without known sites."""
-        return np.asarray(self._native.known_site_corridor(), dtype=np.float64).reshape(-1, 3)
 
     def with_aircraft(self, aircraft: Aircraft | str) -> Scenario:
         """The same scenario flown by another aircraft (a preset name or an Aircraft)."""
@@ -233,8 +215,6 @@ class Scenario(FlightConditions):
     goal = property(lambda self: np.asarray(self._native.goal))
     threats = property(lambda self: list(self._native.threats))
     radar_sites = property(lambda self: list(self._native.radar_sites), doc="The mission's radar sites.")
-    site_corridor = property(lambda self: self._native.site_corridor, doc="Flies the known sites' corridor.")
-    terrain_corridor = property(lambda self: self._native.terrain_corridor, doc="Flies the valley corridor.")
     aircraft = property(lambda self: self._native.aircraft)
     field = property(lambda self: self._native.field)
     dt_s = property(lambda self: self._native.dt_s)
