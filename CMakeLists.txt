@@ -44,6 +44,7 @@ add_library(rfppo_core STATIC
   cpp/src/radar_coverage.cpp
   cpp/src/radar_site_file.cpp
   cpp/src/radar_site_network.cpp
+  cpp/src/corridor_grid.cpp
   cpp/src/site_corridor.cpp
   cpp/src/terrain_corridor.cpp
   cpp/src/acmi.cpp

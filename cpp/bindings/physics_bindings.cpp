@@ -376,6 +376,25 @@ void bindScenarioConditions(py::class_<Scenario>& cls) {
            "The same scenario in a steady wind (m/s toward the east and north) with gusts of this RMS (docs/model.md 4.4).");
 }
 
+void bindScenarioCorridors(py::class_<Scenario>& cls) {
+  cls.def("with_site_corridor", [](Scenario s, bool on) {
+             s.site_corridor = on;
+             s.corridor.clear();
+             s.validate();
+             return s;
+           }, py::arg("on") = true, "The same scenario flying (or not) the corridor through the known sites' coverage.")
+      .def("with_terrain_corridor", [](Scenario s, bool on) {
+             s.terrain_corridor = on;
+             s.corridor.clear();
+             s.validate();
+             return s;
+           }, py::arg("on") = true, "The same scenario flying (or not) the valley corridor (docs/model.md 2.5).")
+      .def("lowest_terrain_corridor", [](const Scenario& s) { return lowestTerrainCorridor(s, terrainCorridorConfigOf(s)); },
+           "The corridor a flight of this scenario with terrain_corridor plans at take-off.")
+      .def_property_readonly("terrain_corridor", [](const Scenario& s) { return s.terrain_corridor; })
+      .def("known_site_corridor", [](const Scenario& s) { return knownSiteCorridor(s, knownCoverages(s.terrain, s.radar_sites), corridorConfigOf(s)); }, "The corridor a flight of this scenario with site_corridor plans at take-off (empty without known sites).");
+}
+
 void bindScenarios(py::module_& m) {
   py::class_<Scenario> cls(m, "Scenario");
   cls.def(py::init([](std::shared_ptr<Terrain> terrain, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
@@ -416,22 +435,6 @@ void bindScenarios(py::module_& m) {
              return s;
            }, py::arg("aircraft"), "The same scenario flown by another aircraft.")
       .def_property_readonly("radar_sites", [](const Scenario& s) { return s.radar_sites; })
-      .def("with_site_corridor", [](Scenario s, bool on) {
-             s.site_corridor = on;
-             s.corridor.clear();
-             s.validate();
-             return s;
-           }, py::arg("on") = true, "The same scenario flying (or not) the corridor through the known sites' coverage.")
-      .def("with_terrain_corridor", [](Scenario s, bool on) {
-             s.terrain_corridor = on;
-             s.corridor.clear();
-             s.validate();
-             return s;
-           }, py::arg("on") = true, "The same scenario flying (or not) the valley corridor (docs/model.md 2.5).")
-      .def("lowest_terrain_corridor", [](const Scenario& s) { return lowestTerrainCorridor(s, terrainCorridorConfigOf(s)); },
-           "The corridor a flight of this scenario with terrain_corridor plans at take-off.")
-      .def_property_readonly("terrain_corridor", [](const Scenario& s) { return s.terrain_corridor; })
-      .def("known_site_corridor", [](const Scenario& s) { return knownSiteCorridor(s, knownCoverages(s.terrain, s.radar_sites), corridorConfigOf(s)); }, "The corridor a flight of this scenario with site_corridor plans at take-off (empty without known sites).")
       .def("with_settings", [](Scenario s, const py::dict& settings) {
              s = bindings::configFromKeywords(scenarioSettings(), settings, "scenario", kScenarioAliases, s);
              s.corridor.clear();
@@ -448,6 +451,7 @@ void bindScenarios(py::module_& m) {
              return s;
            }, py::arg("field"), "The same scenario with another field configuration.");
   bindScenarioConditions(cls);
+  bindScenarioCorridors(cls);
 
   m.def("gust_sigma_of_severity", &gustSigmaOfSeverity, py::arg("severity"),
         "The gusts' RMS (m/s) of a severity: none, light, moderate, severe (rfppo/wind.hpp).");

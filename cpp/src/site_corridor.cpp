@@ -4,60 +4,40 @@
 #include <cmath>
 #include <limits>
 
+#include "rfppo/corridor_grid.hpp"
 #include "rfppo/scenario.hpp"
 
 namespace rfppo {
 
 namespace {
 
-struct CorridorGrid {
-  Eigen::Vector2d a, along, across;
-  double length = 0;
-  std::size_t stations = 0, offsets = 0, centre = 0;
+struct ExposureGrid : CorridorGrid {
   std::vector<double> seen;  ///< stations x offsets: 0 hidden, 1 seen, inf not allowed
-  Eigen::Vector2d point(std::size_t i, std::size_t o, double station_m, double offset_m) const {
-    return a + std::min(static_cast<double>(i) * station_m, length) * along +
-           (static_cast<double>(o) - static_cast<double>(centre)) * offset_m * across;
+  Eigen::Vector2d node(std::size_t i, std::size_t o) const {
+    return point(i, static_cast<double>(o) - static_cast<double>(centre));
   }
 };
 
-CorridorGrid exposureGrid(const Scenario& s, const std::vector<std::shared_ptr<const RadarCoverage>>& known,
+ExposureGrid exposureGrid(const Scenario& s, const std::vector<std::shared_ptr<const RadarCoverage>>& known,
                           const SiteCorridorConfig& c) {
-  CorridorGrid g;
-  g.a = s.start.head<2>();
-  const Eigen::Vector2d d = s.goal.head<2>() - g.a;
-  g.length = d.norm();
-  g.along = d / std::max(g.length, 1e-9);
-  g.across = {-g.along.y(), g.along.x()};
-  g.stations = static_cast<std::size_t>(std::ceil(g.length / c.station_m)) + 1;
-  const double semi_major = 0.5 * c.max_length_factor * g.length, half = 0.5 * g.length;
-  const double semi_minor = std::sqrt(std::max(semi_major * semi_major - half * half, 0.0));
-  const auto m = static_cast<std::size_t>(semi_minor / c.offset_m);
-  g.centre = m;
-  g.offsets = 2 * m + 1;
+  ExposureGrid g;
+  static_cast<CorridorGrid&>(g) = corridorGrid(s, c.station_m, c.offset_m, c.max_length_factor);
   g.seen.assign(g.stations * g.offsets, INFINITY);
   const Terrain& t = *s.terrain;
-  for (std::size_t i = 0; i < g.stations; ++i) {
-    const double si = std::min(static_cast<double>(i) * c.station_m, g.length);
-    const double width = semi_minor * std::sqrt(std::max(1.0 - (si - half) * (si - half) / (semi_major * semi_major), 0.0));
+  const std::vector<char> allowed = g.allowedNodes(t, c.edge_margin_m);
+  for (std::size_t i = 0; i < g.stations; ++i)
     for (std::size_t o = 0; o < g.offsets; ++o) {
-      if (std::abs(static_cast<double>(o) - static_cast<double>(m)) * c.offset_m > width + 1e-6) continue;
-      const Eigen::Vector2d xy = g.point(i, o, c.station_m, c.offset_m);
-      if (!t.contains(xy.x(), xy.y())) continue;
-      const double e = c.edge_margin_m;  // off the straight line, stations keep away from the map's edge
-      if (o != m && !(t.contains(xy.x() - e, xy.y()) && t.contains(xy.x() + e, xy.y()) && t.contains(xy.x(), xy.y() - e) &&
-                      t.contains(xy.x(), xy.y() + e)))
-        continue;
+      if (!allowed[i * g.offsets + o]) continue;
+      const Eigen::Vector2d xy = g.node(i, o);
       const Eigen::Vector3d p(xy.x(), xy.y(), t.heightClamped(xy.x(), xy.y()) + c.clearance_m);
       g.seen[i * g.offsets + o] = std::any_of(known.begin(), known.end(), [&](const auto& k) { return k->sees(p); });
     }
-  }
   return g;
 }
 
 /// The track (an offset per station) from the centre to the centre, moving at most max_shift
 /// offsets per station, of least exposure + length_weight x the metres each move adds.
-std::vector<std::size_t> leastExposedTrack(const CorridorGrid& g, std::size_t max_shift, double length_weight,
+std::vector<std::size_t> leastExposedTrack(const ExposureGrid& g, std::size_t max_shift, double length_weight,
                                            const std::vector<double>& extra_m, double& exposure, double& length_m,
                                            const SiteCorridorConfig& c) {
   const std::size_t O = g.offsets;
@@ -86,7 +66,7 @@ std::vector<std::size_t> leastExposedTrack(const CorridorGrid& g, std::size_t ma
   length_m = 0.0;
   for (std::size_t i = 0; i < g.stations; ++i) {
     exposure += g.seen[i * O + track[i]];
-    if (i > 0) length_m += (g.point(i, track[i], c.station_m, c.offset_m) - g.point(i - 1, track[i - 1], c.station_m, c.offset_m)).norm();
+    if (i > 0) length_m += (g.node(i, track[i]) - g.node(i - 1, track[i - 1])).norm();
   }
   return track;
 }
@@ -111,7 +91,7 @@ std::vector<Eigen::Vector3d> knownSiteCorridor(const Scenario& scenario,
                                                const std::vector<std::shared_ptr<const RadarCoverage>>& known,
                                                const SiteCorridorConfig& c) {
   if (known.empty()) return {};
-  const CorridorGrid g = exposureGrid(scenario, known, c);
+  const ExposureGrid g = exposureGrid(scenario, known, c);
   if (g.stations < 3) return {};
   const auto max_shift = static_cast<std::size_t>(std::round(c.station_m / c.offset_m));
   std::vector<double> extra_m(max_shift + 1);
@@ -134,7 +114,7 @@ std::vector<Eigen::Vector3d> knownSiteCorridor(const Scenario& scenario,
   }
   std::vector<Eigen::Vector3d> out;
   for (std::size_t i = 0; i < g.stations; ++i) {
-    const Eigen::Vector2d xy = g.point(i, best[i], c.station_m, c.offset_m);
+    const Eigen::Vector2d xy = g.node(i, best[i]);
     const double f = std::min(static_cast<double>(i) * c.station_m / std::max(g.length, 1e-9), 1.0);
     out.emplace_back(xy.x(), xy.y(), scenario.start.z() + f * (scenario.goal.z() - scenario.start.z()));
   }

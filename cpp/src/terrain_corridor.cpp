@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "rfppo/corridor_grid.hpp"
 #include "rfppo/lowest_profile.hpp"
 #include "rfppo/scenario.hpp"
 
@@ -12,49 +13,29 @@ namespace rfppo {
 
 namespace {
 
-struct Stations {
-  Eigen::Vector2d a, along, across;
-  double length = 0;
-  std::size_t count = 0, offsets = 0, centre = 0;
+struct Stations : CorridorGrid {
+  std::size_t count = 0;       ///< = stations
   std::vector<double> ground;  ///< stations x offsets: the ground the profile keeps above; NaN not allowed
-  Eigen::Vector2d point(std::size_t i, double offset, const TerrainCorridorConfig& c) const {
-    return a + std::min(static_cast<double>(i) * c.station_m, length) * along + offset * c.offset_m * across;
-  }
 };
 
 Stations stationGround(const Scenario& s, const TerrainCorridorConfig& c) {
   Stations g;
-  g.a = s.start.head<2>();
-  const Eigen::Vector2d d = s.goal.head<2>() - g.a;
-  g.length = d.norm();
-  g.along = d / std::max(g.length, 1e-9);
-  g.across = {-g.along.y(), g.along.x()};
-  g.count = static_cast<std::size_t>(std::ceil(g.length / c.station_m)) + 1;
-  const double semi_major = 0.5 * c.max_length_factor * g.length, half = 0.5 * g.length;
-  const double semi_minor = std::sqrt(std::max(semi_major * semi_major - half * half, 0.0));
-  g.centre = static_cast<std::size_t>(semi_minor / c.offset_m);
-  g.offsets = 2 * g.centre + 1;
+  static_cast<CorridorGrid&>(g) = corridorGrid(s, c.station_m, c.offset_m, c.max_length_factor);
+  g.count = g.stations;
   g.ground.assign(g.count * g.offsets, std::numeric_limits<double>::quiet_NaN());
   const Terrain& t = *s.terrain;
-  const double e = c.edge_margin_m, h = 0.5 * c.offset_m;
-  for (std::size_t i = 0; i < g.count; ++i) {
-    const double si = std::min(static_cast<double>(i) * c.station_m, g.length);
-    const double width = semi_minor * std::sqrt(std::max(1.0 - (si - half) * (si - half) / (semi_major * semi_major), 0.0));
+  const std::vector<char> allowed = g.allowedNodes(t, c.edge_margin_m);
+  const double h = 0.5 * c.offset_m;
+  for (std::size_t i = 0; i < g.count; ++i)
     for (std::size_t o = 0; o < g.offsets; ++o) {
-      const double off = static_cast<double>(o) - static_cast<double>(g.centre);
-      if (std::abs(off) * c.offset_m > width + 1e-6) continue;
-      const Eigen::Vector2d xy = g.point(i, off, c);
-      if (!t.contains(xy.x(), xy.y())) continue;
-      if (o != g.centre && !(t.contains(xy.x() - e, xy.y()) && t.contains(xy.x() + e, xy.y()) &&
-                             t.contains(xy.x(), xy.y() - e) && t.contains(xy.x(), xy.y() + e)))
-        continue;
+      if (!allowed[i * g.offsets + o]) continue;
+      const Eigen::Vector2d xy = g.point(i, static_cast<double>(o) - static_cast<double>(g.centre));
       double ground = t.heightClamped(xy.x(), xy.y());
       for (const Eigen::Vector2d& n : {Eigen::Vector2d(xy + h * g.along), Eigen::Vector2d(xy - h * g.along),
                                        Eigen::Vector2d(xy + h * g.across), Eigen::Vector2d(xy - h * g.across)})
         ground = std::max(ground, t.heightClamped(n.x(), n.y()));
       g.ground[i * g.offsets + o] = ground;
     }
-  }
   return g;
 }
 
@@ -65,7 +46,7 @@ double meanProfileHeight(const Scenario& s, const Stations& g, const std::vector
   std::vector<double> ground(g.count), distance(g.count, 0.0);
   for (std::size_t i = 0; i < g.count; ++i) {
     ground[i] = g.ground[i * g.offsets + static_cast<std::size_t>(static_cast<long>(g.centre) + std::lround(offset[i]))];
-    if (i > 0) distance[i] = distance[i - 1] + (g.point(i, offset[i], c) - g.point(i - 1, offset[i - 1], c)).norm();
+    if (i > 0) distance[i] = distance[i - 1] + (g.point(i, offset[i]) - g.point(i - 1, offset[i - 1])).norm();
   }
   const std::vector<double> z = lowestProfile(ground, distance, s.band_low_m, s.aircraft);
   double sum = 0.0;
@@ -195,7 +176,7 @@ std::vector<Eigen::Vector3d> smoothedCorridor(const Scenario& s, const Stations&
     long terms = 0;
     for (long j = std::max(0L, i - w); j <= std::min(n - 1, i + w); ++j) sum += offset[static_cast<std::size_t>(j)], ++terms;
     const double off = (i == 0 || i == n - 1) ? 0.0 : sum / static_cast<double>(terms);
-    const Eigen::Vector2d xy = g.point(static_cast<std::size_t>(i), off, c);
+    const Eigen::Vector2d xy = g.point(static_cast<std::size_t>(i), off);
     const double f = std::min(static_cast<double>(i) * c.station_m / std::max(g.length, 1e-9), 1.0);
     out.emplace_back(xy.x(), xy.y(), s.start.z() + f * (s.goal.z() - s.start.z()));
   }

@@ -129,7 +129,8 @@ def _raw_dem_clearance(terrain, points: np.ndarray, step_m: float = 20.0) -> flo
         ground = ((1 - fc) * (1 - fr) * corners[0] + fc * (1 - fr) * corners[1] + (1 - fc) * fr * corners[2]
                   + fc * fr * corners[3])
         valid = (corners > -1000.0).all(axis=0)
-        lowest = min(lowest, float((p[valid, 2] - ground[valid]).min()))
+        if valid.any():  # a short leg wholly over a void of the raw tile has nothing to check there
+            lowest = min(lowest, float((p[valid, 2] - ground[valid]).min()))
     return lowest
 
 
