@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "rfppo/corridor_grid.hpp"
 #include "rfppo/lowest_profile.hpp"
@@ -13,6 +15,8 @@ namespace rfppo {
 
 namespace {
 
+constexpr double kMaxCorridorStates = 3e7;
+
 struct Stations : CorridorGrid {
   std::size_t count = 0;       ///< = stations
   std::vector<double> ground;  ///< stations x offsets: the ground the profile keeps above; NaN not allowed
@@ -21,6 +25,12 @@ struct Stations : CorridorGrid {
 Stations stationGround(const Scenario& s, const TerrainCorridorConfig& c) {
   Stations g;
   static_cast<CorridorGrid&>(g) = corridorGrid(s, c.station_m, c.offset_m, c.max_length_factor);
+  // the program's states (x 3 moves x at least 3 altitudes) stay within kMaxCorridorStates
+  if (static_cast<double>(g.stations) * static_cast<double>(g.offsets) * 9.0 > kMaxCorridorStates)
+    throw std::invalid_argument("the valley corridor's grid of " + std::to_string(g.stations) + " stations x " +
+                                std::to_string(g.offsets) + " offsets is too large (a " + std::to_string(g.length / 1000.0) +
+                                " km line, corridor_length_factor " + std::to_string(c.max_length_factor) +
+                                "): shorten the route or lower the factor");
   g.count = g.stations;
   g.ground.assign(g.count * g.offsets, std::numeric_limits<double>::quiet_NaN());
   const Terrain& t = *s.terrain;
@@ -72,15 +82,14 @@ struct AltitudeGrid {
 };
 
 /// No lowest profile goes above the highest ground it keeps clear of, plus its clearance. The
-/// altitude grid coarsens for long routes over high relief (at most kMaxStates states).
+/// altitude grid coarsens for long routes over high relief (at most kMaxCorridorStates states).
 AltitudeGrid altitudeGrid(const Scenario& s, const Stations& g, const TerrainCorridorConfig& c) {
   double low = INFINITY, high = -INFINITY;
   for (double v : g.ground)
     if (!std::isnan(v)) low = std::min(low, v), high = std::max(high, v);
-  constexpr double kMaxStates = 3e7;
   AltitudeGrid a;
   a.dz = c.altitude_step_m;
-  while (static_cast<double>(g.count * g.offsets * 3) * ((high - low) / a.dz + 3.0) > kMaxStates) a.dz *= 1.5;
+  while (static_cast<double>(g.count * g.offsets * 3) * ((high - low) / a.dz + 3.0) > kMaxCorridorStates) a.dz *= 1.5;
   a.z0 = std::floor((low + s.band_low_m) / a.dz) * a.dz;
   a.Z = static_cast<std::size_t>(std::ceil((high + s.band_low_m - a.z0) / a.dz)) + 2;
   a.up.resize(a.Z);

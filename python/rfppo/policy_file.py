@@ -91,8 +91,9 @@ def write_policy_file(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
 
 def with_env_settings(path: str | os.PathLike, out: str | os.PathLike, **settings: Any) -> Path:
     """Writes (atomically) a copy of policy file `path` whose env settings have `settings` changed
-    (``rfppo.EnvConfig`` names, checked by it): the same weights flown another way, e.g. with the
-    valley corridor (docs/model.md 2.5). The copy is read back through the C++ reader."""
+    (``rfppo.EnvConfig`` names, checked by the env's own table before anything is written): the same
+    weights flown another way, e.g. with the valley corridor (docs/model.md 2.5). The copy is read
+    back through the C++ reader."""
     from safetensors import safe_open
     from safetensors.numpy import save
 
@@ -105,7 +106,7 @@ def with_env_settings(path: str | os.PathLike, out: str | os.PathLike, **setting
         tensors = {name: fh.get_tensor(name) for name in fh.keys()}
     document = json.loads(metadata["policy"])
     env = {**document["env_config"], **settings}
-    EnvConfig.from_kwargs(**env)  # an unknown name or a bad value: ValueError naming it
+    _core.NativeEnvConfig(EnvConfig.from_kwargs(**env).to_native())  # unknown, mistyped or out of range: ValueError
     document["env_config"] = env
     metadata["policy"] = json.dumps(document, allow_nan=False)
     atomic_write_bytes(out, save(tensors, metadata=metadata))

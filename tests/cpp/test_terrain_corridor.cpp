@@ -117,3 +117,23 @@ TEST(TerrainCorridor, IsExclusiveWithTheSiteCorridor) {
   s.site_corridor = true;
   EXPECT_THROW(s.validate(), std::invalid_argument);
 }
+
+TEST(TerrainCorridor, AGridTooLargeToPlanIsRefusedByName) {
+  // 1900 km over a 2000 km flat square within twice the line's length: 1901 stations x 6581 offsets.
+  Scenario s;
+  s.terrain = std::make_shared<Terrain>(GridSpec{-1000000.0, -1000000.0, 5000.0, 401, 401},
+                                        std::vector<float>(401 * 401, 100.0f), nullptr);
+  s.aircraft = aircraftPreset("medium-transport");
+  s.start = {-950000.0, 0.0, 600.0};
+  s.goal = {950000.0, 0.0, 600.0};
+  TerrainCorridorConfig config;
+  config.max_length_factor = 2.0;
+  try {
+    lowestTerrainCorridor(s, config);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  }
+  config.max_length_factor = 1.02;  // the same line in a narrow ellipse: planned (flat: no gain, empty)
+  EXPECT_TRUE(lowestTerrainCorridor(s, config).empty());
+}

@@ -78,6 +78,8 @@ def test_the_shipped_747_class_file_flies_the_corridor_and_a_copy_can_turn_it_of
     s = next(x for x in transport_routes if x.lowest_terrain_corridor().shape[0])
     flown = [rfppo.simulate(s, rfppo.PolicyController.load(p, aircraft="large-transport")) for p in (shipped, off)]
     assert not np.allclose(flown[0].positions[:300], flown[1].positions[:300])  # the field aims along it
-    with pytest.raises(ValueError, match="no_such_setting"):
-        policy_file.with_env_settings(shipped, tmp_path / "bad.policy.safetensors", no_such_setting=1)
-    assert not (tmp_path / "bad.policy.safetensors").exists()
+    for bad, match in (({"no_such_setting": 1}, "no_such_setting"), ({"track_coast_steps": 500}, "track_coast_steps"),
+                       ({"terrain_corridor": "yes"}, "terrain_corridor")):
+        with pytest.raises(ValueError, match=match):
+            policy_file.with_env_settings(shipped, tmp_path / "bad.policy.safetensors", **bad)
+        assert not (tmp_path / "bad.policy.safetensors").exists()  # refused before anything is written

@@ -38,7 +38,8 @@ TerrainCorridorConfig terrainCorridorConfigOf(const Scenario& scenario);
 /// four neighbours half an offset away) under the aircraft's own climb and dive limits at each
 /// altitude is the least high above that floor, summed over the stations: dynamic programming over
 /// (station, offset, altitude). The offsets are then smoothed over the neighbouring stations, z
-/// interpolated from the start's to the goal's. Empty for a line shorter than three stations.
+/// interpolated from the start's to the goal's. Empty for a line shorter than three stations;
+/// std::invalid_argument for a grid too large to plan (stations x offsets x 9 beyond 3e7).
 std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& scenario, const TerrainCorridorConfig& config = {});
 
 }  // namespace rfppo
