@@ -18,7 +18,6 @@ namespace {
 constexpr double kMaxCorridorStates = 3e7;
 
 struct Stations : CorridorGrid {
-  std::size_t count = 0;       ///< = stations
   std::vector<double> ground;  ///< stations x offsets: the ground the profile keeps above; NaN not allowed
 };
 
@@ -31,12 +30,11 @@ Stations stationGround(const Scenario& s, const TerrainCorridorConfig& c) {
                                 std::to_string(g.offsets) + " offsets is too large (a " + std::to_string(g.length / 1000.0) +
                                 " km line, corridor_length_factor " + std::to_string(c.max_length_factor) +
                                 "): shorten the route or lower the factor");
-  g.count = g.stations;
-  g.ground.assign(g.count * g.offsets, std::numeric_limits<double>::quiet_NaN());
+  g.ground.assign(g.stations * g.offsets, std::numeric_limits<double>::quiet_NaN());
   const Terrain& t = *s.terrain;
   const std::vector<char> allowed = g.allowedNodes(t, c.edge_margin_m);
   const double h = 0.5 * c.offset_m;
-  for (std::size_t i = 0; i < g.count; ++i)
+  for (std::size_t i = 0; i < g.stations; ++i)
     for (std::size_t o = 0; o < g.offsets; ++o) {
       if (!allowed[i * g.offsets + o]) continue;
       const Eigen::Vector2d xy = g.point(i, static_cast<double>(o) - static_cast<double>(g.centre));
@@ -53,15 +51,15 @@ Stations stationGround(const Scenario& s, const TerrainCorridorConfig& c) {
 /// stations' points at these offsets (rfppo/lowest_profile.hpp).
 double meanProfileHeight(const Scenario& s, const Stations& g, const std::vector<double>& offset,
                          const TerrainCorridorConfig& c) {
-  std::vector<double> ground(g.count), distance(g.count, 0.0);
-  for (std::size_t i = 0; i < g.count; ++i) {
+  std::vector<double> ground(g.stations), distance(g.stations, 0.0);
+  for (std::size_t i = 0; i < g.stations; ++i) {
     ground[i] = g.ground[i * g.offsets + static_cast<std::size_t>(static_cast<long>(g.centre) + std::lround(offset[i]))];
     if (i > 0) distance[i] = distance[i - 1] + (g.point(i, offset[i]) - g.point(i - 1, offset[i - 1])).norm();
   }
   const std::vector<double> z = lowestProfile(ground, distance, s.band_low_m, s.aircraft);
   double sum = 0.0;
-  for (std::size_t i = 0; i < g.count; ++i) sum += z[i] - ground[i];
-  return sum / static_cast<double>(g.count);
+  for (std::size_t i = 0; i < g.stations; ++i) sum += z[i] - ground[i];
+  return sum / static_cast<double>(g.stations);
 }
 
 }  // namespace
@@ -89,7 +87,7 @@ AltitudeGrid altitudeGrid(const Scenario& s, const Stations& g, const TerrainCor
     if (!std::isnan(v)) low = std::min(low, v), high = std::max(high, v);
   AltitudeGrid a;
   a.dz = c.altitude_step_m;
-  while (static_cast<double>(g.count * g.offsets * 3) * ((high - low) / a.dz + 3.0) > kMaxCorridorStates) a.dz *= 1.5;
+  while (static_cast<double>(g.stations * g.offsets * 3) * ((high - low) / a.dz + 3.0) > kMaxCorridorStates) a.dz *= 1.5;
   a.z0 = std::floor((low + s.band_low_m) / a.dz) * a.dz;
   a.Z = static_cast<std::size_t>(std::ceil((high + s.band_low_m - a.z0) / a.dz)) + 2;
   a.up.resize(a.Z);
@@ -118,14 +116,14 @@ std::vector<double> lowestProfileOffsets(const Scenario& s, const Stations& g, c
   const std::size_t S = O * Z * 3;
   auto at = [Z](std::size_t o, std::size_t z, int k) { return (o * Z + z) * 3 + static_cast<std::size_t>(k + 1); };
   std::vector<double> cost(S, INFINITY), next(S);
-  std::vector<std::int16_t> from(g.count * S, 0);  // the previous state's climb (bins) x 3 + its move + 1
+  std::vector<std::int16_t> from(g.stations * S, 0);  // the previous state's climb (bins) x 3 + its move + 1
   auto above = [&](std::size_t i, std::size_t o, std::size_t z) {
     const double ground = g.ground[i * O + o];
     const double h = z0 + static_cast<double>(z) * dz - ground - floor_m;
     return std::isnan(ground) || h < 0.0 ? INFINITY : h;
   };
   for (std::size_t z = 0; z < Z; ++z) cost[at(g.centre, z, 0)] = above(0, g.centre, z);
-  for (std::size_t i = 1; i < g.count; ++i) {
+  for (std::size_t i = 1; i < g.stations; ++i) {
     std::fill(next.begin(), next.end(), INFINITY);
     for (std::size_t o = 0; o < O; ++o) {
       if (std::isnan(g.ground[i * O + o])) continue;
@@ -160,10 +158,10 @@ std::vector<double> lowestProfileOffsets(const Scenario& s, const Stations& g, c
     for (int k = -1; k <= 1; ++k)
       if (cost[at(g.centre, z, k)] < cost[best_state]) best_state = at(g.centre, z, k);
   if (!std::isfinite(cost[best_state])) return {};
-  std::vector<double> offset(g.count);
+  std::vector<double> offset(g.stations);
   std::size_t o = g.centre, z = (best_state / 3) % Z;
   int k = static_cast<int>(best_state % 3) - 1;
-  for (std::size_t i = g.count; i-- > 0;) {
+  for (std::size_t i = g.stations; i-- > 0;) {
     offset[i] = static_cast<double>(o) - static_cast<double>(g.centre);
     if (i == 0) break;
     const int arg = from[i * S + at(o, z, k)];
@@ -179,7 +177,7 @@ std::vector<double> lowestProfileOffsets(const Scenario& s, const Stations& g, c
 std::vector<Eigen::Vector3d> smoothedCorridor(const Scenario& s, const Stations& g, const std::vector<double>& offset,
                                               const TerrainCorridorConfig& c) {
   std::vector<Eigen::Vector3d> out;
-  const auto n = static_cast<long>(g.count), w = static_cast<long>(c.smoothing_stations);
+  const auto n = static_cast<long>(g.stations), w = static_cast<long>(c.smoothing_stations);
   for (long i = 0; i < n; ++i) {
     double sum = 0.0;
     long terms = 0;
@@ -196,11 +194,11 @@ std::vector<Eigen::Vector3d> smoothedCorridor(const Scenario& s, const Stations&
 
 std::vector<Eigen::Vector3d> lowestTerrainCorridor(const Scenario& s, const TerrainCorridorConfig& c) {
   const Stations g = stationGround(s, c);
-  if (g.count < 3) return {};
+  if (g.stations < 3) return {};
   const std::vector<double> offset = lowestProfileOffsets(s, g, c);
   if (offset.empty()) return {};
   // Off the line only for height: the corridor's lowest profile must lie min_gain_m lower on average.
-  if (meanProfileHeight(s, g, std::vector<double>(g.count, 0.0), c) - meanProfileHeight(s, g, offset, c) < c.min_gain_m)
+  if (meanProfileHeight(s, g, std::vector<double>(g.stations, 0.0), c) - meanProfileHeight(s, g, offset, c) < c.min_gain_m)
     return {};
   return smoothedCorridor(s, g, offset, c);
 }

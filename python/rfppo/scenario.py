@@ -308,10 +308,7 @@ class Scenario(FlightConditions, ScenarioCorridors):
                        site_corridor=_flag(data.get("site_corridor", False), "site_corridor"),
                        terrain_corridor=_flag(data.get("terrain_corridor", False), "terrain_corridor"))
             scenario = scenario.with_radar_sites(sites) if sites else scenario
-            coast = data.get("track_coast_steps", 0)
-            if isinstance(coast, bool) or not isinstance(coast, int):
-                raise ValueError(f"track_coast_steps must be a whole number of steps, got {coast!r}")
-            scenario = scenario.with_settings(track_coast_steps=coast) if coast else scenario
+            scenario = scenario.with_settings(track_coast_steps=data.get("track_coast_steps", 0))  # checked there
             scenario = _with_corridor_settings(scenario, data.get("corridor", {}))
             scenario = conditions_from_dict(scenario, data)
             return scenario
